@@ -1,0 +1,18 @@
+# Every shader in glsl/, compiled at build time and embedded in nebel_shaders.
+set(NEBEL_SORT_SHADERS)
+include(${CMAKE_CURRENT_SOURCE_DIR}/sort_shaders.cmake OPTIONAL)  # sets NEBEL_SORT_SHADERS
+nebel_add_shader_library(nebel_shaders SOURCES
+  fullscreen.vert
+  sky.frag
+  opaque.vert
+  opaque.frag
+  preint_table.comp
+  volume_cull.comp
+  volume_args.comp
+  volume_classify.comp
+  volume.vert
+  volume_preint.frag
+  volume_exact.frag
+  volume_pcp.frag
+  ${NEBEL_SORT_SHADERS}
+)

@@ -1,0 +1,75 @@
+// Structs shared by C++ and GLSL (std140 uniform / std430 storage layouts). C++ checks their sizes
+// and offsets with static_assert in src/render/gpu_types.h. Vectors are vec4 to keep the layouts trivial.
+#ifndef NEBEL_SHARED_H
+#define NEBEL_SHARED_H
+
+#ifdef __cplusplus
+#include <glm/glm.hpp>
+#include <cstdint>
+namespace nebel::gpu {
+using vec4 = glm::vec4;
+using mat4 = glm::mat4;
+using uvec4 = glm::uvec4;
+using uint = uint32_t;
+using ivec4 = glm::ivec4;
+#endif
+
+// Per-frame constants. All positions the GPU sees are camera-relative (world minus eye), so a scene far
+// from the origin keeps float precision.
+struct FrameUniforms {
+  mat4 clipFromView;
+  mat4 viewFromWorld;     // rotation only
+  mat4 clipFromWorld;     // clipFromView * viewFromWorld, for camera-relative positions
+  vec4 eyeWorld;          // xyz: the eye (float; procedural patterns only)
+  vec4 cameraRight;       // xyz unit; w = tan(fov_y/2) * aspect
+  vec4 cameraUp;          // xyz unit; w = tan(fov_y/2)
+  vec4 cameraForward;     // xyz unit; w = near (planar metres)
+  vec4 viewport;          // width, height, 1/width, 1/height
+  vec4 depthRange;        // near, far (planar metres)
+  vec4 background;        // rgb
+  vec4 skyZenith;         // rgb; w = 1 when the sky gradient is on
+  vec4 skyHorizon;        // rgb
+  vec4 sunDirection;      // xyz unit towards the sun; w = 1 when there is a sun
+  vec4 sunRadiance;       // rgb = colour x intensity
+  vec4 ambient;           // rgb sky irradiance on surfaces
+  vec4 ground;            // x = ground height - eye height, y = checker metres (0 = off), z = 1 when enabled
+};
+
+// Vertex of the opaque pass (ground plane now, terrain later): camera-relative position, normal, albedo.
+struct OpaqueVertex {
+  vec4 position;  // xyz camera-relative metres
+  vec4 normal;    // xyz unit
+  vec4 albedo;    // rgb; w = 1 to apply the ground checker pattern
+};
+
+// Per-volume constants of the volume passes (cull, classify, raster).
+struct VolumeUniforms {
+  mat4 relFromLattice;  // camera-relative world from lattice coordinates (affine)
+  vec4 eyeLattice;      // xyz: the eye in lattice coordinates
+  ivec4 vertexDims;     // xyz: lattice bbox in vertices
+  uvec4 counts;         // x: cells, y: max visibility key, z: flags (kVolumeZeroIsEmpty, ...), w: method
+  vec4 tableRange;      // pre-integration table: sMin, sMax, lMax, lScale (optics/preint.h)
+  ivec4 tableSize;      // nSf, nSb, nL, axis
+};
+
+// counts.z flags.
+#define NEBEL_ZERO_IS_EMPTY 1u  // e(0) = rho(0) = 0: tets whose four values are 0 are skipped
+
+// counts.w methods.
+#define NEBEL_METHOD_PREINTEGRATED 0u
+#define NEBEL_METHOD_EXACT 1u
+#define NEBEL_METHOD_PCP 2u
+
+// Fan vertex mode (high bit of FanVertex.id): the fragment computes the segment exactly from the
+// tet's planes (the tet crosses the near plane, or method exact).
+#define NEBEL_FAN_EXACT 0x80000000u
+
+// A mesh vertex on the GPU: xyz = world position minus the mesh origin (metres), w = scalar s.
+struct VolumeVertex {
+  vec4 positionValue;
+};
+
+#ifdef __cplusplus
+}  // namespace nebel::gpu
+#endif
+#endif

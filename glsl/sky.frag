@@ -1,0 +1,11 @@
+#version 460
+// The sky gradient (or the background colour) behind everything; alpha 0: no media yet.
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
+#include "shading.glsl"
+
+layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+layout(location = 0) in vec3 inRay;
+layout(location = 0) out vec4 outColor;
+
+void main() { outColor = vec4(skyRadiance(frame, normalize(inRay)), 0.0); }

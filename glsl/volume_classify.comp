@@ -1,0 +1,178 @@
+#version 460
+// Projection classes (Shirley & Tuchman 1990) of the sorted tets of one chunk: per tet 5 fan
+// vertices in sorted order (a thick vertex and 4 silhouette slots; 12 indices of a static index buffer
+// make 4 triangles). Everything is in camera-relative 3D (eye at the origin), so the thick vertex is
+// exact: class 1 = ray eye->interior vertex against the opposite face, class 2 = the eye ray through
+// the crossing of two edges (planes through the eye and each edge). The thick vertex sits at the FRONT
+// point, so every fan triangle lies on a front face: its depth and attributes, interpolated
+// perspective-correctly, are exact there. Tets that cross the near plane get a screen-space box at the
+// near plane instead, and their fragments compute the segment from the tet's planes.
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
+#include "volume_common.glsl"
+
+layout(local_size_x = 64) in;
+layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+layout(set = 0, binding = 1) uniform Volume { VolumeUniforms volume; };
+layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
+layout(std430, set = 0, binding = 3) readonly buffer Cells { uint cells[]; };
+layout(std430, set = 0, binding = 4) readonly buffer Ids { uint ids[]; };
+layout(std430, set = 0, binding = 5) readonly buffer Count { uint visibleTets; };
+struct FanVertex {
+  vec4 clip;
+  vec3 attr;  // Sf, Sb, l (metres)
+  uint id;    // tet id | NEBEL_FAN_EXACT
+};
+layout(std430, set = 0, binding = 6) writeonly buffer Fans { FanVertex fans[]; };
+layout(push_constant) uniform Push { uint chunkFirst; uint chunkTets; };
+
+vec4 toClip(vec3 p) { return frame.clipFromWorld * vec4(p, 1.0); }
+float cross2(vec2 a, vec2 b) { return a.x * b.y - a.y * b.x; }
+float orient(vec2 a, vec2 b, vec2 c) { return cross2(b - a, c - a); }
+
+void emit(uint slot, vec4 clip, vec3 attr, uint id) { fans[slot] = FanVertex(clip, attr, id); }
+
+void emitNothing(uint base) {
+  for (uint k = 0u; k < 5u; ++k) emit(base + k, vec4(0.0, 0.0, 0.0, 1.0), vec3(0.0), 0u);
+}
+
+void main() {
+  uint local = gl_GlobalInvocationID.x;
+  uint index = chunkFirst + local;
+  if (local >= chunkTets || index >= visibleTets) return;
+  uint tet = ids[index];
+  uint cell = tet / 6u, p = tet % 6u;
+  vec3 v[4];
+  float s[4];
+  vec3 origin = volume.relFromLattice[3].xyz;
+  for (uint j = 0u; j < 4u; ++j) {
+    vec4 pv = vertices[cells[cell * CELL_STRIDE + kKuhnCorners[4u * p + j]]].positionValue;
+    v[j] = pv.xyz + origin;
+    s[j] = pv.w;
+  }
+  uint base = local * 5u;
+  bool exactMethod = volume.counts.w == NEBEL_METHOD_EXACT;
+  float near = frame.depthRange.x;
+  vec3 forward = frame.cameraForward.xyz;
+  float depth[4];
+  bool crossesNear = false;
+  for (uint j = 0u; j < 4u; ++j) {
+    depth[j] = dot(v[j], forward);
+    crossesNear = crossesNear || depth[j] < near;
+  }
+
+  if (crossesNear) {
+    // Screen box of the part beyond the near plane: its vertices there and its edges' crossings.
+    vec2 lo = vec2(1e30), hi = vec2(-1e30);
+    for (uint j = 0u; j < 4u; ++j) {
+      if (depth[j] >= near) {
+        vec4 c = toClip(v[j]);
+        lo = min(lo, c.xy / c.w);
+        hi = max(hi, c.xy / c.w);
+      }
+      for (uint k = j + 1u; k < 4u; ++k) {
+        if ((depth[j] < near) == (depth[k] < near)) continue;
+        vec3 x = mix(v[j], v[k], (near - depth[j]) / (depth[k] - depth[j]));
+        vec4 c = toClip(x);
+        lo = min(lo, c.xy / c.w);
+        hi = max(hi, c.xy / c.w);
+      }
+    }
+    lo = max(lo, vec2(-1.0));
+    hi = min(hi, vec2(1.0));
+    if (!(lo.x < hi.x && lo.y < hi.y)) {
+      emitNothing(base);
+      return;
+    }
+    uint id = tet | NEBEL_FAN_EXACT;
+    vec2 mid = 0.5 * (lo + hi);
+    emit(base + 0u, vec4(mid, 1.0, 1.0), vec3(0.0), id);  // z = w: the near plane in reversed Z
+    emit(base + 1u, vec4(lo.x, lo.y, 1.0, 1.0), vec3(0.0), id);
+    emit(base + 2u, vec4(hi.x, lo.y, 1.0, 1.0), vec3(0.0), id);
+    emit(base + 3u, vec4(hi.x, hi.y, 1.0, 1.0), vec3(0.0), id);
+    emit(base + 4u, vec4(lo.x, hi.y, 1.0, 1.0), vec3(0.0), id);
+    return;
+  }
+
+  vec4 clip[4];
+  vec2 q[4];
+  for (uint j = 0u; j < 4u; ++j) {
+    clip[j] = toClip(v[j]);
+    q[j] = clip[j].xy / clip[j].w;
+  }
+  uint id = exactMethod ? (tet | NEBEL_FAN_EXACT) : tet;
+
+  // Class 1: the vertex deepest inside the triangle of the other three (largest smallest barycentric).
+  const uvec3 others[4] = uvec3[4](uvec3(1, 2, 3), uvec3(0, 3, 2), uvec3(0, 1, 3), uvec3(0, 2, 1));
+  int interior = -1;
+  float best = -1e30;
+  for (int i = 0; i < 4; ++i) {
+    uvec3 o = others[i];
+    float area = orient(q[o.x], q[o.y], q[o.z]);
+    if (abs(area) < 1e-20) continue;
+    float b0 = orient(q[o.y], q[o.z], q[i]) / area;
+    float b1 = orient(q[o.z], q[o.x], q[i]) / area;
+    float b2 = 1.0 - b0 - b1;
+    float m = min(b0, min(b1, b2));
+    if (m > best) {
+      best = m;
+      interior = i;
+    }
+  }
+  if (interior < 0) {  // the tet projects to a line or a point: it covers no pixel
+    emitNothing(base);
+    return;
+  }
+  if (best >= 0.0) {
+    uvec3 o = others[interior];
+    vec3 vi = v[interior], vj = v[o.x], vk = v[o.y], vl = v[o.z];
+    vec3 n = cross(vk - vj, vl - vj);
+    float den = dot(n, vi);
+    float t = abs(den) > 0.0 ? dot(n, vj) / den : 1.0;  // P = t vi lies on the opposite face
+    vec3 P = t * vi;
+    float nn = dot(n, n);
+    float lj = dot(cross(vk - P, vl - P), n) / nn;
+    float lk = dot(cross(vl - P, vj - P), n) / nn;
+    float ll = 1.0 - lj - lk;
+    float sP = lj * s[o.x] + lk * s[o.y] + ll * s[o.z];
+    float len = abs(t - 1.0) * length(vi);
+    bool vertexInFront = t >= 1.0;
+    vec3 front = vertexInFront ? vi : P;
+    vec3 attr = vertexInFront ? vec3(s[interior], sP, len) : vec3(sP, s[interior], len);
+    emit(base + 0u, toClip(front), attr, id);
+    emit(base + 1u, clip[o.x], vec3(s[o.x], s[o.x], 0.0), id);
+    emit(base + 2u, clip[o.y], vec3(s[o.y], s[o.y], 0.0), id);
+    emit(base + 3u, clip[o.z], vec3(s[o.z], s[o.z], 0.0), id);
+    emit(base + 4u, clip[o.z], vec3(s[o.z], s[o.z], 0.0), id);  // repeats: the 3rd triangle is empty
+    return;
+  }
+
+  // Class 2: the pair of opposite edges whose screen projections cross most clearly.
+  const uvec4 pairs[3] = uvec4[3](uvec4(0, 1, 2, 3), uvec4(0, 2, 1, 3), uvec4(0, 3, 1, 2));
+  uvec4 e = pairs[0];
+  float bestCross = 1e30;
+  for (int k = 0; k < 3; ++k) {
+    uvec4 c = pairs[k];
+    float o1 = orient(q[c.x], q[c.y], q[c.z]) * orient(q[c.x], q[c.y], q[c.w]);
+    float o2 = orient(q[c.z], q[c.w], q[c.x]) * orient(q[c.z], q[c.w], q[c.y]);
+    float m = max(o1, o2);  // both negative when the segments cross
+    if (m < bestCross) {
+      bestCross = m;
+      e = c;
+    }
+  }
+  vec3 a = v[e.x], b = v[e.y], c = v[e.z], d = v[e.w];
+  vec3 ncd = cross(c, d), nab = cross(a, b);
+  float da = dot(ncd, a - b), dc = dot(nab, c - d);
+  float alpha = abs(da) > 0.0 ? clamp(dot(ncd, a) / da, 0.0, 1.0) : 0.5;
+  float beta = abs(dc) > 0.0 ? clamp(dot(nab, c) / dc, 0.0, 1.0) : 0.5;
+  vec3 X = mix(a, b, alpha), Y = mix(c, d, beta);
+  float sX = mix(s[e.x], s[e.y], alpha), sY = mix(s[e.z], s[e.w], beta);
+  bool xInFront = dot(X, X) <= dot(Y, Y);
+  float len = length(X - Y);
+  emit(base + 0u, toClip(xInFront ? X : Y), xInFront ? vec3(sX, sY, len) : vec3(sY, sX, len), id);
+  emit(base + 1u, clip[e.x], vec3(s[e.x], s[e.x], 0.0), id);
+  emit(base + 2u, clip[e.z], vec3(s[e.z], s[e.z], 0.0), id);
+  emit(base + 3u, clip[e.y], vec3(s[e.y], s[e.y], 0.0), id);
+  emit(base + 4u, clip[e.w], vec3(s[e.w], s[e.w], 0.0), id);
+}

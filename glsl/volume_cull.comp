@@ -1,0 +1,69 @@
+#version 460
+// Cull + keys: one invocation per cell. Cells entirely outside one frustum plane are dropped; each
+// remaining Kuhn tet (skipping all-zero ones when zero is empty) appends (sort key, tet id). Key =
+// maxKey - (4 x L1 cell distance from the eye's cell + inversions): ascending is back to front
+// (src/volume/kuhn.h proves the order). Append order varies, the image does not: equal keys never
+// meet on one ray.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_KHR_shader_subgroup_arithmetic : require
+#extension GL_KHR_shader_subgroup_ballot : require
+#include "shared.h"
+#include "volume_common.glsl"
+
+layout(local_size_x = 64) in;
+layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+layout(set = 0, binding = 1) uniform Volume { VolumeUniforms volume; };
+layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
+layout(std430, set = 0, binding = 3) readonly buffer Cells { uint cells[]; };
+layout(std430, set = 0, binding = 4) writeonly buffer Keys { uint keys[]; };
+layout(std430, set = 0, binding = 5) writeonly buffer Ids { uint ids[]; };
+layout(std430, set = 0, binding = 6) buffer Count { uint visibleTets; };
+
+void main() {
+  uint cell = gl_GlobalInvocationID.x;
+  uint mask = 0u;  // bit p: tet p is drawn
+  uint tetKeys[6];
+  if (cell < volume.counts.x) {
+    uint outside = 0x3Fu;  // frustum planes every corner is outside of
+    float values[8];
+    for (uint k = 0u; k < 8u; ++k) {
+      vec4 v = vertices[cells[cell * CELL_STRIDE + k]].positionValue;
+      values[k] = v.w;
+      vec4 c = frame.clipFromWorld * vec4(v.xyz + (volume.relFromLattice[3].xyz), 1.0);
+      uint code = (c.x < -c.w ? 1u : 0u) | (c.x > c.w ? 2u : 0u) | (c.y < -c.w ? 4u : 0u) | (c.y > c.w ? 8u : 0u) |
+                  (c.z > c.w ? 16u : 0u) |  // reversed Z: nearer than the near plane
+                  (c.z < 0.0 ? 32u : 0u);   // beyond the far plane
+      outside &= code;
+    }
+    if (outside == 0u) {
+      ivec3 c = unpackCell(cells[cell * CELL_STRIDE + 8u]);
+      vec3 eye = volume.eyeLattice.xyz;
+      ivec3 e = ivec3(clamp(floor(eye), vec3(-1.0), vec3(volume.vertexDims.xyz - 1)));  // clamp before int: far eyes
+      ivec3 d = mix(c - e, e - c, lessThan(c, e));
+      uint base = 4u * uint(d.x + d.y + d.z);
+      vec3 u = eye - vec3(c);
+      bool skipZero = (volume.counts.z & NEBEL_ZERO_IS_EMPTY) != 0u;
+      for (uint p = 0u; p < 6u; ++p) {
+        if (skipZero && values[kKuhnCorners[4u * p + 0u]] == 0.0 && values[kKuhnCorners[4u * p + 1u]] == 0.0 &&
+            values[kKuhnCorners[4u * p + 2u]] == 0.0 && values[kKuhnCorners[4u * p + 3u]] == 0.0)
+          continue;
+        ivec3 a = kKuhnAxes[p];
+        uint inversions = uint(u[a.x] < u[a.y]) + uint(u[a.x] < u[a.z]) + uint(u[a.y] < u[a.z]);
+        tetKeys[p] = volume.counts.y - (base + inversions);
+        mask |= 1u << p;
+      }
+    }
+  }
+  // One atomic per subgroup: the subgroup's total, then each invocation's exclusive prefix.
+  uint mine = bitCount(mask);
+  uint total = subgroupAdd(mine);
+  uint first = 0u;
+  if (subgroupElect() && total > 0u) first = atomicAdd(visibleTets, total);
+  first = subgroupBroadcastFirst(first) + subgroupExclusiveAdd(mine);
+  for (uint p = 0u; p < 6u; ++p) {
+    if ((mask & (1u << p)) == 0u) continue;
+    keys[first] = tetKeys[p];
+    ids[first] = cell * 6u + p;
+    ++first;
+  }
+}

@@ -1,0 +1,41 @@
+// The nebel subcommands; main.cpp parses the command line into these option structs.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace nebel {
+
+struct CommonOptions {
+  std::string device;  // --device NAME|INDEX
+  bool verbose = false;
+  bool quiet = false;
+};
+
+struct RenderOptions {
+  CommonOptions common;
+  std::string scene;
+  std::string output;
+  int width = 0;   // 0 = from the scene
+  int height = 0;
+  int frames = 1;
+  double orbitDeg = 0.0;
+  std::string statsFile;
+  std::vector<std::string> overrides;
+};
+
+struct ReferenceOptions {
+  CommonOptions common;
+  std::string scene;
+  std::string output;
+  int width = 0;
+  int height = 0;
+  std::vector<std::string> overrides;
+};
+
+int runRender(const RenderOptions& options);
+int runReference(const ReferenceOptions& options);
+int runInfo(const std::string& file);
+int runDevices();
+
+}  // namespace nebel

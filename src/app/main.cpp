@@ -1,0 +1,67 @@
+// nebel's command line: parse, dispatch, and turn every error into a message and exit code 1.
+#include "app/commands.h"
+#include "core/error.h"
+#include "vk/vk.h"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <new>
+
+int main(int argc, char** argv) {
+  CLI::App app{"nebel: real-time volumetric fog and clouds on Vulkan"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "nebel 0.1");
+
+  nebel::RenderOptions render;
+  CLI::App* renderCmd = app.add_subcommand("render", "Render a scene file to an image (EXR: linear float; PNG: tone-mapped sRGB)");
+  renderCmd->add_option("scene", render.scene, "Scene file (JSON)")->required();
+  renderCmd->add_option("-o,--output", render.output, "Output image, .exr or .png")->required();
+  renderCmd->add_option("--width", render.width, "Override image.width")->check(CLI::Range(1, 16384));
+  renderCmd->add_option("--height", render.height, "Override image.height")->check(CLI::Range(1, 16384));
+  renderCmd->add_option("--frames", render.frames, "Frames to render (the last is written)")->check(CLI::Range(1, 1000000));
+  renderCmd->add_option("--orbit", render.orbitDeg, "Degrees the camera turns per frame about look_at, around up");
+  renderCmd->add_option("--stats", render.statsFile, "Write frame statistics as JSON");
+  renderCmd->add_option("--set", render.overrides, "Override a scene key: key.path=value (JSON value)");
+  renderCmd->add_option("--device", render.common.device, "Vulkan device: index or name substring (see `nebel devices`)");
+  renderCmd->add_flag("-v,--verbose", render.common.verbose, "Print the device and per-stage timings");
+  renderCmd->add_flag("-q,--quiet", render.common.quiet, "No progress output");
+  renderCmd->footer("Example: nebel render scenes/default.json -o out.png --frames 10 --orbit 2 --stats stats.json");
+
+  nebel::ReferenceOptions ref;
+  CLI::App* refCmd = app.add_subcommand("reference", "Render a scene on the CPU, exactly in double precision (the oracle)");
+  refCmd->add_option("scene", ref.scene, "Scene file (JSON)")->required();
+  refCmd->add_option("-o,--output", ref.output, "Output image, .exr or .png")->required();
+  refCmd->add_option("--width", ref.width, "Override image.width")->check(CLI::Range(1, 16384));
+  refCmd->add_option("--height", ref.height, "Override image.height")->check(CLI::Range(1, 16384));
+  refCmd->add_option("--set", ref.overrides, "Override a scene key: key.path=value (JSON value)");
+  refCmd->add_flag("-v,--verbose", ref.common.verbose, "Print timings");
+
+  std::string infoFile;
+  CLI::App* infoCmd = app.add_subcommand("info", "Describe what a file holds (scene, image, OpenVDB)");
+  infoCmd->add_option("file", infoFile, "File to describe")->required();
+
+  CLI::App* devicesCmd = app.add_subcommand("devices", "List the Vulkan devices");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 1;
+  }
+
+  try {
+    if (*renderCmd) return nebel::runRender(render);
+    if (*refCmd) return nebel::runReference(ref);
+    if (*infoCmd) return nebel::runInfo(infoFile);
+    if (*devicesCmd) return nebel::runDevices();
+  } catch (const nebel::UserError& e) {
+    std::fprintf(stderr, "nebel: %s\n", e.what());
+  } catch (const nebel::vk::VulkanError& e) {
+    std::fprintf(stderr, "nebel: %s\n", e.what());
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "nebel: out of memory\n");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "nebel: %s\n", e.what());
+  }
+  return 1;
+}

@@ -1,0 +1,355 @@
+// Scene files -> SceneDesc: strict key checking (unknown keys name the closest valid one), every value
+// range-checked with the key's file:line:column, --set overrides applied to the JSON before reading.
+#include "core/scene.h"
+
+#include "core/error.h"
+#include "core/json_reader.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+namespace nebel {
+namespace {
+
+using nlohmann::json;
+
+size_t editDistance(const std::string& a, const std::string& b) {
+  std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+// Reads one JSON object: every key must be in the allowed list; values are range-checked by the caller
+// through the helpers, which report "where: key: problem".
+class Reader {
+ public:
+  Reader(const JsonDocument& doc, const json& node, std::string pointer, std::string dotted,
+         std::initializer_list<const char*> allowed)
+      : doc_(doc), node_(node), pointer_(std::move(pointer)), dotted_(std::move(dotted)) {
+    if (!node_.is_object()) fail("{}: {} must be an object", doc_.where(pointer_), label());
+    for (const char* k : allowed) allowed_.push_back(k);
+    for (auto it = node_.begin(); it != node_.end(); ++it) {
+      bool ok = false;
+      for (const auto& a : allowed_) ok = ok || a == it.key();
+      if (ok) continue;
+      std::string best;
+      size_t bestDist = std::numeric_limits<size_t>::max();
+      for (const auto& a : allowed_) {
+        size_t d = editDistance(it.key(), a);
+        if (d < bestDist) bestDist = d, best = a;
+      }
+      std::string where = doc_.where(childPointer(it.key()));
+      if (best.empty()) fail("{}: unknown key '{}' in {}", where, it.key(), label());
+      fail("{}: unknown key '{}' in {} (did you mean '{}'?)", where, it.key(), label(), best);
+    }
+  }
+
+  bool has(const char* key) const { return node_.contains(key); }
+  const json& raw(const char* key) const { return node_.at(key); }
+  std::string childPointer(const std::string& key) const { return pointer_ + "/" + key; }
+  std::string childDotted(const std::string& key) const { return dotted_.empty() ? key : dotted_ + "." + key; }
+  std::string where(const char* key) const { return doc_.where(childPointer(key)); }
+  const JsonDocument& doc() const { return doc_; }
+
+  [[noreturn]] void invalid(const char* key, const std::string& problem) const {
+    fail("{}: {}: {}", where(key), childDotted(key), problem);
+  }
+
+  double number(const char* key, double def) const {
+    if (!has(key)) return def;
+    return asNumber(raw(key), key);
+  }
+  double numberIn(const char* key, double def, double lo, double hi, bool loOpen, bool hiOpen) const {
+    double v = number(key, def);
+    bool ok = (loOpen ? v > lo : v >= lo) && (hiOpen ? v < hi : v <= hi);
+    if (!ok)
+      invalid(key, fmt::format("must be in {}{}, {}{}, got {}", loOpen ? "(" : "[", lo, hi, hiOpen ? ")" : "]", v));
+    return v;
+  }
+  int integer(const char* key, int def, int lo, int hi) const {
+    if (!has(key)) return def;
+    const json& v = raw(key);
+    if (!v.is_number_integer() && !(v.is_number_float() && std::floor(v.get<double>()) == v.get<double>()))
+      invalid(key, fmt::format("must be an integer, got {}", v.dump()));
+    double d = v.get<double>();
+    if (d < lo || d > hi) invalid(key, fmt::format("must be in [{}, {}], got {}", lo, hi, v.dump()));
+    return int(d);
+  }
+  bool boolean(const char* key, bool def) const {
+    if (!has(key)) return def;
+    if (!raw(key).is_boolean()) invalid(key, fmt::format("must be true or false, got {}", raw(key).dump()));
+    return raw(key).get<bool>();
+  }
+  std::string string(const char* key, const std::string& def) const {
+    if (!has(key)) return def;
+    if (!raw(key).is_string()) invalid(key, fmt::format("must be a string, got {}", raw(key).dump()));
+    return raw(key).get<std::string>();
+  }
+  template <int N>
+  glm::vec<N, double> vector(const char* key, glm::vec<N, double> def) const {
+    if (!has(key)) return def;
+    return asVector<N>(raw(key), key);
+  }
+  template <int N>
+  glm::vec<N, double> asVector(const json& v, const char* key) const {
+    if (!v.is_array() || v.size() != size_t(N)) invalid(key, fmt::format("must be an array of {} numbers, got {}", N, v.dump()));
+    glm::vec<N, double> out;
+    for (int i = 0; i < N; ++i) out[i] = asNumber(v[size_t(i)], key);
+    return out;
+  }
+  glm::vec3 color(const char* key, glm::vec3 def) const {
+    glm::dvec3 c = vector<3>(key, glm::dvec3(def));
+    for (int i = 0; i < 3; ++i)
+      if (c[i] < 0.0 || c[i] > 1e30) invalid(key, fmt::format("components must be >= 0, got [{}, {}, {}]", c.x, c.y, c.z));
+    return glm::vec3(c);
+  }
+  double asNumber(const json& v, const char* key) const {
+    if (!v.is_number()) invalid(key, fmt::format("must be a number, got {}", v.dump()));
+    double d = v.get<double>();
+    if (!std::isfinite(d)) invalid(key, "must be finite");
+    return d;
+  }
+  std::string label() const { return dotted_.empty() ? "the scene" : "'" + dotted_ + "'"; }
+
+ private:
+  const JsonDocument& doc_;
+  const json& node_;
+  std::string pointer_;
+  std::string dotted_;
+  std::vector<std::string> allowed_;
+};
+
+Reader child(const Reader& parent, const char* key, std::initializer_list<const char*> allowed) {
+  return Reader(parent.doc(), parent.raw(key), parent.childPointer(key), parent.childDotted(key), allowed);
+}
+
+void readImage(const Reader& r, ImageDesc& img) {
+  img.width = r.integer("width", img.width, 1, 16384);
+  img.height = r.integer("height", img.height, 1, 16384);
+  img.background = r.color("background", img.background);
+  img.exposureEv = float(r.numberIn("exposure_ev", img.exposureEv, -30, 30, false, false));
+  std::string tm = r.string("tonemap", "aces");
+  if (tm == "aces") img.tonemap = Tonemap::Aces;
+  else if (tm == "reinhard") img.tonemap = Tonemap::Reinhard;
+  else if (tm == "none") img.tonemap = Tonemap::None;
+  else r.invalid("tonemap", fmt::format("must be \"aces\", \"reinhard\" or \"none\", got \"{}\"", tm));
+}
+
+void readCamera(const Reader& r, CameraDesc& cam) {
+  cam.position = r.vector<3>("position", cam.position);
+  cam.lookAt = r.vector<3>("look_at", cam.lookAt);
+  cam.up = r.vector<3>("up", cam.up);
+  cam.fovYDeg = r.numberIn("fov_y_deg", cam.fovYDeg, 0.0, 180.0, true, true);
+  cam.nearMetres = r.numberIn("near", cam.nearMetres, 0.0, 1e12, true, false);
+  cam.farMetres = r.numberIn("far", cam.farMetres, 0.0, 1e12, true, false);
+  if (cam.nearMetres >= cam.farMetres)
+    r.invalid("near", fmt::format("must be less than camera.far ({}), got {}", cam.farMetres, cam.nearMetres));
+  glm::dvec3 view = cam.lookAt - cam.position;
+  if (glm::length(view) < 1e-12 * std::max(1.0, glm::length(cam.position)))
+    r.invalid("look_at", "must differ from camera.position");
+  if (glm::length(cam.up) == 0.0) r.invalid("up", "must not be the zero vector");
+  double s = glm::length(glm::cross(glm::normalize(view), glm::normalize(cam.up)));
+  if (s < 1e-6) r.invalid("up", "must not be parallel to the view direction (look_at - position)");
+}
+
+template <typename Value, typename ReadValue>
+PiecewiseLinear<Value> readTransfer(const Reader& r, const char* key, ReadValue readValue) {
+  PiecewiseLinear<Value> tf;
+  const json& v = r.raw(key);
+  if (!v.is_array() || v.empty()) r.invalid(key, "must be a non-empty array of [s, value] pairs");
+  for (const json& knot : v) {
+    if (!knot.is_array() || knot.size() != 2) r.invalid(key, fmt::format("each knot must be [s, value], got {}", knot.dump()));
+    float s = float(r.asNumber(knot[0], key));
+    if (!tf.knots.empty() && !(s > tf.knots.back()))
+      r.invalid(key, fmt::format("knot positions must increase strictly, got {} after {}", s, tf.knots.back()));
+    tf.knots.push_back(s);
+    tf.values.push_back(readValue(knot[1]));
+  }
+  return tf;
+}
+
+glm::dmat4 readTransform(const Reader& parent, const char* key) {
+  const json& v = parent.raw(key);
+  if (v.is_array()) {  // 4 rows of 4 numbers, as written (row-major)
+    if (v.size() != 4) parent.invalid(key, "must be 4 rows of 4 numbers or an object {scale, rotate, translate}");
+    glm::dmat4 m(1.0);
+    for (int row = 0; row < 4; ++row) {
+      glm::dvec4 rv = parent.asVector<4>(v[size_t(row)], key);
+      for (int col = 0; col < 4; ++col) m[col][row] = rv[col];
+    }
+    if (m[0][3] != 0 || m[1][3] != 0 || m[2][3] != 0 || m[3][3] != 1)
+      parent.invalid(key, "must be affine (last row 0 0 0 1)");
+    if (std::abs(glm::determinant(m)) < 1e-300) parent.invalid(key, "must be invertible");
+    return m;
+  }
+  Reader t = child(parent, key, {"scale", "rotate_axis", "rotate_deg", "translate"});
+  glm::dvec3 scale(1.0);
+  if (t.has("scale")) {
+    if (t.raw("scale").is_number()) scale = glm::dvec3(t.number("scale", 1.0));
+    else scale = t.vector<3>("scale", scale);
+  }
+  if (scale.x == 0 || scale.y == 0 || scale.z == 0) t.invalid("scale", "components must be non-zero");
+  glm::dvec3 axis = t.vector<3>("rotate_axis", glm::dvec3(1, 0, 0));
+  if (glm::length(axis) == 0) t.invalid("rotate_axis", "must not be the zero vector");
+  double deg = t.number("rotate_deg", 0.0);
+  glm::dvec3 translate = t.vector<3>("translate", glm::dvec3(0.0));
+  // world = translate x rotate x scale x file
+  glm::dmat4 m = glm::translate(glm::dmat4(1.0), translate);
+  m = glm::rotate(m, glm::radians(deg), glm::normalize(axis));
+  return glm::scale(m, scale);
+}
+
+void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDesc& vol) {
+  if (!r.has("file")) fail("{}: {} needs a \"file\"", r.doc().name, r.label());
+  std::string file = r.string("file", "");
+  vol.file = std::filesystem::path(file).is_absolute() ? std::filesystem::path(file) : baseDir / file;
+  vol.grid = r.string("grid", vol.grid);
+  if (r.has("emission")) {
+    vol.emission = readTransfer<glm::vec3>(r, "emission", [&](const json& c) {
+      glm::dvec3 v = r.asVector<3>(c, "emission");
+      if (v.x < 0 || v.y < 0 || v.z < 0) r.invalid("emission", "values must be >= 0");
+      return glm::vec3(v);
+    });
+  } else {
+    vol.emission.knots = {0.0f};
+    vol.emission.values = {glm::vec3(0.0f)};
+  }
+  if (r.has("absorption")) {
+    vol.absorption = readTransfer<float>(r, "absorption", [&](const json& c) {
+      double v = r.asNumber(c, "absorption");
+      if (v < 0 || v > 1e9) r.invalid("absorption", fmt::format("values must be in [0, 1e9] per metre, got {}", v));
+      return float(v);
+    });
+  } else {
+    vol.absorption.knots = {0.0f};
+    vol.absorption.values = {0.0f};
+  }
+  std::string method = r.string("method", "preintegrated");
+  if (method == "preintegrated") vol.method = VolumeMethod::Preintegrated;
+  else if (method == "exact") vol.method = VolumeMethod::Exact;
+  else if (method == "pcp") vol.method = VolumeMethod::Pcp;
+  else r.invalid("method", fmt::format("must be \"preintegrated\", \"exact\" or \"pcp\", got \"{}\"", method));
+  if (r.has("transform")) vol.worldFromFile = readTransform(r, "transform");
+  vol.densityScale = r.numberIn("density_scale", 1.0, 0.0, 1e12, false, false);
+}
+
+// Applies "a.b.0.c=value" to the document. The value is JSON where it parses as JSON, else a string.
+void applyOverride(JsonDocument& doc, const std::string& assignment) {
+  size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) fail("--set {}: expected key.path=value", assignment);
+  std::string path = assignment.substr(0, eq);
+  std::string text = assignment.substr(eq + 1);
+  json value = json::parse(text, nullptr, false);
+  if (value.is_discarded()) value = text;
+  json* node = &doc.root;
+  std::string pointer;
+  std::stringstream ss(path);
+  std::string part;
+  std::vector<std::string> parts;
+  while (std::getline(ss, part, '.')) parts.push_back(part);
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const std::string& p = parts[i];
+    if (p.empty()) fail("--set {}: empty key in '{}'", assignment, path);
+    pointer += "/" + p;
+    if (node->is_array()) {
+      char* end = nullptr;
+      unsigned long index = std::strtoul(p.c_str(), &end, 10);
+      if (*end != 0 || index >= node->size())
+        fail("--set {}: '{}' is not an index of the array ({} elements)", assignment, p, node->size());
+      node = &(*node)[index];
+    } else {
+      if (node->is_null()) *node = json::object();
+      if (!node->is_object()) fail("--set {}: '{}' is not an object", assignment, pointer);
+      node = &(*node)[p];
+    }
+  }
+  *node = value;
+  doc.overrideLabels[pointer] = "--set " + assignment;
+}
+
+}  // namespace
+
+SceneDesc parseScene(const std::string& text, const std::string& name, const std::filesystem::path& baseDir,
+                     const std::vector<std::string>& overrides) {
+  JsonDocument doc = parseJson(text, name);
+  for (const auto& o : overrides) applyOverride(doc, o);
+  SceneDesc scene;
+  Reader root(doc, doc.root, "", "", {"image", "camera", "sky", "ground", "sun", "ambient", "volumes", "quality", "comment"});
+  if (root.has("image")) readImage(child(root, "image", {"width", "height", "background", "exposure_ev", "tonemap"}), scene.image);
+  if (root.has("camera"))
+    readCamera(child(root, "camera", {"position", "look_at", "up", "fov_y_deg", "near", "far"}), scene.camera);
+  else
+    readCamera(Reader(doc, json::object(), "/camera", "camera", {}), scene.camera);
+  if (root.has("sky")) {
+    Reader r = child(root, "sky", {"zenith", "horizon"});
+    scene.sky.enabled = true;
+    scene.sky.zenith = r.color("zenith", scene.sky.zenith);
+    scene.sky.horizon = r.color("horizon", scene.sky.horizon);
+  }
+  if (root.has("ground")) {
+    Reader r = child(root, "ground", {"height", "albedo", "checker"});
+    scene.ground.enabled = true;
+    scene.ground.heightMetres = r.numberIn("height", 0.0, -1e9, 1e9, false, false);
+    scene.ground.albedo = r.color("albedo", scene.ground.albedo);
+    for (int i = 0; i < 3; ++i)
+      if (scene.ground.albedo[i] > 1.0f) r.invalid("albedo", "components must be in [0, 1]");
+    scene.ground.checkerMetres = r.numberIn("checker", 0.0, 0.0, 1e9, false, false);
+  }
+  if (root.has("sun")) {
+    Reader r = child(root, "sun", {"direction", "color", "intensity"});
+    scene.sun.enabled = true;
+    glm::dvec3 d = r.vector<3>("direction", glm::dvec3(scene.sun.direction));
+    if (glm::length(d) == 0.0) r.invalid("direction", "must not be the zero vector");
+    scene.sun.direction = glm::vec3(glm::normalize(d));
+    scene.sun.color = r.color("color", scene.sun.color);
+    scene.sun.intensity = float(r.numberIn("intensity", scene.sun.intensity, 0.0, 1e9, false, false));
+  }
+  if (root.has("ambient")) scene.ambient = root.color("ambient", scene.ambient);
+  if (root.has("volumes")) {
+    const json& vols = root.raw("volumes");
+    if (!vols.is_array()) root.invalid("volumes", "must be an array of volume objects");
+    for (size_t i = 0; i < vols.size(); ++i) {
+      std::string idx = std::to_string(i);
+      Reader r(doc, vols[i], "/volumes/" + idx, "volumes." + idx,
+               {"file", "grid", "emission", "absorption", "method", "transform", "density_scale"});
+      VolumeDesc v;
+      readVolume(r, baseDir, v);
+      scene.volumes.push_back(std::move(v));
+    }
+  }
+  if (root.has("quality")) {
+    Reader r = child(root, "quality", {"preint_table"});
+    if (r.has("preint_table")) {
+      glm::dvec3 t = r.vector<3>("preint_table", glm::dvec3(scene.quality.preintTable));
+      for (int i = 0; i < 3; ++i)
+        if (t[i] < 2 || t[i] > 1024 || std::floor(t[i]) != t[i])
+          r.invalid("preint_table", "each resolution must be an integer in [2, 1024]");
+      scene.quality.preintTable = glm::ivec3(t);
+    }
+  }
+  return scene;
+}
+
+SceneDesc loadScene(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) fail("{}: cannot open scene file", file.string());
+  std::stringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) fail("{}: cannot read scene file", file.string());
+  std::filesystem::path base = file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
+  SceneDesc scene = parseScene(ss.str(), file.string(), std::filesystem::absolute(base), overrides);
+  scene.file = file;
+  return scene;
+}
+
+}  // namespace nebel

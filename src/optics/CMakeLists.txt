@@ -1,0 +1,8 @@
+# Optics: segment integrals, the pre-integration table maths and the CPU reference renderer (no Vulkan).
+add_library(nebel_optics STATIC
+  shading.cpp
+  segment.cpp
+  preint.cpp
+  reference.cpp
+)
+target_link_libraries(nebel_optics PUBLIC nebel_core nebel_volume PRIVATE TBB::tbb)

@@ -1,0 +1,22 @@
+// Surface and sky shading shared by the GPU passes (glsl/shading.glsl mirrors it line by line) and the
+// CPU reference, so pixel tests compare like with like.
+#pragma once
+
+#include "core/scene.h"
+
+#include <glm/glm.hpp>
+
+namespace nebel {
+
+// Radiance seen along a ray with unit direction `dir` that hits nothing: sky gradient or background.
+glm::vec3 skyRadiance(const SceneDesc& scene, const glm::vec3& dir);
+
+// Radiance leaving the ground plane at world point (x, z) towards the camera (Lambertian: albedo x
+// (sun radiance x cos + ambient)).
+glm::vec3 groundRadiance(const SceneDesc& scene, double worldX, double worldZ);
+
+// Planar depth t of the ground plane along eye + t * dir (dir as Camera::rayDirection gives it);
+// returns a negative value where the ray misses it or the scene has no ground.
+double groundHitDepth(const SceneDesc& scene, const glm::dvec3& eye, const glm::dvec3& dir);
+
+}  // namespace nebel

@@ -1,0 +1,7 @@
+# The renderer: scene -> GPU resources -> passes -> image. The only module that knows both the scene and Vulkan.
+add_library(nebel_render STATIC
+  renderer.cpp
+  volume_renderer.cpp
+  radix_sort.cpp
+)
+target_link_libraries(nebel_render PUBLIC nebel_vk nebel_core nebel_volume nebel_optics PRIVATE nebel_shaders)

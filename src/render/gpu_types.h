@@ -1,0 +1,16 @@
+// The C++ side of glsl/shared.h, with its std140/std430 layouts checked at compile time.
+#pragma once
+
+#include "glsl/shared.h"
+
+#include <cstddef>
+
+namespace nebel::gpu {
+
+static_assert(sizeof(FrameUniforms) == 3 * 64 + 13 * 16, "FrameUniforms layout must match glsl/shared.h");
+static_assert(offsetof(FrameUniforms, clipFromWorld) == 128);
+static_assert(offsetof(FrameUniforms, eyeWorld) == 192);
+static_assert(offsetof(FrameUniforms, ground) == 192 + 12 * 16);
+static_assert(sizeof(OpaqueVertex) == 48);
+
+}  // namespace nebel::gpu

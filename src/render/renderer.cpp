@@ -1,0 +1,256 @@
+// The frame as an ordered list of passes (recordFrame), each a function with its inputs and outputs.
+#include "render/renderer.h"
+
+#include "core/error.h"
+#include "render/gpu_types.h"
+#include "render/volume_renderer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace nebel {
+namespace {
+
+gpu::FrameUniforms frameUniforms(const SceneDesc& scene, const Camera& cam) {
+  gpu::FrameUniforms f{};
+  glm::dmat4 clipFromView = cam.clipFromView();
+  glm::dmat4 viewFromWorld = cam.viewFromWorldRelative();
+  f.clipFromView = glm::mat4(clipFromView);
+  f.viewFromWorld = glm::mat4(viewFromWorld);
+  f.clipFromWorld = glm::mat4(clipFromView * viewFromWorld);  // product in double, then rounded
+  f.eyeWorld = glm::vec4(glm::vec3(cam.eye), 1.0f);
+  f.cameraRight = glm::vec4(glm::vec3(cam.right), float(cam.tanHalfFovY * cam.aspect));
+  f.cameraUp = glm::vec4(glm::vec3(cam.up), float(cam.tanHalfFovY));
+  f.cameraForward = glm::vec4(glm::vec3(cam.forward), float(cam.nearMetres));
+  f.viewport = glm::vec4(float(cam.width), float(cam.height), 1.0f / float(cam.width), 1.0f / float(cam.height));
+  f.depthRange = glm::vec4(float(cam.nearMetres), float(cam.farMetres), 0.0f, 0.0f);
+  f.background = glm::vec4(scene.image.background, 1.0f);
+  f.skyZenith = glm::vec4(scene.sky.zenith, scene.sky.enabled ? 1.0f : 0.0f);
+  f.skyHorizon = glm::vec4(scene.sky.horizon, 0.0f);
+  f.sunDirection = glm::vec4(scene.sun.direction, scene.sun.enabled ? 1.0f : 0.0f);
+  f.sunRadiance = glm::vec4(scene.sun.color * scene.sun.intensity, 0.0f);
+  f.ambient = glm::vec4(scene.ambient, 0.0f);
+  f.ground = glm::vec4(float(scene.ground.heightMetres - cam.eye.y), float(scene.ground.checkerMetres),
+                       scene.ground.enabled ? 1.0f : 0.0f, 0.0f);
+  return f;
+}
+
+// The ground plane as one quad under the camera, large enough to reach the far plane anywhere in the
+// frustum (points beyond planar depth `far` are clipped by the projection, as on the CPU).
+void groundQuad(const SceneDesc& scene, const Camera& cam, gpu::OpaqueVertex out[4]) {
+  double tanHalfDiag = cam.tanHalfFovY * std::sqrt(1.0 + cam.aspect * cam.aspect);
+  double radius = cam.farMetres * std::sqrt(1.0 + tanHalfDiag * tanHalfDiag) * 1.01;
+  float y = float(scene.ground.heightMetres - cam.eye.y);
+  const float r = float(radius);
+  const glm::vec2 corners[4] = {{-r, -r}, {-r, r}, {r, -r}, {r, r}};  // strip order, counter-clockwise seen from above
+  for (int i = 0; i < 4; ++i) {
+    out[i].position = glm::vec4(corners[i].x, y, corners[i].y, 1.0f);
+    out[i].normal = glm::vec4(0.0f, 1.0f, 0.0f, 0.0f);
+    out[i].albedo = glm::vec4(scene.ground.albedo, 1.0f);
+  }
+}
+
+}  // namespace
+
+Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int height,
+                   const std::vector<LatticeMesh>& meshes)
+    : ctx_(ctx), scene_(scene), width_(width), height_(height), timer_(ctx, 512) {
+  NEBEL_CHECK(meshes.size() == scene.volumes.size(), "{} meshes for {} volumes", meshes.size(), scene.volumes.size());
+  VkExtent3D extent{uint32_t(width), uint32_t(height), 1};
+  color_ = vk::Image(ctx, VK_IMAGE_TYPE_2D, kColorFormat, extent,
+                     VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_SAMPLED_BIT,
+                     VK_IMAGE_ASPECT_COLOR_BIT, "color");
+  depth_ = vk::Image(ctx, VK_IMAGE_TYPE_2D, kDepthFormat, extent,
+                     VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_DEPTH_BIT, "depth");
+  frameUniforms_ = vk::Buffer(ctx, sizeof(gpu::FrameUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true, "frame");
+
+  if (scene_.sky.enabled) {
+    vk::GraphicsPipelineDesc d;
+    d.vertexShader = "fullscreen.vert";
+    d.fragmentShader = "sky.frag";
+    d.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER};
+    d.colorFormat = kColorFormat;
+    d.depthFormat = kDepthFormat;
+    skyPipeline_ = vk::makeGraphicsPipeline(ctx, d);
+  }
+  if (scene_.ground.enabled) {
+    groundVertices_ = vk::Buffer(ctx, 4 * sizeof(gpu::OpaqueVertex), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, true, "ground");
+    vk::GraphicsPipelineDesc d;
+    d.vertexShader = "opaque.vert";
+    d.fragmentShader = "opaque.frag";
+    d.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER};
+    d.vertexBindings = {{0, sizeof(gpu::OpaqueVertex), VK_VERTEX_INPUT_RATE_VERTEX}};
+    d.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::OpaqueVertex, position)},
+                          {1, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::OpaqueVertex, normal)},
+                          {2, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::OpaqueVertex, albedo)}};
+    d.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_STRIP;
+    d.cullMode = VK_CULL_MODE_BACK_BIT;  // one-sided: from below the plane there is nothing
+    d.colorFormat = kColorFormat;
+    d.depthFormat = kDepthFormat;
+    d.depthTest = true;
+    d.depthWrite = true;
+    opaquePipeline_ = vk::makeGraphicsPipeline(ctx, d);
+  }
+
+  for (size_t i = 0; i < meshes.size(); ++i)
+    volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, scene_.volumes[i], meshes[i], scene_.quality));
+
+  VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+  ai.commandPool = ctx.commandPool;
+  ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  ai.commandBufferCount = 1;
+  VK_CHECK(vkAllocateCommandBuffers(ctx.device, &ai, &cmd_));
+  VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+  VK_CHECK(vkCreateFence(ctx.device, &fci, nullptr, &fence_));
+}
+
+Renderer::~Renderer() {
+  vkDeviceWaitIdle(ctx_.device);
+  if (fence_) vkDestroyFence(ctx_.device, fence_, nullptr);
+  if (cmd_) vkFreeCommandBuffers(ctx_.device, ctx_.commandPool, 1, &cmd_);
+}
+
+void Renderer::renderFrame(const CameraDesc& cameraDesc, FrameStats& stats) {
+  Camera camera = Camera::fromDesc(cameraDesc, width_, height_);
+  stats = FrameStats{};
+  gpu::FrameUniforms f = frameUniforms(scene_, camera);
+  frameUniforms_.write(&f, 1);
+  if (scene_.ground.enabled) {
+    gpu::OpaqueVertex quad[4];
+    groundQuad(scene_, camera, quad);
+    groundVertices_.write(quad, 4);
+  }
+  VK_CHECK(vkResetCommandBuffer(cmd_, 0));
+  VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  VK_CHECK(vkBeginCommandBuffer(cmd_, &bi));
+  recordFrame(cmd_, camera, stats);
+  VK_CHECK(vkEndCommandBuffer(cmd_));
+  VkCommandBufferSubmitInfo cbi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO};
+  cbi.commandBuffer = cmd_;
+  VkSubmitInfo2 si{VK_STRUCTURE_TYPE_SUBMIT_INFO_2};
+  si.commandBufferInfoCount = 1;
+  si.pCommandBufferInfos = &cbi;
+  VK_CHECK(vkResetFences(ctx_.device, 1, &fence_));
+  VK_CHECK(vkQueueSubmit2(ctx_.queue, 1, &si, fence_));
+  VK_CHECK(vkWaitForFences(ctx_.device, 1, &fence_, VK_TRUE, UINT64_MAX));
+  stats.passMs = timer_.read();
+  for (const auto& v : volumes_) stats.tets += v->lastVisibleTets();
+  colorWritten_ = true;
+}
+
+// The frame, pass by pass.
+void Renderer::recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats& stats) {
+  timer_.reset(cmd);
+  // The last frame's reads of buffers this frame rewrites (uniforms aside) are complete.
+  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_WRITE_BIT,
+                    VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_READ_BIT | VK_ACCESS_2_MEMORY_WRITE_BIT);
+  // 1. opaque: sky (or background) and the ground plane, writing colour and reversed-Z depth.
+  opaquePass(cmd, camera, stats);
+  // 2. volumes, farthest first: cull, sort, classify, rasterise, composited over the opaque image.
+  if (!volumes_.empty()) volumePasses(cmd, camera);
+}
+
+void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera) {
+  // Depth becomes read-only: tested by the fans and sampled to clip every segment against it.
+  vk::imageBarrier(cmd, depth_, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL,
+                   VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
+                   VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT |
+                       VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+                   VK_ACCESS_2_SHADER_SAMPLED_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT);
+  // The opaque pass's colour writes come before the blending that reads them.
+  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                    VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                    VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+  std::vector<VolumeRenderer*> order;
+  for (const auto& v : volumes_) order.push_back(v.get());
+  std::stable_sort(order.begin(), order.end(), [&](VolumeRenderer* a, VolumeRenderer* b) {
+    return a->distanceFrom(camera.eye) > b->distanceFrom(camera.eye);
+  });
+  VolumeTargets targets{color_, depth_, frameUniforms_.handle()};
+  for (VolumeRenderer* v : order) v->record(cmd, camera, targets, timer_);
+}
+
+size_t Renderer::volumeGpuBytes() const {
+  size_t bytes = 0;
+  for (const auto& v : volumes_) bytes += v->gpuBytes();
+  return bytes;
+}
+
+void Renderer::opaquePass(VkCommandBuffer cmd, const Camera&, FrameStats& stats) {
+  timer_.begin(cmd, "opaque");
+  // The previous frame's contents are discarded (UNDEFINED); colour is cleared to the background.
+  vk::imageBarrier(cmd, color_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                   VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, 0, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                   VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT);
+  vk::imageBarrier(cmd, depth_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
+                   VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, 0,
+                   VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+                   VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT);
+  VkRenderingAttachmentInfo colorAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+  colorAtt.imageView = color_.view();
+  colorAtt.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+  colorAtt.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+  colorAtt.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+  colorAtt.clearValue.color = {{scene_.image.background.r, scene_.image.background.g, scene_.image.background.b, 0.0f}};
+  VkRenderingAttachmentInfo depthAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+  depthAtt.imageView = depth_.view();
+  depthAtt.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+  depthAtt.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+  depthAtt.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+  depthAtt.clearValue.depthStencil = {0.0f, 0};  // reversed Z: 0 is the far plane
+  VkRenderingInfo ri{VK_STRUCTURE_TYPE_RENDERING_INFO};
+  ri.renderArea = {{0, 0}, {uint32_t(width_), uint32_t(height_)}};
+  ri.layerCount = 1;
+  ri.colorAttachmentCount = 1;
+  ri.pColorAttachments = &colorAtt;
+  ri.pDepthAttachment = &depthAtt;
+  vkCmdBeginRendering(cmd, &ri);
+  VkViewport vp{0.0f, 0.0f, float(width_), float(height_), 0.0f, 1.0f};
+  VkRect2D scissor{{0, 0}, {uint32_t(width_), uint32_t(height_)}};
+  vkCmdSetViewport(cmd, 0, 1, &vp);
+  vkCmdSetScissor(cmd, 0, 1, &scissor);
+  std::vector<vk::Descriptor> frame = {vk::Descriptor::uniformBuffer(frameUniforms_.handle())};
+  if (skyPipeline_) {
+    vk::bindPipeline(ctx_, cmd, skyPipeline_, frame);
+    vkCmdDraw(cmd, 3, 1, 0, 0);
+  }
+  if (opaquePipeline_) {
+    vk::bindPipeline(ctx_, cmd, opaquePipeline_, frame);
+    VkDeviceSize offset = 0;
+    VkBuffer vb = groundVertices_.handle();
+    vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
+    vkCmdDraw(cmd, 4, 1, 0, 0);
+    stats.triangles += 2;
+  }
+  vkCmdEndRendering(cmd);
+  timer_.end(cmd);
+}
+
+ImageRGBA Renderer::readback() {
+  NEBEL_CHECK(colorWritten_, "readback before any frame");
+  ImageRGBA img;
+  img.width = width_;
+  img.height = height_;
+  size_t bytes = size_t(width_) * size_t(height_) * 4 * sizeof(float);
+  vk::Buffer staging(ctx_, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "readback");
+  ctx_.submitOnce([&](VkCommandBuffer cmd) {
+    // The last pass left the target as a colour attachment; copy it out after its writes.
+    vk::imageBarrier(cmd, color_, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                     VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                     VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageExtent = {uint32_t(width_), uint32_t(height_), 1};
+    vkCmdCopyImageToBuffer(cmd, color_.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, staging.handle(), 1, &region);
+    vk::imageBarrier(cmd, color_, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                     VK_PIPELINE_STAGE_2_COPY_BIT, 0, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                     VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+  });
+  img.pixels.resize(size_t(width_) * size_t(height_) * 4);
+  std::memcpy(img.pixels.data(), staging.mapped(), bytes);
+  return img;
+}
+
+}  // namespace nebel

@@ -1,0 +1,71 @@
+// The renderer: builds the GPU side of a scene once (set-up), then renders frames as an ordered list of
+// passes into float offscreen targets. `nebel render`, `nebel view` and the tests all go through it.
+#pragma once
+
+#include "core/camera.h"
+#include "core/image_io.h"
+#include "core/scene.h"
+#include "vk/pipeline.h"
+#include "vk/resources.h"
+#include "volume/lattice_mesh.h"
+
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace nebel {
+
+struct FrameStats {
+  std::vector<std::pair<std::string, double>> passMs;  // GPU milliseconds per pass, in frame order
+  uint64_t tets = 0;       // tetrahedra drawn this frame
+  uint64_t prisms = 0;     // fog prisms drawn this frame
+  uint64_t triangles = 0;  // opaque triangles drawn this frame
+};
+
+// Colour target: RGBA32F. RGBA16F would halve bandwidth, but back-to-front compositing of hundreds
+// of cells per pixel accumulates one rounding of 2^-11 per blend, and its transmittance (1 - A) loses
+// everything below 4.9e-4 (docs/architecture.md); 32-bit floats keep both far below 1/255.
+inline constexpr VkFormat kColorFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
+inline constexpr VkFormat kDepthFormat = VK_FORMAT_D32_SFLOAT;  // reversed Z
+
+class Renderer {
+ public:
+  // `meshes`: one per scene.volumes[i] (loadVolumeMesh); uploaded here, not kept.
+  Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int height, const std::vector<LatticeMesh>& meshes = {});
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // Renders one frame and waits for it.
+  void renderFrame(const CameraDesc& camera, FrameStats& stats);
+  // The colour target of the last frame: linear radiance, A = 1 - transmittance of the media.
+  ImageRGBA readback();
+
+  size_t volumeGpuBytes() const;
+  int width() const { return width_; }
+  int height() const { return height_; }
+  const vk::Image& colorTarget() const { return color_; }
+
+ private:
+  void recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats& stats);
+  void opaquePass(VkCommandBuffer cmd, const Camera& camera, FrameStats& stats);
+  void volumePasses(VkCommandBuffer cmd, const Camera& camera);
+
+  vk::Context& ctx_;
+  SceneDesc scene_;
+  int width_, height_;
+  vk::Image color_;
+  vk::Image depth_;
+  vk::Buffer frameUniforms_;  // host-visible, one frame in flight
+  vk::Buffer groundVertices_;
+  vk::Pipeline skyPipeline_;
+  vk::Pipeline opaquePipeline_;
+  std::vector<std::unique_ptr<class VolumeRenderer>> volumes_;
+  vk::PassTimer timer_;
+  VkCommandBuffer cmd_ = VK_NULL_HANDLE;
+  VkFence fence_ = VK_NULL_HANDLE;
+  bool colorWritten_ = false;
+};
+
+}  // namespace nebel

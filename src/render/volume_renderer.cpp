@@ -1,0 +1,294 @@
+// One volume on the GPU: uploads (mesh, transfer functions, the pre-integration table built by a
+// compute pass) and the per-frame passes: 1. cull + keys, 2. indirect arguments, 3. radix sort (not
+// for PCP: emission adds in any order), 4. per chunk: classify into fans, then rasterise them.
+#include "render/volume_renderer.h"
+
+#include "core/error.h"
+#include "optics/gpu_layout.h"
+#include "render/gpu_types.h"
+#include "render/renderer.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <algorithm>
+#include <bit>
+
+namespace nebel {
+namespace {
+
+constexpr uint32_t kCellStride = 9;        // glsl/volume_common.glsl CELL_STRIDE
+constexpr uint32_t kMaxChunks = 64;        // glsl/volume_args.comp
+constexpr uint32_t kFanVertexBytes = 32;   // glsl/volume_classify.comp FanVertex
+constexpr uint32_t kMaxChunkTets = 1u << 19;  // 80 MiB of fan vertices: within lavapipe's 128 MiB storage range
+constexpr VkDeviceSize kDrawArgsOffset = kMaxChunks * 16;
+
+struct ArgsPush {
+  uint32_t chunkTets;
+  uint32_t chunkCount;
+};
+struct ClassifyPush {
+  uint32_t chunkFirst;
+  uint32_t chunkTets;
+};
+
+VkSampler makeSampler(vk::Context& ctx, VkFilter filter) {
+  VkSamplerCreateInfo si{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+  si.magFilter = filter;
+  si.minFilter = filter;
+  si.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+  si.addressModeU = si.addressModeV = si.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+  si.maxLod = 0.0f;
+  VkSampler s;
+  VK_CHECK(vkCreateSampler(ctx.device, &si, nullptr, &s));
+  return s;
+}
+
+const char* fragmentShader(VolumeMethod m) {
+  switch (m) {
+    case VolumeMethod::Exact: return "volume_exact.frag";
+    case VolumeMethod::Pcp: return "volume_pcp.frag";
+    default: return "volume_preint.frag";
+  }
+}
+
+uint32_t methodId(VolumeMethod m) {
+  switch (m) {
+    case VolumeMethod::Exact: return NEBEL_METHOD_EXACT;
+    case VolumeMethod::Pcp: return NEBEL_METHOD_PCP;
+    default: return NEBEL_METHOD_PREINTEGRATED;
+  }
+}
+
+}  // namespace
+
+VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const LatticeMesh& mesh,
+                               const QualityDesc& quality)
+    : ctx_(ctx), method_(desc.method) {
+  tetCount_ = mesh.tetCount();
+  if (mesh.cells.size() > (size_t(1) << 32) / 6)
+    fail("{}: {} cells are more than one volume can hold (715 M)", desc.file.string(), mesh.cells.size());
+  cellCount_ = uint32_t(mesh.cells.size());
+  vertexDims_ = mesh.vertexDims;
+  if (vertexDims_.x > 2048 || vertexDims_.y > 2048 || vertexDims_.z > 1024)
+    fail("{}: the grid spans {}x{}x{} voxels; at most 2048x2048x1024 per volume", desc.file.string(), vertexDims_.x,
+         vertexDims_.y, vertexDims_.z);
+  worldFromLattice_ = mesh.worldFromLattice;
+  latticeFromWorld_ = glm::inverse(worldFromLattice_);
+  originWorld_ = glm::dvec3(worldFromLattice_[3]);
+  glm::dvec3 lo, hi;
+  mesh.worldBounds(lo, hi);
+  boundsCentre_ = 0.5 * (lo + hi);
+  maxKey_ = 4u * uint32_t(vertexDims_.x + vertexDims_.y + vertexDims_.z) + 3u;
+  glm::vec3 e0 = desc.emission.eval(0.0f);
+  if (e0 == glm::vec3(0.0f) && desc.absorption.eval(0.0f) == 0.0f) flags_ |= NEBEL_ZERO_IS_EMPTY;
+
+  // Mesh: vertex positions relative to the lattice origin (subtracted in double), cells as 9 uints.
+  std::vector<gpu::VolumeVertex> verts(mesh.values.size());
+  for (size_t v = 0; v < verts.size(); ++v)
+    verts[v].positionValue = glm::vec4(glm::vec3(mesh.vertexWorld(uint32_t(v)) - originWorld_), mesh.values[v]);
+  std::vector<uint32_t> cells(size_t(cellCount_) * kCellStride);
+  for (size_t c = 0; c < mesh.cells.size(); ++c) {
+    for (int k = 0; k < 8; ++k) cells[c * kCellStride + size_t(k)] = mesh.cells[c].corners[size_t(k)];
+    glm::ivec3 p = mesh.cells[c].cell;
+    cells[c * kCellStride + 8] = uint32_t(p.x) | uint32_t(p.y) << 11 | uint32_t(p.z) << 22;
+  }
+  const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  vertices_ = vk::uploadBuffer(ctx, verts.data(), verts.size() * sizeof(gpu::VolumeVertex), storage, "vertices");
+  cells_ = vk::uploadBuffer(ctx, cells.data(), cells.size() * sizeof(uint32_t), storage, "cells");
+  GpuTransfer transfer = packTransferGpu(desc.emission, desc.absorption);
+  if (transfer.knots.size() > kGpuMaxTransferKnots)
+    fail("{}: the transfer functions have {} distinct knots; at most {}", desc.file.string(), transfer.knots.size(),
+         kGpuMaxTransferKnots);
+  std::vector<std::byte> tb = transfer.bytes();
+  transfer_ = vk::uploadBuffer(ctx, tb.data(), tb.size(), storage, "transfer");
+
+  // Per-frame buffers: every tet may be visible.
+  size_t tets = std::max<size_t>(tetCount_, 1);
+  keys_ = vk::Buffer(ctx, tets * 4, storage, false, "keys");
+  ids_ = vk::Buffer(ctx, tets * 4, storage, false, "ids");
+  count_ = vk::Buffer(ctx, 16, storage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "count");
+  args_ = vk::Buffer(ctx, kDrawArgsOffset + kMaxChunks * 32, storage | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, false, "args");
+  chunkTets_ = uint32_t(std::min<size_t>(tets, kMaxChunkTets));
+  chunkCount_ = uint32_t((tets + chunkTets_ - 1) / chunkTets_);
+  if (chunkCount_ > kMaxChunks) fail("{}: {} tets are more than {} chunks of {}", desc.file.string(), tets, kMaxChunks, chunkTets_);
+  fans_ = vk::Buffer(ctx, VkDeviceSize(chunkTets_) * 5 * kFanVertexBytes, storage | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, false, "fans");
+  std::vector<uint32_t> indices(size_t(chunkTets_) * 12);
+  const uint32_t pattern[12] = {0, 1, 2, 0, 2, 3, 0, 3, 4, 0, 4, 1};  // the fan around slot 0
+  for (uint32_t t = 0; t < chunkTets_; ++t)
+    for (int k = 0; k < 12; ++k) indices[size_t(t) * 12 + size_t(k)] = t * 5 + pattern[k];
+  fanIndices_ = vk::uploadBuffer(ctx, indices.data(), indices.size() * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT, "fan indices");
+  if (method_ != VolumeMethod::Pcp) sort_ = std::make_unique<RadixSort>(ctx, uint32_t(tets));
+  uniforms_ = vk::Buffer(ctx, sizeof(gpu::VolumeUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true, "volume");
+
+  tableSampler_ = makeSampler(ctx, VK_FILTER_LINEAR);
+  depthSampler_ = makeSampler(ctx, VK_FILTER_NEAREST);
+  if (method_ == VolumeMethod::Preintegrated) buildTable(desc, mesh, quality);
+
+  const VkDescriptorType U = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                         T = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+  cull_ = vk::makeComputePipeline(ctx, "volume_cull.comp", {U, U, S, S, S, S, S}, 0);
+  argsPipeline_ = vk::makeComputePipeline(ctx, "volume_args.comp", {S, S}, sizeof(ArgsPush));
+  classify_ = vk::makeComputePipeline(ctx, "volume_classify.comp", {U, U, S, S, S, S, S}, sizeof(ClassifyPush));
+  vk::GraphicsPipelineDesc g;
+  g.vertexShader = "volume.vert";
+  g.fragmentShader = fragmentShader(method_);
+  g.bindings = {U, U, S, S, T, S};
+  if (method_ == VolumeMethod::Preintegrated) g.bindings.push_back(T);
+  g.vertexBindings = {{0, kFanVertexBytes, VK_VERTEX_INPUT_RATE_VERTEX}};
+  g.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 0},
+                        {1, 0, VK_FORMAT_R32G32B32_SFLOAT, 16},
+                        {2, 0, VK_FORMAT_R32_UINT, 28}};
+  g.colorFormat = kColorFormat;
+  g.depthFormat = kDepthFormat;
+  g.depthTest = true;  // early rejection of fans whose front lies behind the opaque surface
+  g.depthWrite = false;
+  g.blend = method_ == VolumeMethod::Pcp ? vk::Blend::Additive : vk::Blend::Premultiplied;
+  raster_ = vk::makeGraphicsPipeline(ctx, g);
+
+  gpuBytes_ = vertices_.size() + cells_.size() + transfer_.size() + keys_.size() + ids_.size() + fans_.size() +
+              fanIndices_.size() + (sort_ ? sort_->scratchBytes() : 0) +
+              (method_ == VolumeMethod::Preintegrated ? preint_.texelCount() * 16 : 0);
+}
+
+VolumeRenderer::~VolumeRenderer() {
+  vkDeviceWaitIdle(ctx_.device);
+  vkDestroySampler(ctx_.device, tableSampler_, nullptr);
+  vkDestroySampler(ctx_.device, depthSampler_, nullptr);
+}
+
+void VolumeRenderer::buildTable(const VolumeDesc& desc, const LatticeMesh& mesh, const QualityDesc& quality) {
+  double sMax = std::max<double>(mesh.maxValue(), 1e-30);
+  preint_ = makePreintParams(desc.emission, desc.absorption, 0.0, sMax, std::max(mesh.maxTetEdgeMetres(), 1e-30),
+                             quality.preintTable);
+  glm::ivec3 n = preint_.resolution;
+  table_ = vk::Image(ctx_, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(n.x), uint32_t(n.y), uint32_t(n.z)},
+                     VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT, "preint table");
+  vk::Pipeline build = vk::makeComputePipeline(ctx_, "preint_table.comp",
+                                               {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                                               sizeof(PreintPushConstants));
+  PreintPushConstants pc = preint_.pushConstants();
+  ctx_.submitOnce([&](VkCommandBuffer cmd) {
+    vk::imageBarrier(cmd, table_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_2_NONE, 0,
+                     VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+    vk::bindPipeline(ctx_, cmd, build,
+                     {vk::Descriptor::storageImage(table_.view()), vk::Descriptor::storageBuffer(transfer_.handle())}, &pc,
+                     sizeof pc);
+    auto groups = [](int v) { return uint32_t((v + kPreintLocalSize - 1) / kPreintLocalSize); };
+    vkCmdDispatch(cmd, groups(n.x), groups(n.y), groups(n.z));
+    // The table is only sampled from now on.
+    vk::imageBarrier(cmd, table_, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+                     VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                     VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+  });
+}
+
+double VolumeRenderer::distanceFrom(const glm::dvec3& eye) const { return glm::length(boundsCentre_ - eye); }
+
+uint32_t VolumeRenderer::lastVisibleTets() const { return *static_cast<const uint32_t*>(count_.mapped()); }
+
+void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
+                            vk::PassTimer& timer) {
+  gpu::VolumeUniforms u{};
+  glm::dmat4 relFromLattice = glm::translate(glm::dmat4(1.0), -camera.eye) * worldFromLattice_;
+  relFromLattice[3] = glm::dvec4(originWorld_ - camera.eye, 1.0);  // the same translation, subtracted in double
+  u.relFromLattice = glm::mat4(relFromLattice);
+  u.eyeLattice = glm::vec4(glm::vec3(latticeFromWorld_ * glm::dvec4(camera.eye, 1.0)), 0.0f);
+  u.vertexDims = glm::ivec4(vertexDims_, 0);
+  u.counts = glm::uvec4(cellCount_, maxKey_, flags_, methodId(method_));
+  u.tableRange = glm::vec4(float(preint_.sMin), float(preint_.sMax), float(preint_.lMax), float(preint_.lScale));
+  u.tableSize = glm::ivec4(preint_.resolution, int(preint_.axis));
+  uniforms_.write(&u, 1);
+
+  vk::Descriptor frame = vk::Descriptor::uniformBuffer(targets.frameUniforms);
+  vk::Descriptor volume = vk::Descriptor::uniformBuffer(uniforms_.handle());
+  vk::Descriptor verts = vk::Descriptor::storageBuffer(vertices_.handle());
+  vk::Descriptor cells = vk::Descriptor::storageBuffer(cells_.handle());
+  vk::Descriptor count = vk::Descriptor::storageBuffer(count_.handle());
+
+  // 1. cull + keys: visible tets append (key, id).
+  timer.begin(cmd, "cull");
+  vkCmdFillBuffer(cmd, count_.handle(), 0, 16, 0);
+  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                    VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+  vk::bindPipeline(ctx_, cmd, cull_,
+                   {frame, volume, verts, cells, vk::Descriptor::storageBuffer(keys_.handle()),
+                    vk::Descriptor::storageBuffer(ids_.handle()), count});
+  vkCmdDispatch(cmd, (cellCount_ + 63) / 64, 1, 1);
+  // The count and the pairs feed the argument pass, the sort and the classification.
+  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+  // 2. indirect arguments per chunk from the count.
+  ArgsPush ap{chunkTets_, chunkCount_};
+  vk::bindPipeline(ctx_, cmd, argsPipeline_, {count, vk::Descriptor::storageBuffer(args_.handle())}, &ap, sizeof ap);
+  vkCmdDispatch(cmd, 1, 1, 1);
+  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                    VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT, VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT);
+  timer.end(cmd);
+
+  // 3. back-to-front order (ascending key); PCP adds emission in any order and skips it.
+  if (sort_) {
+    timer.begin(cmd, "sort");
+    sort_->record(cmd, keys_.handle(), ids_.handle(), count_.handle(), 0, uint32_t(std::bit_width(maxKey_)));
+    timer.end(cmd);
+  }
+
+  // 4. per chunk: fans in sorted order, then one indexed indirect draw of them.
+  for (uint32_t chunk = 0; chunk < chunkCount_; ++chunk) {
+    timer.begin(cmd, "classify");
+    ClassifyPush cp{chunk * chunkTets_, chunkTets_};
+    vk::bindPipeline(ctx_, cmd, classify_,
+                     {frame, volume, verts, cells, vk::Descriptor::storageBuffer(ids_.handle()), count,
+                      vk::Descriptor::storageBuffer(fans_.handle())},
+                     &cp, sizeof cp);
+    vkCmdDispatchIndirect(cmd, args_.handle(), VkDeviceSize(chunk) * 16);
+    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                      VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT, VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT);
+    timer.end(cmd);
+
+    timer.begin(cmd, "raster");
+    VkRenderingAttachmentInfo colorAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    colorAtt.imageView = targets.color.view();
+    colorAtt.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+    colorAtt.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+    colorAtt.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    VkRenderingAttachmentInfo depthAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    depthAtt.imageView = targets.depth.view();
+    depthAtt.imageLayout = VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL;  // tested and sampled, never written
+    depthAtt.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+    depthAtt.storeOp = VK_ATTACHMENT_STORE_OP_NONE;
+    VkExtent3D ext = targets.color.extent();
+    VkRenderingInfo ri{VK_STRUCTURE_TYPE_RENDERING_INFO};
+    ri.renderArea = {{0, 0}, {ext.width, ext.height}};
+    ri.layerCount = 1;
+    ri.colorAttachmentCount = 1;
+    ri.pColorAttachments = &colorAtt;
+    ri.pDepthAttachment = &depthAtt;
+    vkCmdBeginRendering(cmd, &ri);
+    VkViewport vp{0.0f, 0.0f, float(ext.width), float(ext.height), 0.0f, 1.0f};
+    VkRect2D scissor{{0, 0}, {ext.width, ext.height}};
+    vkCmdSetViewport(cmd, 0, 1, &vp);
+    vkCmdSetScissor(cmd, 0, 1, &scissor);
+    std::vector<vk::Descriptor> d = {frame, volume, verts, cells,
+                                     vk::Descriptor::sampledImage(depthSampler_, targets.depth.view(),
+                                                                  VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL),
+                                     vk::Descriptor::storageBuffer(transfer_.handle())};
+    if (method_ == VolumeMethod::Preintegrated) d.push_back(vk::Descriptor::sampledImage(tableSampler_, table_.view()));
+    vk::bindPipeline(ctx_, cmd, raster_, d);
+    VkDeviceSize offset = 0;
+    VkBuffer vb = fans_.handle();
+    vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
+    vkCmdBindIndexBuffer(cmd, fanIndices_.handle(), 0, VK_INDEX_TYPE_UINT32);
+    vkCmdDrawIndexedIndirect(cmd, args_.handle(), kDrawArgsOffset + VkDeviceSize(chunk) * 32, 1, 32);
+    vkCmdEndRendering(cmd);
+    timer.end(cmd);
+    if (chunk + 1 < chunkCount_) {
+      // The next chunk's classification overwrites the fans this draw read; its blending reads what this one wrote.
+      vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT, 0, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, 0);
+      vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                        VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                        VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    }
+  }
+}
+
+}  // namespace nebel

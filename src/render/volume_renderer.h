@@ -1,0 +1,74 @@
+// The GPU side of one volume (step 2's pipeline): mesh, transfer functions and pre-integration table
+// uploaded once; per frame cull+keys -> radix sort -> classify -> raster, recorded by record().
+#pragma once
+
+#include "core/camera.h"
+#include "core/scene.h"
+#include "optics/preint.h"
+#include "render/radix_sort.h"
+#include "volume/lattice_mesh.h"
+#include "vk/pipeline.h"
+#include "vk/resources.h"
+
+#include <memory>
+
+namespace nebel {
+
+struct FrameStats;
+
+struct VolumeTargets {
+  const vk::Image& color;
+  const vk::Image& depth;  // DEPTH_READ_ONLY_OPTIMAL during the volume passes
+  VkBuffer frameUniforms;
+};
+
+class VolumeRenderer {
+ public:
+  VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const LatticeMesh& mesh, const QualityDesc& quality);
+
+  // Records the volume's passes for this camera (uniforms are written now: one frame in flight).
+  void record(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets, vk::PassTimer& timer);
+  // Tets that passed culling in the last frame (read after the frame's fence).
+  uint32_t lastVisibleTets() const;
+
+  double distanceFrom(const glm::dvec3& eye) const;  // to the bbox centre, for ordering volumes
+  size_t gpuBytes() const { return gpuBytes_; }
+  size_t tetCount() const { return tetCount_; }
+  VolumeMethod method() const { return method_; }
+
+ private:
+  void buildTable(const VolumeDesc& desc, const LatticeMesh& mesh, const QualityDesc& quality);
+
+  vk::Context& ctx_;
+  VolumeMethod method_;
+  size_t tetCount_ = 0;
+  uint32_t cellCount_ = 0;
+  uint32_t chunkTets_ = 0;
+  uint32_t chunkCount_ = 0;
+  uint32_t maxKey_ = 0;
+  uint32_t flags_ = 0;
+  glm::dmat4 worldFromLattice_{1.0};
+  glm::dmat4 latticeFromWorld_{1.0};
+  glm::dvec3 originWorld_{0.0};
+  glm::ivec3 vertexDims_{0};
+  glm::dvec3 boundsCentre_{0.0};
+  PreintParams preint_;
+  size_t gpuBytes_ = 0;
+
+  vk::Buffer uniforms_;  // VolumeUniforms, host-visible
+  vk::Buffer vertices_, cells_, transfer_;
+  vk::Buffer keys_, ids_, count_, args_;
+  vk::Buffer fans_, fanIndices_;
+  std::unique_ptr<RadixSort> sort_;
+  vk::Image table_;
+  VkSampler tableSampler_ = VK_NULL_HANDLE;
+  VkSampler depthSampler_ = VK_NULL_HANDLE;
+  vk::Pipeline cull_, argsPipeline_, classify_, raster_;
+
+ public:
+  ~VolumeRenderer();
+  VolumeRenderer(const VolumeRenderer&) = delete;
+  VolumeRenderer& operator=(const VolumeRenderer&) = delete;
+};
+
+}  // namespace nebel

@@ -1,0 +1,7 @@
+# The thin Vulkan layer: context, resources, pipelines (RAII owners that expose raw handles).
+add_library(nebel_vk STATIC
+  context.cpp
+  resources.cpp
+  pipeline.cpp
+)
+target_link_libraries(nebel_vk PUBLIC nebel_core Vulkan::Vulkan)

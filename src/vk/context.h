@@ -1,0 +1,72 @@
+// The Vulkan instance and device: Vulkan 1.3 with dynamic rendering and synchronization2, push
+// descriptors; the Khronos validation layer (optionally with synchronization validation) whose
+// messenger is chained into instance creation, so every message, even at creation, is counted.
+#pragma once
+
+#include "vk/vk.h"
+
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace nebel::vk {
+
+struct ContextOptions {
+  std::string device;        // "" = best (discrete > integrated > virtual > cpu), else a name substring or index
+  bool validation = false;   // also on when NEBEL_VALIDATION=1 (NEBEL_VALIDATION=sync adds synchronization validation)
+  bool syncValidation = false;
+  bool verbose = false;
+  std::vector<const char*> instanceExtensions;  // e.g. from glfwGetRequiredInstanceExtensions
+  bool needSwapchain = false;
+};
+
+struct DeviceSummary {
+  std::string name;
+  std::string type;  // "discrete", "integrated", "virtual", "cpu", "other"
+  std::string driver;
+  uint32_t apiVersion = 0;
+};
+
+class Context {
+ public:
+  explicit Context(const ContextOptions& options);
+  ~Context();
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
+
+  VkInstance instance = VK_NULL_HANDLE;
+  VkPhysicalDevice physicalDevice = VK_NULL_HANDLE;
+  VkDevice device = VK_NULL_HANDLE;
+  VkQueue queue = VK_NULL_HANDLE;  // graphics + compute
+  uint32_t queueFamily = 0;
+  VkCommandPool commandPool = VK_NULL_HANDLE;
+  VkPhysicalDeviceProperties properties{};
+  VkPhysicalDeviceMemoryProperties memoryProperties{};
+  DeviceSummary summary;
+  double timestampPeriodNs = 1.0;
+  bool timestampsSupported = false;
+
+  // Validation messages (warnings and errors) seen so far; tests fail when it is non-zero.
+  uint32_t validationMessageCount() const { return validationMessages_.load(); }
+  bool validationEnabled() const { return validation_; }
+
+  // Records with `record`, submits, waits. For set-up work and readbacks.
+  void submitOnce(const std::function<void(VkCommandBuffer)>& record);
+
+  uint32_t findMemoryType(uint32_t typeBits, VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred = 0) const;
+
+  static std::vector<DeviceSummary> listDevices();
+
+  PFN_vkCmdPushDescriptorSetKHR cmdPushDescriptorSet = nullptr;
+
+ private:
+  static VkBool32 VKAPI_PTR messengerCallback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                              VkDebugUtilsMessageTypeFlagsEXT types,
+                                              const VkDebugUtilsMessengerCallbackDataEXT* data, void* user);
+  VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+  std::atomic<uint32_t> validationMessages_{0};
+  bool validation_ = false;
+};
+
+}  // namespace nebel::vk

@@ -1,0 +1,197 @@
+// Buffers, images, barriers and timestamp queries.
+#include "vk/resources.h"
+
+#include "core/error.h"
+
+namespace nebel::vk {
+
+Buffer::Buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool hostVisible, const char*) : ctx_(&ctx), size_(size) {
+  VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+  bi.size = std::max<VkDeviceSize>(size, 16);
+  bi.usage = usage;
+  VK_CHECK(vkCreateBuffer(ctx.device, &bi, nullptr, &buffer_));
+  VkMemoryRequirements req;
+  vkGetBufferMemoryRequirements(ctx.device, buffer_, &req);
+  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  ai.allocationSize = req.size;
+  ai.memoryTypeIndex = hostVisible
+      ? ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT,
+                           VK_MEMORY_PROPERTY_HOST_CACHED_BIT)
+      : ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+  VkResult r = vkAllocateMemory(ctx.device, &ai, nullptr, &memory_);
+  if (r != VK_SUCCESS) {
+    vkDestroyBuffer(ctx.device, buffer_, nullptr);
+    buffer_ = VK_NULL_HANDLE;
+    VK_CHECK(r);
+  }
+  VK_CHECK(vkBindBufferMemory(ctx.device, buffer_, memory_, 0));
+  if (hostVisible) VK_CHECK(vkMapMemory(ctx.device, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_));
+}
+
+Buffer& Buffer::operator=(Buffer&& o) noexcept {
+  if (this != &o) {
+    reset();
+    std::swap(ctx_, o.ctx_);
+    std::swap(buffer_, o.buffer_);
+    std::swap(memory_, o.memory_);
+    std::swap(size_, o.size_);
+    std::swap(mapped_, o.mapped_);
+  }
+  return *this;
+}
+
+void Buffer::reset() {
+  if (!ctx_) return;
+  if (buffer_) vkDestroyBuffer(ctx_->device, buffer_, nullptr);
+  if (memory_) vkFreeMemory(ctx_->device, memory_, nullptr);
+  buffer_ = VK_NULL_HANDLE;
+  memory_ = VK_NULL_HANDLE;
+  mapped_ = nullptr;
+  size_ = 0;
+  ctx_ = nullptr;
+}
+
+Image::Image(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, VkImageUsageFlags usage,
+             VkImageAspectFlags aspect, const char*)
+    : ctx_(&ctx), format_(format), extent_(extent), aspect_(aspect) {
+  VkImageCreateInfo ci{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+  ci.imageType = type;
+  ci.format = format;
+  ci.extent = extent;
+  ci.mipLevels = 1;
+  ci.arrayLayers = 1;
+  ci.samples = VK_SAMPLE_COUNT_1_BIT;
+  ci.tiling = VK_IMAGE_TILING_OPTIMAL;
+  ci.usage = usage;
+  ci.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+  VK_CHECK(vkCreateImage(ctx.device, &ci, nullptr, &image_));
+  VkMemoryRequirements req;
+  vkGetImageMemoryRequirements(ctx.device, image_, &req);
+  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  ai.allocationSize = req.size;
+  ai.memoryTypeIndex = ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+  VkResult r = vkAllocateMemory(ctx.device, &ai, nullptr, &memory_);
+  if (r != VK_SUCCESS) {
+    vkDestroyImage(ctx.device, image_, nullptr);
+    image_ = VK_NULL_HANDLE;
+    VK_CHECK(r);
+  }
+  VK_CHECK(vkBindImageMemory(ctx.device, image_, memory_, 0));
+  VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+  vi.image = image_;
+  vi.viewType = type == VK_IMAGE_TYPE_3D ? VK_IMAGE_VIEW_TYPE_3D : VK_IMAGE_VIEW_TYPE_2D;
+  vi.format = format;
+  vi.subresourceRange = {aspect, 0, 1, 0, 1};
+  VK_CHECK(vkCreateImageView(ctx.device, &vi, nullptr, &view_));
+}
+
+Image& Image::operator=(Image&& o) noexcept {
+  if (this != &o) {
+    reset();
+    std::swap(ctx_, o.ctx_);
+    std::swap(image_, o.image_);
+    std::swap(view_, o.view_);
+    std::swap(memory_, o.memory_);
+    std::swap(format_, o.format_);
+    std::swap(extent_, o.extent_);
+    std::swap(aspect_, o.aspect_);
+  }
+  return *this;
+}
+
+void Image::reset() {
+  if (!ctx_) return;
+  if (view_) vkDestroyImageView(ctx_->device, view_, nullptr);
+  if (image_) vkDestroyImage(ctx_->device, image_, nullptr);
+  if (memory_) vkFreeMemory(ctx_->device, memory_, nullptr);
+  view_ = VK_NULL_HANDLE;
+  image_ = VK_NULL_HANDLE;
+  memory_ = VK_NULL_HANDLE;
+  ctx_ = nullptr;
+}
+
+Buffer uploadBuffer(Context& ctx, const void* data, VkDeviceSize bytes, VkBufferUsageFlags usage, const char* name) {
+  Buffer dst(ctx, bytes, usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false, name);
+  if (bytes == 0) return dst;
+  Buffer staging(ctx, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true, "staging");
+  std::memcpy(staging.mapped(), data, size_t(bytes));
+  ctx.submitOnce([&](VkCommandBuffer cmd) {
+    VkBufferCopy copy{0, 0, bytes};
+    vkCmdCopyBuffer(cmd, staging.handle(), dst.handle(), 1, &copy);
+  });
+  return dst;
+}
+
+void imageBarrier(VkCommandBuffer cmd, const Image& image, VkImageLayout from, VkImageLayout to,
+                  VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage,
+                  VkAccessFlags2 dstAccess) {
+  VkImageMemoryBarrier2 b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
+  b.srcStageMask = srcStage;
+  b.srcAccessMask = srcAccess;
+  b.dstStageMask = dstStage;
+  b.dstAccessMask = dstAccess;
+  b.oldLayout = from;
+  b.newLayout = to;
+  b.srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+  b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+  b.image = image.handle();
+  b.subresourceRange = {image.aspect(), 0, 1, 0, 1};
+  VkDependencyInfo di{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
+  di.imageMemoryBarrierCount = 1;
+  di.pImageMemoryBarriers = &b;
+  vkCmdPipelineBarrier2(cmd, &di);
+}
+
+void memoryBarrier(VkCommandBuffer cmd, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
+                   VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) {
+  VkMemoryBarrier2 b{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
+  b.srcStageMask = srcStage;
+  b.srcAccessMask = srcAccess;
+  b.dstStageMask = dstStage;
+  b.dstAccessMask = dstAccess;
+  VkDependencyInfo di{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
+  di.memoryBarrierCount = 1;
+  di.pMemoryBarriers = &b;
+  vkCmdPipelineBarrier2(cmd, &di);
+}
+
+PassTimer::PassTimer(Context& ctx, uint32_t maxPasses) : ctx_(&ctx), capacity_(maxPasses * 2) {
+  if (!ctx.timestampsSupported) return;
+  VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+  qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+  qi.queryCount = capacity_;
+  VK_CHECK(vkCreateQueryPool(ctx.device, &qi, nullptr, &pool_));
+}
+
+PassTimer::~PassTimer() {
+  if (pool_) vkDestroyQueryPool(ctx_->device, pool_, nullptr);
+}
+
+void PassTimer::reset(VkCommandBuffer cmd) {
+  names_.clear();
+  if (pool_) vkCmdResetQueryPool(cmd, pool_, 0, capacity_);
+}
+
+void PassTimer::begin(VkCommandBuffer cmd, const std::string& name) {
+  NEBEL_CHECK(names_.size() * 2 < capacity_, "too many passes ({})", names_.size());
+  names_.push_back(name);
+  if (pool_) vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pool_, uint32_t(names_.size() * 2 - 2));
+}
+
+void PassTimer::end(VkCommandBuffer cmd) {
+  if (pool_) vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pool_, uint32_t(names_.size() * 2 - 1));
+}
+
+std::vector<std::pair<std::string, double>> PassTimer::read() {
+  std::vector<std::pair<std::string, double>> out;
+  if (names_.empty()) return out;
+  std::vector<uint64_t> ticks(names_.size() * 2, 0);
+  if (pool_)
+    VK_CHECK(vkGetQueryPoolResults(ctx_->device, pool_, 0, uint32_t(ticks.size()), ticks.size() * sizeof(uint64_t),
+                                   ticks.data(), sizeof(uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+  for (size_t i = 0; i < names_.size(); ++i)
+    out.emplace_back(names_[i], double(ticks[2 * i + 1] - ticks[2 * i]) * ctx_->timestampPeriodNs * 1e-6);
+  return out;
+}
+
+}  // namespace nebel::vk

@@ -1,0 +1,94 @@
+// Move-only owners of buffers and images (each allocation is its own VkDeviceMemory: nebel makes a
+// handful per scene, not thousands), sync2 barrier helpers, and per-pass timestamp queries.
+#pragma once
+
+#include "vk/context.h"
+
+#include <cstring>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace nebel::vk {
+
+class Buffer {
+ public:
+  Buffer() = default;
+  // hostVisible: mapped, coherent (uploads, readbacks, small per-frame data); else device-local.
+  Buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool hostVisible, const char* name = "");
+  ~Buffer() { reset(); }
+  Buffer(Buffer&& o) noexcept { *this = std::move(o); }
+  Buffer& operator=(Buffer&& o) noexcept;
+  void reset();
+
+  VkBuffer handle() const { return buffer_; }
+  VkDeviceSize size() const { return size_; }
+  void* mapped() const { return mapped_; }
+  template <typename T>
+  void write(const T* data, size_t count, size_t offsetBytes = 0) { std::memcpy(static_cast<char*>(mapped_) + offsetBytes, data, count * sizeof(T)); }
+
+ private:
+  Context* ctx_ = nullptr;
+  VkBuffer buffer_ = VK_NULL_HANDLE;
+  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  VkDeviceSize size_ = 0;
+  void* mapped_ = nullptr;
+};
+
+class Image {
+ public:
+  Image() = default;
+  Image(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, VkImageUsageFlags usage,
+        VkImageAspectFlags aspect, const char* name = "");
+  ~Image() { reset(); }
+  Image(Image&& o) noexcept { *this = std::move(o); }
+  Image& operator=(Image&& o) noexcept;
+  void reset();
+
+  VkImage handle() const { return image_; }
+  VkImageView view() const { return view_; }
+  VkFormat format() const { return format_; }
+  VkExtent3D extent() const { return extent_; }
+  VkImageAspectFlags aspect() const { return aspect_; }
+
+ private:
+  Context* ctx_ = nullptr;
+  VkImage image_ = VK_NULL_HANDLE;
+  VkImageView view_ = VK_NULL_HANDLE;
+  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  VkFormat format_ = VK_FORMAT_UNDEFINED;
+  VkExtent3D extent_{};
+  VkImageAspectFlags aspect_ = 0;
+};
+
+// Uploads `bytes` into a new device-local buffer through a staging buffer (one-shot submit).
+Buffer uploadBuffer(Context& ctx, const void* data, VkDeviceSize bytes, VkBufferUsageFlags usage, const char* name = "");
+
+void imageBarrier(VkCommandBuffer cmd, const Image& image, VkImageLayout from, VkImageLayout to,
+                  VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage,
+                  VkAccessFlags2 dstAccess);
+void memoryBarrier(VkCommandBuffer cmd, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
+                   VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess);
+
+// Timestamps around named passes; results in milliseconds after the submission completed.
+class PassTimer {
+ public:
+  PassTimer() = default;
+  PassTimer(Context& ctx, uint32_t maxPasses);
+  ~PassTimer();
+  PassTimer(const PassTimer&) = delete;
+  PassTimer& operator=(const PassTimer&) = delete;
+  void reset(VkCommandBuffer cmd);
+  void begin(VkCommandBuffer cmd, const std::string& name);
+  void end(VkCommandBuffer cmd);
+  // (name, ms) per pass recorded since reset.
+  std::vector<std::pair<std::string, double>> read();
+
+ private:
+  Context* ctx_ = nullptr;
+  VkQueryPool pool_ = VK_NULL_HANDLE;
+  uint32_t capacity_ = 0;
+  std::vector<std::string> names_;
+};
+
+}  // namespace nebel::vk

@@ -1,0 +1,7 @@
+# Volumes: OpenVDB loading and the lattice tetrahedral mesh (no Vulkan).
+add_library(nebel_volume STATIC
+  lattice_mesh.cpp
+  lattice_build.cpp
+  vdb_volume.cpp
+)
+target_link_libraries(nebel_volume PUBLIC nebel_core PRIVATE OpenVDB::openvdb TBB::tbb)

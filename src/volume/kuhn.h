@@ -1,0 +1,36 @@
+// The Kuhn (Freudenthal) split of a unit cube into 6 tetrahedra around the diagonal 0 -> 7, and the
+// exact back-to-front order of the tets of a lattice mesh for any eye position (any affine lattice).
+//
+// Tet p (0..5) walks from corner 0 along axis kKuhnAxes[p][0], then [1], then [2] to corner 7; it is
+// the region u[a0] >= u[a1] >= u[a2] of the cube's local coordinates u in [0,1]^3.
+//
+// Order (proof in docs/architecture.md): let E = floor(eye) in lattice coordinates. Along each axis the
+// cell distance d_a = c_a - E_a for c_a >= E_a, else E_a - c_a; a ray leaving the eye crosses cell faces
+// only outward, each crossing raising sum(d_a) by one. Inside a cell the ray crosses each plane
+// u_i = u_j at most once, from the eye's side to the other, raising the number of pairs whose order
+// disagrees with the eye's (inversions, 0..3) by one. So key = 4 x sum(d_a) + inversions strictly
+// increases along every ray: drawing in decreasing key is back to front. Equal keys never overlap
+// along a ray. Clamping E to [-1, vertexDims - 1] per axis shifts all keys of a mesh equally.
+#pragma once
+
+#include <cstdint>
+
+namespace nebel {
+
+inline constexpr int kKuhnAxes[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+
+// Cube-corner index (0..7) of vertex j (0..3) of Kuhn tet p.
+constexpr int kuhnCorner(int p, int j) {
+  int corner = 0;
+  for (int k = 0; k < j; ++k) corner |= 1 << kKuhnAxes[p][k];
+  return corner;
+}
+
+// Number of pairs (i < j) in tet p's axis order that the eye's local coordinates u order differently.
+inline int kuhnInversions(int p, const double u[3]) {
+  const int* a = kKuhnAxes[p];
+  // The tet region has u[a0] >= u[a1] >= u[a2]; count pairs where the eye has u[a_i] < u[a_j] (i < j).
+  return int(u[a[0]] < u[a[1]]) + int(u[a[0]] < u[a[2]]) + int(u[a[1]] < u[a[2]]);
+}
+
+}  // namespace nebel

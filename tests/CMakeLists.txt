@@ -1,0 +1,23 @@
+# Test tiers (labels): unit = CPU only, no device; gpu = a compute pass against its CPU twin on
+# lavapipe; pixel = whole images against the CPU reference or a closed form; slow = long ones.
+# `ctest -L unit` runs without any Vulkan device.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(NEBEL_SHARED_DATA ${CMAKE_SOURCE_DIR}/../shared/data CACHE PATH "Outside test data (../shared/data)")
+
+# nebel_add_test(NAME name LABEL label SOURCES ... LIBS ...)
+function(nebel_add_test)
+  cmake_parse_arguments(ARG "" "NAME;LABEL" "SOURCES;LIBS" ${ARGN})
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${ARG_NAME} PRIVATE
+    NEBEL_SHARED_DATA="${NEBEL_SHARED_DATA}" NEBEL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    NEBEL_BINARY="$<TARGET_FILE:nebel>")
+  gtest_discover_tests(${ARG_NAME} PROPERTIES LABELS ${ARG_LABEL} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(volume)
+add_subdirectory(optics)
+add_subdirectory(gpu)

@@ -1,0 +1,137 @@
+// Scene parsing: defaults, every validation rule, error positions, --set overrides.
+#include "core/error.h"
+#include "core/scene.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace nebel;
+
+namespace {
+
+SceneDesc parse(const std::string& text, std::vector<std::string> overrides = {}) {
+  return parseScene(text, "s.json", "/base", overrides);
+}
+
+// The UserError message of parsing `text`, or "" when it parses.
+std::string errorOf(const std::string& text, std::vector<std::string> overrides = {}) {
+  try {
+    parse(text, overrides);
+  } catch (const UserError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(Scene, DefaultsMatchTheDocumentedValues) {
+  SceneDesc s = parse("{}");
+  EXPECT_EQ(s.image.width, 512);
+  EXPECT_EQ(s.image.height, 384);
+  EXPECT_EQ(s.image.tonemap, Tonemap::Aces);
+  EXPECT_EQ(s.camera.fovYDeg, 45.0);
+  EXPECT_EQ(s.camera.nearMetres, 0.1);
+  EXPECT_EQ(s.camera.farMetres, 100000.0);
+  EXPECT_FALSE(s.ground.enabled);
+  EXPECT_FALSE(s.sky.enabled);
+  EXPECT_FALSE(s.sun.enabled);
+  EXPECT_TRUE(s.volumes.empty());
+}
+
+TEST(Scene, ReadsEveryStepOneKey) {
+  SceneDesc s = parse(R"({"image": {"width": 64, "height": 48, "background": [0.1, 0.2, 0.3], "exposure_ev": 1.5, "tonemap": "none"},
+    "camera": {"position": [1, 2, 3], "look_at": [0, 1, 0], "up": [0, 1, 0], "fov_y_deg": 60, "near": 0.5, "far": 500},
+    "sky": {"zenith": [0, 0, 1], "horizon": [1, 1, 1]}, "ground": {"height": -2, "albedo": [0.5, 0.4, 0.3], "checker": 4},
+    "sun": {"direction": [0, 2, 0], "color": [1, 0.9, 0.8], "intensity": 2}, "ambient": [0.2, 0.2, 0.25]})");
+  EXPECT_EQ(s.image.width, 64);
+  EXPECT_FLOAT_EQ(s.image.background.z, 0.3f);
+  EXPECT_FLOAT_EQ(s.image.exposureEv, 1.5f);
+  EXPECT_EQ(s.image.tonemap, Tonemap::None);
+  EXPECT_EQ(s.camera.position, glm::dvec3(1, 2, 3));
+  EXPECT_EQ(s.camera.fovYDeg, 60.0);
+  EXPECT_TRUE(s.sky.enabled);
+  EXPECT_TRUE(s.ground.enabled);
+  EXPECT_EQ(s.ground.heightMetres, -2.0);
+  EXPECT_EQ(s.ground.checkerMetres, 4.0);
+  EXPECT_TRUE(s.sun.enabled);
+  EXPECT_FLOAT_EQ(s.sun.direction.y, 1.0f);  // normalised
+  EXPECT_FLOAT_EQ(s.ambient.z, 0.25f);
+}
+
+TEST(Scene, SyntaxErrorsReportFileLineColumn) {
+  std::string e = errorOf("{\n  \"image\": {\"width\": 64,,}\n}");
+  EXPECT_NE(e.find("s.json:2:"), std::string::npos) << e;
+}
+
+TEST(Scene, UnknownKeySuggestsTheClosestValidKey) {
+  std::string e = errorOf("{\"image\": {\n   \"widht\": 64}}");
+  EXPECT_NE(e.find("s.json:2:4"), std::string::npos) << e;
+  EXPECT_NE(e.find("'widht'"), std::string::npos) << e;
+  EXPECT_NE(e.find("did you mean 'width'"), std::string::npos) << e;
+  e = errorOf("{\"camra\": {}}");
+  EXPECT_NE(e.find("did you mean 'camera'"), std::string::npos) << e;
+}
+
+TEST(Scene, InvalidValuesNameTheKey) {
+  EXPECT_NE(errorOf(R"({"image": {"width": 0}})").find("image.width"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"image": {"width": -5}})").find("image.width"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"image": {"width": 1.5}})").find("image.width"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"camera": {"fov_y_deg": 0}})").find("camera.fov_y_deg"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"camera": {"fov_y_deg": 180}})").find("camera.fov_y_deg"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"camera": {"position": [0, 5, 0], "look_at": [0, 0, 0]}})").find("camera.up"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"camera": {"near": 10, "far": 10}})").find("camera.near"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"camera": {"near": 0}})").find("camera.near"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"camera": {"position": [0, 0]}})").find("camera.position"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"image": {"tonemap": "filmic"}})").find("image.tonemap"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"image": {"background": [-1, 0, 0]}})").find("image.background"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"camera": {"fov_y_deg": "wide"}})").find("must be a number"), std::string::npos);
+}
+
+TEST(Scene, ValueErrorsCarryTheKeyPosition) {
+  std::string e = errorOf("{\"camera\": {\n\n  \"fov_y_deg\": 200}}");
+  EXPECT_NE(e.find("s.json:3:3: camera.fov_y_deg"), std::string::npos) << e;
+}
+
+TEST(Scene, DuplicateKeysAndDeepNestingAreRejected) {
+  EXPECT_NE(errorOf(R"({"image": {"width": 1, "width": 2}})").find("duplicate key 'width'"), std::string::npos);
+  std::string deep(100000, '[');
+  std::string e = errorOf("{\"comment\": " + deep);
+  EXPECT_NE(e.find("nesting deeper"), std::string::npos) << e.substr(0, 200);
+}
+
+TEST(Scene, SetOverridesAnyKey) {
+  SceneDesc s = parse(R"({"image": {"width": 64}})", {"image.width=32", "camera.position=[1,2,3]", "image.tonemap=reinhard"});
+  EXPECT_EQ(s.image.width, 32);
+  EXPECT_EQ(s.camera.position, glm::dvec3(1, 2, 3));
+  EXPECT_EQ(s.image.tonemap, Tonemap::Reinhard);
+  std::string e = errorOf("{}", {"camera.fov_y_deg=500"});
+  EXPECT_NE(e.find("--set camera.fov_y_deg=500"), std::string::npos) << e;
+  EXPECT_NE(errorOf("{}", {"image.hieght=3"}).find("did you mean 'height'"), std::string::npos);
+  EXPECT_NE(errorOf("{}", {"novalue"}).find("key.path=value"), std::string::npos);
+}
+
+TEST(Scene, VolumePathsResolveAgainstTheSceneFolder) {
+  SceneDesc s = parse(R"({"volumes": [{"file": "clouds/c.vdb", "emission": [[0, [0, 0, 0]], [1, [1, 0.5, 0.25]]],
+     "absorption": [[0, 0], [1, 2]], "method": "exact", "density_scale": 2}]})");
+  ASSERT_EQ(s.volumes.size(), 1u);
+  EXPECT_EQ(s.volumes[0].file, std::filesystem::path("/base/clouds/c.vdb"));
+  EXPECT_EQ(s.volumes[0].method, VolumeMethod::Exact);
+  EXPECT_FLOAT_EQ(s.volumes[0].emission.eval(0.5f).y, 0.25f);
+  EXPECT_FLOAT_EQ(s.volumes[0].absorption.eval(2.0f), 2.0f);  // clamped to the last knot
+  EXPECT_NE(errorOf(R"({"volumes": [{"file": "a.vdb", "absorption": [[1, 0], [0, 1]]}]})").find("increase"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"volumes": [{"file": "a.vdb", "method": "fast"}]})").find("volumes.0.method"), std::string::npos);
+}
+
+TEST(Scene, TransformsReadAsRowsOrComponents) {
+  SceneDesc s = parse(R"({"volumes": [{"file": "a.vdb", "transform": [[1,0,0,5],[0,1,0,6],[0,0,1,7],[0,0,0,1]]},
+                                       {"file": "b.vdb", "transform": {"rotate_axis": [1,0,0], "rotate_deg": -90, "translate": [0, 1, 0]}}]})");
+  glm::dvec4 p = s.volumes[0].worldFromFile * glm::dvec4(0, 0, 0, 1);
+  EXPECT_EQ(glm::dvec3(p), glm::dvec3(5, 6, 7));
+  // Blender's Z-up: file +z becomes world +y.
+  glm::dvec4 up = s.volumes[1].worldFromFile * glm::dvec4(0, 0, 1, 1);
+  EXPECT_NEAR(up.x, 0.0, 1e-12);
+  EXPECT_NEAR(up.y, 2.0, 1e-12);
+  EXPECT_NEAR(up.z, 0.0, 1e-12);
+}

@@ -1,0 +1,67 @@
+// GPU test fixture and image comparison.
+#include "gpu_test.h"
+
+#include <cmath>
+#include <filesystem>
+
+namespace nebel::test {
+
+void GpuTest::SetUp() {
+  vk::ContextOptions o;
+  o.device = "llvmpipe";
+  o.validation = true;
+  ctx = std::make_unique<vk::Context>(o);
+}
+
+void GpuTest::TearDown() {
+  EXPECT_EQ(ctx->validationMessageCount(), 0u) << "Vulkan validation reported messages (see stderr)";
+  ctx.reset();
+}
+
+ImageRGBA renderGpu(vk::Context& ctx, const SceneDesc& scene, FrameStats* stats) {
+  Renderer renderer(ctx, scene, scene.image.width, scene.image.height);
+  FrameStats local;
+  renderer.renderFrame(scene.camera, stats ? *stats : local);
+  return renderer.readback();
+}
+
+ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold, bool withAlpha) {
+  EXPECT_EQ(a.width, b.width);
+  EXPECT_EQ(a.height, b.height);
+  ImageDiff d;
+  double sum = 0.0;
+  size_t n = 0;
+  int channels = withAlpha ? 4 : 3;
+  for (int y = 0; y < std::min(a.height, b.height); ++y)
+    for (int x = 0; x < std::min(a.width, b.width); ++x) {
+      double pixelMax = 0.0;
+      for (int c = 0; c < channels; ++c) {
+        double va = a.at(x, y)[c], vb = b.at(x, y)[c];
+        if (!std::isfinite(va)) {
+          ++d.nonFinite;
+          continue;
+        }
+        double e = std::abs(va - vb);
+        pixelMax = std::max(pixelMax, e);
+        sum += e * e;
+        ++n;
+      }
+      d.maxAbs = std::max(d.maxAbs, pixelMax);
+      if (pixelMax > threshold) ++d.pixelsOver;
+    }
+  d.rms = n ? std::sqrt(sum / double(n)) : 0.0;
+  return d;
+}
+
+void writeDiff(const std::string& name, const ImageRGBA& a, const ImageRGBA& b) {
+  std::filesystem::path dir = std::filesystem::current_path() / "test-output";
+  std::filesystem::create_directories(dir);
+  ImageRGBA diff = a;
+  for (size_t i = 0; i < diff.pixels.size(); ++i) diff.pixels[i] = std::abs(a.pixels[i] - b.pixels[i]);
+  writeExr(dir / (name + "-gpu.exr"), a);
+  writeExr(dir / (name + "-expected.exr"), b);
+  writeExr(dir / (name + "-absdiff.exr"), diff);
+  std::fprintf(stderr, "wrote %s/%s-{gpu,expected,absdiff}.exr\n", dir.c_str(), name.c_str());
+}
+
+}  // namespace nebel::test

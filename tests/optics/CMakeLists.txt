@@ -1,0 +1,2 @@
+# tests for src/optics: segment oracle, pre-integration table, CPU reference renderer (CPU only).
+nebel_add_test(NAME test_optics LABEL unit SOURCES test_segment.cpp test_preint.cpp test_reference.cpp LIBS nebel_optics)

@@ -1,0 +1,4 @@
+# tests for src/volume
+nebel_add_test(NAME test_volume LABEL unit
+  SOURCES test_vdb_volume.cpp test_lattice_mesh.cpp
+  LIBS nebel_volume OpenVDB::openvdb TBB::tbb)

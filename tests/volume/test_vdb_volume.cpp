@@ -1,0 +1,287 @@
+// OpenVDB files: grid selection, bad files, value types, tiles, transforms, the value policy.
+#include "core/error.h"
+#include "volume/vdb_mesh.h"
+#include "volume/vdb_volume.h"
+
+#include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
+#include <openvdb/io/File.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/LevelSetSphere.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <string>
+
+namespace nebel {
+namespace {
+
+namespace fs = std::filesystem;
+
+class VdbTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    openvdb::initialize();
+    std::random_device rd;
+    dir_ = fs::temp_directory_path() / ("nebel_test_volume_" + std::to_string(rd()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  fs::path write(const std::string& name, const openvdb::GridPtrVec& grids) {
+    const fs::path p = dir_ / name;
+    openvdb::io::File f(p.string());
+    f.write(grids);
+    f.close();
+    return p;
+  }
+  fs::path writeBytes(const std::string& name, const std::string& bytes) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+    return p;
+  }
+  static VolumeDesc desc(const fs::path& file, const std::string& grid = "density") {
+    VolumeDesc d;
+    d.file = file;
+    d.grid = grid;
+    return d;
+  }
+  fs::path dir_;
+};
+
+openvdb::FloatGrid::Ptr blob(const std::string& name = "density") {
+  auto g = openvdb::FloatGrid::create(0.0f);
+  g->setName(name);
+  g->setGridClass(openvdb::GRID_FOG_VOLUME);
+  auto acc = g->getAccessor();
+  for (int z = -3; z <= 4; ++z)
+    for (int y = 0; y <= 9; ++y)
+      for (int x = 2; x <= 12; ++x) acc.setValue({x, y, z}, float(1 + x + 2 * y + 3 * z + 20) * 0.01f);
+  return g;
+}
+
+openvdb::Vec3SGrid::Ptr velocity() {
+  auto v = openvdb::Vec3SGrid::create();
+  v->setName("velocity");
+  v->tree().setValue({1, 2, 3}, openvdb::Vec3s(1, 2, 3));
+  return v;
+}
+
+std::string messageOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const UserError& e) {
+    return e.what();
+  }
+  return "<no UserError>";
+}
+
+std::map<std::tuple<int, int, int>, float> valuesByIndex(const LatticeMesh& m) {
+  std::map<std::tuple<int, int, int>, float> out;
+  for (size_t v = 0; v < m.values.size(); ++v) {
+    const glm::ivec3 p = m.vertexLattice[v] + m.indexMin;
+    out[{p.x, p.y, p.z}] = m.values[v];
+  }
+  return out;
+}
+
+TEST_F(VdbTest, GridPickedByNameAndMissingGridListsGrids) {
+  const fs::path p = write("cloud.vdb", {blob(), velocity()});
+  const LatticeMesh mesh = loadVolumeMesh(desc(p));
+  EXPECT_GT(mesh.cells.size(), 0u);
+  const auto values = valuesByIndex(mesh);
+  EXPECT_FLOAT_EQ(values.at({2, 0, -3}), float(1 + 2 + 0 - 9 + 20) * 0.01f);
+  const std::string msg = messageOf([&] { loadVolumeMesh(desc(p, "densty")); });
+  EXPECT_NE(msg.find(p.string()), std::string::npos) << msg;
+  EXPECT_NE(msg.find("no grid named 'densty'; grids are: density (float), velocity (vec3s)"), std::string::npos) << msg;
+}
+
+TEST_F(VdbTest, BadFilesNameThePath) {
+  const fs::path good = write("good.vdb", {blob(), velocity()});
+  std::string bytes;
+  {
+    std::ifstream in(good, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  std::vector<fs::path> bad = {dir_ / "missing.vdb", writeBytes("empty.vdb", ""),
+                               writeBytes("garbage.vdb", std::string(5000, 'x') + "not a vdb"), dir_};
+  for (size_t cut : {size_t(3), size_t(10), size_t(40), size_t(100), size_t(300), bytes.size() / 3, bytes.size() / 2,
+                     bytes.size() - 100, bytes.size() - 1})
+    bad.push_back(writeBytes("truncated_" + std::to_string(cut) + ".vdb", bytes.substr(0, cut)));
+  // Garbage after a valid magic number and version.
+  bad.push_back(writeBytes("scrambled.vdb", bytes.substr(0, 12) + std::string(400, '\xff')));
+  for (const fs::path& p : bad) {
+    const std::string m1 = messageOf([&] { describeVdbFile(p); });
+    EXPECT_NE(m1.find(p.string()), std::string::npos) << p << ": " << m1;
+    const std::string m2 = messageOf([&] { loadVolumeMesh(desc(p)); });
+    EXPECT_NE(m2.find(p.string()), std::string::npos) << p << ": " << m2;
+    EXPECT_LT(m2.size(), 400u) << m2;
+  }
+  EXPECT_NO_THROW(describeVdbFile(good));
+}
+
+TEST_F(VdbTest, VectorGridRejected) {
+  const fs::path p = write("v.vdb", {blob(), velocity()});
+  const std::string msg = messageOf([&] { loadVolumeMesh(desc(p, "velocity")); });
+  EXPECT_NE(msg.find("'velocity'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("vec3s"), std::string::npos) << msg;
+}
+
+TEST_F(VdbTest, DoubleGridWorks) {
+  auto d = openvdb::DoubleGrid::create(0.0);
+  d->setName("density");
+  d->tree().setValue({5, 6, 7}, 0.25);
+  d->tree().setValue({6, 6, 7}, 1e300);  // beyond float: clamped to FLT_MAX
+  const LatticeMesh mesh = loadVolumeMesh(desc(write("d.vdb", {d})));
+  const auto values = valuesByIndex(mesh);
+  EXPECT_EQ(values.at({5, 6, 7}), 0.25f);
+  EXPECT_EQ(values.at({6, 6, 7}), FLT_MAX);
+  EXPECT_EQ(mesh.cells.size(), 12u);
+}
+
+TEST_F(VdbTest, ActiveTileEqualsVoxels) {
+  auto tiled = openvdb::FloatGrid::create(0.0f);
+  tiled->setName("density");
+  tiled->fill(openvdb::CoordBBox({-8, 0, 8}, {7, 15, 15}), 0.5f, /*active=*/true);
+  tiled->tree().setValue({3, 20, 9}, 2.0f);
+  ASSERT_GT(tiled->tree().activeTileCount(), 0u);
+  auto voxels = openvdb::FloatGrid::create(0.0f);
+  voxels->setName("density");
+  auto acc = voxels->getAccessor();
+  for (int z = 8; z <= 15; ++z)
+    for (int y = 0; y <= 15; ++y)
+      for (int x = -8; x <= 7; ++x) acc.setValue({x, y, z}, 0.5f);
+  acc.setValue({3, 20, 9}, 2.0f);
+  ASSERT_EQ(voxels->tree().activeTileCount(), 0u);
+  const LatticeMesh a = loadVolumeMesh(desc(write("tiled.vdb", {tiled})));
+  const LatticeMesh b = loadVolumeMesh(desc(write("voxels.vdb", {voxels})));
+  EXPECT_EQ(a.cells.size(), 17u * 17u * 9u + 8u);
+  EXPECT_EQ(a.vertexLattice, b.vertexLattice);
+  EXPECT_EQ(a.values, b.values);
+  ASSERT_EQ(a.cells.size(), b.cells.size());
+  for (size_t i = 0; i < a.cells.size(); ++i) EXPECT_EQ(a.cells[i].corners, b.cells[i].corners);
+  EXPECT_EQ(a.indexMin, b.indexMin);
+  // Same via the in-memory overload.
+  EXPECT_EQ(buildLatticeMesh(*tiled).values, a.values);
+}
+
+TEST_F(VdbTest, RotatedNonUniformTransformGivesWorldPositions) {
+  auto g = blob();
+  openvdb::math::Transform::Ptr xf = openvdb::math::Transform::createLinearTransform(1.0);
+  xf->preScale(openvdb::Vec3d(0.5, 1.5, 3.0));
+  xf->postRotate(0.6, openvdb::math::Z_AXIS);
+  xf->postRotate(-0.3, openvdb::math::X_AXIS);
+  xf->postTranslate(openvdb::Vec3d(10.0, -4.0, 2.0));
+  g->setTransform(xf);
+  VolumeDesc d = desc(write("rot.vdb", {g}));
+  d.worldFromFile = glm::rotate(glm::translate(glm::dmat4(1.0), glm::dvec3(1.0, 2.0, 3.0)), 0.4, glm::dvec3(0.0, 1.0, 0.0));
+  const LatticeMesh mesh = loadVolumeMesh(d);
+  ASSERT_GT(mesh.vertexLattice.size(), 0u);
+  for (uint32_t v = 0; v < mesh.vertexLattice.size(); v += 7) {
+    const glm::ivec3 idx = mesh.vertexLattice[v] + mesh.indexMin;
+    const openvdb::Vec3d w = xf->indexToWorld(openvdb::Vec3d(idx.x, idx.y, idx.z));
+    const glm::dvec3 expected(d.worldFromFile * glm::dvec4(w.x(), w.y(), w.z(), 1.0));
+    const glm::dvec3 got = mesh.vertexWorld(v);
+    EXPECT_NEAR(glm::length(got - expected), 0.0, 1e-9);
+  }
+}
+
+TEST_F(VdbTest, FrustumTransformRejected) {
+  auto g = blob();
+  g->setTransform(openvdb::math::Transform::createFrustumTransform(openvdb::BBoxd({0, 0, 0}, {20, 20, 20}), 0.5, 10.0, 1.0));
+  const fs::path p = write("frustum.vdb", {g});
+  const std::string msg = messageOf([&] { loadVolumeMesh(desc(p)); });
+  EXPECT_NE(msg.find("frustum"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(p.string()), std::string::npos) << msg;
+  EXPECT_EQ(describeVdbFile(p).at(0).transformType, "NonlinearFrustumMap");
+}
+
+TEST_F(VdbTest, ValuePolicyAndBackgroundAndScale) {
+  auto g = openvdb::FloatGrid::create(7.0f);  // background is ignored: outside the active set is 0
+  g->setName("density");
+  auto acc = g->getAccessor();
+  acc.setValue({0, 0, 0}, std::nanf(""));
+  acc.setValue({2, 0, 0}, -1.0f);
+  acc.setValue({4, 0, 0}, INFINITY);
+  acc.setValue({6, 0, 0}, 2.0f);
+  acc.setValue({8, 0, 0}, 3.0f);
+  acc.setValue({10, 0, 0}, -INFINITY);
+  acc.setValueOff({12, 0, 0}, 9.0f);  // inactive: 0
+  VolumeDesc d = desc(write("policy.vdb", {g}));
+  d.densityScale = 2.0;
+  const LatticeMesh mesh = loadVolumeMesh(d);
+  const auto v = valuesByIndex(mesh);
+  EXPECT_EQ(v.count({0, 0, 0}), 0u);  // NaN -> 0: no cell needs it
+  EXPECT_EQ(v.at({3, 0, 0}), 0.0f);   // a neighbour, background 7 ignored
+  EXPECT_EQ(v.at({4, 0, 0}), 6.0f);   // +Inf -> largest finite (3) x scale
+  EXPECT_EQ(v.at({6, 0, 0}), 4.0f);
+  EXPECT_EQ(v.at({8, 0, 0}), 6.0f);
+  EXPECT_EQ(v.count({10, 0, 0}), 0u);
+  EXPECT_EQ(v.count({12, 0, 0}), 0u);
+  EXPECT_FLOAT_EQ(mesh.maxValue(), 6.0f);
+  for (float s : mesh.values) EXPECT_TRUE(std::isfinite(s) && s >= 0.0f);
+  d.densityScale = -1.0;
+  EXPECT_NE(messageOf([&] { loadVolumeMesh(d); }).find("density scale"), std::string::npos);
+}
+
+TEST_F(VdbTest, LevelSetBecomesFog) {
+  auto ls = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(5.0f, openvdb::Vec3f(0.0f), 1.0f, 3.0f);
+  ls->setName("density");
+  ASSERT_EQ(ls->getGridClass(), openvdb::GRID_LEVEL_SET);
+  const LatticeMesh mesh = loadVolumeMesh(desc(write("ls.vdb", {ls})));
+  const auto v = valuesByIndex(mesh);
+  EXPECT_FLOAT_EQ(v.at({0, 0, 0}), 1.0f);  // interior
+  EXPECT_EQ(v.count({8, 0, 0}), 0u);       // well outside
+  EXPECT_FLOAT_EQ(mesh.maxValue(), 1.0f);
+  const auto s = describeVdbFile(dir_ / "ls.vdb");
+  EXPECT_EQ(s.at(0).gridClass, "level set");
+}
+
+TEST_F(VdbTest, DescribeSummaries) {
+  auto g = blob();
+  g->setTransform(openvdb::math::Transform::createLinearTransform(0.25));
+  const auto s = describeVdbFile(write("two.vdb", {g, velocity()}));
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_EQ(s[0].name, "density");
+  EXPECT_EQ(s[0].valueType, "float");
+  EXPECT_EQ(s[0].gridClass, "fog volume");
+  EXPECT_EQ(s[0].activeVoxels, 11u * 10u * 8u);
+  EXPECT_EQ(s[0].indexMin, glm::ivec3(2, 0, -3));
+  EXPECT_EQ(s[0].indexMax, glm::ivec3(12, 9, 4));
+  EXPECT_EQ(s[0].voxelSize, glm::dvec3(0.25));
+  EXPECT_TRUE(s[0].hasValueRange);
+  EXPECT_FLOAT_EQ(float(s[0].minValue), 0.14f);
+  EXPECT_FLOAT_EQ(float(s[0].maxValue), 0.63f);
+  EXPECT_EQ(s[0].transformType, "UniformScaleMap");
+  EXPECT_EQ(s[1].name, "velocity");
+  EXPECT_EQ(s[1].valueType, "vec3s");
+  EXPECT_FALSE(s[1].hasValueRange);
+  EXPECT_EQ(s[1].activeVoxels, 1u);
+}
+
+TEST(VdbShared, BlenderFluidFile) {
+  const fs::path p = fs::path(NEBEL_SHARED_DATA) / "vdb" / "fluid_data_0190.vdb";
+  if (!fs::exists(p)) GTEST_SKIP() << p << " not present";
+  const auto s = describeVdbFile(p);
+  std::vector<std::string> names;
+  for (const auto& g : s) names.push_back(g.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"density", "flame", "shadow", "temperature", "velocity"}));
+  VolumeDesc d;
+  d.file = p;
+  const LatticeMesh mesh = loadVolumeMesh(d);
+  EXPECT_GT(mesh.cells.size(), 1000u);
+  EXPECT_GT(mesh.maxValue(), 0.0f);
+  EXPECT_NEAR(mesh.maxTetEdgeMetres(), std::sqrt(3.0) * s[0].voxelSize.x, 1e-9);
+  glm::dvec3 lo, hi;
+  mesh.worldBounds(lo, hi);
+  EXPECT_TRUE(glm::all(glm::lessThan(lo, hi)));
+}
+
+}  // namespace
+}  // namespace nebel
