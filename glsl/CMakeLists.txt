@@ -6,6 +6,7 @@ nebel_add_shader_library(nebel_shaders SOURCES
   sky.frag
   opaque.vert
   opaque.frag
+  ground.frag
   preint_table.comp
   volume_cull.comp
   volume_args.comp

@@ -3,10 +3,18 @@
 // vertices in sorted order (a thick vertex and 4 silhouette slots; 12 indices of a static index buffer
 // make 4 triangles). Everything is in camera-relative 3D (eye at the origin), so the thick vertex is
 // exact: class 1 = ray eye->interior vertex against the opposite face, class 2 = the eye ray through
-// the crossing of two edges (planes through the eye and each edge). The thick vertex sits at the FRONT
-// point, so every fan triangle lies on a front face: its depth and attributes, interpolated
-// perspective-correctly, are exact there. Tets that cross the near plane get a screen-space box at the
-// near plane instead, and their fragments compute the segment from the tet's planes.
+// the crossing of two edges (planes through the eye and each edge).
+// Interpolation (after Kraus, Qiao & Ebert 2004): the thick vertex sits at the FRONT point, so each fan
+// triangle lies in one front face, and its back counterpart (the back points of its vertices) in one
+// back face. Sf and the front depth (1 / gl_FragCoord.w) interpolate perspective-correctly with the
+// front w. On the back face the perspective-correct values are screen-linear interpolations of
+// Sb / w_back and 1 / w_back (w = planar depth); they are sent as Sb w_front / w_back and
+// w_front / w_back through ordinary perspective-correct interpolation, whose result times
+// gl_FragCoord.w (= the screen-linear 1 / w_front) is exactly that. (Not `noperspective`: clipped
+// triangles would interpolate it in clip space.) So (Sf, Sb, l) are exact per fragment, not the
+// linear-in-screen approximation of the thick vertex's l that the classic method draws.
+// Tets that cross the near plane get a screen-space box at the near plane instead, and their fragments
+// compute the segment from the tet's planes.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 #include "volume_common.glsl"
@@ -20,7 +28,7 @@ layout(std430, set = 0, binding = 4) readonly buffer Ids { uint ids[]; };
 layout(std430, set = 0, binding = 5) readonly buffer Count { uint visibleTets; };
 struct FanVertex {
   vec4 clip;
-  vec3 attr;  // Sf, Sb, l (metres)
+  vec3 attr;  // Sf, Sb w_front / w_back, w_front / w_back (w = planar depth of entry and exit)
   uint id;    // tet id | NEBEL_FAN_EXACT
 };
 layout(std430, set = 0, binding = 6) writeonly buffer Fans { FanVertex fans[]; };
@@ -31,6 +39,13 @@ float cross2(vec2 a, vec2 b) { return a.x * b.y - a.y * b.x; }
 float orient(vec2 a, vec2 b, vec2 c) { return cross2(b - a, c - a); }
 
 void emit(uint slot, vec4 clip, vec3 attr, uint id) { fans[slot] = FanVertex(clip, attr, id); }
+
+// Attributes of a fan vertex whose ray enters at `front` with value sf and leaves at `back` with sb.
+vec3 fanAttr(float sf, float sb, vec3 front, vec3 back) {
+  float ratio = dot(front, frame.cameraForward.xyz) / dot(back, frame.cameraForward.xyz);
+  return vec3(sf, sb * ratio, ratio);
+}
+vec3 silhouetteAttr(float s) { return vec3(s, s, 1.0); }
 
 void emitNothing(uint base) {
   for (uint k = 0u; k < 5u; ++k) emit(base + k, vec4(0.0, 0.0, 0.0, 1.0), vec3(0.0), 0u);
@@ -135,15 +150,14 @@ void main() {
     float lk = dot(cross(vl - P, vj - P), n) / nn;
     float ll = 1.0 - lj - lk;
     float sP = lj * s[o.x] + lk * s[o.y] + ll * s[o.z];
-    float len = abs(t - 1.0) * length(vi);
     bool vertexInFront = t >= 1.0;
     vec3 front = vertexInFront ? vi : P;
-    vec3 attr = vertexInFront ? vec3(s[interior], sP, len) : vec3(sP, s[interior], len);
+    vec3 attr = vertexInFront ? fanAttr(s[interior], sP, vi, P) : fanAttr(sP, s[interior], P, vi);
     emit(base + 0u, toClip(front), attr, id);
-    emit(base + 1u, clip[o.x], vec3(s[o.x], s[o.x], 0.0), id);
-    emit(base + 2u, clip[o.y], vec3(s[o.y], s[o.y], 0.0), id);
-    emit(base + 3u, clip[o.z], vec3(s[o.z], s[o.z], 0.0), id);
-    emit(base + 4u, clip[o.z], vec3(s[o.z], s[o.z], 0.0), id);  // repeats: the 3rd triangle is empty
+    emit(base + 1u, clip[o.x], silhouetteAttr(s[o.x]), id);
+    emit(base + 2u, clip[o.y], silhouetteAttr(s[o.y]), id);
+    emit(base + 3u, clip[o.z], silhouetteAttr(s[o.z]), id);
+    emit(base + 4u, clip[o.z], silhouetteAttr(s[o.z]), id);  // repeats: the 3rd triangle is empty
     return;
   }
 
@@ -169,10 +183,9 @@ void main() {
   vec3 X = mix(a, b, alpha), Y = mix(c, d, beta);
   float sX = mix(s[e.x], s[e.y], alpha), sY = mix(s[e.z], s[e.w], beta);
   bool xInFront = dot(X, X) <= dot(Y, Y);
-  float len = length(X - Y);
-  emit(base + 0u, toClip(xInFront ? X : Y), xInFront ? vec3(sX, sY, len) : vec3(sY, sX, len), id);
-  emit(base + 1u, clip[e.x], vec3(s[e.x], s[e.x], 0.0), id);
-  emit(base + 2u, clip[e.z], vec3(s[e.z], s[e.z], 0.0), id);
-  emit(base + 3u, clip[e.y], vec3(s[e.y], s[e.y], 0.0), id);
-  emit(base + 4u, clip[e.w], vec3(s[e.w], s[e.w], 0.0), id);
+  emit(base + 0u, toClip(xInFront ? X : Y), xInFront ? fanAttr(sX, sY, X, Y) : fanAttr(sY, sX, Y, X), id);
+  emit(base + 1u, clip[e.x], silhouetteAttr(s[e.x]), id);
+  emit(base + 2u, clip[e.z], silhouetteAttr(s[e.z]), id);
+  emit(base + 3u, clip[e.y], silhouetteAttr(s[e.y]), id);
+  emit(base + 4u, clip[e.w], silhouetteAttr(s[e.w]), id);
 }

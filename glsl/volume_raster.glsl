@@ -19,8 +19,9 @@ layout(set = 0, binding = 4) uniform sampler2D opaqueDepth;
 layout(set = 0, binding = 6) uniform sampler3D preintTable;
 #endif
 
-layout(location = 0) in vec3 inAttr;
-layout(location = 1) flat in uint inId;
+layout(location = 0) in float inFront;
+layout(location = 1) in vec2 inBack;
+layout(location = 2) flat in uint inId;
 layout(location = 0) out vec4 outColor;
 
 // Planar depth from reversed-Z depth: z = n (f - d) / (d (f - n)).
@@ -111,10 +112,11 @@ void main() {
   if ((inId & NEBEL_FAN_EXACT) != 0u) {
     if (!tetSegment(inId & ~NEBEL_FAN_EXACT, dir, tIn, tOut, sf, sb)) discard;
   } else {
-    sf = inAttr.x;
-    sb = inAttr.y;
-    tIn = planarDepth(gl_FragCoord.z);  // the fan lies on the tet's front faces
-    tOut = tIn + max(inAttr.z, 0.0) / metresPerDepth;
+    // The fan lies on the tet's front faces (clip w = planar depth); the back values are exact too.
+    sf = inFront;
+    tIn = 1.0 / gl_FragCoord.w;
+    tOut = max(1.0 / (inBack.y * gl_FragCoord.w), tIn);
+    sb = inBack.x / inBack.y;
   }
   // Clip to [near, opaque surface]: fractions of the segment, then the scalar there (linear in t).
   float tFar = min(planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r), frame.depthRange.y);

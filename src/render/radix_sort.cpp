@@ -1,9 +1,14 @@
-// GPU radix sort: see radix_sort.h; shaders glsl/radix_*.comp.
+// GPU radix sort: see radix_sort.h; shaders glsl/radix_*.comp (notes on lavapipe in radix_common.glsl).
 //
-// Digits are 4 bits: each invocation counts the digits of its contiguous run of 16 keys in eight
-// registers (two 16-bit counters each), so ranking needs no shared-memory atomics and one raking scan
-// of 8 x 256 words per block; 8-bit digits would need 256 counters per invocation, 16x the shared memory
-// (more than lavapipe's 32 KiB at 256 invocations) and 16x the scan work per block.
+// Digits are 4 bits. Each invocation counts the digits of its contiguous run of 32 keys in eight
+// registers (two 16-bit counters each) and the workgroup scans those with subgroup arithmetic, so
+// ranking needs no shared-memory atomics and almost no shared memory. 8-bit digits would halve the
+// passes but need 256 counters per invocation (16x the registers/shared memory: over lavapipe's 32 KiB
+// at 256 invocations) and a 256-way select per key, where lavapipe pays per SIMD lane for any
+// dynamically indexed access; a 4-bit pass is dominated by the two scattered stores per key.
+//
+// Per pass: histogram (one workgroup per 8192-key block), scan (one workgroup), scatter (one workgroup
+// per block), each an indirect dispatch sized by radix_args.comp from the GPU-side count.
 #include "render/radix_sort.h"
 
 #include "core/error.h"
@@ -37,26 +42,28 @@ void computeBarrier(VkCommandBuffer cmd) {
 
 RadixSort::RadixSort(vk::Context& ctx, uint32_t maxCount)
     : ctx_(ctx), maxCount_(maxCount), maxBlocks_(std::max<uint32_t>(1, uint32_t((uint64_t(maxCount) + kBlock - 1) / kBlock))) {
-  VkDeviceSize pairBytes = std::max<VkDeviceSize>(VkDeviceSize(maxCount) * sizeof(uint32_t), 16);
+  // Scratch rounded up to whole uvec4s (radix_copy.comp reads the last one whole).
+  VkDeviceSize pairBytes = std::max<VkDeviceSize>((VkDeviceSize(maxCount) + 3) / 4 * 16, 16);
   NEBEL_CHECK(pairBytes <= ctx.properties.limits.maxStorageBufferRange, "radix sort of {} keys exceeds maxStorageBufferRange {}",
               maxCount, ctx.properties.limits.maxStorageBufferRange);
   constexpr VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
   keysTmp_ = vk::Buffer(ctx, pairBytes, storage, false, "radix keys scratch");
   valuesTmp_ = vk::Buffer(ctx, pairBytes, storage, false, "radix values scratch");
   hist_ = vk::Buffer(ctx, VkDeviceSize(maxBlocks_) * kRadix * sizeof(uint32_t), storage, false, "radix histograms");
+  offsets_ = vk::Buffer(ctx, VkDeviceSize(maxBlocks_) * kRadix * sizeof(uint32_t), storage, false, "radix offsets");
   info_ = vk::Buffer(ctx, kInfoBytes, storage | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, false, "radix indirect args");
 
   using T = VkDescriptorType;
   constexpr T sb = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
   args_ = vk::makeComputePipeline(ctx, "radix_args.comp", std::vector<T>{sb, sb}, sizeof(ArgsPush));
   histogram_ = vk::makeComputePipeline(ctx, "radix_histogram.comp", std::vector<T>{sb, sb, sb}, sizeof(DigitPush));
-  scan_ = vk::makeComputePipeline(ctx, "radix_scan.comp", std::vector<T>{sb, sb}, 0);
+  scan_ = vk::makeComputePipeline(ctx, "radix_scan.comp", std::vector<T>{sb, sb, sb}, 0);
   scatter_ = vk::makeComputePipeline(ctx, "radix_scatter.comp", std::vector<T>(6, sb), sizeof(DigitPush));
   copy_ = vk::makeComputePipeline(ctx, "radix_copy.comp", std::vector<T>(5, sb), 0);
 }
 
 size_t RadixSort::scratchBytes() const {
-  return size_t(keysTmp_.size() + valuesTmp_.size() + hist_.size() + info_.size());
+  return size_t(keysTmp_.size() + valuesTmp_.size() + hist_.size() + offsets_.size() + info_.size());
 }
 
 namespace {
@@ -79,6 +86,7 @@ void RadixSort::record(VkCommandBuffer cmd, VkBuffer keys, VkBuffer values, VkBu
   using vk::Descriptor;
   const Descriptor info = Descriptor::storageBuffer(info_.handle());
   const Descriptor hist = Descriptor::storageBuffer(hist_.handle());
+  const Descriptor offsets = Descriptor::storageBuffer(offsets_.handle());
 
   ArgsPush ap{uint32_t(countOffset / 4), maxCount_};
   vk::bindPipeline(ctx_, cmd, args_, {Descriptor::storageBuffer(countBuffer), info}, &ap, sizeof(ap));
@@ -103,13 +111,13 @@ void RadixSort::record(VkCommandBuffer cmd, VkBuffer keys, VkBuffer values, VkBu
       vkCmdDispatchIndirect(cmd, info_.handle(), kBlockDispatchOffset);
     }
     computeBarrier(cmd);
-    vk::bindPipeline(ctx_, cmd, scan_, {info, hist});
+    vk::bindPipeline(ctx_, cmd, scan_, {info, hist, offsets});
     {
       TimedScope ts(timer_, cmd, "radix scan");
       vkCmdDispatchIndirect(cmd, info_.handle(), kScanDispatchOffset);
     }
     computeBarrier(cmd);
-    vk::bindPipeline(ctx_, cmd, scatter_, {info, src[0], src[1], hist, dst[0], dst[1]}, &dp, sizeof(dp));
+    vk::bindPipeline(ctx_, cmd, scatter_, {info, src[0], src[1], offsets, dst[0], dst[1]}, &dp, sizeof(dp));
     {
       TimedScope ts(timer_, cmd, "radix scatter");
       vkCmdDispatchIndirect(cmd, info_.handle(), kBlockDispatchOffset);

@@ -1,8 +1,9 @@
 // GPU radix sort of (uint key, uint value) pairs, recorded into a command buffer; the element count is
 // read on the GPU (indirect dispatch), so a frame can sort what a compute pass just produced.
 //
-// Reduce-then-scan, 4-bit digits, ceil(keyBits / 4) passes of three dispatches each (block histograms,
-// one-workgroup scan of the digit-major (digit, block) table, stable scatter). No inter-workgroup
+// Reduce-then-scan, 4-bit digits, ceil(keyBits / 4) passes of three dispatches each (histograms of
+// 8192-key blocks, one-workgroup scan of the digit-major (digit, block) table, stable scatter), plus
+// one dispatch writing the indirect arguments and, for an odd pass count, a copy back. No inter-workgroup
 // communication inside a dispatch: safe on lavapipe, whose workgroups have no forward-progress guarantee.
 #pragma once
 
@@ -18,7 +19,7 @@ class RadixSort {
  public:
   // Keys (and values) per workgroup block; mirrors RS_BLOCK in glsl/radix_common.glsl.
   static constexpr uint32_t kWorkgroupSize = 256;
-  static constexpr uint32_t kItemsPerThread = 16;
+  static constexpr uint32_t kItemsPerThread = 32;
   static constexpr uint32_t kBlock = kWorkgroupSize * kItemsPerThread;
   static constexpr uint32_t kDigitBits = 4;
   static constexpr uint32_t kRadix = 1u << kDigitBits;
@@ -45,7 +46,7 @@ class RadixSort {
   vk::Context& ctx_;
   uint32_t maxCount_;
   uint32_t maxBlocks_;
-  vk::Buffer keysTmp_, valuesTmp_, hist_, info_;
+  vk::Buffer keysTmp_, valuesTmp_, hist_, offsets_, info_;
   vk::PassTimer* timer_ = nullptr;
   vk::Pipeline args_, histogram_, scan_, scatter_, copy_;
 };

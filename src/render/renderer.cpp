@@ -78,7 +78,7 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     groundVertices_ = vk::Buffer(ctx, 4 * sizeof(gpu::OpaqueVertex), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, true, "ground");
     vk::GraphicsPipelineDesc d;
     d.vertexShader = "opaque.vert";
-    d.fragmentShader = "opaque.frag";
+    d.fragmentShader = "ground.frag";
     d.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER};
     d.vertexBindings = {{0, sizeof(gpu::OpaqueVertex), VK_VERTEX_INPUT_RATE_VERTEX}};
     d.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::OpaqueVertex, position)},

@@ -1,7 +1,7 @@
-add_library(nebel_gputest STATIC gpu_test.cpp)
-target_link_libraries(nebel_gputest PUBLIC nebel_render GTest::gtest)
+add_library(nebel_gputest STATIC gpu_test.cpp volume_scenes.cpp)
+target_link_libraries(nebel_gputest PUBLIC nebel_render nebel_volume GTest::gtest)
 
 nebel_add_test(NAME test_pixel LABEL pixel
-  SOURCES test_ground.cpp
+  SOURCES test_ground.cpp test_volume_pixels.cpp
   LIBS nebel_gputest nebel_optics)
 include(${CMAKE_CURRENT_SOURCE_DIR}/sort_tests.cmake OPTIONAL)

@@ -1,6 +1,8 @@
 // GPU test fixture and image comparison.
 #include "gpu_test.h"
 
+#include "core/tonemap.h"
+
 #include <cmath>
 #include <filesystem>
 
@@ -18,14 +20,14 @@ void GpuTest::TearDown() {
   ctx.reset();
 }
 
-ImageRGBA renderGpu(vk::Context& ctx, const SceneDesc& scene, FrameStats* stats) {
-  Renderer renderer(ctx, scene, scene.image.width, scene.image.height);
+ImageRGBA renderGpu(vk::Context& ctx, const SceneDesc& scene, FrameStats* stats, const std::vector<LatticeMesh>& meshes) {
+  Renderer renderer(ctx, scene, scene.image.width, scene.image.height, meshes);
   FrameStats local;
   renderer.renderFrame(scene.camera, stats ? *stats : local);
   return renderer.readback();
 }
 
-ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold, bool withAlpha) {
+ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold, bool withAlpha, bool relative) {
   EXPECT_EQ(a.width, b.width);
   EXPECT_EQ(a.height, b.height);
   ImageDiff d;
@@ -41,7 +43,7 @@ ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold
           ++d.nonFinite;
           continue;
         }
-        double e = std::abs(va - vb);
+        double e = std::abs(va - vb) / (relative ? std::max(1.0, std::abs(vb)) : 1.0);
         pixelMax = std::max(pixelMax, e);
         sum += e * e;
         ++n;
@@ -61,6 +63,12 @@ void writeDiff(const std::string& name, const ImageRGBA& a, const ImageRGBA& b) 
   writeExr(dir / (name + "-gpu.exr"), a);
   writeExr(dir / (name + "-expected.exr"), b);
   writeExr(dir / (name + "-absdiff.exr"), diff);
+  // PNGs to look at: the images as rendered (clamped), the difference x 10.
+  DisplaySettings clamp{0.0f, Tonemap::None};
+  writeImage(dir / (name + "-gpu.png"), a, clamp);
+  writeImage(dir / (name + "-expected.png"), b, clamp);
+  for (float& v : diff.pixels) v *= 10.0f;
+  writeImage(dir / (name + "-absdiff-x10.png"), diff, clamp);
   std::fprintf(stderr, "wrote %s/%s-{gpu,expected,absdiff}.exr\n", dir.c_str(), name.c_str());
 }
 

@@ -23,7 +23,8 @@ class GpuTest : public ::testing::Test {
 };
 
 // Renders one frame of `scene` at its image size.
-ImageRGBA renderGpu(vk::Context& ctx, const SceneDesc& scene, FrameStats* stats = nullptr);
+ImageRGBA renderGpu(vk::Context& ctx, const SceneDesc& scene, FrameStats* stats = nullptr,
+                    const std::vector<LatticeMesh>& meshes = {});
 
 struct ImageDiff {
   double maxAbs = 0.0;  // max |a - b| over RGB of all pixels
@@ -32,9 +33,10 @@ struct ImageDiff {
   size_t nonFinite = 0;   // NaN or Inf values in `a`
 };
 
-// Compares RGB (alpha too when `withAlpha`); on failure of the caller's assertions the images can be
-// written with writeDiff.
-ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold, bool withAlpha = false);
+// Compares RGB (alpha too when `withAlpha`) of `a` against the expected `b`. The error of a value is
+// |a - b|, divided by max(1, |b|) when `relative` (radiance above 1 is judged relative to itself).
+ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold, bool withAlpha = false,
+                        bool relative = false);
 // Writes a.exr, b.exr and |a - b| x scale to build/test-output/<name>-*.exr for inspection.
 void writeDiff(const std::string& name, const ImageRGBA& a, const ImageRGBA& b);
 

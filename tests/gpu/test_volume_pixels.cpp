@@ -1,0 +1,127 @@
+// Pixel tests of the volume pipeline (cull, GPU sort, classify, raster) against the CPU reference,
+// which integrates the same piecewise-linear field exactly along every pixel's ray.
+//
+// Tolerances, on linear RGB radiance and alpha (values of order 1; 1/255 is one 8-bit display step):
+// - preintegrated at the default table (128 x 128 x 64): max |error| <= 2/255, RMS <= 1/255 (the
+//   table's trilinear error on smooth transfer functions, tests/optics/test_preint.cpp, plus the
+//   perspective interpolation of Sb and l across the fans);
+// - exact: <= 1e-3 (float rounding of the plane intersections and of the quadrature, ~1e-5, with
+//   margin for silhouette pixels whose segments are a few micrometres long);
+// - pcp: max <= 2/255, RMS <= 1/255 like preintegrated: no table, but the same fan attributes, which
+//   are exact up to float rounding of the thick vertex (measured <= 1.1e-3 on one pixel, RMS ~1e-5).
+// Errors are relative to the value where it exceeds 1 (emission-only radiance grows without bound).
+// Where one Sf texel of the table spans the whole change from transparent to opaque (rho >= 1e3 per
+// metre over cells of 0.2 m: tau goes from 0 to ~20 within 1/127 of the scalar range), trilinear
+// filtering blends a transparent and an opaque texel: there the preintegrated budget is the measured
+// 0.05 max (RMS still <= 1/255); `exact` has no such limit.
+#include "gpu_test.h"
+#include "volume_scenes.h"
+
+#include "optics/reference.h"
+
+#include <cmath>
+
+using namespace nebel;
+using test::boxMesh;
+
+namespace {
+
+struct Budget {
+  double maxAbs;
+  double rms;
+};
+
+Budget budgetFor(VolumeMethod m) {
+  if (m == VolumeMethod::Exact) return {1e-3, 1e-3};
+  return {2.0 / 255.0, 1.0 / 255.0};
+}
+
+const char* name(VolumeMethod m) {
+  return m == VolumeMethod::Preintegrated ? "preintegrated" : m == VolumeMethod::Exact ? "exact" : "pcp";
+}
+
+}  // namespace
+
+class VolumePixels : public test::GpuTest, public ::testing::WithParamInterface<VolumeMethod> {
+ protected:
+  // Renders on the GPU and with the reference, checks every pixel is finite and within the budget.
+  void expectMatchesReference(const std::string& label, const SceneDesc& scene, const LatticeMesh& mesh,
+                              double maxOverride = 0.0) {
+    std::vector<LatticeMesh> meshes{mesh};
+    FrameStats stats;
+    ImageRGBA gpu = test::renderGpu(*ctx, scene, &stats, meshes);
+    ImageRGBA ref = renderReference(scene, meshes);
+    Budget b = budgetFor(scene.volumes[0].method);
+    if (maxOverride > 0.0) b.maxAbs = maxOverride;
+    test::ImageDiff d = test::compareImages(gpu, ref, b.maxAbs, /*withAlpha=*/true, /*relative=*/true);
+    EXPECT_EQ(d.nonFinite, 0u) << label;
+    EXPECT_LE(d.maxAbs, b.maxAbs) << label << ": " << d.pixelsOver << " pixels over";
+    EXPECT_LE(d.rms, b.rms) << label;
+    EXPECT_GT(stats.tets, 0u) << label;
+    std::printf("%-28s %-14s max %.2e rms %.2e tets %llu\n", label.c_str(), name(scene.volumes[0].method), d.maxAbs,
+                d.rms, (unsigned long long)stats.tets);
+    if (HasFailure()) test::writeDiff(label + "-" + name(scene.volumes[0].method), gpu, ref);
+  }
+};
+
+TEST_P(VolumePixels, Slab) {
+  // A box of constant value 1 (the outer layer of cells ramps to 0): 2 m across.
+  LatticeMesh mesh = boxMesh({8, 8, 8}, 0.25, [](int, int, int) { return 1.0f; });
+  SceneDesc s = test::volumeScene({3.5, 2.5, 5.0}, {0.9, 0.9, 0.9}, test::rampEmission({0.8f, 0.6f, 0.4f}),
+                                  test::rampAbsorption(1.5f), GetParam());
+  expectMatchesReference("slab", s, mesh);
+}
+
+TEST_P(VolumePixels, LinearRamp) {
+  LatticeMesh mesh = boxMesh({10, 6, 6}, 0.2, [](int x, int, int) { return float(x) / 9.0f; });
+  SceneDesc s = test::volumeScene({-1.0, 2.0, 4.0}, {0.9, 0.5, 0.5}, test::rampEmission({1.0f, 0.5f, 0.2f}),
+                                  test::rampAbsorption(3.0f), GetParam());
+  expectMatchesReference("ramp", s, mesh);
+}
+
+TEST_P(VolumePixels, NoiseBlob) {
+  LatticeMesh mesh = boxMesh({12, 12, 12}, 0.1, [](int x, int y, int z) {
+    double r2 = (x - 5.5) * (x - 5.5) + (y - 5.5) * (y - 5.5) + (z - 5.5) * (z - 5.5);
+    float v = float(std::exp(-r2 / 12.0)) * (0.6f + 0.4f * test::hashNoise(x, y, z, 7));
+    return v < 0.08f ? 0.0f : v;
+  });
+  TransferRGB e;
+  e.knots = {0.0f, 0.3f, 0.6f, 1.0f};
+  e.values = {glm::vec3(0.0f), glm::vec3(1.2f, 0.3f, 0.1f), glm::vec3(0.4f, 0.8f, 1.5f), glm::vec3(2.0f)};
+  TransferScalar rho;
+  rho.knots = {0.0f, 0.5f, 1.0f};
+  rho.values = {0.0f, 2.0f, 8.0f};
+  SceneDesc s = test::volumeScene({2.0, 1.5, 2.2}, {0.55, 0.55, 0.55}, e, rho, GetParam());
+  expectMatchesReference("noise-blob", s, mesh);
+}
+
+TEST_P(VolumePixels, CameraInsideTheVolume) {
+  LatticeMesh mesh = boxMesh({10, 10, 10}, 0.3, [](int x, int y, int z) { return 0.3f + 0.07f * float((x + 2 * y + 3 * z) % 10); });
+  SceneDesc s = test::volumeScene({1.3, 1.4, 1.2}, {2.5, 1.0, 2.2}, test::rampEmission({0.5f, 0.4f, 0.3f}),
+                                  test::rampAbsorption(0.8f), GetParam());
+  expectMatchesReference("camera-inside", s, mesh);
+}
+
+TEST_P(VolumePixels, GroundPlaneCutsTheVolume) {
+  LatticeMesh mesh = boxMesh({8, 8, 8}, 0.25, [](int, int y, int) { return 0.4f + 0.075f * float(y); }, {0.0, -0.6, 0.0});
+  SceneDesc s = test::volumeScene({3.0, 1.8, 4.0}, {0.9, 0.2, 0.9}, test::rampEmission({0.9f, 0.7f, 0.5f}),
+                                  test::rampAbsorption(1.0f), GetParam());
+  s.ground.enabled = true;
+  s.ground.albedo = {0.4f, 0.35f, 0.3f};
+  s.sky.enabled = true;
+  expectMatchesReference("ground-cut", s, mesh);
+}
+
+TEST_P(VolumePixels, ThinAndOpaqueExtremes) {
+  LatticeMesh mesh = boxMesh({6, 6, 6}, 0.2, [](int x, int y, int z) { return 0.5f + 0.1f * float((x + y + z) % 5); });
+  for (float rho : {1e-6f, 1e-2f, 1.0f, 1e2f, 1e4f}) {
+    SceneDesc s = test::volumeScene({2.0, 1.5, 2.5}, {0.5, 0.5, 0.5}, test::rampEmission({rho, 0.5f * rho, 0.25f * rho}),
+                                    test::rampAbsorption(rho), GetParam());
+    bool tableLimit = GetParam() == VolumeMethod::Preintegrated && rho >= 1e3f;
+    expectMatchesReference("extremes-rho-" + std::to_string(rho), s, mesh, tableLimit ? 0.05 : 0.0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, VolumePixels,
+                         ::testing::Values(VolumeMethod::Preintegrated, VolumeMethod::Exact, VolumeMethod::Pcp),
+                         [](const ::testing::TestParamInfo<VolumeMethod>& i) { return std::string(name(i.param)); });

@@ -1,0 +1,61 @@
+// Small in-memory volume scenes for the GPU tests.
+#include "volume_scenes.h"
+
+#include "volume/vdb_volume.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+
+namespace nebel::test {
+
+LatticeMesh boxMesh(glm::ivec3 n, double voxel, const std::function<float(int, int, int)>& value, glm::dvec3 origin) {
+  std::vector<float> values(size_t(n.x) * n.y * n.z);
+  for (int z = 0; z < n.z; ++z)
+    for (int y = 0; y < n.y; ++y)
+      for (int x = 0; x < n.x; ++x) values[size_t(x) + size_t(n.x) * (size_t(y) + size_t(n.y) * z)] = value(x, y, z);
+  glm::dmat4 worldFromIndex = glm::scale(glm::translate(glm::dmat4(1.0), origin), glm::dvec3(voxel));
+  return buildLatticeMesh(n, values, worldFromIndex);
+}
+
+SceneDesc volumeScene(glm::dvec3 eye, glm::dvec3 centre, TransferRGB emission, TransferScalar absorption,
+                      VolumeMethod method) {
+  SceneDesc s;
+  s.image.width = 64;
+  s.image.height = 48;
+  s.image.background = {0.1f, 0.15f, 0.3f};
+  s.camera.position = eye;
+  s.camera.lookAt = centre;
+  s.camera.fovYDeg = 40.0;
+  s.camera.nearMetres = 0.05;
+  s.camera.farMetres = 1000.0;
+  VolumeDesc v;
+  v.file = "in-memory";
+  v.emission = std::move(emission);
+  v.absorption = std::move(absorption);
+  v.method = method;
+  s.volumes.push_back(v);
+  return s;
+}
+
+TransferRGB rampEmission(glm::vec3 atOne) {
+  TransferRGB t;
+  t.knots = {0.0f, 1.0f};
+  t.values = {glm::vec3(0.0f), atOne};
+  return t;
+}
+
+TransferScalar rampAbsorption(float atOne) {
+  TransferScalar t;
+  t.knots = {0.0f, 1.0f};
+  t.values = {0.0f, atOne};
+  return t;
+}
+
+float hashNoise(int x, int y, int z, uint32_t seed) {
+  uint32_t h = uint32_t(x) * 73856093u ^ uint32_t(y) * 19349663u ^ uint32_t(z) * 83492791u ^ seed * 2654435761u;
+  h ^= h >> 13;
+  h *= 0x5bd1e995u;
+  h ^= h >> 15;
+  return float(h & 0xFFFFFFu) / float(0xFFFFFF);
+}
+
+}  // namespace nebel::test
