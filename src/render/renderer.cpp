@@ -94,7 +94,7 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
   }
 
   for (size_t i = 0; i < meshes.size(); ++i)
-    volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, scene_.volumes[i], meshes[i], scene_.quality));
+    volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, scene_.volumes[i], meshes[i], scene_.quality, scene_.ground.enabled));
 
   VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
   ai.commandPool = ctx.commandPool;

@@ -16,6 +16,8 @@
 
 namespace nebel {
 
+class VolumeRenderer;
+
 struct FrameStats {
   std::vector<std::pair<std::string, double>> passMs;  // GPU milliseconds per pass, in frame order
   uint64_t tets = 0;       // tetrahedra drawn this frame
@@ -43,6 +45,8 @@ class Renderer {
   ImageRGBA readback();
 
   size_t volumeGpuBytes() const;
+  size_t volumeCount() const { return volumes_.size(); }
+  const VolumeRenderer& volume(size_t i) const { return *volumes_[i]; }
   int width() const { return width_; }
   int height() const { return height_; }
   const vk::Image& colorTarget() const { return color_; }
@@ -61,7 +65,7 @@ class Renderer {
   vk::Buffer groundVertices_;
   vk::Pipeline skyPipeline_;
   vk::Pipeline opaquePipeline_;
-  std::vector<std::unique_ptr<class VolumeRenderer>> volumes_;
+  std::vector<std::unique_ptr<VolumeRenderer>> volumes_;
   vk::PassTimer timer_;
   VkCommandBuffer cmd_ = VK_NULL_HANDLE;
   VkFence fence_ = VK_NULL_HANDLE;

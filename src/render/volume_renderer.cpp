@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cstring>
 
 namespace nebel {
 namespace {
@@ -62,7 +63,7 @@ uint32_t methodId(VolumeMethod m) {
 }  // namespace
 
 VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const LatticeMesh& mesh,
-                               const QualityDesc& quality)
+                               const QualityDesc& quality, bool opaqueDepth)
     : ctx_(ctx), method_(desc.method) {
   tetCount_ = mesh.tetCount();
   if (mesh.cells.size() > (size_t(1) << 32) / 6)
@@ -105,12 +106,12 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   // Per-frame buffers: every tet may be visible.
   size_t tets = std::max<size_t>(tetCount_, 1);
   keys_ = vk::Buffer(ctx, tets * 4, storage, false, "keys");
-  ids_ = vk::Buffer(ctx, tets * 4, storage, false, "ids");
   count_ = vk::Buffer(ctx, 16, storage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "count");
   args_ = vk::Buffer(ctx, kDrawArgsOffset + kMaxChunks * 32, storage | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, false, "args");
   chunkTets_ = uint32_t(std::min<size_t>(tets, kMaxChunkTets));
   chunkCount_ = uint32_t((tets + chunkTets_ - 1) / chunkTets_);
   if (chunkCount_ > kMaxChunks) fail("{}: {} tets are more than {} chunks of {}", desc.file.string(), tets, kMaxChunks, chunkTets_);
+  ids_ = vk::Buffer(ctx, tets * 4, storage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false, "ids");
   fans_ = vk::Buffer(ctx, VkDeviceSize(chunkTets_) * 5 * kFanVertexBytes, storage | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, false, "fans");
   std::vector<uint32_t> indices(size_t(chunkTets_) * 12);
   const uint32_t pattern[12] = {0, 1, 2, 0, 2, 3, 0, 3, 4, 0, 4, 1};  // the fan around slot 0
@@ -140,7 +141,10 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
                         {2, 0, VK_FORMAT_R32_UINT, 28}};
   g.colorFormat = kColorFormat;
   g.depthFormat = kDepthFormat;
-  g.depthTest = true;  // early rejection of fans whose front lies behind the opaque surface
+  // With opaque surfaces, early rejection of fans whose front lies behind them; without, the test only
+  // costs (14% of the raster time on a 48^3 cloud at 512x512 on lavapipe). Segments are clipped
+  // against the depth per fragment either way.
+  g.depthTest = opaqueDepth;
   g.depthWrite = false;
   g.blend = method_ == VolumeMethod::Pcp ? vk::Blend::Additive : vk::Blend::Premultiplied;
   raster_ = vk::makeGraphicsPipeline(ctx, g);
@@ -183,6 +187,19 @@ void VolumeRenderer::buildTable(const VolumeDesc& desc, const LatticeMesh& mesh,
 }
 
 double VolumeRenderer::distanceFrom(const glm::dvec3& eye) const { return glm::length(boundsCentre_ - eye); }
+
+std::vector<uint32_t> VolumeRenderer::readDrawOrder() const {
+  uint32_t n = lastVisibleTets();
+  std::vector<uint32_t> out(n);
+  if (n == 0) return out;
+  vk::Buffer staging(ctx_, VkDeviceSize(n) * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "order readback");
+  ctx_.submitOnce([&](VkCommandBuffer cmd) {
+    VkBufferCopy copy{0, 0, VkDeviceSize(n) * 4};
+    vkCmdCopyBuffer(cmd, ids_.handle(), staging.handle(), 1, &copy);
+  });
+  std::memcpy(out.data(), staging.mapped(), size_t(n) * 4);
+  return out;
+}
 
 uint32_t VolumeRenderer::lastVisibleTets() const { return *static_cast<const uint32_t*>(count_.mapped()); }
 

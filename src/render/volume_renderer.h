@@ -11,6 +11,7 @@
 #include "vk/resources.h"
 
 #include <memory>
+#include <vector>
 
 namespace nebel {
 
@@ -24,12 +25,19 @@ struct VolumeTargets {
 
 class VolumeRenderer {
  public:
-  VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const LatticeMesh& mesh, const QualityDesc& quality);
+  // `opaqueDepth`: the scene draws opaque surfaces, so fans are depth-tested for early rejection.
+  VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const LatticeMesh& mesh, const QualityDesc& quality,
+                 bool opaqueDepth);
 
   // Records the volume's passes for this camera (uniforms are written now: one frame in flight).
   void record(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets, vk::PassTimer& timer);
   // Tets that passed culling in the last frame (read after the frame's fence).
   uint32_t lastVisibleTets() const;
+
+  // The tet ids of the last frame in drawing order (for tests: the visibility order on the GPU).
+  std::vector<uint32_t> readDrawOrder() const;
+  const vk::Image& preintTable() const { return table_; }
+  const PreintParams& preintParams() const { return preint_; }
 
   double distanceFrom(const glm::dvec3& eye) const;  // to the bbox centre, for ordering volumes
   size_t gpuBytes() const { return gpuBytes_; }

@@ -5,3 +5,4 @@ nebel_add_test(NAME test_pixel LABEL pixel
   SOURCES test_ground.cpp test_volume_pixels.cpp
   LIBS nebel_gputest nebel_optics)
 include(${CMAKE_CURRENT_SOURCE_DIR}/sort_tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/volume_tests.cmake OPTIONAL)

@@ -1,0 +1,2 @@
+nebel_add_test(NAME test_cli LABEL pixel SOURCES test_cli.cpp LIBS nebel_core)
+add_dependencies(test_cli nebel)

@@ -1,0 +1,157 @@
+// The nebel command line as a user runs it: exit codes, messages that name the file and the problem,
+// no output left behind on failure, EXR/PNG output, --stats, --frames/--orbit, info and reference.
+#include "core/image_io.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int exitCode = -1;
+  std::string output;  // stdout and stderr
+};
+
+Result run(const std::string& args) {
+  std::string cmd = std::string("XDG_RUNTIME_DIR=/tmp NEBEL_VALIDATION=1 ") + NEBEL_BINARY + " " + args + " 2>&1";
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  int status = pclose(p);
+  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return r;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = fs::temp_directory_path() / ("nebel-cli-" + std::to_string(::getpid()) + "-" +
+                                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir);
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  fs::path write(const std::string& name, const std::string& text) {
+    fs::path p = dir / name;
+    std::ofstream(p) << text;
+    return p;
+  }
+  bool folderHoldsOnly(std::initializer_list<std::string> names) {
+    size_t n = 0;
+    for (auto& e : fs::directory_iterator(dir)) {
+      ++n;
+      bool known = false;
+      for (auto& k : names) known = known || e.path().filename() == k;
+      if (!known) return false;
+    }
+    return n == names.size();
+  }
+  fs::path dir;
+};
+
+const char* kScene = R"({"image": {"width": 32, "height": 24, "background": [0.25, 0.5, 0.75]},
+  "camera": {"position": [0, 2, 8], "look_at": [0, 0, 0]},
+  "ground": {"albedo": [0.5, 0.5, 0.5]}, "sky": {}})";
+
+}  // namespace
+
+TEST_F(Cli, RendersExrWithStats) {
+  fs::path scene = write("s.json", kScene);
+  Result r = run("render " + scene.string() + " -o " + (dir / "out.exr").string() + " --stats " + (dir / "st.json").string() +
+              " --frames 3 --orbit 10 --quiet");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  nebel::ImageRGBA img = nebel::readExr(dir / "out.exr");
+  EXPECT_EQ(img.width, 32);
+  EXPECT_EQ(img.height, 24);
+  nlohmann::json st = nlohmann::json::parse(std::ifstream(dir / "st.json"));
+  for (const char* key : {"device", "frames", "frame_ms", "setup_ms", "passes", "tets", "prisms", "triangles"})
+    EXPECT_TRUE(st.contains(key)) << key;
+  EXPECT_EQ(st["frames"], 3);
+  EXPECT_TRUE(st["passes"].contains("opaque"));
+  EXPECT_FALSE(st["passes"].contains("sort"));  // no volumes: no sort pass
+  EXPECT_EQ(st["tets"], 0);
+}
+
+TEST_F(Cli, RendersPngAndOverridesKeys) {
+  fs::path scene = write("s.json", kScene);
+  Result r = run("render " + scene.string() + " -o " + (dir / "out.png").string() + " --width 16 --height 8 --set image.exposure_ev=1");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  int w, h, c;
+  nebel::readPng(dir / "out.png", w, h, c);
+  EXPECT_EQ(w, 16);
+  EXPECT_EQ(h, 8);
+}
+
+TEST_F(Cli, ErrorsNameTheProblemExitOneAndLeaveNoFile) {
+  fs::path good = write("s.json", kScene);
+  fs::path bad = write("bad.json", "{\"image\": {\"widht\": 3}}");
+  fs::path syntax = write("syntax.json", "{\n  \"image\": [1,,2]\n}");
+  struct Case {
+    std::string args, mustContain;
+  } cases[] = {
+      {"render " + bad.string() + " -o " + (dir / "o.exr").string(), "did you mean 'width'"},
+      {"render " + syntax.string() + " -o " + (dir / "o.exr").string(), "syntax.json:2:"},
+      {"render " + (dir / "missing.json").string() + " -o " + (dir / "o.exr").string(), "missing.json"},
+      {"render " + good.string() + " -o " + (dir / "o.jpg").string(), "unknown image format"},
+      {"render " + good.string() + " -o /nonexistent-folder/o.exr", "/nonexistent-folder/o.exr"},
+      {"render " + good.string() + " -o " + (dir / "o.exr").string() + " --set camera.fov_y_deg=0", "camera.fov_y_deg"},
+      {"render " + good.string() + " -o " + (dir / "o.exr").string() + " --set camera.up=[0,-2,-8]", "camera.up"},
+      {"render " + good.string() + " -o " + (dir / "o.exr").string() + " --device no-such-gpu", "no-such-gpu"},
+      {"info " + (dir / "nothing.vdb").string(), "nothing.vdb"},
+  };
+  for (const Case& c : cases) {
+    Result r = run(c.args);
+    EXPECT_EQ(r.exitCode, 1) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.mustContain), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_EQ(r.output.find("validation"), std::string::npos) << r.output;
+  }
+  EXPECT_TRUE(folderHoldsOnly({"s.json", "bad.json", "syntax.json"}));
+}
+
+TEST_F(Cli, InfoListsTheGridsOfTheBlenderFile) {
+  fs::path file = fs::path(NEBEL_SHARED_DATA) / "vdb" / "fluid_data_0190.vdb";
+  if (!fs::exists(file)) GTEST_SKIP() << file << " is absent";
+  Result r = run("info " + file.string());
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  for (const char* grid : {"density", "flame", "shadow", "temperature", "velocity"})
+    EXPECT_NE(r.output.find(std::string("  ") + grid + ":"), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, RendersTheBlenderSmokeByGridNameAndMatchesTheReference) {
+  fs::path file = fs::path(NEBEL_SHARED_DATA) / "vdb" / "fluid_data_0190.vdb";
+  if (!fs::exists(file)) GTEST_SKIP() << file << " is absent";
+  std::string scene = R"({"image": {"width": 32, "height": 32},
+    "camera": {"position": [0, 1, 4], "look_at": [0, 0.9, 0]},
+    "volumes": [{"file": ")" + file.string() + R"(", "grid": "density", "method": "exact",
+                 "emission": [[0, [0, 0, 0]], [1, [2, 2, 2]]], "absorption": [[0, 0], [1, 6]],
+                 "transform": {"rotate_axis": [1, 0, 0], "rotate_deg": -90}}]})";
+  fs::path s = write("smoke.json", scene);
+  Result g = run("render " + s.string() + " -o " + (dir / "gpu.exr").string() + " --stats " + (dir / "st.json").string());
+  ASSERT_EQ(g.exitCode, 0) << g.output;
+  Result c = run("reference " + s.string() + " -o " + (dir / "ref.exr").string());
+  ASSERT_EQ(c.exitCode, 0) << c.output;
+  nebel::ImageRGBA a = nebel::readExr(dir / "gpu.exr"), b = nebel::readExr(dir / "ref.exr");
+  double maxErr = 0.0, sum = 0.0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) {
+    maxErr = std::max(maxErr, double(std::abs(a.pixels[i] - b.pixels[i])));
+    sum += b.pixels[i];
+  }
+  EXPECT_GT(sum, 0.1);          // the smoke is in view
+  EXPECT_LE(maxErr, 1e-3);      // method exact: the pixel-test budget
+  nlohmann::json st = nlohmann::json::parse(std::ifstream(dir / "st.json"));
+  EXPECT_GT(st["tets"].get<int>(), 0);
+  EXPECT_TRUE(st["passes"].contains("sort"));
+  Result missing = run("render " + s.string() + " -o " + (dir / "x.exr").string() + " --set volumes.0.grid=densty");
+  EXPECT_EQ(missing.exitCode, 1);
+  EXPECT_NE(missing.output.find("velocity"), std::string::npos) << missing.output;  // lists the grids there are
+}
