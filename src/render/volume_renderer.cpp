@@ -166,7 +166,8 @@ void VolumeRenderer::buildTable(const VolumeDesc& desc, const LatticeMesh& mesh,
                              quality.preintTable);
   glm::ivec3 n = preint_.resolution;
   table_ = vk::Image(ctx_, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(n.x), uint32_t(n.y), uint32_t(n.z)},
-                     VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT, "preint table");
+                     VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                     VK_IMAGE_ASPECT_COLOR_BIT, "preint table");
   vk::Pipeline build = vk::makeComputePipeline(ctx_, "preint_table.comp",
                                                {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
                                                sizeof(PreintPushConstants));
@@ -225,7 +226,7 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
   // 1. cull + keys: visible tets append (key, id).
   timer.begin(cmd, "cull");
   vkCmdFillBuffer(cmd, count_.handle(), 0, 16, 0);
-  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                     VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
   vk::bindPipeline(ctx_, cmd, cull_,
                    {frame, volume, verts, cells, vk::Descriptor::storageBuffer(keys_.handle()),
