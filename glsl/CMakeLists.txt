@@ -15,5 +15,9 @@ nebel_add_shader_library(nebel_shaders SOURCES
   volume_preint.frag
   volume_exact.frag
   volume_pcp.frag
+  volume_classify_cells.comp
+  volume_cells_preint.frag
+  volume_cells_exact.frag
+  volume_cells_pcp.frag
   ${NEBEL_SORT_SHADERS}
 )

@@ -45,6 +45,7 @@ struct OpaqueVertex {
 // Per-volume constants of the volume passes (cull, classify, raster).
 struct VolumeUniforms {
   mat4 relFromLattice;  // camera-relative world from lattice coordinates (affine)
+  mat4 latticeFromRel;  // its inverse: camera-relative world to lattice coordinates
   vec4 eyeLattice;      // xyz: the eye in lattice coordinates
   ivec4 vertexDims;     // xyz: lattice bbox in vertices
   uvec4 counts;         // x: cells, y: max visibility key, z: flags (kVolumeZeroIsEmpty, ...), w: method
@@ -54,6 +55,7 @@ struct VolumeUniforms {
 
 // counts.z flags.
 #define NEBEL_ZERO_IS_EMPTY 1u  // e(0) = rho(0) = 0: tets whose four values are 0 are skipped
+#define NEBEL_CELLS 2u          // primitive "cells": one sorted primitive per lattice cell, not per tet
 
 // counts.w methods.
 #define NEBEL_METHOD_PREINTEGRATED 0u

@@ -43,7 +43,12 @@ void main() {
       uint base = 4u * uint(d.x + d.y + d.z);
       vec3 u = eye - vec3(c);
       bool skipZero = (volume.counts.z & NEBEL_ZERO_IS_EMPTY) != 0u;
-      for (uint p = 0u; p < 6u; ++p) {
+      bool cellsMode = (volume.counts.z & NEBEL_CELLS) != 0u;
+      if (cellsMode) {  // one primitive per cell: its fragments integrate all 6 tets
+        tetKeys[0] = volume.counts.y - base;
+        mask = 1u;
+      }
+      for (uint p = 0u; p < 6u && !cellsMode; ++p) {
         if (skipZero && values[kKuhnCorners[4u * p + 0u]] == 0.0 && values[kKuhnCorners[4u * p + 1u]] == 0.0 &&
             values[kKuhnCorners[4u * p + 2u]] == 0.0 && values[kKuhnCorners[4u * p + 3u]] == 0.0)
           continue;
@@ -63,7 +68,7 @@ void main() {
   for (uint p = 0u; p < 6u; ++p) {
     if ((mask & (1u << p)) == 0u) continue;
     keys[first] = tetKeys[p];
-    ids[first] = cell * 6u + p;
+    ids[first] = (volume.counts.z & NEBEL_CELLS) != 0u ? cell : cell * 6u + p;
     ++first;
   }
 }

@@ -3,6 +3,8 @@
 // tet's planes), clip it per fragment against the near plane and the opaque depth (terrain and ground
 // cut clouds, a camera inside a cloud sees it), then integrate: table, exact, or emission only.
 // NEBEL_RASTER is 0 (preintegrated), 1 (exact) or 2 (pcp): plain integers for the preprocessor.
+// NEBEL_PRIMITIVE is 0 (one fragment per tet: Shirley-Tuchman fans) or 1 (one fragment per lattice
+// cell: the fragment splits its ray at the cell's Kuhn planes and integrates each tet's piece).
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 #include "volume_common.glsl"
@@ -102,6 +104,90 @@ vec3 meanEmission(float a, float b) {
   return sum / (hi - lo);
 }
 
+#ifndef NEBEL_PRIMITIVE
+#define NEBEL_PRIMITIVE 0
+#endif
+
+// One piece of a ray with s from s0 to s1 over len metres: (premultiplied radiance, optical depth).
+vec4 integratePiece(float s0, float s1, float len) {
+#if NEBEL_RASTER == 0
+  vec3 tc = nebelPreintTexCoord(s0, s1, len, volume.tableRange.x, volume.tableRange.y, volume.tableRange.z,
+                                volume.tableRange.w, volume.tableSize.w, volume.tableSize.xyz);
+  vec4 seg = texture(preintTable, tc);
+  return vec4(seg.rgb, max(seg.a, 0.0));
+#elif NEBEL_RASTER == 1
+  return segmentIntegralExact(s0, s1, len);
+#else
+  return vec4(len * meanEmission(s0, s1), 0.0);  // PCP: emission only
+#endif
+}
+
+#if NEBEL_PRIMITIVE == 1
+// The scalar at cell-local u inside Kuhn tet (a0, a1, a2) (the tet where u[a0] >= u[a1] >= u[a2]):
+// linear interpolation along the tet's path 0 -> e_a0 -> e_a0 + e_a1 -> 7 (Freudenthal). Written with
+// selects, not array indexing: llvmpipe emulates a dynamically indexed local array lane by lane.
+float kuhnValue(float s0, float s1, float s2, float s3, float s4, float s5, float s6, float s7, vec3 u, ivec3 a) {
+  u = clamp(u, 0.0, 1.0);
+  float sc1 = a.x == 0 ? s1 : (a.x == 1 ? s2 : s4);  // corner e_a0
+  float sc2 = a.z == 0 ? s6 : (a.z == 1 ? s5 : s3);  // corner 7 - e_a2
+  float u0 = a.x == 0 ? u.x : (a.x == 1 ? u.y : u.z);
+  float u1 = a.y == 0 ? u.x : (a.y == 1 ? u.y : u.z);
+  float u2 = a.z == 0 ? u.x : (a.z == 1 ? u.y : u.z);
+  return s0 + (sc1 - s0) * u0 + (sc2 - sc1) * u1 + (s7 - sc2) * u2;
+}
+
+// The Kuhn tet of cell-local point u: axes by decreasing coordinate.
+ivec3 kuhnTet(vec3 u) {
+  return u.x >= u.y ? (u.y >= u.z ? ivec3(0, 1, 2) : (u.x >= u.z ? ivec3(0, 2, 1) : ivec3(2, 0, 1)))
+                    : (u.x >= u.z ? ivec3(1, 0, 2) : (u.y >= u.z ? ivec3(1, 2, 0) : ivec3(2, 1, 0)));
+}
+
+void main() {
+  vec2 ndc = gl_FragCoord.xy * frame.viewport.zw * 2.0 - 1.0;
+  vec3 dir = frame.cameraForward.xyz + ndc.x * frame.cameraRight.w * frame.cameraRight.xyz -
+             ndc.y * frame.cameraUp.w * frame.cameraUp.xyz;  // planar depth t: point = t dir
+  float metresPerDepth = length(dir);
+  uint base = (inId & ~NEBEL_FAN_EXACT) * CELL_STRIDE;
+  float s0 = vertices[cells[base + 0u]].positionValue.w, s1 = vertices[cells[base + 1u]].positionValue.w;
+  float s2 = vertices[cells[base + 2u]].positionValue.w, s3 = vertices[cells[base + 3u]].positionValue.w;
+  float s4 = vertices[cells[base + 4u]].positionValue.w, s5 = vertices[cells[base + 5u]].positionValue.w;
+  float s6 = vertices[cells[base + 6u]].positionValue.w, s7 = vertices[cells[base + 7u]].positionValue.w;
+  // The ray in the cell's local lattice coordinates (affine: the parameter t is the same).
+  vec3 o = volume.eyeLattice.xyz - vec3(unpackCell(cells[base + 8u]));
+  vec3 d = mat3(volume.latticeFromRel) * dir;
+  vec3 safe = mix(d, vec3(1e-30), equal(d, vec3(0.0)));
+  vec3 t0 = -o / safe, t1 = (1.0 - o) / safe;
+  vec3 lo3 = min(t0, t1), hi3 = max(t0, t1);
+  float tFar = min(planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r), frame.depthRange.y);
+  float a = max(max(max(lo3.x, lo3.y), lo3.z), frame.depthRange.x);
+  float b = min(min(min(hi3.x, hi3.y), hi3.z), tFar);
+  if (!(b > a)) discard;
+  // Cut at the Kuhn planes u_i = u_j (o_i + t d_i = o_j + t d_j); crossings outside (a, b) move to b.
+  vec3 dd = vec3(d.x - d.y, d.x - d.z, d.y - d.z), od = vec3(o.y - o.x, o.z - o.x, o.z - o.y);
+  vec3 tc = od / mix(dd, vec3(1e-30), equal(dd, vec3(0.0)));
+  tc = mix(vec3(b), tc, bvec3(uvec3(greaterThan(tc, vec3(a))) & uvec3(lessThan(tc, vec3(b)))));
+  float c0 = min(min(tc.x, tc.y), tc.z), c2 = max(max(tc.x, tc.y), tc.z);
+  float c1 = max(min(tc.x, tc.y), min(max(tc.x, tc.y), tc.z));  // the median
+  float cuts[5] = float[5](a, c0, c1, c2, b);
+  // Front to back through the pieces; the transmittance from the summed optical depth.
+  vec3 radiance = vec3(0.0);
+  float tau = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    float ta = cuts[i], tb = cuts[i + 1];
+    if (!(tb > ta)) continue;
+    ivec3 ax = kuhnTet(o + (0.5 * (ta + tb)) * d);
+    vec4 piece = integratePiece(kuhnValue(s0, s1, s2, s3, s4, s5, s6, s7, o + ta * d, ax),
+                                kuhnValue(s0, s1, s2, s3, s4, s5, s6, s7, o + tb * d, ax), (tb - ta) * metresPerDepth);
+    radiance += exp(-tau) * piece.rgb;
+    tau += piece.a;
+  }
+#if NEBEL_RASTER == 2
+  outColor = vec4(radiance, 0.0);
+#else
+  outColor = vec4(radiance, alphaFromTau(tau));
+#endif
+}
+#else
 void main() {
   vec2 ndc = gl_FragCoord.xy * frame.viewport.zw * 2.0 - 1.0;
   vec3 dir = frame.cameraForward.xyz + ndc.x * frame.cameraRight.w * frame.cameraRight.xyz -
@@ -127,15 +213,12 @@ void main() {
   float s0 = mix(sf, sb, fa), s1 = mix(sf, sb, fb);
   float len = (b - a) * metresPerDepth;
 
-#if NEBEL_RASTER == 0
-  vec3 tc = nebelPreintTexCoord(s0, s1, len, volume.tableRange.x, volume.tableRange.y, volume.tableRange.z,
-                                volume.tableRange.w, volume.tableSize.w, volume.tableSize.xyz);
-  vec4 seg = texture(preintTable, tc);
-  outColor = vec4(seg.rgb, alphaFromTau(max(seg.a, 0.0)));
-#elif NEBEL_RASTER == 1
-  vec4 seg = segmentIntegralExact(s0, s1, len);
-  outColor = vec4(seg.rgb, alphaFromTau(seg.a));
+  vec4 seg = integratePiece(s0, s1, len);
+#if NEBEL_RASTER == 2
+  outColor = vec4(seg.rgb, 0.0);  // PCP: emission only, added
 #else
-  outColor = vec4(len * meanEmission(s0, s1), 0.0);  // PCP: emission only, added
+  outColor = vec4(seg.rgb, alphaFromTau(seg.a));
 #endif
 }
+#endif  // NEBEL_PRIMITIVE
+

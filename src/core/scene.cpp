@@ -328,7 +328,11 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     }
   }
   if (root.has("quality")) {
-    Reader r = child(root, "quality", {"preint_table"});
+    Reader r = child(root, "quality", {"preint_table", "primitive"});
+    std::string prim = r.string("primitive", "tets");
+    if (prim == "tets") scene.quality.primitive = VolumePrimitive::Tets;
+    else if (prim == "cells") scene.quality.primitive = VolumePrimitive::Cells;
+    else r.invalid("primitive", fmt::format("must be \"tets\" or \"cells\", got \"{}\"", prim));
     if (r.has("preint_table")) {
       glm::dvec3 t = r.vector<3>("preint_table", glm::dvec3(scene.quality.preintTable));
       for (int i = 0; i < 3; ++i)

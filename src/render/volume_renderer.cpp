@@ -26,6 +26,7 @@ constexpr VkDeviceSize kDrawArgsOffset = kMaxChunks * 16;
 struct ArgsPush {
   uint32_t chunkTets;
   uint32_t chunkCount;
+  uint32_t indicesPerPrimitive;
 };
 struct ClassifyPush {
   uint32_t chunkFirst;
@@ -44,11 +45,11 @@ VkSampler makeSampler(vk::Context& ctx, VkFilter filter) {
   return s;
 }
 
-const char* fragmentShader(VolumeMethod m) {
+const char* fragmentShader(VolumeMethod m, bool cells) {
   switch (m) {
-    case VolumeMethod::Exact: return "volume_exact.frag";
-    case VolumeMethod::Pcp: return "volume_pcp.frag";
-    default: return "volume_preint.frag";
+    case VolumeMethod::Exact: return cells ? "volume_cells_exact.frag" : "volume_exact.frag";
+    case VolumeMethod::Pcp: return cells ? "volume_cells_pcp.frag" : "volume_pcp.frag";
+    default: return cells ? "volume_cells_preint.frag" : "volume_preint.frag";
   }
 }
 
@@ -82,6 +83,12 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   maxKey_ = 4u * uint32_t(vertexDims_.x + vertexDims_.y + vertexDims_.z) + 3u;
   glm::vec3 e0 = desc.emission.eval(0.0f);
   if (e0 == glm::vec3(0.0f) && desc.absorption.eval(0.0f) == 0.0f) flags_ |= NEBEL_ZERO_IS_EMPTY;
+  cells_mode_ = quality.primitive == VolumePrimitive::Cells;
+  if (cells_mode_) {
+    flags_ |= NEBEL_CELLS;
+    vertsPerPrim_ = 8;
+    indicesPerPrim_ = 18;
+  }
 
   // Mesh: vertex positions relative to the lattice origin (subtracted in double), cells as 9 uints.
   std::vector<gpu::VolumeVertex> verts(mesh.values.size());
@@ -103,20 +110,24 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   std::vector<std::byte> tb = transfer.bytes();
   transfer_ = vk::uploadBuffer(ctx, tb.data(), tb.size(), storage, "transfer");
 
-  // Per-frame buffers: every tet may be visible.
-  size_t tets = std::max<size_t>(tetCount_, 1);
+  // Per-frame buffers: every primitive (tet, or cell) may be visible.
+  size_t tets = std::max<size_t>(cells_mode_ ? cellCount_ : tetCount_, 1);
   keys_ = vk::Buffer(ctx, tets * 4, storage, false, "keys");
   count_ = vk::Buffer(ctx, 16, storage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "count");
   args_ = vk::Buffer(ctx, kDrawArgsOffset + kMaxChunks * 32, storage | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, false, "args");
-  chunkTets_ = uint32_t(std::min<size_t>(tets, kMaxChunkTets));
+  chunkTets_ = uint32_t(std::min<size_t>(tets, kMaxChunkTets * 5 / vertsPerPrim_));
   chunkCount_ = uint32_t((tets + chunkTets_ - 1) / chunkTets_);
   if (chunkCount_ > kMaxChunks) fail("{}: {} tets are more than {} chunks of {}", desc.file.string(), tets, kMaxChunks, chunkTets_);
   ids_ = vk::Buffer(ctx, tets * 4, storage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false, "ids");
-  fans_ = vk::Buffer(ctx, VkDeviceSize(chunkTets_) * 5 * kFanVertexBytes, storage | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, false, "fans");
-  std::vector<uint32_t> indices(size_t(chunkTets_) * 12);
-  const uint32_t pattern[12] = {0, 1, 2, 0, 2, 3, 0, 3, 4, 0, 4, 1};  // the fan around slot 0
+  fans_ = vk::Buffer(ctx, VkDeviceSize(chunkTets_) * vertsPerPrim_ * kFanVertexBytes,
+                     storage | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, false, "fans");
+  std::vector<uint32_t> indices(size_t(chunkTets_) * indicesPerPrim_);
+  // Tets: the fan around the thick vertex (slot 0). Cells: a fan over the silhouette's 8 slots.
+  const uint32_t tetFan[12] = {0, 1, 2, 0, 2, 3, 0, 3, 4, 0, 4, 1};
+  const uint32_t cellFan[18] = {0, 1, 2, 0, 2, 3, 0, 3, 4, 0, 4, 5, 0, 5, 6, 0, 6, 7};
+  const uint32_t* pattern = cells_mode_ ? cellFan : tetFan;
   for (uint32_t t = 0; t < chunkTets_; ++t)
-    for (int k = 0; k < 12; ++k) indices[size_t(t) * 12 + size_t(k)] = t * 5 + pattern[k];
+    for (uint32_t k = 0; k < indicesPerPrim_; ++k) indices[size_t(t) * indicesPerPrim_ + k] = t * vertsPerPrim_ + pattern[k];
   fanIndices_ = vk::uploadBuffer(ctx, indices.data(), indices.size() * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT, "fan indices");
   if (method_ != VolumeMethod::Pcp) sort_ = std::make_unique<RadixSort>(ctx, uint32_t(tets));
   uniforms_ = vk::Buffer(ctx, sizeof(gpu::VolumeUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true, "volume");
@@ -129,10 +140,11 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
                          T = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
   cull_ = vk::makeComputePipeline(ctx, "volume_cull.comp", {U, U, S, S, S, S, S}, 0);
   argsPipeline_ = vk::makeComputePipeline(ctx, "volume_args.comp", {S, S}, sizeof(ArgsPush));
-  classify_ = vk::makeComputePipeline(ctx, "volume_classify.comp", {U, U, S, S, S, S, S}, sizeof(ClassifyPush));
+  classify_ = vk::makeComputePipeline(ctx, cells_mode_ ? "volume_classify_cells.comp" : "volume_classify.comp",
+                                      {U, U, S, S, S, S, S}, sizeof(ClassifyPush));
   vk::GraphicsPipelineDesc g;
   g.vertexShader = "volume.vert";
-  g.fragmentShader = fragmentShader(method_);
+  g.fragmentShader = fragmentShader(method_, cells_mode_);
   g.bindings = {U, U, S, S, T, S};
   if (method_ == VolumeMethod::Preintegrated) g.bindings.push_back(T);
   g.vertexBindings = {{0, kFanVertexBytes, VK_VERTEX_INPUT_RATE_VERTEX}};
@@ -190,7 +202,7 @@ void VolumeRenderer::buildTable(const VolumeDesc& desc, const LatticeMesh& mesh,
 double VolumeRenderer::distanceFrom(const glm::dvec3& eye) const { return glm::length(boundsCentre_ - eye); }
 
 std::vector<uint32_t> VolumeRenderer::readDrawOrder() const {
-  uint32_t n = lastVisibleTets();
+  uint32_t n = *static_cast<const uint32_t*>(count_.mapped());
   std::vector<uint32_t> out(n);
   if (n == 0) return out;
   vk::Buffer staging(ctx_, VkDeviceSize(n) * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "order readback");
@@ -202,7 +214,10 @@ std::vector<uint32_t> VolumeRenderer::readDrawOrder() const {
   return out;
 }
 
-uint32_t VolumeRenderer::lastVisibleTets() const { return *static_cast<const uint32_t*>(count_.mapped()); }
+uint32_t VolumeRenderer::lastVisibleTets() const {
+  uint32_t primitives = *static_cast<const uint32_t*>(count_.mapped());
+  return cells_mode_ ? primitives * 6 : primitives;  // a cell stands for its 6 tets
+}
 
 void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
                             vk::PassTimer& timer) {
@@ -210,6 +225,7 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
   glm::dmat4 relFromLattice = glm::translate(glm::dmat4(1.0), -camera.eye) * worldFromLattice_;
   relFromLattice[3] = glm::dvec4(originWorld_ - camera.eye, 1.0);  // the same translation, subtracted in double
   u.relFromLattice = glm::mat4(relFromLattice);
+  u.latticeFromRel = glm::mat4(glm::inverse(relFromLattice));
   u.eyeLattice = glm::vec4(glm::vec3(latticeFromWorld_ * glm::dvec4(camera.eye, 1.0)), 0.0f);
   u.vertexDims = glm::ivec4(vertexDims_, 0);
   u.counts = glm::uvec4(cellCount_, maxKey_, flags_, methodId(method_));
@@ -236,7 +252,7 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                     VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
   // 2. indirect arguments per chunk from the count.
-  ArgsPush ap{chunkTets_, chunkCount_};
+  ArgsPush ap{chunkTets_, chunkCount_, indicesPerPrim_};
   vk::bindPipeline(ctx_, cmd, argsPipeline_, {count, vk::Descriptor::storageBuffer(args_.handle())}, &ap, sizeof ap);
   vkCmdDispatch(cmd, 1, 1, 1);
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,

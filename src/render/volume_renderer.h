@@ -51,7 +51,10 @@ class VolumeRenderer {
   VolumeMethod method_;
   size_t tetCount_ = 0;
   uint32_t cellCount_ = 0;
-  uint32_t chunkTets_ = 0;
+  bool cells_mode_ = false;     // quality.primitive = cells
+  uint32_t vertsPerPrim_ = 5;   // fan vertices a primitive: 5 (tet) or 8 (cell)
+  uint32_t indicesPerPrim_ = 12;
+  uint32_t chunkTets_ = 0;      // primitives per chunk
   uint32_t chunkCount_ = 0;
   uint32_t maxKey_ = 0;
   uint32_t flags_ = 0;

@@ -3,5 +3,8 @@ add_library(nebel_volume STATIC
   lattice_mesh.cpp
   lattice_build.cpp
   vdb_volume.cpp
+  pvm.cpp
+  cloudgen.cpp
+  vdb_write.cpp
 )
 target_link_libraries(nebel_volume PUBLIC nebel_core PRIVATE OpenVDB::openvdb TBB::tbb)

@@ -42,12 +42,20 @@ const char* name(VolumeMethod m) {
 
 }  // namespace
 
-class VolumePixels : public test::GpuTest, public ::testing::WithParamInterface<VolumeMethod> {
+struct Variant {
+  VolumeMethod method;
+  VolumePrimitive primitive;
+};
+
+class VolumePixels : public test::GpuTest, public ::testing::WithParamInterface<Variant> {
  protected:
   // Renders on the GPU and with the reference, checks every pixel is finite and within the budget.
-  void expectMatchesReference(const std::string& label, const SceneDesc& scene, const LatticeMesh& mesh,
+  void expectMatchesReference(const std::string& labelIn, const SceneDesc& sceneIn, const LatticeMesh& mesh,
                               double maxOverride = 0.0) {
     std::vector<LatticeMesh> meshes{mesh};
+    SceneDesc scene = sceneIn;
+    scene.quality.primitive = GetParam().primitive;
+    std::string label = labelIn + (GetParam().primitive == VolumePrimitive::Cells ? "-cells" : "");
     FrameStats stats;
     ImageRGBA gpu = test::renderGpu(*ctx, scene, &stats, meshes);
     ImageRGBA ref = renderReference(scene, meshes);
@@ -68,14 +76,14 @@ TEST_P(VolumePixels, Slab) {
   // A box of constant value 1 (the outer layer of cells ramps to 0): 2 m across.
   LatticeMesh mesh = boxMesh({8, 8, 8}, 0.25, [](int, int, int) { return 1.0f; });
   SceneDesc s = test::volumeScene({3.5, 2.5, 5.0}, {0.9, 0.9, 0.9}, test::rampEmission({0.8f, 0.6f, 0.4f}),
-                                  test::rampAbsorption(1.5f), GetParam());
+                                  test::rampAbsorption(1.5f), GetParam().method);
   expectMatchesReference("slab", s, mesh);
 }
 
 TEST_P(VolumePixels, LinearRamp) {
   LatticeMesh mesh = boxMesh({10, 6, 6}, 0.2, [](int x, int, int) { return float(x) / 9.0f; });
   SceneDesc s = test::volumeScene({-1.0, 2.0, 4.0}, {0.9, 0.5, 0.5}, test::rampEmission({1.0f, 0.5f, 0.2f}),
-                                  test::rampAbsorption(3.0f), GetParam());
+                                  test::rampAbsorption(3.0f), GetParam().method);
   expectMatchesReference("ramp", s, mesh);
 }
 
@@ -91,21 +99,21 @@ TEST_P(VolumePixels, NoiseBlob) {
   TransferScalar rho;
   rho.knots = {0.0f, 0.5f, 1.0f};
   rho.values = {0.0f, 2.0f, 8.0f};
-  SceneDesc s = test::volumeScene({2.0, 1.5, 2.2}, {0.55, 0.55, 0.55}, e, rho, GetParam());
+  SceneDesc s = test::volumeScene({2.0, 1.5, 2.2}, {0.55, 0.55, 0.55}, e, rho, GetParam().method);
   expectMatchesReference("noise-blob", s, mesh);
 }
 
 TEST_P(VolumePixels, CameraInsideTheVolume) {
   LatticeMesh mesh = boxMesh({10, 10, 10}, 0.3, [](int x, int y, int z) { return 0.3f + 0.07f * float((x + 2 * y + 3 * z) % 10); });
   SceneDesc s = test::volumeScene({1.3, 1.4, 1.2}, {2.5, 1.0, 2.2}, test::rampEmission({0.5f, 0.4f, 0.3f}),
-                                  test::rampAbsorption(0.8f), GetParam());
+                                  test::rampAbsorption(0.8f), GetParam().method);
   expectMatchesReference("camera-inside", s, mesh);
 }
 
 TEST_P(VolumePixels, GroundPlaneCutsTheVolume) {
   LatticeMesh mesh = boxMesh({8, 8, 8}, 0.25, [](int, int y, int) { return 0.4f + 0.075f * float(y); }, {0.0, -0.6, 0.0});
   SceneDesc s = test::volumeScene({3.0, 1.8, 4.0}, {0.9, 0.2, 0.9}, test::rampEmission({0.9f, 0.7f, 0.5f}),
-                                  test::rampAbsorption(1.0f), GetParam());
+                                  test::rampAbsorption(1.0f), GetParam().method);
   s.ground.enabled = true;
   s.ground.albedo = {0.4f, 0.35f, 0.3f};
   s.sky.enabled = true;
@@ -116,12 +124,17 @@ TEST_P(VolumePixels, ThinAndOpaqueExtremes) {
   LatticeMesh mesh = boxMesh({6, 6, 6}, 0.2, [](int x, int y, int z) { return 0.5f + 0.1f * float((x + y + z) % 5); });
   for (float rho : {1e-6f, 1e-2f, 1.0f, 1e2f, 1e4f}) {
     SceneDesc s = test::volumeScene({2.0, 1.5, 2.5}, {0.5, 0.5, 0.5}, test::rampEmission({rho, 0.5f * rho, 0.25f * rho}),
-                                    test::rampAbsorption(rho), GetParam());
-    bool tableLimit = GetParam() == VolumeMethod::Preintegrated && rho >= 1e3f;
+                                    test::rampAbsorption(rho), GetParam().method);
+    bool tableLimit = GetParam().method == VolumeMethod::Preintegrated && rho >= 1e3f;
     expectMatchesReference("extremes-rho-" + std::to_string(rho), s, mesh, tableLimit ? 0.05 : 0.0);
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Methods, VolumePixels,
-                         ::testing::Values(VolumeMethod::Preintegrated, VolumeMethod::Exact, VolumeMethod::Pcp),
-                         [](const ::testing::TestParamInfo<VolumeMethod>& i) { return std::string(name(i.param)); });
+INSTANTIATE_TEST_SUITE_P(
+    Methods, VolumePixels,
+    ::testing::Values(Variant{VolumeMethod::Preintegrated, VolumePrimitive::Tets}, Variant{VolumeMethod::Exact, VolumePrimitive::Tets},
+                      Variant{VolumeMethod::Pcp, VolumePrimitive::Tets}, Variant{VolumeMethod::Preintegrated, VolumePrimitive::Cells},
+                      Variant{VolumeMethod::Exact, VolumePrimitive::Cells}, Variant{VolumeMethod::Pcp, VolumePrimitive::Cells}),
+    [](const ::testing::TestParamInfo<Variant>& i) {
+      return std::string(name(i.param.method)) + (i.param.primitive == VolumePrimitive::Cells ? "_cells" : "_tets");
+    });

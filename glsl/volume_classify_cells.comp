@@ -1,0 +1,115 @@
+#version 460
+// Primitive "cells": per sorted lattice cell, its screen silhouette (the convex hull of its 8
+// projected corners, at most 6 points for a parallelepiped; 8 slots, a fan of 6 triangles). Fragments
+// integrate the ray through all of the cell's Kuhn tets themselves (volume_raster.glsl), so a ray
+// costs one fragment per cell instead of one per tet, and a cell 6 triangles instead of ~21.
+// Cells with a corner nearer than the near plane get a screen box at the near plane.
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
+#include "volume_common.glsl"
+
+layout(local_size_x = 64) in;
+layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+layout(set = 0, binding = 1) uniform Volume { VolumeUniforms volume; };
+layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
+layout(std430, set = 0, binding = 3) readonly buffer Cells { uint cells[]; };
+layout(std430, set = 0, binding = 4) readonly buffer Ids { uint ids[]; };
+layout(std430, set = 0, binding = 5) readonly buffer Count { uint visibleTets; };
+struct FanVertex {
+  vec4 clip;
+  vec3 attr;  // unused for cells
+  uint id;
+};
+layout(std430, set = 0, binding = 6) writeonly buffer Fans { FanVertex fans[]; };
+layout(push_constant) uniform Push { uint chunkFirst; uint chunkTets; };
+
+float orient(vec2 a, vec2 b, vec2 c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); }
+
+void main() {
+  uint local = gl_GlobalInvocationID.x;
+  uint index = chunkFirst + local;
+  if (local >= chunkTets || index >= visibleTets) return;
+  uint cell = ids[index];
+  uint base = local * 8u;
+  vec3 origin = volume.relFromLattice[3].xyz;
+  float near = frame.depthRange.x;
+  vec3 v[8];
+  bool crossesNear = false;
+  for (uint k = 0u; k < 8u; ++k) {
+    v[k] = vertices[cells[cell * CELL_STRIDE + k]].positionValue.xyz + origin;
+    crossesNear = crossesNear || dot(v[k], frame.cameraForward.xyz) < near;
+  }
+  vec2 q[8];
+  int n = 0;
+  if (crossesNear) {
+    // Screen box of the part beyond the near plane: corners there and the crossings of the 12 edges.
+    vec2 lo = vec2(1e30), hi = vec2(-1e30);
+    for (uint k = 0u; k < 8u; ++k) {
+      float dk = dot(v[k], frame.cameraForward.xyz);
+      if (dk >= near) {
+        vec4 c = frame.clipFromWorld * vec4(v[k], 1.0);
+        lo = min(lo, c.xy / c.w);
+        hi = max(hi, c.xy / c.w);
+      }
+      for (uint axis = 0u; axis < 3u; ++axis) {
+        uint m = k | (1u << axis);
+        if (m == k) continue;
+        float dm = dot(v[m], frame.cameraForward.xyz);
+        if ((dk < near) == (dm < near)) continue;
+        vec4 c = frame.clipFromWorld * vec4(mix(v[k], v[m], (near - dk) / (dm - dk)), 1.0);
+        lo = min(lo, c.xy / c.w);
+        hi = max(hi, c.xy / c.w);
+      }
+    }
+    lo = max(lo, vec2(-1.0));
+    hi = min(hi, vec2(1.0));
+    if (lo.x < hi.x && lo.y < hi.y) {
+      q[0] = lo;
+      q[1] = vec2(hi.x, lo.y);
+      q[2] = hi;
+      q[3] = vec2(lo.x, hi.y);
+      n = 4;
+    }
+    for (uint k = 0u; k < 8u; ++k) {
+      vec2 p = q[min(int(k), max(n - 1, 0))];
+      fans[base + k] = FanVertex(vec4(n > 0 ? p : vec2(0.0), 1.0, 1.0), vec3(0.0), cell | NEBEL_FAN_EXACT);
+    }
+    return;
+  }
+  vec2 p[8];
+  for (uint k = 0u; k < 8u; ++k) {
+    vec4 c = frame.clipFromWorld * vec4(v[k], 1.0);
+    p[k] = c.xy / c.w;
+  }
+  // Convex hull (Andrew's monotone chain) of the 8 projected corners.
+  for (int i = 1; i < 8; ++i) {  // insertion sort by (x, y)
+    vec2 key = p[i];
+    int j = i - 1;
+    while (j >= 0 && (p[j].x > key.x || (p[j].x == key.x && p[j].y > key.y))) {
+      p[j + 1] = p[j];
+      --j;
+    }
+    p[j + 1] = key;
+  }
+  vec2 hull[16];
+  int h = 0;
+  for (int i = 0; i < 8; ++i) {  // lower hull
+    while (h >= 2 && orient(hull[h - 2], hull[h - 1], p[i]) <= 0.0) --h;
+    hull[h++] = p[i];
+  }
+  for (int i = 6, lower = h + 1; i >= 0; --i) {  // upper hull
+    while (h >= lower && orient(hull[h - 2], hull[h - 1], p[i]) <= 0.0) --h;
+    hull[h++] = p[i];
+  }
+  n = min(h - 1, 8);  // the last point repeats the first
+  // The depth of the fan does not matter (fragments compute their own segment): use the nearest corner's.
+  float zMax = 0.0;
+  for (uint k = 0u; k < 8u; ++k) {
+    vec4 c = frame.clipFromWorld * vec4(v[k], 1.0);
+    zMax = max(zMax, c.z / c.w);
+  }
+  for (int k = 0; k < 8; ++k) {
+    vec2 pt = n >= 3 ? hull[min(k, n - 1)] : vec2(0.0);
+    fans[base + uint(k)] = FanVertex(vec4(pt, n >= 3 ? zMax : 0.0, 1.0), vec3(0.0), cell | NEBEL_FAN_EXACT);
+  }
+}
