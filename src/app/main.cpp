@@ -1,5 +1,6 @@
 // nebel's command line: parse, dispatch, and turn every error into a message and exit code 1.
 #include "app/commands.h"
+#include "app/volume_tools.h"
 #include "core/error.h"
 #include "vk/vk.h"
 
@@ -41,6 +42,25 @@ int main(int argc, char** argv) {
   CLI::App* infoCmd = app.add_subcommand("info", "Describe what a file holds (scene, image, OpenVDB)");
   infoCmd->add_option("file", infoFile, "File to describe")->required();
 
+  nebel::ImportOptions import;
+  CLI::App* importCmd = app.add_subcommand("import", "Convert a PVM volume (Röttger's V^3 format, plain or DDS-compressed) to an OpenVDB fog volume");
+  importCmd->add_option("input", import.input, "PVM file (PVM, PVM2, PVM3; 8- or 16-bit)")->required();
+  importCmd->add_option("-o,--output", import.output, "Output OpenVDB file (.vdb)")->required();
+  importCmd->add_option("--grid", import.grid, "Grid name in the output")->capture_default_str();
+  importCmd->add_flag("-q,--quiet", import.quiet, "No summary output");
+  importCmd->footer("Example: nebel import ../shared/data/storm/Storm.pvm-t13 -o storm13.vdb");
+
+  nebel::MkcloudOptions mkcloud;
+  CLI::App* mkcloudCmd = app.add_subcommand("mkcloud", "Generate a procedural cloud (OpenVDB fog volume, base at y = 0, metres)");
+  mkcloudCmd->add_option("--type", mkcloud.type, "cumulus | stratus | cirrus | cumulonimbus")
+      ->check(CLI::IsMember({"cumulus", "stratus", "cirrus", "cumulonimbus"}))->capture_default_str();
+  mkcloudCmd->add_option("--seed", mkcloud.seed, "Noise seed (same seed, same cloud)")->capture_default_str();
+  mkcloudCmd->add_option("--size", mkcloud.size, "Voxels along the longest axis")->check(CLI::Range(4, 1024))->capture_default_str();
+  mkcloudCmd->add_option("-o,--output", mkcloud.output, "Output OpenVDB file (.vdb)")->required();
+  mkcloudCmd->add_option("--grid", mkcloud.grid, "Grid name in the output")->capture_default_str();
+  mkcloudCmd->add_flag("-q,--quiet", mkcloud.quiet, "No summary output");
+  mkcloudCmd->footer("Example: nebel mkcloud --type cumulus --seed 7 --size 256 -o cumulus.vdb");
+
   CLI::App* devicesCmd = app.add_subcommand("devices", "List the Vulkan devices");
 
   try {
@@ -53,6 +73,8 @@ int main(int argc, char** argv) {
     if (*renderCmd) return nebel::runRender(render);
     if (*refCmd) return nebel::runReference(ref);
     if (*infoCmd) return nebel::runInfo(infoFile);
+    if (*importCmd) return nebel::runImport(import);
+    if (*mkcloudCmd) return nebel::runMkcloud(mkcloud);
     if (*devicesCmd) return nebel::runDevices();
   } catch (const nebel::UserError& e) {
     std::fprintf(stderr, "nebel: %s\n", e.what());
