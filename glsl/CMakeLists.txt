@@ -7,6 +7,9 @@ nebel_add_shader_library(nebel_shaders SOURCES
   opaque.vert
   opaque.frag
   ground.frag
+  terrain.frag
+  fog.vert
+  fog_pcp.frag
   preint_table.comp
   volume_cull.comp
   volume_args.comp

@@ -209,10 +209,14 @@ glm::dmat4 readTransform(const Reader& parent, const char* key) {
   return glm::scale(m, scale);
 }
 
+std::filesystem::path resolvePath(const std::filesystem::path& baseDir, const std::string& file) {
+  return std::filesystem::path(file).is_absolute() ? std::filesystem::path(file) : baseDir / file;
+}
+
 void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDesc& vol) {
   if (!r.has("file")) fail("{}: {} needs a \"file\"", r.doc().name, r.label());
   std::string file = r.string("file", "");
-  vol.file = std::filesystem::path(file).is_absolute() ? std::filesystem::path(file) : baseDir / file;
+  vol.file = resolvePath(baseDir, file);
   vol.grid = r.string("grid", vol.grid);
   if (r.has("emission")) {
     vol.emission = readTransfer<glm::vec3>(r, "emission", [&](const json& c) {
@@ -284,7 +288,8 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
   JsonDocument doc = parseJson(text, name);
   for (const auto& o : overrides) applyOverride(doc, o);
   SceneDesc scene;
-  Reader root(doc, doc.root, "", "", {"image", "camera", "sky", "ground", "sun", "ambient", "volumes", "quality", "comment"});
+  Reader root(doc, doc.root, "", "",
+              {"image", "camera", "sky", "ground", "sun", "ambient", "volumes", "terrain", "fog", "quality", "comment"});
   if (root.has("image")) readImage(child(root, "image", {"width", "height", "background", "exposure_ev", "tonemap"}), scene.image);
   if (root.has("camera"))
     readCamera(child(root, "camera", {"position", "look_at", "up", "fov_y_deg", "near", "far"}), scene.camera);
@@ -326,6 +331,54 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
       readVolume(r, baseDir, v);
       scene.volumes.push_back(std::move(v));
     }
+  }
+  if (root.has("terrain")) {
+    Reader r = child(root, "terrain", {"height_map", "procedural", "size", "height_scale", "texture", "albedo", "lod"});
+    TerrainDesc& t = scene.terrain;
+    t.enabled = true;
+    if (r.has("height_map") == r.has("procedural"))
+      fail("{}: 'terrain' needs exactly one of \"height_map\" and \"procedural\"", r.doc().where("/terrain"));
+    if (r.has("height_map")) t.heightMap = resolvePath(baseDir, r.string("height_map", ""));
+    if (r.has("procedural")) {
+      Reader p = child(r, "procedural", {"seed", "resolution"});
+      t.procedural = true;
+      t.seed = uint32_t(p.integer("seed", 1, 0, 2147483647));
+      t.proceduralResolution = p.integer("resolution", 513, 17, 8193);
+    }
+    glm::dvec2 size = r.vector<2>("size", t.sizeMetres);
+    if (!(size.x > 0 && size.y > 0)) r.invalid("size", "both extents must be > 0 metres");
+    t.sizeMetres = size;
+    t.heightScale = r.numberIn("height_scale", t.heightScale, 0.0, 1e6, false, false);
+    if (r.has("texture")) t.texture = resolvePath(baseDir, r.string("texture", ""));
+    t.albedo = r.color("albedo", t.albedo);
+    if (r.has("lod")) {
+      Reader l = child(r, "lod", {"res", "min_res"});
+      t.lodRes = l.numberIn("res", t.lodRes, 0.0, 1e12, true, false);
+      t.lodMinRes = l.numberIn("min_res", t.lodMinRes, 1.0, 1e6, false, false);
+    }
+  }
+  if (root.has("fog")) {
+    Reader r = child(root, "fog", {"thickness_map", "procedural", "thickness_scale", "displace", "emission", "absorption", "method"});
+    FogDesc& f = scene.fog;
+    f.enabled = true;
+    if (!scene.terrain.enabled) fail("{}: 'fog' lies on a terrain: the scene needs a \"terrain\"", r.doc().where("/fog"));
+    if (r.has("thickness_map") == r.has("procedural"))
+      fail("{}: 'fog' needs exactly one of \"thickness_map\" and \"procedural\"", r.doc().where("/fog"));
+    if (r.has("thickness_map")) f.thicknessMap = resolvePath(baseDir, r.string("thickness_map", ""));
+    if (r.has("procedural")) {
+      Reader p = child(r, "procedural", {"seed"});
+      f.procedural = true;
+      f.seed = uint32_t(p.integer("seed", 1, 0, 2147483647));
+    }
+    f.thicknessScale = r.numberIn("thickness_scale", f.thicknessScale, 0.0, 1e6, false, false);
+    f.displaceMetres = r.numberIn("displace", f.displaceMetres, -1e6, 1e6, false, false);
+    f.emission = r.color("emission", f.emission);
+    f.absorption = float(r.numberIn("absorption", f.absorption, 0.0, 1e9, false, false));
+    std::string m = r.string("method", "pcp");
+    if (m == "pcp") f.method = FogMethod::Pcp;
+    else if (m == "pcp_multipass" || m == "mip" || m == "preintegrated")
+      r.invalid("method", fmt::format("\"{}\" is not implemented yet; use \"pcp\"", m));
+    else r.invalid("method", fmt::format("must be \"pcp\", \"pcp_multipass\", \"mip\" or \"preintegrated\", got \"{}\"", m));
   }
   if (root.has("quality")) {
     Reader r = child(root, "quality", {"preint_table", "primitive"});

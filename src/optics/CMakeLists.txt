@@ -4,5 +4,6 @@ add_library(nebel_optics STATIC
   segment.cpp
   preint.cpp
   reference.cpp
+  lighting.cpp
 )
 target_link_libraries(nebel_optics PUBLIC nebel_core nebel_volume PRIVATE TBB::tbb)

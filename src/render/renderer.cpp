@@ -3,6 +3,7 @@
 
 #include "core/error.h"
 #include "render/gpu_types.h"
+#include "render/terrain_renderer.h"
 #include "render/volume_renderer.h"
 
 #include <algorithm>
@@ -93,8 +94,10 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     opaquePipeline_ = vk::makeGraphicsPipeline(ctx, d);
   }
 
+  if (scene_.terrain.enabled) terrain_ = std::make_unique<TerrainRenderer>(ctx, scene_, kColorFormat, kDepthFormat);
+  bool opaqueSurfaces = scene_.ground.enabled || scene_.terrain.enabled;
   for (size_t i = 0; i < meshes.size(); ++i)
-    volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, scene_.volumes[i], meshes[i], scene_.quality, scene_.ground.enabled));
+    volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, scene_.volumes[i], meshes[i], scene_.quality, opaqueSurfaces));
 
   VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
   ai.commandPool = ctx.commandPool;
@@ -121,6 +124,7 @@ void Renderer::renderFrame(const CameraDesc& cameraDesc, FrameStats& stats) {
     groundQuad(scene_, camera, quad);
     groundVertices_.write(quad, 4);
   }
+  if (terrain_) terrain_->prepare(camera, stats);  // the LOD mesh and fog prisms of this view (CPU)
   VK_CHECK(vkResetCommandBuffer(cmd_, 0));
   VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
@@ -146,13 +150,49 @@ void Renderer::recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats
   // The last frame's reads of buffers this frame rewrites (uniforms aside) are complete.
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_WRITE_BIT,
                     VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_READ_BIT | VK_ACCESS_2_MEMORY_WRITE_BIT);
-  // 1. opaque: sky (or background) and the ground plane, writing colour and reversed-Z depth.
+  // 1. opaque: sky (or background), ground plane and terrain, writing colour and reversed-Z depth.
   opaquePass(cmd, camera, stats);
-  // 2. volumes, farthest first: cull, sort, classify, rasterise, composited over the opaque image.
+  bool fog = terrain_ && terrain_->hasFog();
+  if (fog || !volumes_.empty()) mediaBarrier(cmd);
+  // 2. ground fog (PCP): emission added along each pixel's path through the prisms.
+  if (fog) fogPass(cmd);
+  // 3. volumes, farthest first: cull, sort, classify, rasterise, composited over the image so far.
   if (!volumes_.empty()) volumePasses(cmd, camera);
 }
 
-void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera) {
+void Renderer::fogPass(VkCommandBuffer cmd) {
+  timer_.begin(cmd, "fog");
+  VkRenderingAttachmentInfo colorAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+  colorAtt.imageView = color_.view();
+  colorAtt.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+  colorAtt.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+  colorAtt.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+  VkRenderingAttachmentInfo depthAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+  depthAtt.imageView = depth_.view();
+  depthAtt.imageLayout = VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL;
+  depthAtt.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+  depthAtt.storeOp = VK_ATTACHMENT_STORE_OP_NONE;
+  VkRenderingInfo ri{VK_STRUCTURE_TYPE_RENDERING_INFO};
+  ri.renderArea = {{0, 0}, {uint32_t(width_), uint32_t(height_)}};
+  ri.layerCount = 1;
+  ri.colorAttachmentCount = 1;
+  ri.pColorAttachments = &colorAtt;
+  ri.pDepthAttachment = &depthAtt;
+  vkCmdBeginRendering(cmd, &ri);
+  VkViewport vp{0.0f, 0.0f, float(width_), float(height_), 0.0f, 1.0f};
+  VkRect2D scissor{{0, 0}, {uint32_t(width_), uint32_t(height_)}};
+  vkCmdSetViewport(cmd, 0, 1, &vp);
+  vkCmdSetScissor(cmd, 0, 1, &scissor);
+  terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), depth_);
+  vkCmdEndRendering(cmd);
+  timer_.end(cmd);
+  // The volumes' blending reads what the fog added.
+  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                    VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                    VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+}
+
+void Renderer::mediaBarrier(VkCommandBuffer cmd) {
   // Depth becomes read-only: tested by the fans and sampled to clip every segment against it.
   vk::imageBarrier(cmd, depth_, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL,
                    VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
@@ -163,6 +203,9 @@ void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera) {
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
                     VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
                     VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+}
+
+void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera) {
   std::vector<VolumeRenderer*> order;
   for (const auto& v : volumes_) order.push_back(v.get());
   std::stable_sort(order.begin(), order.end(), [&](VolumeRenderer* a, VolumeRenderer* b) {
@@ -224,6 +267,7 @@ void Renderer::opaquePass(VkCommandBuffer cmd, const Camera&, FrameStats& stats)
     vkCmdDraw(cmd, 4, 1, 0, 0);
     stats.triangles += 2;
   }
+  if (terrain_) terrain_->recordTerrain(ctx_, cmd, frameUniforms_.handle());
   vkCmdEndRendering(cmd);
   timer_.end(cmd);
 }

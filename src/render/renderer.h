@@ -17,6 +17,7 @@
 namespace nebel {
 
 class VolumeRenderer;
+class TerrainRenderer;
 
 struct FrameStats {
   std::vector<std::pair<std::string, double>> passMs;  // GPU milliseconds per pass, in frame order
@@ -54,6 +55,8 @@ class Renderer {
  private:
   void recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats& stats);
   void opaquePass(VkCommandBuffer cmd, const Camera& camera, FrameStats& stats);
+  void mediaBarrier(VkCommandBuffer cmd);
+  void fogPass(VkCommandBuffer cmd);
   void volumePasses(VkCommandBuffer cmd, const Camera& camera);
 
   vk::Context& ctx_;
@@ -66,6 +69,7 @@ class Renderer {
   vk::Pipeline skyPipeline_;
   vk::Pipeline opaquePipeline_;
   std::vector<std::unique_ptr<VolumeRenderer>> volumes_;
+  std::unique_ptr<TerrainRenderer> terrain_;
   vk::PassTimer timer_;
   VkCommandBuffer cmd_ = VK_NULL_HANDLE;
   VkFence fence_ = VK_NULL_HANDLE;

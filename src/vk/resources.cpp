@@ -122,6 +122,51 @@ Buffer uploadBuffer(Context& ctx, const void* data, VkDeviceSize bytes, VkBuffer
   return dst;
 }
 
+Image uploadImage2D(Context& ctx, VkFormat format, uint32_t width, uint32_t height, const void* texels,
+                    VkDeviceSize bytes, const char* name) {
+  Image img(ctx, VK_IMAGE_TYPE_2D, format, {width, height, 1}, VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
+            VK_IMAGE_ASPECT_COLOR_BIT, name);
+  Buffer staging(ctx, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true, "staging");
+  std::memcpy(staging.mapped(), texels, size_t(bytes));
+  ctx.submitOnce([&](VkCommandBuffer cmd) {
+    imageBarrier(cmd, img, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, 0,
+                 VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageExtent = {width, height, 1};
+    vkCmdCopyBufferToImage(cmd, staging.handle(), img.handle(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+    // Sampled by fragment shaders from now on.
+    imageBarrier(cmd, img, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+                 VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                 VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+  });
+  return img;
+}
+
+Sampler::Sampler(Context& ctx, VkFilter filter, VkSamplerAddressMode address) : ctx_(&ctx) {
+  VkSamplerCreateInfo si{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+  si.magFilter = filter;
+  si.minFilter = filter;
+  si.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+  si.addressModeU = si.addressModeV = si.addressModeW = address;
+  si.maxLod = 0.0f;
+  VK_CHECK(vkCreateSampler(ctx.device, &si, nullptr, &sampler_));
+}
+
+Sampler::~Sampler() {
+  if (sampler_) vkDestroySampler(ctx_->device, sampler_, nullptr);
+}
+
+Sampler& Sampler::operator=(Sampler&& o) noexcept {
+  if (this != &o) {
+    if (sampler_) vkDestroySampler(ctx_->device, sampler_, nullptr);
+    ctx_ = o.ctx_;
+    sampler_ = o.sampler_;
+    o.sampler_ = VK_NULL_HANDLE;
+  }
+  return *this;
+}
+
 void imageBarrier(VkCommandBuffer cmd, const Image& image, VkImageLayout from, VkImageLayout to,
                   VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage,
                   VkAccessFlags2 dstAccess) {

@@ -64,6 +64,24 @@ class Image {
 // Uploads `bytes` into a new device-local buffer through a staging buffer (one-shot submit).
 Buffer uploadBuffer(Context& ctx, const void* data, VkDeviceSize bytes, VkBufferUsageFlags usage, const char* name = "");
 
+// A sampled 2D image from tightly packed texels (one-shot upload), left in SHADER_READ_ONLY_OPTIMAL.
+Image uploadImage2D(Context& ctx, VkFormat format, uint32_t width, uint32_t height, const void* texels,
+                    VkDeviceSize bytes, const char* name = "");
+
+class Sampler {
+ public:
+  Sampler() = default;
+  Sampler(Context& ctx, VkFilter filter, VkSamplerAddressMode address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE);
+  ~Sampler();
+  Sampler(Sampler&& o) noexcept { *this = std::move(o); }
+  Sampler& operator=(Sampler&& o) noexcept;
+  VkSampler handle() const { return sampler_; }
+
+ private:
+  Context* ctx_ = nullptr;
+  VkSampler sampler_ = VK_NULL_HANDLE;
+};
+
 void imageBarrier(VkCommandBuffer cmd, const Image& image, VkImageLayout from, VkImageLayout to,
                   VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage,
                   VkAccessFlags2 dstAccess);

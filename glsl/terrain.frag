@@ -1,0 +1,17 @@
+#version 460
+// The terrain: its colour texture (or a 1x1 texture of its albedo) under sun and ambient light.
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
+#include "shading.glsl"
+
+layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+layout(set = 0, binding = 1) uniform sampler2D albedoTexture;
+layout(location = 0) in vec3 inRelative;
+layout(location = 1) in vec3 inNormal;
+layout(location = 2) in vec4 inAlbedo;  // xy: texture coordinates
+layout(location = 0) out vec4 outColor;
+
+void main() {
+  vec3 albedo = texture(albedoTexture, inAlbedo.xy).rgb;
+  outColor = vec4(surfaceRadiance(frame, albedo, normalize(inNormal)), 0.0);
+}

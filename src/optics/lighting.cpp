@@ -1,0 +1,217 @@
+// Cloud lighting on the CPU (model and march: lighting.h; GPU twin: glsl/radiance.comp).
+#include "optics/lighting.h"
+
+#include "core/error.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace nebel {
+namespace {
+
+glm::dvec3 sunDir(const LightingParams& p) {
+  glm::dvec3 d(p.sunDirection);
+  const double n = glm::length(d);
+  return n > 0.0 && std::isfinite(n) ? d / n : glm::dvec3(0.0, 1.0, 0.0);
+}
+
+// M(tau) per channel (lighting.h), w = surrounding-medium weight.
+struct Octaves {
+  int n = 1;
+  double a[16];
+  glm::dvec3 c[16];
+  Octaves(const LightingParams& p) {
+    n = std::clamp(p.octaves, 1, 16);
+    const glm::dvec3 bAlbedo = p.octaveContribution * glm::dvec3(p.albedo);
+    a[0] = 1.0;
+    c[0] = glm::dvec3(1.0);
+    for (int k = 1; k < n; ++k) {
+      a[k] = a[k - 1] * p.octaveExtinction;
+      c[k] = c[k - 1] * bAlbedo;
+    }
+  }
+  glm::dvec3 eval(double tau, double w) const {
+    glm::dvec3 m(std::exp(-tau));
+    for (int k = 1; k < n; ++k) m += w * c[k] * std::exp(-a[k] * tau);
+    return m;
+  }
+  // Beyond this depth every term is below 1e-6 x its tau = 0 value (a^(N-1) tau > 13.8).
+  double maxDepth() const { return std::min(kLightingMaxDepth, 13.9 / a[n - 1]); }
+};
+
+}  // namespace
+
+LightingParams lightingFromScene(const SceneDesc& scene, double extinctionPerDensity) {
+  LightingParams p;
+  p.sunDirection = scene.sun.direction;
+  p.sunRadiance = scene.sun.enabled ? scene.sun.color * scene.sun.intensity : glm::vec3(0.0f);
+  p.ambient = scene.ambient;
+  p.extinctionPerDensity = extinctionPerDensity;
+  return p;
+}
+
+double DensityGrid::sample(const glm::dvec3& p) const {
+  double w[3];
+  int i0[3], i1[3];
+  for (int a = 0; a < 3; ++a) {
+    const double x = std::clamp(p[a], 0.0, double(dims[a] - 1));
+    int i = int(std::floor(x));
+    if (i > dims[a] - 2) i = std::max(dims[a] - 2, 0);
+    i0[a] = i;
+    i1[a] = std::min(i + 1, dims[a] - 1);
+    w[a] = std::clamp(x - double(i), 0.0, 1.0);
+  }
+  auto v = [&](int x, int y, int z) { return double(at(x, y, z)); };
+  const double c00 = v(i0[0], i0[1], i0[2]) + w[0] * (v(i1[0], i0[1], i0[2]) - v(i0[0], i0[1], i0[2]));
+  const double c10 = v(i0[0], i1[1], i0[2]) + w[0] * (v(i1[0], i1[1], i0[2]) - v(i0[0], i1[1], i0[2]));
+  const double c01 = v(i0[0], i0[1], i1[2]) + w[0] * (v(i1[0], i0[1], i1[2]) - v(i0[0], i0[1], i1[2]));
+  const double c11 = v(i0[0], i1[1], i1[2]) + w[0] * (v(i1[0], i1[1], i1[2]) - v(i0[0], i1[1], i1[2]));
+  const double c0 = c00 + w[1] * (c10 - c00), c1 = c01 + w[1] * (c11 - c01);
+  return c0 + w[2] * (c1 - c0);
+}
+
+DensityGrid denseGridOf(const LatticeMesh& mesh) {
+  DensityGrid g;
+  g.dims = glm::max(mesh.vertexDims, glm::ivec3(1));
+  g.worldFromLattice = mesh.worldFromLattice;
+  const size_t n = size_t(g.dims.x) * size_t(g.dims.y) * size_t(g.dims.z);
+  if (n > (size_t(1) << 30))
+    fail("lighting: the lattice bbox {}x{}x{} is too large for the dense density grid (2^30 points at most)", g.dims.x,
+         g.dims.y, g.dims.z);
+  g.values.assign(n, 0.0f);
+  for (size_t v = 0; v < mesh.values.size(); ++v) {
+    const glm::ivec3 p = mesh.vertexLattice[v];
+    NEBEL_CHECK(p.x >= 0 && p.y >= 0 && p.z >= 0 && p.x < g.dims.x && p.y < g.dims.y && p.z < g.dims.z,
+                "vertex {} at ({}, {}, {}) outside the bbox", v, p.x, p.y, p.z);
+    const float f = mesh.values[v];
+    g.values[size_t(p.x) + size_t(g.dims.x) * (size_t(p.y) + size_t(g.dims.y) * size_t(p.z))] =
+        std::isfinite(f) && f > 0.0f ? f : 0.0f;
+  }
+  return g;
+}
+
+double marchOpticalDepth(const DensityGrid& grid, const glm::dmat3& latticeFromWorld, const glm::dvec3& p,
+                         const glm::dvec3& dirWorld, const LightingParams& params, double maxDepth) {
+  const glm::dvec3 d = latticeFromWorld * dirWorld;  // lattice units per metre
+  // Clip to the bbox [0, dims - 1]: exit parameter (metres).
+  double tExit = std::numeric_limits<double>::infinity();
+  double dmax = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    const double da = d[a];
+    dmax = std::max(dmax, std::abs(da));
+    if (da > 0.0) tExit = std::min(tExit, (double(grid.dims[a] - 1) - p[a]) / da);
+    else if (da < 0.0) tExit = std::min(tExit, -p[a] / da);
+  }
+  if (!(dmax > 0.0) || !(tExit > 0.0) || !std::isfinite(tExit)) return 0.0;
+  const double dt = std::max(params.stepVoxels, 1e-3) / dmax;
+  const int steps = std::min(params.marchSteps, int(std::ceil(tExit / dt - 1e-9)));
+  const double scale = params.extinctionPerDensity;
+  double tau = 0.0;
+  for (int k = 0; k < steps; ++k) {
+    const double ta = k * dt, tb = std::min((k + 1) * dt, tExit);
+    const double f = grid.sample(p + 0.5 * (ta + tb) * d);
+    tau += scale * f * (tb - ta);
+    if (tau > maxDepth) break;
+  }
+  return tau;
+}
+
+std::vector<glm::dvec3> skyDirections(int k) {
+  std::vector<glm::dvec3> dirs;
+  const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < k; ++i) {
+    const double c = 1.0 - (i + 0.5) / k, s = std::sqrt(std::max(0.0, 1.0 - c * c)), phi = i * golden;
+    dirs.push_back({s * std::cos(phi), c, s * std::sin(phi)});
+  }
+  return dirs;
+}
+
+namespace {
+
+struct Prepared {
+  glm::dmat3 latticeFromWorld;
+  glm::dvec3 sun;
+  glm::dvec3 sunTerm;  // E / (4 pi) = sunRadiance / 4
+  glm::dvec3 skyTerm;  // ambient / 2
+  std::vector<glm::dvec3> sky;
+  Octaves oct;
+  Prepared(const DensityGrid& g, const LightingParams& p)
+      : latticeFromWorld(glm::inverse(glm::dmat3(g.worldFromLattice))),
+        sun(sunDir(p)),
+        sunTerm(0.25 * glm::dvec3(p.sunRadiance)),
+        skyTerm(0.5 * glm::dvec3(p.ambient)),
+        sky(skyDirections(std::max(p.skyDirections, 0))),
+        oct(p) {}
+};
+
+glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dvec3& p, const LightingParams& params) {
+  const double maxDepth = pr.oct.maxDepth();
+  const double tauS = marchOpticalDepth(grid, pr.latticeFromWorld, p, pr.sun, params, maxDepth);
+  const double tauB = marchOpticalDepth(grid, pr.latticeFromWorld, p, -pr.sun, params, 20.0);
+  const double w = -std::expm1(-(tauS + tauB));
+  glm::dvec3 g(0.0);
+  if (pr.sunTerm != glm::dvec3(0.0)) g += pr.sunTerm * pr.oct.eval(tauS, w);
+  if (pr.skyTerm != glm::dvec3(0.0)) {
+    glm::dvec3 m(0.0);
+    if (pr.sky.empty()) {
+      m = pr.oct.eval(0.0, w);
+    } else {
+      for (const glm::dvec3& dir : pr.sky)
+        m += pr.oct.eval(marchOpticalDepth(grid, pr.latticeFromWorld, p, dir, params, maxDepth), w);
+      m /= double(pr.sky.size());
+    }
+    g += pr.skyTerm * m;
+  }
+  return glm::vec3(g);
+}
+
+}  // namespace
+
+glm::vec3 vertexRadianceAt(const DensityGrid& grid, const glm::dvec3& p, const LightingParams& params) {
+  const Prepared pr(grid, params);
+  return radianceAt(grid, pr, p, params);
+}
+
+std::vector<glm::vec3> computeVertexRadiance(const LatticeMesh& mesh, const LightingParams& params) {
+  std::vector<glm::vec3> out(mesh.values.size());
+  if (out.empty()) return out;
+  const DensityGrid grid = denseGridOf(mesh);
+  const Prepared pr(grid, params);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t v = r.begin(); v != r.end(); ++v)
+      out[v] = radianceAt(grid, pr, glm::dvec3(mesh.vertexLattice[v]), params);
+  });
+  return out;
+}
+
+std::vector<glm::vec3> computeGridRadiance(const DensityGrid& grid, const LightingParams& params) {
+  std::vector<glm::vec3> out(grid.values.size());
+  if (out.empty()) return out;
+  const Prepared pr(grid, params);
+  const size_t nx = size_t(grid.dims.x), nxy = nx * size_t(grid.dims.y);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) {
+      const glm::dvec3 p(double(i % nx), double((i % nxy) / nx), double(i / nxy));
+      out[i] = radianceAt(grid, pr, p, params);
+    }
+  });
+  return out;
+}
+
+GpuLightingUniforms packLightingUniforms(const LatticeMesh& mesh, const LightingParams& p) {
+  GpuLightingUniforms u{};
+  u.latticeFromRel = glm::mat4(glm::mat3(glm::inverse(glm::dmat3(mesh.worldFromLattice))));
+  u.sunDirection = glm::vec4(glm::vec3(sunDir(p)), float(p.extinctionPerDensity));
+  u.sunRadiance = glm::vec4(0.25f * p.sunRadiance, float(p.stepVoxels));
+  u.ambient = glm::vec4(0.5f * p.ambient, float(p.octaveExtinction));
+  u.albedo = glm::vec4(p.albedo, float(p.octaveContribution));
+  u.vertexDims = glm::ivec4(glm::max(mesh.vertexDims, glm::ivec3(1)), int(mesh.values.size()));
+  u.counts = glm::ivec4(std::clamp(p.octaves, 1, 16), std::max(p.skyDirections, 0), p.marchSteps, 0);
+  return u;
+}
+
+}  // namespace nebel

@@ -1,0 +1,48 @@
+// The GPU side of the terrain and its ground fog: the maps are loaded and the LOD hierarchy is built
+// once; every frame the CPU builds the view-dependent mesh and the fog prisms (Röttger's PCP: a prism
+// on every LOD triangle with fog), uploads them, and the passes draw the terrain (opaque) and the fog.
+#pragma once
+
+#include "core/camera.h"
+#include "core/scene.h"
+#include "terrain/terrain_lod.h"
+#include "vk/pipeline.h"
+#include "vk/resources.h"
+
+#include <memory>
+
+namespace nebel {
+
+struct FrameStats;
+
+class TerrainRenderer {
+ public:
+  TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFormat colorFormat, VkFormat depthFormat);
+
+  // This frame's LOD mesh and prisms, built on the CPU and written to host-visible buffers.
+  void prepare(const Camera& camera, FrameStats& stats);
+  // Inside the opaque pass's rendering: the terrain mesh, writing depth.
+  void recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms);
+  // Inside a rendering with read-only depth: the fog prisms' back faces, additive.
+  void recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& depth);
+
+  bool hasFog() const { return fogEnabled_; }
+  uint32_t prismCount() const { return prismCount_; }
+
+ private:
+  void ensureCapacity(vk::Buffer& buffer, VkDeviceSize bytes, VkBufferUsageFlags usage, const char* name);
+
+  vk::Context& ctx_;
+  TerrainDesc terrain_;
+  FogDesc fog_;
+  bool fogEnabled_ = false;
+  std::unique_ptr<TerrainLod> lod_;
+  vk::Image texture_;
+  vk::Sampler linear_, nearest_;
+  vk::Pipeline terrainPipeline_, fogPipeline_;
+  vk::Buffer vertices_, indices_, prismVertices_, prismPlanes_;
+  uint32_t indexCount_ = 0;
+  uint32_t prismCount_ = 0;
+};
+
+}  // namespace nebel
