@@ -9,6 +9,7 @@
 #include "optics/reference.h"
 #include "render/renderer.h"
 #include "vk/context.h"
+#include "volume/procedural_volume.h"
 #include "volume/vdb_volume.h"
 
 #include <nlohmann/json.hpp>
@@ -87,10 +88,10 @@ std::vector<LatticeMesh> loadMeshes(const SceneDesc& scene, bool verbose) {
   std::vector<LatticeMesh> meshes;
   for (const VolumeDesc& v : scene.volumes) {
     Clock::time_point t0 = Clock::now();
-    meshes.push_back(loadVolumeMesh(v));
+    meshes.push_back(loadSceneVolume(v));
     if (verbose)
-      std::fprintf(stderr, "nebel: %s grid '%s': %zu cells, %zu tets, %zu vertices in %.0f ms\n", v.file.c_str(),
-                   v.grid.c_str(), meshes.back().cells.size(), meshes.back().tetCount(), meshes.back().values.size(),
+      std::fprintf(stderr, "nebel: %s grid '%s': %zu cells, %zu tets, %zu vertices in %.0f ms\n",
+                   v.procedural.enabled ? ("procedural " + v.procedural.type).c_str() : v.file.c_str(), v.grid.c_str(), meshes.back().cells.size(), meshes.back().tetCount(), meshes.back().values.size(),
                    msSince(t0));
   }
   return meshes;

@@ -59,6 +59,7 @@ class Reader {
   std::string childPointer(const std::string& key) const { return pointer_ + "/" + key; }
   std::string childDotted(const std::string& key) const { return dotted_.empty() ? key : dotted_ + "." + key; }
   std::string where(const char* key) const { return doc_.where(childPointer(key)); }
+  std::string whereSelf() const { return doc_.where(pointer_); }
   const JsonDocument& doc() const { return doc_; }
 
   [[noreturn]] void invalid(const char* key, const std::string& problem) const {
@@ -214,9 +215,19 @@ std::filesystem::path resolvePath(const std::filesystem::path& baseDir, const st
 }
 
 void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDesc& vol) {
-  if (!r.has("file")) fail("{}: {} needs a \"file\"", r.doc().name, r.label());
-  std::string file = r.string("file", "");
-  vol.file = resolvePath(baseDir, file);
+  if (r.has("file") == r.has("procedural"))
+    fail("{}: {} needs exactly one of \"file\" and \"procedural\"", r.whereSelf(), r.label());
+  if (r.has("file")) vol.file = resolvePath(baseDir, r.string("file", ""));
+  if (r.has("procedural")) {
+    Reader p = child(r, "procedural", {"type", "seed", "size"});
+    vol.procedural.enabled = true;
+    vol.procedural.type = p.string("type", "cumulus");
+    if (vol.procedural.type != "cumulus" && vol.procedural.type != "stratus" && vol.procedural.type != "cirrus" &&
+        vol.procedural.type != "cumulonimbus")
+      p.invalid("type", fmt::format("must be cumulus, stratus, cirrus or cumulonimbus, got \"{}\"", vol.procedural.type));
+    vol.procedural.seed = uint64_t(p.integer("seed", 1, 0, 2147483647));
+    vol.procedural.size = p.integer("size", 64, 8, 1024);
+  }
   vol.grid = r.string("grid", vol.grid);
   if (r.has("emission")) {
     vol.emission = readTransfer<glm::vec3>(r, "emission", [&](const json& c) {
@@ -326,7 +337,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     for (size_t i = 0; i < vols.size(); ++i) {
       std::string idx = std::to_string(i);
       Reader r(doc, vols[i], "/volumes/" + idx, "volumes." + idx,
-               {"file", "grid", "emission", "absorption", "method", "transform", "density_scale"});
+               {"file", "procedural", "grid", "emission", "absorption", "method", "transform", "density_scale"});
       VolumeDesc v;
       readVolume(r, baseDir, v);
       scene.volumes.push_back(std::move(v));
@@ -337,7 +348,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     TerrainDesc& t = scene.terrain;
     t.enabled = true;
     if (r.has("height_map") == r.has("procedural"))
-      fail("{}: 'terrain' needs exactly one of \"height_map\" and \"procedural\"", r.doc().where("/terrain"));
+      fail("{}: 'terrain' needs exactly one of \"height_map\" and \"procedural\"", r.whereSelf());
     if (r.has("height_map")) t.heightMap = resolvePath(baseDir, r.string("height_map", ""));
     if (r.has("procedural")) {
       Reader p = child(r, "procedural", {"seed", "resolution"});
@@ -361,9 +372,9 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     Reader r = child(root, "fog", {"thickness_map", "procedural", "thickness_scale", "displace", "emission", "absorption", "method"});
     FogDesc& f = scene.fog;
     f.enabled = true;
-    if (!scene.terrain.enabled) fail("{}: 'fog' lies on a terrain: the scene needs a \"terrain\"", r.doc().where("/fog"));
+    if (!scene.terrain.enabled) fail("{}: 'fog' lies on a terrain: the scene needs a \"terrain\"", r.whereSelf());
     if (r.has("thickness_map") == r.has("procedural"))
-      fail("{}: 'fog' needs exactly one of \"thickness_map\" and \"procedural\"", r.doc().where("/fog"));
+      fail("{}: 'fog' needs exactly one of \"thickness_map\" and \"procedural\"", r.whereSelf());
     if (r.has("thickness_map")) f.thicknessMap = resolvePath(baseDir, r.string("thickness_map", ""));
     if (r.has("procedural")) {
       Reader p = child(r, "procedural", {"seed"});

@@ -94,8 +94,45 @@ DensityGrid denseGridOf(const LatticeMesh& mesh) {
   return g;
 }
 
-double marchOpticalDepth(const DensityGrid& grid, const glm::dmat3& latticeFromWorld, const glm::dvec3& p,
-                         const glm::dvec3& dirWorld, const LightingParams& params, double maxDepth) {
+namespace {
+
+// Trilinear sample at a point already clipped to [0, dims - 1] (float, the GPU's precision class).
+struct FastSampler {
+  const float* v;
+  size_t sy, sz;
+  int mx, my, mz;  // dims - 2 (the last cell's corner 0), at least 0
+  int ox, oy, oz;  // offset to the +1 neighbour: 0 on a 1-wide axis
+  explicit FastSampler(const DensityGrid& g)
+      : v(g.values.data()),
+        sy(size_t(g.dims.x)),
+        sz(size_t(g.dims.x) * size_t(g.dims.y)),
+        mx(std::max(g.dims.x - 2, 0)),
+        my(std::max(g.dims.y - 2, 0)),
+        mz(std::max(g.dims.z - 2, 0)),
+        ox(g.dims.x > 1 ? 1 : 0),
+        oy(g.dims.y > 1 ? 1 : 0),
+        oz(g.dims.z > 1 ? 1 : 0) {}
+  float operator()(float x, float y, float z) const {
+    x = std::max(x, 0.0f);
+    y = std::max(y, 0.0f);
+    z = std::max(z, 0.0f);
+    const int ix = std::min(int(x), mx), iy = std::min(int(y), my), iz = std::min(int(z), mz);
+    const float fx = std::min(x - float(ix), 1.0f) * float(ox), fy = std::min(y - float(iy), 1.0f) * float(oy),
+                fz = std::min(z - float(iz), 1.0f) * float(oz);
+    const float* c = v + size_t(ix) + sy * size_t(iy) + sz * size_t(iz);
+    const size_t dy = sy * size_t(oy), dz = sz * size_t(oz);
+    const float c00 = c[0] + fx * (c[ox] - c[0]);
+    const float c10 = c[dy] + fx * (c[dy + ox] - c[dy]);
+    const float c01 = c[dz] + fx * (c[dz + ox] - c[dz]);
+    const float c11 = c[dy + dz] + fx * (c[dy + dz + ox] - c[dy + dz]);
+    const float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
+    return c0 + fz * (c1 - c0);
+  }
+};
+
+double march(const DensityGrid& grid, const FastSampler& sampler, const glm::dmat3& latticeFromWorld,
+             const glm::dvec3& p, const glm::dvec3& dirWorld, double stepVoxels, int maxSteps, double scale,
+             double maxDepth) {
   const glm::dvec3 d = latticeFromWorld * dirWorld;  // lattice units per metre
   // Clip to the bbox [0, dims - 1]: exit parameter (metres).
   double tExit = std::numeric_limits<double>::infinity();
@@ -107,17 +144,36 @@ double marchOpticalDepth(const DensityGrid& grid, const glm::dmat3& latticeFromW
     else if (da < 0.0) tExit = std::min(tExit, -p[a] / da);
   }
   if (!(dmax > 0.0) || !(tExit > 0.0) || !std::isfinite(tExit)) return 0.0;
-  const double dt = std::max(params.stepVoxels, 1e-3) / dmax;
-  const int steps = std::min(params.marchSteps, int(std::ceil(tExit / dt - 1e-9)));
-  const double scale = params.extinctionPerDensity;
+  const double dt = std::max(stepVoxels, 1e-3) / dmax;
+  const int full = std::min(maxSteps, int(std::floor(tExit / dt)));
+  // Full steps: midpoints p + (k + 1/2) dt d, summed in float per step, in double overall.
+  const float px = float(p.x), py = float(p.y), pz = float(p.z);
+  const float sx = float(dt * d.x), sy = float(dt * d.y), sz = float(dt * d.z);
+  const double perSample = scale * dt;
   double tau = 0.0;
-  for (int k = 0; k < steps; ++k) {
-    const double ta = k * dt, tb = std::min((k + 1) * dt, tExit);
-    const double f = grid.sample(p + 0.5 * (ta + tb) * d);
-    tau += scale * f * (tb - ta);
-    if (tau > maxDepth) break;
+  int k = 0;
+  for (; k < full; ++k) {
+    const float h = float(k) + 0.5f;
+    tau += perSample * double(sampler(px + h * sx, py + h * sy, pz + h * sz));
+    if (tau > maxDepth) return tau;
+  }
+  // The partial last step [full dt, tExit].
+  if (k < maxSteps) {
+    const double ta = k * dt, len = tExit - ta;
+    if (len > 1e-12 * dt) {
+      const double tm = ta + 0.5 * len;
+      tau += scale * len * double(sampler(float(p.x + tm * d.x), float(p.y + tm * d.y), float(p.z + tm * d.z)));
+    }
   }
   return tau;
+}
+
+}  // namespace
+
+double marchOpticalDepth(const DensityGrid& grid, const glm::dmat3& latticeFromWorld, const glm::dvec3& p,
+                         const glm::dvec3& dirWorld, const LightingParams& params, double maxDepth) {
+  return march(grid, FastSampler(grid), latticeFromWorld, p, dirWorld, params.stepVoxels, params.marchSteps,
+               params.extinctionPerDensity, maxDepth);
 }
 
 std::vector<glm::dvec3> skyDirections(int k) {
@@ -139,19 +195,24 @@ struct Prepared {
   glm::dvec3 skyTerm;  // ambient / 2
   std::vector<glm::dvec3> sky;
   Octaves oct;
+  FastSampler sampler;
   Prepared(const DensityGrid& g, const LightingParams& p)
       : latticeFromWorld(glm::inverse(glm::dmat3(g.worldFromLattice))),
         sun(sunDir(p)),
         sunTerm(0.25 * glm::dvec3(p.sunRadiance)),
         skyTerm(0.5 * glm::dvec3(p.ambient)),
         sky(skyDirections(std::max(p.skyDirections, 0))),
-        oct(p) {}
+        oct(p),
+        sampler(g) {}
 };
 
 glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dvec3& p, const LightingParams& params) {
-  const double maxDepth = pr.oct.maxDepth();
-  const double tauS = marchOpticalDepth(grid, pr.latticeFromWorld, p, pr.sun, params, maxDepth);
-  const double tauB = marchOpticalDepth(grid, pr.latticeFromWorld, p, -pr.sun, params, 20.0);
+  const double maxDepth = pr.oct.maxDepth(), k = params.extinctionPerDensity;
+  const glm::dmat3& L = pr.latticeFromWorld;
+  const double tauS = march(grid, pr.sampler, L, p, pr.sun, params.stepVoxels, params.marchSteps, k, maxDepth);
+  // The weight w saturates (1 - 1e-3) at depth 7: the back ray and the sky rays use the coarse step.
+  const double coarse = params.stepVoxels * params.skyStepFactor;
+  const double tauB = march(grid, pr.sampler, L, p, -pr.sun, coarse, params.marchSteps, k, 7.0);
   const double w = -std::expm1(-(tauS + tauB));
   glm::dvec3 g(0.0);
   if (pr.sunTerm != glm::dvec3(0.0)) g += pr.sunTerm * pr.oct.eval(tauS, w);
@@ -161,7 +222,7 @@ glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dve
       m = pr.oct.eval(0.0, w);
     } else {
       for (const glm::dvec3& dir : pr.sky)
-        m += pr.oct.eval(marchOpticalDepth(grid, pr.latticeFromWorld, p, dir, params, maxDepth), w);
+        m += pr.oct.eval(march(grid, pr.sampler, L, p, dir, coarse, params.marchSteps, k, maxDepth), w);
       m /= double(pr.sky.size());
     }
     g += pr.skyTerm * m;
@@ -211,6 +272,7 @@ GpuLightingUniforms packLightingUniforms(const LatticeMesh& mesh, const Lighting
   u.albedo = glm::vec4(p.albedo, float(p.octaveContribution));
   u.vertexDims = glm::ivec4(glm::max(mesh.vertexDims, glm::ivec3(1)), int(mesh.values.size()));
   u.counts = glm::ivec4(std::clamp(p.octaves, 1, 16), std::max(p.skyDirections, 0), p.marchSteps, 0);
+  u.coarse = glm::vec4(float(p.stepVoxels * p.skyStepFactor), 7.0f, 0.0f, 0.0f);
   return u;
 }
 

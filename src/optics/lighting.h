@@ -38,7 +38,9 @@
 // depth is then exact (to float rounding of the samples). Otherwise the error is the midpoint rule's,
 // O(step^2 x f''), plus the difference between trilinear and the mesh's Kuhn-linear field (both
 // interpolate the same vertex values; they agree on cell edges along axes). The march stops once
-// tau > kLightingMaxDepth (every term above is then below 1e-6 of its value at tau = 0).
+// tau > min(kLightingMaxDepth, 13.9 / a^(N-1)) (every term above is then below 1e-6 of its value at
+// tau = 0). The back ray (tau_b) and the sky rays march with the coarse step stepVoxels x skyStepFactor;
+// the back ray stops at depth 7 (w is then within 1e-3 of 1).
 #pragma once
 
 #include "core/scene.h"
@@ -58,6 +60,7 @@ struct LightingParams {
   glm::vec3 albedo{1.0f};                    // single-scattering albedo (the octaves use albedo^n)
   double extinctionPerDensity = 0.1;         // rho(f) = extinctionPerDensity x f, per metre
   double stepVoxels = 1.0;                   // march step, lattice units along the dominant axis
+  double skyStepFactor = 2.0;                // sky rays and the back ray: step x this
   int marchSteps = 4096;                     // at most this many steps per ray
   int skyDirections = 6;                     // K; 0 = the sky is unoccluded (tau_i = 0)
   int octaves = 4;                           // N (1 = single scattering only)
@@ -111,8 +114,9 @@ struct GpuLightingUniforms {
   glm::vec4 albedo;          // rgb; w = octaveContribution b
   glm::ivec4 vertexDims;     // xyz lattice bbox; w = vertex count
   glm::ivec4 counts;         // x = octaves N, y = sky directions K, z = marchSteps, w = 0
+  glm::vec4 coarse;          // x = coarse step (stepVoxels x skyStepFactor), y = back-ray depth cap (7), zw = 0
 };
-static_assert(sizeof(GpuLightingUniforms) == 160);
+static_assert(sizeof(GpuLightingUniforms) == 176);
 GpuLightingUniforms packLightingUniforms(const LatticeMesh& mesh, const LightingParams& params);
 
 }  // namespace nebel

@@ -3,6 +3,7 @@ add_library(nebel_volume STATIC
   lattice_mesh.cpp
   lattice_build.cpp
   vdb_volume.cpp
+  procedural_volume.cpp
   pvm.cpp
   cloudgen.cpp
   vdb_write.cpp

@@ -2,7 +2,7 @@ add_library(nebel_gputest STATIC gpu_test.cpp volume_scenes.cpp)
 target_link_libraries(nebel_gputest PUBLIC nebel_render nebel_volume GTest::gtest)
 
 nebel_add_test(NAME test_pixel LABEL pixel
-  SOURCES test_ground.cpp test_volume_pixels.cpp
+  SOURCES test_ground.cpp test_volume_pixels.cpp test_fog.cpp
   LIBS nebel_gputest nebel_optics)
 include(${CMAKE_CURRENT_SOURCE_DIR}/sort_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/volume_tests.cmake OPTIONAL)

@@ -259,7 +259,7 @@ TEST(Lighting, ExternalCloud) {
     for (double x; ls >> x;) kv[key].push_back(x);
   }
   auto vec = [&](const char* k) { return glm::vec3(float(kv[k][0]), float(kv[k][1]), float(kv[k][2])); };
-  const glm::ivec3 dims(int(kv["dims"][0]), int(kv["dims"][1]), int(kv["dims"][2]));
+  const glm::ivec3 dims{int(kv.at("dims")[0]), int(kv.at("dims")[1]), int(kv.at("dims")[2])};
   const double voxel = kv["voxel"][0];
   std::vector<float> f(size_t(dims.x) * dims.y * dims.z);
   std::ifstream df(dir + "/density.f32", std::ios::binary);

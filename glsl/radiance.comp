@@ -1,0 +1,131 @@
+#version 450
+// The `radiance` pass: cloud lighting g at every mesh vertex, the GPU twin of src/optics/lighting.cpp
+// (model, units and march: src/optics/lighting.h and docs/lighting.md). One invocation per vertex.
+//
+// What the renderer provides (descriptor set 0):
+//   binding 0  uniform LightingUniforms (std140, 176 bytes) = nebel::GpuLightingUniforms, filled by
+//              nebel::packLightingUniforms(mesh, params) (src/optics/lighting.h).
+//   binding 1  sampler3D density: the mesh's vertex values on its lattice bbox, extent = vertexDims,
+//              texel (i, j, k) = value of the vertex at lattice (i, j, k), 0 where the mesh has no vertex
+//              (nebel::denseGridOf builds exactly this array, x fastest). Format R32_SFLOAT (R16_SFLOAT
+//              works too), one mip level, sampler: LINEAR min/mag filter, CLAMP_TO_EDGE, normalized
+//              coordinates (the shader samples (p + 0.5) / dims and never leaves [0, dims - 1]).
+//   binding 2  readonly storage buffer of gpu::VolumeVertex (glsl/shared.h), the renderer's vertex
+//              buffer as it is: xyz = world position minus the lattice origin, w = value. The shader
+//              recovers the integer lattice coordinate as round(latticeFromRel x xyz).
+//   binding 3  writeonly storage buffer vec4 per vertex: rgb = g, a = transmittance to the sun.
+// Dispatch: (ceil(vertexCount / 64), 1, 1) groups; above 65535 groups use (65535, ceil(groups / 65535), 1):
+// the vertex index is x + y x (groups in x) x 64. Then a compute->vertex/fragment (or compute->compute)
+// barrier before the volume passes read binding 3.
+// Differences from the CPU twin: optical depth accumulated in float (the CPU sums in double), the
+// texture unit's trilinear weights (8 fractional bits on many GPUs and on lavapipe) instead of float
+// weights; the expected difference is ~1e-3 relative in g.
+
+layout(local_size_x = 64) in;
+
+layout(std140, set = 0, binding = 0) uniform LightingUniforms {
+  mat4 latticeFromRel;  // linear part used
+  vec4 sunDirection;    // xyz world unit towards the sun; w = extinctionPerDensity
+  vec4 sunRadiance;     // rgb = E / (4 pi); w = stepVoxels
+  vec4 ambient;         // rgb = ambient / 2; w = octave extinction a
+  vec4 albedo;          // rgb; w = octave contribution b
+  ivec4 vertexDims;     // xyz; w = vertex count
+  ivec4 counts;         // x = octaves N, y = sky directions K, z = marchSteps
+  vec4 coarse;          // x = coarse step (sky and back rays), y = back-ray depth cap
+} u;
+
+layout(set = 0, binding = 1) uniform sampler3D density;
+
+struct VolumeVertex {
+  vec4 positionValue;
+};
+layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
+layout(std430, set = 0, binding = 3) writeonly buffer Radiance { vec4 radiance[]; };
+
+const float kMaxDepth = 120.0;  // lighting.h kLightingMaxDepth
+
+// Optical depth from lattice point p along the world unit direction dirWorld, clipped to [0, dims - 1].
+float march(vec3 p, vec3 dirWorld, float stepVoxels, float maxDepth) {
+  vec3 d = mat3(u.latticeFromRel) * dirWorld;  // lattice units per metre
+  vec3 hi = vec3(u.vertexDims.xyz - 1);
+  float tExit = 3.0e38;
+  float dmax = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    float da = d[a];
+    dmax = max(dmax, abs(da));
+    if (da > 0.0) tExit = min(tExit, (hi[a] - p[a]) / da);
+    else if (da < 0.0) tExit = min(tExit, -p[a] / da);
+  }
+  if (!(dmax > 0.0) || !(tExit > 0.0) || tExit >= 3.0e38) return 0.0;
+  float dt = max(stepVoxels, 1e-3) / dmax;
+  int full = min(u.counts.z, int(floor(tExit / dt)));
+  vec3 invDims = 1.0 / vec3(u.vertexDims.xyz);
+  vec3 s = dt * d;
+  vec3 q = p + 0.5;  // texel centres at integer lattice coordinates
+  float scale = u.sunDirection.w;
+  float perSample = scale * dt;
+  float tau = 0.0;
+  int k = 0;
+  for (; k < full; ++k) {
+    float h = float(k) + 0.5;
+    tau += perSample * textureLod(density, (q + h * s) * invDims, 0.0).r;
+    if (tau > maxDepth) return tau;
+  }
+  if (k < u.counts.z) {  // the partial last step
+    float ta = float(k) * dt;
+    float len = tExit - ta;
+    if (len > 1e-6 * dt) tau += scale * len * textureLod(density, (q + (ta + 0.5 * len) * d) * invDims, 0.0).r;
+  }
+  return tau;
+}
+
+// M(tau) = exp(-tau) + w sum_{n=1}^{N-1} (b albedo)^n exp(-a^n tau)
+vec3 octaves(float tau, float w) {
+  vec3 m = vec3(exp(-tau));
+  vec3 bAlbedo = u.albedo.w * u.albedo.rgb;
+  vec3 c = vec3(1.0);
+  float a = 1.0;
+  for (int n = 1; n < u.counts.x; ++n) {
+    a *= u.ambient.w;
+    c *= bAlbedo;
+    m += w * c * exp(-a * tau);
+  }
+  return m;
+}
+
+void main() {
+  uint v = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+  if (v >= uint(u.vertexDims.w)) return;
+  vec3 p = round(mat3(u.latticeFromRel) * vertices[v].positionValue.xyz);
+
+  float aLast = pow(u.ambient.w, float(max(u.counts.x - 1, 0)));
+  float maxDepth = min(kMaxDepth, 13.9 / max(aLast, 1e-30));
+  float step = u.sunRadiance.w, coarse = u.coarse.x;
+  vec3 sun = u.sunDirection.xyz;
+
+  float tauS = march(p, sun, step, maxDepth);
+  float tauB = march(p, -sun, coarse, u.coarse.y);
+  float chord = tauS + tauB;
+  float w = chord < 1e-3 ? chord * (1.0 - 0.5 * chord) : 1.0 - exp(-chord);
+
+  vec3 g = vec3(0.0);
+  if (any(notEqual(u.sunRadiance.rgb, vec3(0.0)))) g += u.sunRadiance.rgb * octaves(tauS, w);
+  if (any(notEqual(u.ambient.rgb, vec3(0.0)))) {
+    int K = u.counts.y;
+    vec3 m = vec3(0.0);
+    if (K <= 0) {
+      m = octaves(0.0, w);
+    } else {
+      const float golden = 3.14159265358979 * (3.0 - sqrt(5.0));
+      for (int i = 0; i < K; ++i) {
+        float c = 1.0 - (float(i) + 0.5) / float(K);
+        float sn = sqrt(max(0.0, 1.0 - c * c));
+        float phi = float(i) * golden;
+        m += octaves(march(p, vec3(sn * cos(phi), c, sn * sin(phi)), coarse, maxDepth), w);
+      }
+      m /= float(K);
+    }
+    g += u.ambient.rgb * m;
+  }
+  radiance[v] = vec4(g, exp(-tauS));
+}

@@ -1,0 +1,285 @@
+#!/usr/bin/env python3
+"""Compare nebel's cloud lighting (src/optics/lighting.h) with a Mitsuba 3 path-traced reference.
+
+The same cloud (a deterministic 32^3 blob of Gaussian lobes with noise, zero on the border), the same
+sun (a directional emitter with irradiance E = pi x sunRadiance, see lighting.h), an isotropic phase and
+albedo 0.99 in both. nebel's side: the test binary's Lighting.ExternalCloud hook computes g at every
+lattice vertex (computeVertexRadiance, timed); this script then integrates the renderer's model,
+emission albedo x g x rho and absorption rho along camera rays (f and g trilinear, midpoint rule, step
+1/4 voxel), in numpy. Mitsuba's side: volpath, unbounded depth, heterogeneous medium with a trilinear
+grid of the same vertex values, inside a null-BSDF cube.
+
+Usage (Mitsuba from PyPI in a venv outside the repo, e.g. /tmp/mtsvenv):
+  /tmp/mtsvenv/bin/python tools/mitsuba_compare.py --test-binary build-light/tests/optics/test_lighting \
+      [--spp 256] [--size 128] [--fit] [--out /tmp/nebel_mts]
+"""
+import argparse
+import itertools
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+N = 32
+VOXEL = 10.0          # metres
+EXTINCTION = 0.1      # per metre at f = 1: mean free path 10 m in the core
+ALBEDO = 0.99
+SUN_RADIANCE = 1.0    # color x intensity (white)
+
+
+def make_cloud(n=N, seed=7):
+    rng = np.random.default_rng(seed)
+    z, y, x = np.meshgrid(np.arange(n), np.arange(n), np.arange(n), indexing="ij")
+    p = np.stack([x, y, z], -1).astype(np.float64) / (n - 1)
+    f = np.zeros((n, n, n))
+    lobes = [((0.5, 0.42, 0.5), 0.22), ((0.33, 0.38, 0.45), 0.15), ((0.66, 0.40, 0.56), 0.16),
+             ((0.52, 0.6, 0.48), 0.14), ((0.45, 0.3, 0.62), 0.12)]
+    for c, r in lobes:
+        d2 = np.sum((p - np.array(c)) ** 2, -1)
+        f = np.maximum(f, np.exp(-d2 / (2 * r * r)))
+    # smooth noise: a few random Fourier modes
+    noise = np.zeros_like(f)
+    for _ in range(12):
+        k = rng.normal(0, 9.0, 3)
+        ph = rng.uniform(0, 2 * np.pi)
+        noise += np.cos(p @ k + ph)
+    noise /= 12 ** 0.5
+    f = np.clip(1.3 * f * (1 + 0.35 * noise) - 0.25, 0, 1)
+    f[0, :, :] = f[-1, :, :] = f[:, 0, :] = f[:, -1, :] = f[:, :, 0] = f[:, :, -1] = 0
+    return f.astype(np.float32)  # [z, y, x]
+
+
+def trilinear(vol, q):
+    """vol [z, y, x, ...], q (..., 3) lattice xyz; clamps to the box."""
+    n = np.array(vol.shape[:3][::-1])
+    q = np.clip(q, 0, n - 1)
+    i0 = np.minimum(np.floor(q).astype(np.int64), n - 2)
+    w = q - i0
+    out = 0
+    for dx, dy, dz in itertools.product((0, 1), repeat=3):
+        wt = (w[..., 0] if dx else 1 - w[..., 0]) * (w[..., 1] if dy else 1 - w[..., 1]) * (w[..., 2] if dz else 1 - w[..., 2])
+        v = vol[i0[..., 2] + dz, i0[..., 1] + dy, i0[..., 0] + dx]
+        out = out + (wt[..., None] * v if v.ndim > wt.ndim else wt * v)
+    return out
+
+
+def camera_rays(eye, target, fov_deg, size):
+    fwd = target - eye
+    fwd /= np.linalg.norm(fwd)
+    up0 = np.array([0.0, 1.0, 0.0])
+    right = np.cross(fwd, up0)
+    right /= np.linalg.norm(right)
+    up = np.cross(right, fwd)
+    t = math.tan(math.radians(fov_deg) / 2)
+    s = (np.arange(size) + 0.5) / size * 2 - 1
+    px, py = np.meshgrid(s * t, -s * t)  # row 0 at the top
+    d = fwd + px[..., None] * right + py[..., None] * up
+    return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def render_nebel(f, g, eye, dirs, step_vox=0.25):
+    """L = integral albedo g rho T dt, rho = EXTINCTION f; returns (rgb, alpha)."""
+    n = f.shape[0]
+    lo, hi = np.zeros(3), np.full(3, (n - 1) * VOXEL)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / dirs
+        t0 = np.nanmax(np.minimum((lo - eye) * inv, (hi - eye) * inv), -1)
+        t1 = np.nanmin(np.maximum((lo - eye) * inv, (hi - eye) * inv), -1)
+    t0 = np.maximum(t0, 0)
+    hit = t1 > t0
+    dt = step_vox * VOXEL
+    L = np.zeros(dirs.shape[:-1] + (3,))
+    tau = np.zeros(dirs.shape[:-1])
+    steps = int(np.ceil(np.max(np.where(hit, t1 - t0, 0)) / dt))
+    for k in range(steps):
+        ta = t0 + k * dt
+        tb = np.minimum(ta + dt, t1)
+        live = hit & (tb > ta)
+        if not live.any():
+            break
+        tm = 0.5 * (ta + tb)
+        q = (eye + tm[..., None] * dirs) / VOXEL
+        rho = EXTINCTION * trilinear(f, q)
+        gg = trilinear(g, q)
+        seg = np.where(live, tb - ta, 0)
+        # exact within the step for constant rho and g: g (1 - exp(-rho l)) x albedo
+        a = -np.expm1(-rho * seg)
+        L += (np.exp(-tau) * a)[..., None] * ALBEDO * gg
+        tau += rho * seg
+    return L, 1 - np.exp(-tau)
+
+
+def render_mitsuba(f, eye, target, fov, size, spp, sun_dir, variant):
+    import mitsuba as mi
+    mi.set_variant(variant)
+    T = mi.ScalarTransform4f
+    n = f.shape[0]
+    ext = n * VOXEL
+    grid = mi.VolumeGrid(np.ascontiguousarray(f[..., None]))
+    box_lo = -0.5 * VOXEL
+    scene = mi.load_dict({
+        "type": "scene",
+        "integrator": {"type": "volpath", "max_depth": -1, "rr_depth": 1000},
+        "sensor": {
+            "type": "perspective", "fov": fov, "fov_axis": "x",
+            "to_world": T().look_at(origin=list(map(float, eye)), target=list(map(float, target)), up=[0, 1, 0]),
+            "film": {"type": "hdrfilm", "width": size, "height": size, "rfilter": {"type": "box"}, "pixel_format": "rgb"},
+            "sampler": {"type": "independent", "sample_count": spp},
+        },
+        "sun": {"type": "directional", "direction": [float(-c) for c in sun_dir],
+                "irradiance": {"type": "rgb", "value": [math.pi * SUN_RADIANCE] * 3}},
+        "cloud": {
+            "type": "cube",
+            "to_world": T().translate([box_lo + ext / 2] * 3).scale(ext / 2),
+            "bsdf": {"type": "null"},
+            "interior": {
+                "type": "heterogeneous",
+                "albedo": ALBEDO,
+                "scale": EXTINCTION,
+                "sigma_t": {"type": "gridvolume", "grid": grid, "filter_type": "trilinear",
+                            "to_world": T().translate([box_lo] * 3).scale(ext)},
+                "phase": {"type": "isotropic"},
+            },
+        },
+    })
+    t = time.perf_counter()
+    img = np.array(mi.render(scene, spp=spp))
+    return img[..., :3], time.perf_counter() - t
+
+
+def nebel_g(binary, out, f, sun_dir, a, b, octaves, sky=0):
+    os.makedirs(out, exist_ok=True)
+    f.tofile(os.path.join(out, "density.f32"))
+    with open(os.path.join(out, "params.txt"), "w") as p:
+        p.write(f"dims {N} {N} {N}\nvoxel {VOXEL}\nextinction {EXTINCTION}\n")
+        p.write("sun_direction {} {} {}\n".format(*sun_dir))
+        p.write(f"sun_radiance {SUN_RADIANCE} {SUN_RADIANCE} {SUN_RADIANCE}\nambient 0 0 0\n")
+        p.write(f"albedo {ALBEDO} {ALBEDO} {ALBEDO}\noctaves {octaves}\na {a}\nb {b}\nsky {sky}\n")
+    env = dict(os.environ, NEBEL_LIGHTING_INPUT=out)
+    subprocess.run([binary, "--gtest_filter=Lighting.ExternalCloud"], env=env, check=True, stdout=subprocess.DEVNULL)
+    g = np.fromfile(os.path.join(out, "g.f32"), dtype=np.float32).reshape(N, N, N, 3)
+    secs = float(open(os.path.join(out, "timing.txt")).read())
+    return g, secs
+
+
+def lum(rgb):
+    return rgb @ np.array([0.2126, 0.7152, 0.0722])
+
+
+def metrics(yn, ym, alpha):
+    mask = alpha > 0.05
+    err_mean = (yn[mask].mean() - ym[mask].mean()) / ym[mask].mean()
+    # per pixel on 2x2 blocks (halves Mitsuba's noise); pixels whose reference is above 2% of the peak
+    def down(x):
+        return 0.25 * (x[0::2, 0::2] + x[1::2, 0::2] + x[0::2, 1::2] + x[1::2, 1::2])
+    yn2, ym2, m2 = down(yn), down(ym), down(mask.astype(float)) == 1
+    m2 &= ym2 > 0.02 * ym2.max()
+    rel = np.abs(yn2[m2] - ym2[m2]) / ym2[m2]
+    return {"mean_luminance_error": float(err_mean), "mean_abs_pixel_rel_error": float(rel.mean()),
+            "median_pixel_rel_error": float(np.median(rel)), "pixels": int(m2.sum())}
+
+
+SETUPS = {
+    # name: (sun direction towards the sun, eye, fov)
+    "A_sun45_side": (np.array([0.5, 0.7071, 0.5]), np.array([155.0, 255.0, 1100.0]), 30.0),
+    "B_sun_low_back": (np.array([-0.6, 0.35, -0.72]), np.array([1000.0, 300.0, 700.0]), 30.0),
+    "C_sun_top_view": (np.array([0.0, 1.0, 0.0]), np.array([155.0, 1200.0, 500.0]), 30.0),
+}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--test-binary", required=True)
+    ap.add_argument("--out", default="/tmp/nebel_mts")
+    ap.add_argument("--spp", type=int, default=256)
+    ap.add_argument("--size", type=int, default=128)
+    ap.add_argument("--variant", default="llvm_ad_rgb")
+    ap.add_argument("--setups", default=",".join(SETUPS))
+    ap.add_argument("--fit", action="store_true", help="grid-search a, b, N on setup A (uses cached Mitsuba images)")
+    ap.add_argument("--fit-grid", default="4,6,8;0.5,0.6,0.7,0.8;0.6,0.7,0.8,0.9", help="N values;a values;b values")
+    ap.add_argument("--a", type=float, default=0.5)
+    ap.add_argument("--b", type=float, default=0.6)
+    ap.add_argument("--octaves", type=int, default=4)
+    args = ap.parse_args()
+    f = make_cloud()
+    centre = np.full(3, (N - 1) * VOXEL / 2)
+    print(f"cloud {N}^3, voxel {VOXEL} m, max optical depth across ~{EXTINCTION * VOXEL * f.sum(axis=0).max():.1f}")
+    refs = {}
+    for name in args.setups.split(","):
+        sun, eye, fov = SETUPS[name]
+        sun = sun / np.linalg.norm(sun)
+        cache = os.path.join(args.out, f"mitsuba_{name}_{args.size}_{args.spp}.npy")
+        if os.path.exists(cache):
+            img, secs = np.load(cache), float(open(cache + ".time").read())
+        else:
+            img, secs = render_mitsuba(f, eye, centre, fov, args.size, args.spp, sun, args.variant)
+            os.makedirs(args.out, exist_ok=True)
+            np.save(cache, img)
+            open(cache + ".time", "w").write(str(secs))
+        refs[name] = (img, secs)
+    dirs_cache = {}
+    def evaluate(name, a, b, octaves):
+        sun, eye, fov = SETUPS[name]
+        sun = sun / np.linalg.norm(sun)
+        g, gsecs = nebel_g(args.test_binary, args.out, f, sun, a, b, octaves)
+        if name not in dirs_cache:
+            dirs_cache[name] = camera_rays(eye, centre, fov, args.size)
+        t = time.perf_counter()
+        L, alpha = render_nebel(f, g, eye, dirs_cache[name])
+        rsecs = time.perf_counter() - t
+        return L, alpha, gsecs, rsecs
+    if args.fit:
+        # Score on the first setup only; the others are printed as validation.
+        names = args.setups.split(",")
+        best = None
+        grid = [[float(x) for x in part.split(",")] for part in args.fit_grid.split(";")]
+        for octaves, a, b in itertools.product([int(n) for n in grid[0]], grid[1], grid[2]):
+            ms = []
+            for name in names:
+                L, alpha, _, _ = evaluate(name, a, b, octaves)
+                ms.append(metrics(lum(L), lum(refs[name][0]), alpha))
+            score = abs(ms[0]["mean_luminance_error"]) + ms[0]["mean_abs_pixel_rel_error"]
+            print(f"N={octaves} a={a} b={b}: " + "  ".join(
+                f"{n[:1]} mean {m['mean_luminance_error']:+.3f} pix {m['mean_abs_pixel_rel_error']:.3f}" for n, m in zip(names, ms)),
+                flush=True)
+            if best is None or score < best[0]:
+                best = (score, octaves, a, b)
+        print("best on", names[0], best)
+        return
+    results = {}
+    for name in args.setups.split(","):
+        L, alpha, gsecs, rsecs = evaluate(name, args.a, args.b, args.octaves)
+        img, msecs = refs[name]
+        yn, ym = lum(L), lum(img)
+        # orientation sanity check: the error must be far smaller than against the mirrored image
+        m = metrics(yn, ym, alpha)
+        m["mirrored_mean_abs_pixel_rel_error"] = metrics(yn[:, ::-1], ym, alpha[:, ::-1])["mean_abs_pixel_rel_error"]
+        m.update({"nebel_lighting_s": gsecs, "nebel_numpy_render_s": rsecs, "mitsuba_s": msecs,
+                  "speed_ratio_mitsuba_over_lighting": msecs / gsecs,
+                  "mean_Y_nebel": float(yn[alpha > 0.05].mean()), "mean_Y_mitsuba": float(ym[alpha > 0.05].mean())})
+        results[name] = m
+        print(name, json.dumps(m, indent=1))
+        np.save(os.path.join(args.out, f"nebel_{name}.npy"), L)
+        try:
+            import matplotlib
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+            fig, ax = plt.subplots(1, 3, figsize=(12, 4))
+            vmax = max(ym.max(), yn.max())
+            ax[0].imshow(yn, vmin=0, vmax=vmax, cmap="gray"); ax[0].set_title("nebel")
+            ax[1].imshow(ym, vmin=0, vmax=vmax, cmap="gray"); ax[1].set_title("mitsuba")
+            im = ax[2].imshow((yn - ym) / max(ym.max(), 1e-9), cmap="RdBu", vmin=-0.3, vmax=0.3); ax[2].set_title("(nebel-mts)/max")
+            plt.colorbar(im)
+            fig.savefig(os.path.join(args.out, f"compare_{name}.png"))
+        except ImportError:
+            pass
+    with open(os.path.join(args.out, "results.json"), "w") as fp:
+        json.dump(results, fp, indent=1)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
