@@ -51,7 +51,14 @@ struct VolumeUniforms {
   uvec4 counts;         // x: cells, y: max visibility key, z: flags (kVolumeZeroIsEmpty, ...), w: method
   vec4 tableRange;      // pre-integration table: sMin, sMax, lMax, lScale (optics/preint.h)
   ivec4 tableSize;      // nSf, nSb, nL, axis
+  vec4 tableLimits;     // x: max |d rho / ds| x one Sf texel's span (extinction change per texel, per metre)
 };
+
+// A segment whose optical depth changes by more than this between neighbouring Sf (or Sb) texels
+// (length x tableLimits.x) is integrated exactly instead: there trilinear filtering would blend a
+// transparent and an opaque texel (rho ~1e4 per metre at the default table: 3e-2 max error with
+// the table alone, 5e-4 with this fallback; ordinary clouds stay far below the limit).
+#define NEBEL_TABLE_MAX_TEXEL_DEPTH 0.1
 
 // counts.z flags.
 #define NEBEL_ZERO_IS_EMPTY 1u  // e(0) = rho(0) = 0: tets whose four values are 0 are skipped

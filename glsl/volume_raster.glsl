@@ -111,6 +111,9 @@ vec3 meanEmission(float a, float b) {
 // One piece of a ray with s from s0 to s1 over len metres: (premultiplied radiance, optical depth).
 vec4 integratePiece(float s0, float s1, float len) {
 #if NEBEL_RASTER == 0
+  // Where the table cannot resolve the segment (its optical depth jumps between neighbouring scalar
+  // texels), integrate it exactly: a few fragments at opaque silhouettes pay, the rest look it up.
+  if (len * volume.tableLimits.x > NEBEL_TABLE_MAX_TEXEL_DEPTH) return segmentIntegralExact(s0, s1, len);
   vec3 tc = nebelPreintTexCoord(s0, s1, len, volume.tableRange.x, volume.tableRange.y, volume.tableRange.z,
                                 volume.tableRange.w, volume.tableSize.w, volume.tableSize.xyz);
   vec4 seg = texture(preintTable, tc);

@@ -64,8 +64,8 @@ struct LightingParams {
   int marchSteps = 4096;                     // at most this many steps per ray
   int skyDirections = 6;                     // K; 0 = the sky is unoccluded (tau_i = 0)
   int octaves = 4;                           // N (1 = single scattering only)
-  double octaveExtinction = 0.5;             // a
-  double octaveContribution = 0.6;           // b
+  double octaveExtinction = 0.8;             // a (fitted, docs/lighting.md)
+  double octaveContribution = 0.8;           // b (fitted, docs/lighting.md)
 };
 
 // Stop marching beyond this optical depth (see above).

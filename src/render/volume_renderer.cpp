@@ -177,6 +177,12 @@ void VolumeRenderer::buildTable(const VolumeDesc& desc, const LatticeMesh& mesh,
   preint_ = makePreintParams(desc.emission, desc.absorption, 0.0, sMax, std::max(mesh.maxTetEdgeMetres(), 1e-30),
                              quality.preintTable);
   glm::ivec3 n = preint_.resolution;
+  // The largest change of extinction across one scalar texel (rho is piecewise linear: its steepest piece).
+  double slope = 0.0;
+  for (size_t k = 1; k < desc.absorption.knots.size(); ++k)
+    slope = std::max(slope, std::abs(double(desc.absorption.values[k] - desc.absorption.values[k - 1])) /
+                                double(desc.absorption.knots[k] - desc.absorption.knots[k - 1]));
+  rhoSlopePerTexel_ = slope * (preint_.sMax - preint_.sMin) / double(std::max(1, std::min(n.x, n.y) - 1));
   table_ = vk::Image(ctx_, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(n.x), uint32_t(n.y), uint32_t(n.z)},
                      VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
                      VK_IMAGE_ASPECT_COLOR_BIT, "preint table");
@@ -231,6 +237,7 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
   u.counts = glm::uvec4(cellCount_, maxKey_, flags_, methodId(method_));
   u.tableRange = glm::vec4(float(preint_.sMin), float(preint_.sMax), float(preint_.lMax), float(preint_.lScale));
   u.tableSize = glm::ivec4(preint_.resolution, int(preint_.axis));
+  u.tableLimits = glm::vec4(float(rhoSlopePerTexel_), 0.0f, 0.0f, 0.0f);
   uniforms_.write(&u, 1);
 
   vk::Descriptor frame = vk::Descriptor::uniformBuffer(targets.frameUniforms);

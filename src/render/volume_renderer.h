@@ -64,6 +64,7 @@ class VolumeRenderer {
   glm::ivec3 vertexDims_{0};
   glm::dvec3 boundsCentre_{0.0};
   PreintParams preint_;
+  double rhoSlopePerTexel_ = 0.0;  // see NEBEL_TABLE_MAX_TEXEL_DEPTH
   size_t gpuBytes_ = 0;
 
   vk::Buffer uniforms_;  // VolumeUniforms, host-visible

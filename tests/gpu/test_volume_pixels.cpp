@@ -10,10 +10,9 @@
 // - pcp: max <= 2/255, RMS <= 1/255 like preintegrated: no table, but the same fan attributes, which
 //   are exact up to float rounding of the thick vertex (measured <= 1.1e-3 on one pixel, RMS ~1e-5).
 // Errors are relative to the value where it exceeds 1 (emission-only radiance grows without bound).
-// Where one Sf texel of the table spans the whole change from transparent to opaque (rho >= 1e3 per
-// metre over cells of 0.2 m: tau goes from 0 to ~20 within 1/127 of the scalar range), trilinear
-// filtering blends a transparent and an opaque texel: there the preintegrated budget is the measured
-// 0.05 max (RMS still <= 1/255); `exact` has no such limit.
+// Where one Sf texel of the table would span the whole change from transparent to opaque (rho >= 1e3
+// per metre over cells of 0.2 m), preintegrated fragments integrate exactly instead, so the same
+// budget holds from rho = 1e-6 to 1e4 per metre.
 #include "gpu_test.h"
 #include "volume_scenes.h"
 
@@ -125,8 +124,7 @@ TEST_P(VolumePixels, ThinAndOpaqueExtremes) {
   for (float rho : {1e-6f, 1e-2f, 1.0f, 1e2f, 1e4f}) {
     SceneDesc s = test::volumeScene({2.0, 1.5, 2.5}, {0.5, 0.5, 0.5}, test::rampEmission({rho, 0.5f * rho, 0.25f * rho}),
                                     test::rampAbsorption(rho), GetParam().method);
-    bool tableLimit = GetParam().method == VolumeMethod::Preintegrated && rho >= 1e3f;
-    expectMatchesReference("extremes-rho-" + std::to_string(rho), s, mesh, tableLimit ? 0.05 : 0.0);
+    expectMatchesReference("extremes-rho-" + std::to_string(rho), s, mesh);
   }
 }
 

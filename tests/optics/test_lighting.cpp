@@ -177,7 +177,7 @@ TEST(Lighting, NoSunOnlyAmbientAndLinearity) {
       EXPECT_NEAR(gb[v][c], gs[v][c] + gu[v][c], 1e-5f);
       // No sun: the sky alone, at most its unoccluded value (with octaves: x (1 + sum b^n)).
       EXPECT_GE(gs[v][c], 0.0f);
-      EXPECT_LE(gs[v][c], sky.ambient[c] / 2.0f * 1.0f / (1.0f - 0.6f) + 1e-6f);
+      EXPECT_LE(gs[v][c], sky.ambient[c] / 2.0f / (1.0f - float(sky.octaveContribution)) + 1e-6f);
     }
     // Colour follows the ambient colour exactly (white albedo).
     EXPECT_NEAR(gs[v].y, 2.0f * gs[v].x, 1e-6f);
