@@ -19,6 +19,7 @@ nebel_add_shader_library(nebel_shaders SOURCES
   volume_exact.frag
   volume_pcp.frag
   volume_classify_cells.comp
+  volume_cells.vert
   volume_cells_preint.frag
   volume_cells_exact.frag
   volume_cells_pcp.frag

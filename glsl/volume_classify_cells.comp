@@ -15,12 +15,14 @@ layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex ver
 layout(std430, set = 0, binding = 3) readonly buffer Cells { uint cells[]; };
 layout(std430, set = 0, binding = 4) readonly buffer Ids { uint ids[]; };
 layout(std430, set = 0, binding = 5) readonly buffer Count { uint visibleTets; };
-struct FanVertex {
+struct CellVertex {
   vec4 clip;
-  vec3 attr;  // unused for cells
-  uint id;
+  vec4 valuesLo;  // the cell's corner values 0..3 (flat: the fragment needs no buffer reads)
+  vec4 valuesHi;  // corners 4..7
+  uint cellCoord; // packed lattice coordinate of corner 0
+  uint pad0, pad1, pad2;
 };
-layout(std430, set = 0, binding = 6) writeonly buffer Fans { FanVertex fans[]; };
+layout(std430, set = 0, binding = 6) writeonly buffer Fans { CellVertex fans[]; };
 layout(push_constant) uniform Push { uint chunkFirst; uint chunkTets; };
 
 float orient(vec2 a, vec2 b, vec2 c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); }
@@ -34,11 +36,16 @@ void main() {
   vec3 origin = volume.relFromLattice[3].xyz;
   float near = frame.depthRange.x;
   vec3 v[8];
+  float s[8];
   bool crossesNear = false;
   for (uint k = 0u; k < 8u; ++k) {
-    v[k] = vertices[cells[cell * CELL_STRIDE + k]].positionValue.xyz + origin;
+    vec4 pv = vertices[cells[cell * CELL_STRIDE + k]].positionValue;
+    v[k] = pv.xyz + origin;
+    s[k] = pv.w;
     crossesNear = crossesNear || dot(v[k], frame.cameraForward.xyz) < near;
   }
+  vec4 lo4 = vec4(s[0], s[1], s[2], s[3]), hi4 = vec4(s[4], s[5], s[6], s[7]);
+  uint coord = cells[cell * CELL_STRIDE + 8u];
   vec2 q[8];
   int n = 0;
   if (crossesNear) {
@@ -72,7 +79,7 @@ void main() {
     }
     for (uint k = 0u; k < 8u; ++k) {
       vec2 p = q[min(int(k), max(n - 1, 0))];
-      fans[base + k] = FanVertex(vec4(n > 0 ? p : vec2(0.0), 1.0, 1.0), vec3(0.0), cell | NEBEL_FAN_EXACT);
+      fans[base + k] = CellVertex(vec4(n > 0 ? p : vec2(0.0), 1.0, 1.0), lo4, hi4, coord, 0u, 0u, 0u);
     }
     return;
   }
@@ -110,6 +117,6 @@ void main() {
   }
   for (int k = 0; k < 8; ++k) {
     vec2 pt = n >= 3 ? hull[min(k, n - 1)] : vec2(0.0);
-    fans[base + uint(k)] = FanVertex(vec4(pt, n >= 3 ? zMax : 0.0, 1.0), vec3(0.0), cell | NEBEL_FAN_EXACT);
+    fans[base + uint(k)] = CellVertex(vec4(pt, n >= 3 ? zMax : 0.0, 1.0), lo4, hi4, coord, 0u, 0u, 0u);
   }
 }

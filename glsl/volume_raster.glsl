@@ -21,9 +21,20 @@ layout(set = 0, binding = 4) uniform sampler2D opaqueDepth;
 layout(set = 0, binding = 6) uniform sampler3D preintTable;
 #endif
 
+// Specialization constant 0: the volume's media can exceed NEBEL_TABLE_MAX_TEXEL_DEPTH (the host
+// knows from rho's steepest slope and the longest tet edge); off, the exact fallback is compiled out,
+// since even untaken it costs ~25% of the fragment time on lavapipe.
+layout(constant_id = 0) const bool kTableFallback = false;
+
+#if NEBEL_PRIMITIVE == 1
+layout(location = 0) flat in vec4 inValuesLo;  // the cell's corner values 0..3
+layout(location = 1) flat in vec4 inValuesHi;  // 4..7
+layout(location = 2) flat in uint inCell;      // its packed lattice coordinate
+#else
 layout(location = 0) in float inFront;
 layout(location = 1) in vec2 inBack;
 layout(location = 2) flat in uint inId;
+#endif
 layout(location = 0) out vec4 outColor;
 
 // Planar depth from reversed-Z depth: z = n (f - d) / (d (f - n)).
@@ -113,7 +124,7 @@ vec4 integratePiece(float s0, float s1, float len) {
 #if NEBEL_RASTER == 0
   // Where the table cannot resolve the segment (its optical depth jumps between neighbouring scalar
   // texels), integrate it exactly: a few fragments at opaque silhouettes pay, the rest look it up.
-  if (len * volume.tableLimits.x > NEBEL_TABLE_MAX_TEXEL_DEPTH) return segmentIntegralExact(s0, s1, len);
+  if (kTableFallback && len * volume.tableLimits.x > NEBEL_TABLE_MAX_TEXEL_DEPTH) return segmentIntegralExact(s0, s1, len);
   vec3 tc = nebelPreintTexCoord(s0, s1, len, volume.tableRange.x, volume.tableRange.y, volume.tableRange.z,
                                 volume.tableRange.w, volume.tableSize.w, volume.tableSize.xyz);
   vec4 seg = texture(preintTable, tc);
@@ -150,13 +161,10 @@ void main() {
   vec3 dir = frame.cameraForward.xyz + ndc.x * frame.cameraRight.w * frame.cameraRight.xyz -
              ndc.y * frame.cameraUp.w * frame.cameraUp.xyz;  // planar depth t: point = t dir
   float metresPerDepth = length(dir);
-  uint base = (inId & ~NEBEL_FAN_EXACT) * CELL_STRIDE;
-  float s0 = vertices[cells[base + 0u]].positionValue.w, s1 = vertices[cells[base + 1u]].positionValue.w;
-  float s2 = vertices[cells[base + 2u]].positionValue.w, s3 = vertices[cells[base + 3u]].positionValue.w;
-  float s4 = vertices[cells[base + 4u]].positionValue.w, s5 = vertices[cells[base + 5u]].positionValue.w;
-  float s6 = vertices[cells[base + 6u]].positionValue.w, s7 = vertices[cells[base + 7u]].positionValue.w;
+  float s0 = inValuesLo.x, s1 = inValuesLo.y, s2 = inValuesLo.z, s3 = inValuesLo.w;
+  float s4 = inValuesHi.x, s5 = inValuesHi.y, s6 = inValuesHi.z, s7 = inValuesHi.w;
   // The ray in the cell's local lattice coordinates (affine: the parameter t is the same).
-  vec3 o = volume.eyeLattice.xyz - vec3(unpackCell(cells[base + 8u]));
+  vec3 o = volume.eyeLattice.xyz - vec3(unpackCell(inCell));
   vec3 d = mat3(volume.latticeFromRel) * dir;
   vec3 safe = mix(d, vec3(1e-30), equal(d, vec3(0.0)));
   vec3 t0 = -o / safe, t1 = (1.0 - o) / safe;

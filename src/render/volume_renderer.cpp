@@ -20,7 +20,8 @@ namespace {
 constexpr uint32_t kCellStride = 9;        // glsl/volume_common.glsl CELL_STRIDE
 constexpr uint32_t kMaxChunks = 64;        // glsl/volume_args.comp
 constexpr uint32_t kFanVertexBytes = 32;   // glsl/volume_classify.comp FanVertex
-constexpr uint32_t kMaxChunkTets = 1u << 19;  // 80 MiB of fan vertices: within lavapipe's 128 MiB storage range
+constexpr uint32_t kCellVertexBytes = 64;  // glsl/volume_classify_cells.comp CellVertex
+constexpr VkDeviceSize kMaxFanBytes = 80u << 20;  // one chunk's vertices: within lavapipe's 128 MiB storage range
 constexpr VkDeviceSize kDrawArgsOffset = kMaxChunks * 16;
 
 struct ArgsPush {
@@ -115,11 +116,12 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   keys_ = vk::Buffer(ctx, tets * 4, storage, false, "keys");
   count_ = vk::Buffer(ctx, 16, storage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "count");
   args_ = vk::Buffer(ctx, kDrawArgsOffset + kMaxChunks * 32, storage | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, false, "args");
-  chunkTets_ = uint32_t(std::min<size_t>(tets, kMaxChunkTets * 5 / vertsPerPrim_));
+  uint32_t vertexBytes = cells_mode_ ? kCellVertexBytes : kFanVertexBytes;
+  chunkTets_ = uint32_t(std::min<size_t>(tets, kMaxFanBytes / (vertsPerPrim_ * vertexBytes)));
   chunkCount_ = uint32_t((tets + chunkTets_ - 1) / chunkTets_);
   if (chunkCount_ > kMaxChunks) fail("{}: {} tets are more than {} chunks of {}", desc.file.string(), tets, kMaxChunks, chunkTets_);
   ids_ = vk::Buffer(ctx, tets * 4, storage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false, "ids");
-  fans_ = vk::Buffer(ctx, VkDeviceSize(chunkTets_) * vertsPerPrim_ * kFanVertexBytes,
+  fans_ = vk::Buffer(ctx, VkDeviceSize(chunkTets_) * vertsPerPrim_ * vertexBytes,
                      storage | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, false, "fans");
   std::vector<uint32_t> indices(size_t(chunkTets_) * indicesPerPrim_);
   // Tets: the fan around the thick vertex (slot 0). Cells: a fan over the silhouette's 8 slots.
@@ -143,14 +145,20 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   classify_ = vk::makeComputePipeline(ctx, cells_mode_ ? "volume_classify_cells.comp" : "volume_classify.comp",
                                       {U, U, S, S, S, S, S}, sizeof(ClassifyPush));
   vk::GraphicsPipelineDesc g;
-  g.vertexShader = "volume.vert";
+  g.vertexShader = cells_mode_ ? "volume_cells.vert" : "volume.vert";
   g.fragmentShader = fragmentShader(method_, cells_mode_);
   g.bindings = {U, U, S, S, T, S};
   if (method_ == VolumeMethod::Preintegrated) g.bindings.push_back(T);
-  g.vertexBindings = {{0, kFanVertexBytes, VK_VERTEX_INPUT_RATE_VERTEX}};
-  g.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 0},
-                        {1, 0, VK_FORMAT_R32G32B32_SFLOAT, 16},
-                        {2, 0, VK_FORMAT_R32_UINT, 28}};
+  g.vertexBindings = {{0, vertexBytes, VK_VERTEX_INPUT_RATE_VERTEX}};
+  if (cells_mode_)
+    g.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 0},
+                          {1, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 16},
+                          {2, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 32},
+                          {3, 0, VK_FORMAT_R32_UINT, 48}};
+  else
+    g.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 0},
+                          {1, 0, VK_FORMAT_R32G32B32_SFLOAT, 16},
+                          {2, 0, VK_FORMAT_R32_UINT, 28}};
   g.colorFormat = kColorFormat;
   g.depthFormat = kDepthFormat;
   // With opaque surfaces, early rejection of fans whose front lies behind them; without, the test only
@@ -159,6 +167,9 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   g.depthTest = opaqueDepth;
   g.depthWrite = false;
   g.blend = method_ == VolumeMethod::Pcp ? vk::Blend::Additive : vk::Blend::Premultiplied;
+  // The table's exact fallback only where a segment (at most the longest tet edge) can need it.
+  bool fallback = method_ == VolumeMethod::Preintegrated && preint_.lMax * rhoSlopePerTexel_ > NEBEL_TABLE_MAX_TEXEL_DEPTH;
+  g.fragmentConstants = {fallback ? 1u : 0u};
   raster_ = vk::makeGraphicsPipeline(ctx, g);
 
   gpuBytes_ = vertices_.size() + cells_.size() + transfer_.size() + keys_.size() + ids_.size() + fans_.size() +

@@ -86,9 +86,13 @@ Pipeline makeGraphicsPipeline(Context& ctx, const GraphicsPipelineDesc& d) {
   makeLayout(ctx, d.bindings, d.pushConstantBytes, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, setLayout, layout);
   VkShaderModule vs = makeModule(ctx, d.vertexShader);
   VkShaderModule fs = makeModule(ctx, d.fragmentShader);
+  std::vector<VkSpecializationMapEntry> entries;
+  for (uint32_t i = 0; i < d.fragmentConstants.size(); ++i) entries.push_back({i, i * 4, 4});
+  VkSpecializationInfo spec{uint32_t(entries.size()), entries.data(), d.fragmentConstants.size() * 4, d.fragmentConstants.data()};
   VkPipelineShaderStageCreateInfo stages[2] = {
       {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vs, "main", nullptr},
-      {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, fs, "main", nullptr}};
+      {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, fs, "main",
+       entries.empty() ? nullptr : &spec}};
   VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
   vi.vertexBindingDescriptionCount = uint32_t(d.vertexBindings.size());
   vi.pVertexBindingDescriptions = d.vertexBindings.data();

@@ -58,6 +58,7 @@ struct GraphicsPipelineDesc {
   bool depthWrite = false;
   VkCompareOp depthCompare = VK_COMPARE_OP_GREATER_OR_EQUAL;  // reversed Z
   Blend blend = Blend::None;
+  std::vector<uint32_t> fragmentConstants;  // specialization constants 0, 1, ... of the fragment shader
 };
 
 Pipeline makeGraphicsPipeline(Context& ctx, const GraphicsPipelineDesc& desc);

@@ -1,0 +1,17 @@
+#version 460
+// Cell silhouettes from the classify pass: clip position, and the cell's values and lattice
+// coordinate as flat attributes.
+layout(location = 0) in vec4 inClip;
+layout(location = 1) in vec4 inValuesLo;
+layout(location = 2) in vec4 inValuesHi;
+layout(location = 3) in uint inCell;
+layout(location = 0) flat out vec4 outValuesLo;
+layout(location = 1) flat out vec4 outValuesHi;
+layout(location = 2) flat out uint outCell;
+
+void main() {
+  gl_Position = inClip;
+  outValuesLo = inValuesLo;
+  outValuesHi = inValuesHi;
+  outCell = inCell;
+}
