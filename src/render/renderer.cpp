@@ -162,27 +162,7 @@ void Renderer::recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats
 
 void Renderer::fogPass(VkCommandBuffer cmd) {
   timer_.begin(cmd, "fog");
-  VkRenderingAttachmentInfo colorAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-  colorAtt.imageView = color_.view();
-  colorAtt.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-  colorAtt.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
-  colorAtt.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-  VkRenderingAttachmentInfo depthAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-  depthAtt.imageView = depth_.view();
-  depthAtt.imageLayout = VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL;
-  depthAtt.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
-  depthAtt.storeOp = VK_ATTACHMENT_STORE_OP_NONE;
-  VkRenderingInfo ri{VK_STRUCTURE_TYPE_RENDERING_INFO};
-  ri.renderArea = {{0, 0}, {uint32_t(width_), uint32_t(height_)}};
-  ri.layerCount = 1;
-  ri.colorAttachmentCount = 1;
-  ri.pColorAttachments = &colorAtt;
-  ri.pDepthAttachment = &depthAtt;
-  vkCmdBeginRendering(cmd, &ri);
-  VkViewport vp{0.0f, 0.0f, float(width_), float(height_), 0.0f, 1.0f};
-  VkRect2D scissor{{0, 0}, {uint32_t(width_), uint32_t(height_)}};
-  vkCmdSetViewport(cmd, 0, 1, &vp);
-  vkCmdSetScissor(cmd, 0, 1, &scissor);
+  vk::beginRendering(cmd, color_, nullptr, depth_, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
   terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), depth_);
   vkCmdEndRendering(cmd);
   timer_.end(cmd);
@@ -231,29 +211,8 @@ void Renderer::opaquePass(VkCommandBuffer cmd, const Camera&, FrameStats& stats)
                    VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, 0,
                    VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                    VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT);
-  VkRenderingAttachmentInfo colorAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-  colorAtt.imageView = color_.view();
-  colorAtt.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-  colorAtt.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-  colorAtt.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-  colorAtt.clearValue.color = {{scene_.image.background.r, scene_.image.background.g, scene_.image.background.b, 0.0f}};
-  VkRenderingAttachmentInfo depthAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-  depthAtt.imageView = depth_.view();
-  depthAtt.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
-  depthAtt.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-  depthAtt.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-  depthAtt.clearValue.depthStencil = {0.0f, 0};  // reversed Z: 0 is the far plane
-  VkRenderingInfo ri{VK_STRUCTURE_TYPE_RENDERING_INFO};
-  ri.renderArea = {{0, 0}, {uint32_t(width_), uint32_t(height_)}};
-  ri.layerCount = 1;
-  ri.colorAttachmentCount = 1;
-  ri.pColorAttachments = &colorAtt;
-  ri.pDepthAttachment = &depthAtt;
-  vkCmdBeginRendering(cmd, &ri);
-  VkViewport vp{0.0f, 0.0f, float(width_), float(height_), 0.0f, 1.0f};
-  VkRect2D scissor{{0, 0}, {uint32_t(width_), uint32_t(height_)}};
-  vkCmdSetViewport(cmd, 0, 1, &vp);
-  vkCmdSetScissor(cmd, 0, 1, &scissor);
+  VkClearColorValue clear{{scene_.image.background.r, scene_.image.background.g, scene_.image.background.b, 0.0f}};
+  vk::beginRendering(cmd, color_, &clear, depth_, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, true);
   std::vector<vk::Descriptor> frame = {vk::Descriptor::uniformBuffer(frameUniforms_.handle())};
   if (skyPipeline_) {
     vk::bindPipeline(ctx_, cmd, skyPipeline_, frame);

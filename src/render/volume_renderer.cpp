@@ -34,17 +34,6 @@ struct ClassifyPush {
   uint32_t chunkTets;
 };
 
-VkSampler makeSampler(vk::Context& ctx, VkFilter filter) {
-  VkSamplerCreateInfo si{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
-  si.magFilter = filter;
-  si.minFilter = filter;
-  si.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
-  si.addressModeU = si.addressModeV = si.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-  si.maxLod = 0.0f;
-  VkSampler s;
-  VK_CHECK(vkCreateSampler(ctx.device, &si, nullptr, &s));
-  return s;
-}
 
 const char* fragmentShader(VolumeMethod m, bool cells) {
   switch (m) {
@@ -134,8 +123,8 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   if (method_ != VolumeMethod::Pcp) sort_ = std::make_unique<RadixSort>(ctx, uint32_t(tets));
   uniforms_ = vk::Buffer(ctx, sizeof(gpu::VolumeUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true, "volume");
 
-  tableSampler_ = makeSampler(ctx, VK_FILTER_LINEAR);
-  depthSampler_ = makeSampler(ctx, VK_FILTER_NEAREST);
+  tableSampler_ = vk::Sampler(ctx, VK_FILTER_LINEAR);
+  depthSampler_ = vk::Sampler(ctx, VK_FILTER_NEAREST);
   if (method_ == VolumeMethod::Preintegrated) buildTable(desc, mesh, quality);
 
   const VkDescriptorType U = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
@@ -177,11 +166,7 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
               (method_ == VolumeMethod::Preintegrated ? preint_.texelCount() * 16 : 0);
 }
 
-VolumeRenderer::~VolumeRenderer() {
-  vkDeviceWaitIdle(ctx_.device);
-  vkDestroySampler(ctx_.device, tableSampler_, nullptr);
-  vkDestroySampler(ctx_.device, depthSampler_, nullptr);
-}
+VolumeRenderer::~VolumeRenderer() { vkDeviceWaitIdle(ctx_.device); }
 
 void VolumeRenderer::buildTable(const VolumeDesc& desc, const LatticeMesh& mesh, const QualityDesc& quality) {
   double sMax = std::max<double>(mesh.maxValue(), 1e-30);
@@ -298,33 +283,13 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
     timer.end(cmd);
 
     timer.begin(cmd, "raster");
-    VkRenderingAttachmentInfo colorAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-    colorAtt.imageView = targets.color.view();
-    colorAtt.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-    colorAtt.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
-    colorAtt.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-    VkRenderingAttachmentInfo depthAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-    depthAtt.imageView = targets.depth.view();
-    depthAtt.imageLayout = VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL;  // tested and sampled, never written
-    depthAtt.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
-    depthAtt.storeOp = VK_ATTACHMENT_STORE_OP_NONE;
-    VkExtent3D ext = targets.color.extent();
-    VkRenderingInfo ri{VK_STRUCTURE_TYPE_RENDERING_INFO};
-    ri.renderArea = {{0, 0}, {ext.width, ext.height}};
-    ri.layerCount = 1;
-    ri.colorAttachmentCount = 1;
-    ri.pColorAttachments = &colorAtt;
-    ri.pDepthAttachment = &depthAtt;
-    vkCmdBeginRendering(cmd, &ri);
-    VkViewport vp{0.0f, 0.0f, float(ext.width), float(ext.height), 0.0f, 1.0f};
-    VkRect2D scissor{{0, 0}, {ext.width, ext.height}};
-    vkCmdSetViewport(cmd, 0, 1, &vp);
-    vkCmdSetScissor(cmd, 0, 1, &scissor);
+    // Depth is tested and sampled, never written.
+    vk::beginRendering(cmd, targets.color, nullptr, targets.depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
     std::vector<vk::Descriptor> d = {frame, volume, verts, cells,
-                                     vk::Descriptor::sampledImage(depthSampler_, targets.depth.view(),
+                                     vk::Descriptor::sampledImage(depthSampler_.handle(), targets.depth.view(),
                                                                   VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL),
                                      vk::Descriptor::storageBuffer(transfer_.handle())};
-    if (method_ == VolumeMethod::Preintegrated) d.push_back(vk::Descriptor::sampledImage(tableSampler_, table_.view()));
+    if (method_ == VolumeMethod::Preintegrated) d.push_back(vk::Descriptor::sampledImage(tableSampler_.handle(), table_.view()));
     vk::bindPipeline(ctx_, cmd, raster_, d);
     VkDeviceSize offset = 0;
     VkBuffer vb = fans_.handle();

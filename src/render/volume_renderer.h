@@ -73,8 +73,7 @@ class VolumeRenderer {
   vk::Buffer fans_, fanIndices_;
   std::unique_ptr<RadixSort> sort_;
   vk::Image table_;
-  VkSampler tableSampler_ = VK_NULL_HANDLE;
-  VkSampler depthSampler_ = VK_NULL_HANDLE;
+  vk::Sampler tableSampler_, depthSampler_;
   vk::Pipeline cull_, argsPipeline_, classify_, raster_;
 
  public:

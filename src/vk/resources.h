@@ -82,6 +82,12 @@ class Sampler {
   VkSampler sampler_ = VK_NULL_HANDLE;
 };
 
+// Begins dynamic rendering into `color` (cleared to `clear` if given, else loaded) and `depth` (cleared
+// to the far plane 0 when its layout is DEPTH_ATTACHMENT_OPTIMAL and clearDepth, read-only when its layout
+// is DEPTH_READ_ONLY_OPTIMAL), and sets the viewport and scissor to the whole target.
+void beginRendering(VkCommandBuffer cmd, const Image& color, const VkClearColorValue* clear, const Image& depth,
+                    VkImageLayout depthLayout, bool clearDepth);
+
 void imageBarrier(VkCommandBuffer cmd, const Image& image, VkImageLayout from, VkImageLayout to,
                   VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage,
                   VkAccessFlags2 dstAccess);
