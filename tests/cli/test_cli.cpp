@@ -155,3 +155,60 @@ TEST_F(Cli, RendersTheBlenderSmokeByGridNameAndMatchesTheReference) {
   EXPECT_EQ(missing.exitCode, 1);
   EXPECT_NE(missing.output.find("velocity"), std::string::npos) << missing.output;  // lists the grids there are
 }
+
+TEST_F(Cli, RendersTheYukonDemoWithFog) {
+  fs::path scene = fs::path(NEBEL_SOURCE_DIR) / "scenes" / "yukon.json";
+  fs::path map = fs::path(NEBEL_SHARED_DATA) / "yukon" / "Yukon.map.pgm";
+  if (!fs::exists(map)) GTEST_SKIP() << map << " is absent";
+  Result r = run("render " + scene.string() + " -o " + (dir / "y.png").string() + " --width 64 --height 64 --stats " +
+                 (dir / "st.json").string());
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  nlohmann::json st = nlohmann::json::parse(std::ifstream(dir / "st.json"));
+  // libMini draws 6,638 triangles and 3,482 prisms at this camera (anchors.md); the LOD is the same
+  // algorithm, so the counts must be of the same order (the image size does not change the LOD).
+  EXPECT_GT(st["triangles"].get<int>(), 4000);
+  EXPECT_LT(st["triangles"].get<int>(), 10000);
+  EXPECT_GT(st["prisms"].get<int>(), 2000);
+  EXPECT_LT(st["prisms"].get<int>(), 5000);
+  EXPECT_TRUE(st["passes"].contains("fog"));
+  EXPECT_FALSE(st["passes"].contains("sort"));  // no volumes
+}
+
+TEST_F(Cli, TerrainAndFogErrorsNameTheFile) {
+  write("bad.pgm", "P5\n3000000000 3000000000\n255\nxx");
+  write("short.pgm", "P5\n4 4\n255\nab");
+  struct Case {
+    std::string scene, mustContain;
+  } cases[] = {
+      {R"({"terrain": {"height_map": "missing.pgm"}})", "missing.pgm"},
+      {R"({"terrain": {"height_map": "bad.pgm"}})", "bad.pgm"},
+      {R"({"terrain": {"height_map": "short.pgm"}})", "short.pgm"},
+      {R"({"terrain": {"procedural": {}}, "fog": {"thickness_map": "missing-fog.pgm"}})", "missing-fog.pgm"},
+      {R"({"fog": {"procedural": {}}})", "terrain"},
+      {R"({"terrain": {"procedural": {}}, "fog": {"procedural": {}, "method": "mipp"}})", "fog.method"},
+      {R"({"terrain": {"procedural": {}, "size": [0, 10]}})", "terrain.size"},
+  };
+  for (const Case& c : cases) {
+    fs::path s = write("s.json", c.scene);
+    Result r = run("render " + s.string() + " -o " + (dir / "o.exr").string() + " --width 8 --height 8");
+    EXPECT_EQ(r.exitCode, 1) << c.scene << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.mustContain), std::string::npos) << c.scene << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(dir / "o.exr"));
+  }
+}
+
+TEST_F(Cli, ImportsTheStormAndMakesClouds) {
+  fs::path storm = fs::path(NEBEL_SHARED_DATA) / "storm" / "Storm.pvm-t13";
+  if (fs::exists(storm)) {
+    Result r = run("import " + storm.string() + " -o " + (dir / "storm.vdb").string());
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    Result info = run("info " + (dir / "storm.vdb").string());
+    EXPECT_NE(info.output.find("density: float"), std::string::npos) << info.output;
+  }
+  Result m = run("mkcloud --type cumulus --seed 2 --size 16 -o " + (dir / "c.vdb").string());
+  ASSERT_EQ(m.exitCode, 0) << m.output;
+  Result bad = run("import " + (dir / "c.vdb").string() + " -o " + (dir / "x.vdb").string());
+  EXPECT_EQ(bad.exitCode, 1);
+  EXPECT_NE(bad.output.find("c.vdb"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir / "x.vdb"));
+}
