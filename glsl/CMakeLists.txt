@@ -10,6 +10,9 @@ nebel_add_shader_library(nebel_shaders SOURCES
   terrain.frag
   fog.vert
   fog_pcp.frag
+  fog_mip.frag
+  fog_depth.frag
+  fog_resolve.frag
   preint_table.comp
   volume_cull.comp
   volume_args.comp

@@ -1,13 +1,15 @@
 #version 460
-// PCP fog prisms: their back faces (8 triangles, 24 vertices a prism), camera-relative.
+// PCP fog prisms: 8 triangles (24 vertices) a prism, camera-relative; w = the column's fog thickness.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
 layout(location = 0) in vec4 inPosition;
 layout(location = 0) flat out uint outPrism;
+layout(location = 1) out float outThickness;  // the fog column's thickness at this vertex (metres)
 
 void main() {
   gl_Position = frame.clipFromWorld * vec4(inPosition.xyz, 1.0);
   outPrism = uint(gl_VertexIndex) / 24u;
+  outThickness = inPosition.w;
 }

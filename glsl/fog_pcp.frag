@@ -7,6 +7,8 @@
 #include "shared.h"
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+#include "fog_common.glsl"
+
 layout(set = 0, binding = 1) uniform sampler2D opaqueDepth;
 struct Prism { vec4 planes[5]; };  // outward: inside where dot(xyz, p) + w <= 0 (camera-relative p)
 layout(std430, set = 0, binding = 2) readonly buffer Prisms { Prism prisms[]; };
@@ -14,15 +16,8 @@ layout(push_constant) uniform Push { vec4 emission; };
 layout(location = 0) flat in uint inPrism;
 layout(location = 0) out vec4 outColor;
 
-float planarDepth(float z) {
-  float n = frame.depthRange.x, f = frame.depthRange.y;
-  return n * f / (z * (f - n) + n);
-}
-
 void main() {
-  vec2 ndc = gl_FragCoord.xy * frame.viewport.zw * 2.0 - 1.0;
-  vec3 dir = frame.cameraForward.xyz + ndc.x * frame.cameraRight.w * frame.cameraRight.xyz -
-             ndc.y * frame.cameraUp.w * frame.cameraUp.xyz;  // planar depth t: point = t dir
+  vec3 dir = pixelRay();
   float tIn = frame.depthRange.x;
   float tOut = min(planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r), frame.depthRange.y);
   for (int k = 0; k < 5; ++k) {

@@ -387,8 +387,10 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     f.absorption = float(r.numberIn("absorption", f.absorption, 0.0, 1e9, false, false));
     std::string m = r.string("method", "pcp");
     if (m == "pcp") f.method = FogMethod::Pcp;
-    else if (m == "pcp_multipass" || m == "mip" || m == "preintegrated")
-      r.invalid("method", fmt::format("\"{}\" is not implemented yet; use \"pcp\"", m));
+    else if (m == "pcp_multipass") f.method = FogMethod::PcpMultipass;
+    else if (m == "mip") f.method = FogMethod::Mip;
+    else if (m == "preintegrated")
+      r.invalid("method", "\"preintegrated\" fog is not implemented yet; use \"pcp\", \"pcp_multipass\" or \"mip\"");
     else r.invalid("method", fmt::format("must be \"pcp\", \"pcp_multipass\", \"mip\" or \"preintegrated\", got \"{}\"", m));
   }
   if (root.has("quality")) {

@@ -94,7 +94,8 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     opaquePipeline_ = vk::makeGraphicsPipeline(ctx, d);
   }
 
-  if (scene_.terrain.enabled) terrain_ = std::make_unique<TerrainRenderer>(ctx, scene_, kColorFormat, kDepthFormat);
+  if (scene_.terrain.enabled)
+    terrain_ = std::make_unique<TerrainRenderer>(ctx, scene_, kColorFormat, kDepthFormat, width, height);
   bool opaqueSurfaces = scene_.ground.enabled || scene_.terrain.enabled;
   for (size_t i = 0; i < meshes.size(); ++i)
     volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, scene_.volumes[i], meshes[i], scene_.quality, opaqueSurfaces));
@@ -162,9 +163,7 @@ void Renderer::recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats
 
 void Renderer::fogPass(VkCommandBuffer cmd) {
   timer_.begin(cmd, "fog");
-  vk::beginRendering(cmd, color_, nullptr, depth_, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
-  terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), depth_);
-  vkCmdEndRendering(cmd);
+  terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), color_, depth_);
   timer_.end(cmd);
   // The volumes' blending reads what the fog added.
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,

@@ -26,7 +26,8 @@ glm::vec4 plane(const glm::dvec3& n, const glm::dvec3& p) { return glm::vec4(glm
 
 }  // namespace
 
-TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFormat colorFormat, VkFormat depthFormat)
+TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFormat colorFormat, VkFormat depthFormat,
+                                 int width, int height)
     : ctx_(ctx), terrain_(scene.terrain), fog_(scene.fog), fogEnabled_(scene.fog.enabled),
       linear_(ctx, VK_FILTER_LINEAR), nearest_(ctx, VK_FILTER_NEAREST) {
   HeightField heights = terrain_.procedural ? proceduralTerrain(terrain_.seed, terrain_.proceduralResolution)
@@ -69,17 +70,38 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFor
   if (fogEnabled_) {
     vk::GraphicsPipelineDesc f;
     f.vertexShader = "fog.vert";
-    f.fragmentShader = "fog_pcp.frag";
-    f.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
-                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    f.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
     f.pushConstantBytes = sizeof(FogPush);
     f.vertexBindings = {{0, sizeof(glm::vec4), VK_VERTEX_INPUT_RATE_VERTEX}};
     f.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 0}};
-    f.cullMode = VK_CULL_MODE_FRONT_BIT;  // back faces: exactly one fragment per pixel ray through a convex prism
     f.colorFormat = colorFormat;
     f.depthFormat = depthFormat;
-    f.blend = vk::Blend::Additive;
-    fogPipeline_ = vk::makeGraphicsPipeline(ctx, f);
+    if (fog_.method == FogMethod::PcpMultipass) {
+      // Pass 1 draws every face into a float target of signed depths; pass 2 turns that into colour.
+      fogDepth_ = vk::Image(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32_SFLOAT, {uint32_t(width), uint32_t(height), 1},
+                            VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT,
+                            "fog depths");
+      f.fragmentShader = "fog_depth.frag";
+      f.colorFormat = VK_FORMAT_R32G32_SFLOAT;
+      f.cullMode = VK_CULL_MODE_NONE;
+      f.blend = vk::Blend::AdditiveAll;
+      fogPipeline_ = vk::makeGraphicsPipeline(ctx, f);
+      vk::GraphicsPipelineDesc r;
+      r.vertexShader = "fullscreen.vert";
+      r.fragmentShader = "fog_resolve.frag";
+      r.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
+      r.pushConstantBytes = sizeof(FogPush);
+      r.colorFormat = colorFormat;
+      r.depthFormat = depthFormat;
+      r.blend = vk::Blend::Additive;
+      fogResolvePipeline_ = vk::makeGraphicsPipeline(ctx, r);
+    } else {
+      if (fog_.method == FogMethod::Pcp) f.bindings.push_back(VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
+      f.fragmentShader = fog_.method == FogMethod::Mip ? "fog_mip.frag" : "fog_pcp.frag";
+      f.cullMode = VK_CULL_MODE_FRONT_BIT;  // back faces: exactly one fragment per pixel ray through a convex prism
+      f.blend = fog_.method == FogMethod::Mip ? vk::Blend::Max : vk::Blend::Additive;
+      fogPipeline_ = vk::makeGraphicsPipeline(ctx, f);
+    }
   }
 }
 
@@ -146,9 +168,15 @@ void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats) {
       glm::dvec3 a = *faces[fi][0], b = *faces[fi][1], c = *faces[fi][2];
       glm::dvec3 n = glm::cross(b - a, c - a);
       if (glm::dot(n, (a + b + c) / 3.0 - centre) < 0.0) std::swap(b, c);
-      v[fi * 3 + 0] = glm::vec4(glm::vec3(a), 1.0f);
-      v[fi * 3 + 1] = glm::vec4(glm::vec3(b), 1.0f);
-      v[fi * 3 + 2] = glm::vec4(glm::vec3(c), 1.0f);
+      // w: the fog column's thickness under the vertex (lo[k] and hi[k] share column k).
+      auto column = [&](const glm::dvec3& p) {
+        for (int k = 0; k < 3; ++k)
+          if (p == lo[k] || p == hi[k]) return std::max(f[k], 0.0f);
+        return 0.0f;
+      };
+      v[fi * 3 + 0] = glm::vec4(glm::vec3(a), column(a));
+      v[fi * 3 + 1] = glm::vec4(glm::vec3(b), column(b));
+      v[fi * 3 + 2] = glm::vec4(glm::vec3(c), column(c));
     }
     // Planes: bottom (outward down), top (outward up), three vertical sides (outward horizontally).
     PrismPlanes& P = pp[prismCount_];
@@ -181,18 +209,47 @@ void TerrainRenderer::recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuf
   vkCmdDrawIndexed(cmd, indexCount_, 1, 0, 0, 0);
 }
 
-void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& depth) {
-  if (prismCount_ == 0) return;
+void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& color,
+                                const vk::Image& depth) {
   FogPush push{glm::vec4(fog_.emission, 0.0f)};
-  vk::bindPipeline(ctx, cmd, fogPipeline_,
-                   {vk::Descriptor::uniformBuffer(frameUniforms),
-                    vk::Descriptor::sampledImage(nearest_.handle(), depth.view(), VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL),
-                    vk::Descriptor::storageBuffer(prismPlanes_.handle())},
-                   &push, sizeof push);
+  vk::Descriptor frame = vk::Descriptor::uniformBuffer(frameUniforms);
+  vk::Descriptor opaqueDepth =
+      vk::Descriptor::sampledImage(nearest_.handle(), depth.view(), VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL);
   VkDeviceSize offset = 0;
   VkBuffer vb = prismVertices_.handle();
-  vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
-  vkCmdDraw(cmd, prismCount_ * 24, 1, 0, 0);
+  if (fog_.method == FogMethod::PcpMultipass) {
+    // Pass 1: signed depths of all faces into the float target (last frame's contents discarded).
+    vk::imageBarrier(cmd, fogDepth_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                     VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, 0, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                     VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    VkClearColorValue zero{{0.0f, 0.0f, 0.0f, 0.0f}};
+    vk::beginRendering(cmd, fogDepth_, &zero, depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+    if (prismCount_ > 0) {
+      vk::bindPipeline(ctx, cmd, fogPipeline_, {frame, opaqueDepth});
+      vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
+      vkCmdDraw(cmd, prismCount_ * 24, 1, 0, 0);
+    }
+    vkCmdEndRendering(cmd);
+    // Pass 2 samples what pass 1 accumulated.
+    vk::imageBarrier(cmd, fogDepth_, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+                     VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                     VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+    vk::beginRendering(cmd, color, nullptr, depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+    vk::bindPipeline(ctx, cmd, fogResolvePipeline_,
+                     {frame, vk::Descriptor::sampledImage(nearest_.handle(), fogDepth_.view())}, &push, sizeof push);
+    vkCmdDraw(cmd, 3, 1, 0, 0);
+    vkCmdEndRendering(cmd);
+    return;
+  }
+  vk::beginRendering(cmd, color, nullptr, depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+  if (prismCount_ > 0) {
+    std::vector<vk::Descriptor> d = {frame, opaqueDepth};
+    if (fog_.method == FogMethod::Pcp) d.push_back(vk::Descriptor::storageBuffer(prismPlanes_.handle()));
+    vk::bindPipeline(ctx, cmd, fogPipeline_, d, &push, sizeof push);
+    vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
+    vkCmdDraw(cmd, prismCount_ * 24, 1, 0, 0);
+  }
+  vkCmdEndRendering(cmd);
 }
 
 }  // namespace nebel

@@ -17,14 +17,16 @@ struct FrameStats;
 
 class TerrainRenderer {
  public:
-  TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFormat colorFormat, VkFormat depthFormat);
+  TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFormat colorFormat, VkFormat depthFormat, int width,
+                  int height);
 
   // This frame's LOD mesh and prisms, built on the CPU and written to host-visible buffers.
   void prepare(const Camera& camera, FrameStats& stats);
   // Inside the opaque pass's rendering: the terrain mesh, writing depth.
   void recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms);
-  // Inside a rendering with read-only depth: the fog prisms' back faces, additive.
-  void recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& depth);
+  // The fog of the scene's method into `color` (depth read-only and sampled); begins and ends its own
+  // renderings: pcp and mip one, pcp_multipass two (signed depths into a float target, then colour).
+  void recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& color, const vk::Image& depth);
 
   bool hasFog() const { return fogEnabled_; }
   uint32_t prismCount() const { return prismCount_; }
@@ -39,7 +41,8 @@ class TerrainRenderer {
   std::unique_ptr<TerrainLod> lod_;
   vk::Image texture_;
   vk::Sampler linear_, nearest_;
-  vk::Pipeline terrainPipeline_, fogPipeline_;
+  vk::Pipeline terrainPipeline_, fogPipeline_, fogResolvePipeline_;
+  vk::Image fogDepth_;  // pcp_multipass: per pixel (sum of signed depths, sum of signs)
   vk::Buffer vertices_, indices_, prismVertices_, prismPlanes_;
   uint32_t indexCount_ = 0;
   uint32_t prismCount_ = 0;

@@ -124,12 +124,12 @@ Pipeline makeGraphicsPipeline(Context& ctx, const GraphicsPipelineDesc& d) {
     att.srcAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
     att.dstAlphaBlendFactor = VK_BLEND_FACTOR_ONE_MINUS_SRC_ALPHA;
     att.alphaBlendOp = VK_BLEND_OP_ADD;
-  } else if (d.blend == Blend::Additive) {
+  } else if (d.blend == Blend::Additive || d.blend == Blend::AdditiveAll || d.blend == Blend::Max) {
     att.blendEnable = VK_TRUE;
     att.srcColorBlendFactor = VK_BLEND_FACTOR_ONE;
     att.dstColorBlendFactor = VK_BLEND_FACTOR_ONE;
-    att.colorBlendOp = VK_BLEND_OP_ADD;
-    att.srcAlphaBlendFactor = VK_BLEND_FACTOR_ZERO;
+    att.colorBlendOp = d.blend == Blend::Max ? VK_BLEND_OP_MAX : VK_BLEND_OP_ADD;
+    att.srcAlphaBlendFactor = d.blend == Blend::AdditiveAll ? VK_BLEND_FACTOR_ONE : VK_BLEND_FACTOR_ZERO;
     att.dstAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
     att.alphaBlendOp = VK_BLEND_OP_ADD;
   }

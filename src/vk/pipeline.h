@@ -41,6 +41,8 @@ enum class Blend {
   None,           // opaque
   Premultiplied,  // C = Cs + (1 - As) Cd, A = As + (1 - As) Ad: back-to-front compositing
   Additive,       // C = Cs + Cd, A unchanged: emission-only (PCP)
+  AdditiveAll,    // every channel summed (accumulation targets)
+  Max,            // C = max(Cs, Cd), A unchanged: maximum intensity
 };
 
 struct GraphicsPipelineDesc {

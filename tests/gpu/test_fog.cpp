@@ -36,7 +36,7 @@ class Fog : public test::GpuTest {
 
   // Flat terrain y = 0 over 20 km, a uniform 10 m fog layer (thickness_scale 10), camera looking down
   // 35 degrees so every pixel's ray meets the ground inside the terrain.
-  SceneDesc scene(double eyeHeight, bool fog) {
+  SceneDesc scene(double eyeHeight, bool fog, FogMethod method = FogMethod::Pcp) {
     SceneDesc s;
     s.image.width = 64;
     s.image.height = 48;
@@ -53,12 +53,13 @@ class Fog : public test::GpuTest {
     s.fog.thicknessMap = dir / "fog.pgm";
     s.fog.thicknessScale = 10.0;
     s.fog.emission = {0.01f, 0.02f, 0.03f};
+    s.fog.method = method;
     return s;
   }
 
   // Renders with and without fog; checks that the difference is emission x path length in the layer.
-  void expectClosedForm(double eyeHeight) {
-    SceneDesc with = scene(eyeHeight, true), without = scene(eyeHeight, false);
+  void expectClosedForm(double eyeHeight, FogMethod method = FogMethod::Pcp) {
+    SceneDesc with = scene(eyeHeight, true, method), without = scene(eyeHeight, false);
     FrameStats stats;
     ImageRGBA a = test::renderGpu(*ctx, with, &stats);
     ImageRGBA b = test::renderGpu(*ctx, without);
@@ -93,6 +94,23 @@ class Fog : public test::GpuTest {
 TEST_F(Fog, UniformLayerSeenFromAbove) { expectClosedForm(50.0); }
 
 TEST_F(Fog, UniformLayerSeenFromInside) { expectClosedForm(4.0); }
+
+// The seed's multipass scheme in float (signed depths, then colour) gives the same closed form;
+// from inside the layer the near plane clips the entries, which the count of signs corrects.
+TEST_F(Fog, MultipassSeenFromAbove) { expectClosedForm(50.0, FogMethod::PcpMultipass); }
+
+TEST_F(Fog, MultipassSeenFromInside) { expectClosedForm(4.0, FogMethod::PcpMultipass); }
+
+// MIP: every pixel that sees the 10 m layer shows max(behind, emission x 10) per channel.
+TEST_F(Fog, MaximumIntensityOfAUniformLayer) {
+  SceneDesc s = scene(50.0, true, FogMethod::Mip);
+  ImageRGBA a = test::renderGpu(*ctx, s);
+  ImageRGBA b = test::renderGpu(*ctx, scene(50.0, false));
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x)
+      for (int c = 0; c < 3; ++c)
+        ASSERT_NEAR(a.at(x, y)[c], std::max(b.at(x, y)[c], s.fog.emission[c] * 10.0f), 1e-5) << x << "," << y;
+}
 
 TEST_F(Fog, FogBehindAGroundPlaneAboveItIsHidden) {
   SceneDesc s = scene(50.0, true);

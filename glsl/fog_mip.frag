@@ -1,0 +1,20 @@
+#version 460
+// Fog method `mip` (libMini's maximum-intensity mode): each prism's back face shows emission x the fog
+// column's thickness there, and MAX blending keeps the largest along the pixel's ray: a map of the
+// thickest fog in view, independent of how the LOD cuts it into prisms. Hidden behind opaque surfaces.
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
+
+layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+#include "fog_common.glsl"
+layout(set = 0, binding = 1) uniform sampler2D opaqueDepth;
+layout(push_constant) uniform Push { vec4 emission; };
+layout(location = 0) flat in uint inPrism;
+layout(location = 1) in float inThickness;
+layout(location = 0) out vec4 outColor;
+
+void main() {
+  float tOpaque = planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r);
+  if (1.0 / gl_FragCoord.w > tOpaque * (1.0 + 1e-5)) discard;  // this exit point lies behind the surface
+  outColor = vec4(emission.rgb * max(inThickness, 0.0), 0.0);
+}

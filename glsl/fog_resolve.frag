@@ -1,0 +1,17 @@
+#version 460
+// Fog method `pcp_multipass`, pass 2: colour += emission x the path length accumulated in pass 1.
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
+
+layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+#include "fog_common.glsl"
+layout(set = 0, binding = 1) uniform sampler2D fogDepth;
+layout(push_constant) uniform Push { vec4 emission; };
+layout(location = 0) in vec3 inRay;
+layout(location = 0) out vec4 outColor;
+
+void main() {
+  vec2 acc = texelFetch(fogDepth, ivec2(gl_FragCoord.xy), 0).rg;
+  float planar = max(acc.x - acc.y * frame.depthRange.x, 0.0);
+  outColor = vec4(emission.rgb * (planar * length(pixelRay())), 0.0);
+}
