@@ -135,7 +135,7 @@ int runRender(const RenderOptions& o) {
   for (int frame = 0; frame < o.frames; ++frame) {
     if (frame > 0 && o.orbitDeg != 0.0) camera = Camera::orbit(camera, o.orbitDeg);
     Clock::time_point t0 = Clock::now();
-    renderer.renderFrame(camera, stats);
+    renderer.renderFrame(camera, stats, /*measureLodError=*/!o.statsFile.empty() && frame + 1 == o.frames);
     frameTotalMs += msSince(t0);
     for (auto& [name, ms] : stats.passMs) {
       if (!passTotals.count(name)) passOrder.push_back(name);
@@ -170,6 +170,8 @@ int runRender(const RenderOptions& o) {
     j["prisms"] = stats.prisms;
     j["triangles"] = stats.triangles;
     j["tets_per_s"] = frameTotalMs > 0 ? double(stats.tets) / (frameTotalMs / o.frames) * 1e3 : 0.0;
+    if (stats.lodErrorMeasured)  // the last frame's terrain LOD against the full-resolution map
+      j["terrain_error_px"] = {{"max", stats.lodErrorMaxPixels}, {"mean", stats.lodErrorMeanPixels}};
     j["mesh_tets"] = meshTets;
     j["bytes_per_tet"] = meshTets ? double(renderer.volumeGpuBytes()) / double(meshTets) : 0.0;
     j["cpu_mesh_bytes_per_tet"] = meshTets ? double(meshBytes) / double(meshTets) : 0.0;

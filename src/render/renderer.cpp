@@ -115,7 +115,7 @@ Renderer::~Renderer() {
   if (cmd_) vkFreeCommandBuffers(ctx_.device, ctx_.commandPool, 1, &cmd_);
 }
 
-void Renderer::renderFrame(const CameraDesc& cameraDesc, FrameStats& stats) {
+void Renderer::renderFrame(const CameraDesc& cameraDesc, FrameStats& stats, bool measureLodError) {
   Camera camera = Camera::fromDesc(cameraDesc, width_, height_);
   stats = FrameStats{};
   gpu::FrameUniforms f = frameUniforms(scene_, camera);
@@ -125,7 +125,7 @@ void Renderer::renderFrame(const CameraDesc& cameraDesc, FrameStats& stats) {
     groundQuad(scene_, camera, quad);
     groundVertices_.write(quad, 4);
   }
-  if (terrain_) terrain_->prepare(camera, stats);  // the LOD mesh and fog prisms of this view (CPU)
+  if (terrain_) terrain_->prepare(camera, stats, measureLodError);  // the LOD mesh and fog prisms of this view (CPU)
   VK_CHECK(vkResetCommandBuffer(cmd_, 0));
   VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;

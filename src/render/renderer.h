@@ -24,6 +24,9 @@ struct FrameStats {
   uint64_t tets = 0;       // tetrahedra drawn this frame
   uint64_t prisms = 0;     // fog prisms drawn this frame
   uint64_t triangles = 0;  // opaque triangles drawn this frame
+  // Terrain LOD against the full-resolution map, in pixels (measured only when asked: it is costly).
+  bool lodErrorMeasured = false;
+  double lodErrorMaxPixels = 0.0, lodErrorMeanPixels = 0.0;
 };
 
 // Colour target: RGBA32F. RGBA16F would halve bandwidth, but back-to-front compositing of hundreds
@@ -40,8 +43,8 @@ class Renderer {
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
-  // Renders one frame and waits for it.
-  void renderFrame(const CameraDesc& camera, FrameStats& stats);
+  // Renders one frame and waits for it. measureLodError: also measure the terrain LOD's screen error.
+  void renderFrame(const CameraDesc& camera, FrameStats& stats, bool measureLodError = false);
   // The colour target of the last frame: linear radiance, A = 1 - transmittance of the media.
   ImageRGBA readback();
 

@@ -30,8 +30,9 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFor
                                  int width, int height)
     : ctx_(ctx), terrain_(scene.terrain), fog_(scene.fog), fogEnabled_(scene.fog.enabled),
       linear_(ctx, VK_FILTER_LINEAR), nearest_(ctx, VK_FILTER_NEAREST) {
-  HeightField heights = terrain_.procedural ? proceduralTerrain(terrain_.seed, terrain_.proceduralResolution)
-                                            : readHeightMap(terrain_.heightMap);
+  heights_ = terrain_.procedural ? proceduralTerrain(terrain_.seed, terrain_.proceduralResolution)
+                                 : readHeightMap(terrain_.heightMap);
+  const HeightField& heights = heights_;
   HeightField fogMap;
   if (fogEnabled_)
     fogMap = fog_.procedural ? proceduralFogMap(heights, fog_.seed, std::max(heights.width, heights.height))
@@ -111,7 +112,7 @@ void TerrainRenderer::ensureCapacity(vk::Buffer& buffer, VkDeviceSize bytes, VkB
   buffer = vk::Buffer(ctx_, std::max<VkDeviceSize>(bytes + bytes / 2, 4096), usage, true, name);
 }
 
-void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats) {
+void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool measureLodError) {
   std::array<glm::dvec4, 6> planes = frustumPlanes(camera.eye, camera.forward, camera.up, 2.0 * std::atan(camera.tanHalfFovY) * 180.0 / M_PI,
                                                    camera.aspect, camera.nearMetres, camera.farMetres);
   TerrainMesh mesh = lod_->build(camera.eye, planes, terrain_.lodRes);
@@ -138,6 +139,14 @@ void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats) {
   std::memcpy(indices_.mapped(), mesh.indices.data(), mesh.indices.size() * 4);
   indexCount_ = uint32_t(mesh.indices.size());
   stats.triangles += mesh.triangleCount();
+  if (measureLodError) {
+    ScreenSpaceErrorStats e;
+    screenSpaceError(mesh, heights_, terrain_, camera.eye, 2.0 * std::atan(camera.tanHalfFovY) * 180.0 / M_PI,
+                     camera.height, &e);
+    stats.lodErrorMeasured = true;
+    stats.lodErrorMaxPixels = e.maxPixels;
+    stats.lodErrorMeanPixels = e.meanPixels;
+  }
 
   prismCount_ = 0;
   if (!fogEnabled_) return;

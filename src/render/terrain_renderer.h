@@ -5,6 +5,7 @@
 
 #include "core/camera.h"
 #include "core/scene.h"
+#include "terrain/heightmap.h"
 #include "terrain/terrain_lod.h"
 #include "vk/pipeline.h"
 #include "vk/resources.h"
@@ -21,7 +22,7 @@ class TerrainRenderer {
                   int height);
 
   // This frame's LOD mesh and prisms, built on the CPU and written to host-visible buffers.
-  void prepare(const Camera& camera, FrameStats& stats);
+  void prepare(const Camera& camera, FrameStats& stats, bool measureLodError = false);
   // Inside the opaque pass's rendering: the terrain mesh, writing depth.
   void recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms);
   // The fog of the scene's method into `color` (depth read-only and sampled); begins and ends its own
@@ -39,6 +40,7 @@ class TerrainRenderer {
   FogDesc fog_;
   bool fogEnabled_ = false;
   std::unique_ptr<TerrainLod> lod_;
+  HeightField heights_;  // the map as read, for measuring the LOD's error
   vk::Image texture_;
   vk::Sampler linear_, nearest_;
   vk::Pipeline terrainPipeline_, fogPipeline_, fogResolvePipeline_;

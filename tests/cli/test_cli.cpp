@@ -172,6 +172,9 @@ TEST_F(Cli, RendersTheYukonDemoWithFog) {
   EXPECT_LT(st["prisms"].get<int>(), 5000);
   EXPECT_TRUE(st["passes"].contains("fog"));
   EXPECT_FALSE(st["passes"].contains("sort"));  // no volumes
+  // The LOD's screen error against the full-resolution map at res 1e4 (measured: mean 0.53 px at 512x512).
+  ASSERT_TRUE(st.contains("terrain_error_px"));
+  EXPECT_LT(st["terrain_error_px"]["mean"].get<double>(), 2.0);
 }
 
 TEST_F(Cli, TerrainAndFogErrorsNameTheFile) {
