@@ -135,7 +135,9 @@ int runRender(const RenderOptions& o) {
   for (int frame = 0; frame < o.frames; ++frame) {
     if (frame > 0 && o.orbitDeg != 0.0) camera = Camera::orbit(camera, o.orbitDeg);
     Clock::time_point t0 = Clock::now();
-    renderer.renderFrame(camera, stats, /*measureLodError=*/!o.statsFile.empty() && frame + 1 == o.frames);
+    bool last = frame + 1 == o.frames;
+    CameraDesc next = o.orbitDeg != 0.0 ? Camera::orbit(camera, o.orbitDeg) : camera;
+    renderer.renderFrame(camera, stats, /*measureLodError=*/!o.statsFile.empty() && last, last ? nullptr : &next);
     frameTotalMs += msSince(t0);
     for (auto& [name, ms] : stats.passMs) {
       if (!passTotals.count(name)) passOrder.push_back(name);

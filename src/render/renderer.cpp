@@ -115,7 +115,8 @@ Renderer::~Renderer() {
   if (cmd_) vkFreeCommandBuffers(ctx_.device, ctx_.commandPool, 1, &cmd_);
 }
 
-void Renderer::renderFrame(const CameraDesc& cameraDesc, FrameStats& stats, bool measureLodError) {
+void Renderer::renderFrame(const CameraDesc& cameraDesc, FrameStats& stats, bool measureLodError,
+                           const CameraDesc* next) {
   Camera camera = Camera::fromDesc(cameraDesc, width_, height_);
   stats = FrameStats{};
   gpu::FrameUniforms f = frameUniforms(scene_, camera);
@@ -139,6 +140,7 @@ void Renderer::renderFrame(const CameraDesc& cameraDesc, FrameStats& stats, bool
   si.pCommandBufferInfos = &cbi;
   VK_CHECK(vkResetFences(ctx_.device, 1, &fence_));
   VK_CHECK(vkQueueSubmit2(ctx_.queue, 1, &si, fence_));
+  if (terrain_ && next) terrain_->prefetch(Camera::fromDesc(*next, width_, height_));
   VK_CHECK(vkWaitForFences(ctx_.device, 1, &fence_, VK_TRUE, UINT64_MAX));
   stats.passMs = timer_.read();
   for (const auto& v : volumes_) stats.tets += v->lastVisibleTets();

@@ -44,7 +44,10 @@ class Renderer {
   Renderer& operator=(const Renderer&) = delete;
 
   // Renders one frame and waits for it. measureLodError: also measure the terrain LOD's screen error.
-  void renderFrame(const CameraDesc& camera, FrameStats& stats, bool measureLodError = false);
+  // next: the following frame's camera, if known: its CPU work (the terrain LOD) starts while the GPU
+  // renders this one.
+  void renderFrame(const CameraDesc& camera, FrameStats& stats, bool measureLodError = false,
+                   const CameraDesc* next = nullptr);
   // The colour target of the last frame: linear radiance, A = 1 - transmittance of the media.
   ImageRGBA readback();
 

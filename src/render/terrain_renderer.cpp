@@ -112,10 +112,31 @@ void TerrainRenderer::ensureCapacity(vk::Buffer& buffer, VkDeviceSize bytes, VkB
   buffer = vk::Buffer(ctx_, std::max<VkDeviceSize>(bytes + bytes / 2, 4096), usage, true, name);
 }
 
+std::array<glm::dvec4, 6> TerrainRenderer::planesOf(const Camera& camera) const {
+  return frustumPlanes(camera.eye, camera.forward, camera.up, 2.0 * std::atan(camera.tanHalfFovY) * 180.0 / M_PI,
+                       camera.aspect, camera.nearMetres, camera.farMetres);
+}
+
+void TerrainRenderer::prefetch(const Camera& next) {
+  if (pending_.valid()) pending_.wait();
+  pendingEye_ = next.eye;
+  pendingPlanes_ = planesOf(next);
+  // TerrainLod::build is const and deterministic: the mesh is the same as one built in prepare().
+  pending_ = std::async(std::launch::async, [this, eye = pendingEye_, planes = pendingPlanes_] {
+    return lod_->build(eye, planes, terrain_.lodRes);
+  });
+}
+
 void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool measureLodError) {
-  std::array<glm::dvec4, 6> planes = frustumPlanes(camera.eye, camera.forward, camera.up, 2.0 * std::atan(camera.tanHalfFovY) * 180.0 / M_PI,
-                                                   camera.aspect, camera.nearMetres, camera.farMetres);
-  TerrainMesh mesh = lod_->build(camera.eye, planes, terrain_.lodRes);
+  std::array<glm::dvec4, 6> planes = planesOf(camera);
+  TerrainMesh mesh;
+  if (pending_.valid()) {
+    TerrainMesh prefetched = pending_.get();
+    if (pendingEye_ == camera.eye && pendingPlanes_ == planes) mesh = std::move(prefetched);
+    else mesh = lod_->build(camera.eye, planes, terrain_.lodRes);
+  } else {
+    mesh = lod_->build(camera.eye, planes, terrain_.lodRes);
+  }
   size_t nv = mesh.positions.size();
   glm::dvec3 rel = mesh.origin - camera.eye;  // camera-relative, in double
 

@@ -10,6 +10,7 @@
 #include "vk/pipeline.h"
 #include "vk/resources.h"
 
+#include <future>
 #include <memory>
 
 namespace nebel {
@@ -29,11 +30,16 @@ class TerrainRenderer {
   // renderings: pcp and mip one, pcp_multipass two (signed depths into a float target, then colour).
   void recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& color, const vk::Image& depth);
 
+  // Starts building the LOD mesh for the next frame's camera on a worker thread, so it overlaps the
+  // GPU's work on this frame; prepare() uses it when the camera matches.
+  void prefetch(const Camera& next);
+
   bool hasFog() const { return fogEnabled_; }
   uint32_t prismCount() const { return prismCount_; }
 
  private:
   void ensureCapacity(vk::Buffer& buffer, VkDeviceSize bytes, VkBufferUsageFlags usage, const char* name);
+  std::array<glm::dvec4, 6> planesOf(const Camera& camera) const;
 
   vk::Context& ctx_;
   TerrainDesc terrain_;
@@ -48,6 +54,10 @@ class TerrainRenderer {
   vk::Buffer vertices_, indices_, prismVertices_, prismPlanes_;
   uint32_t indexCount_ = 0;
   uint32_t prismCount_ = 0;
+  // Declared after lod_: destroyed (and so waited for) before it.
+  std::future<TerrainMesh> pending_;
+  glm::dvec3 pendingEye_{0.0};
+  std::array<glm::dvec4, 6> pendingPlanes_{};
 };
 
 }  // namespace nebel
