@@ -7,7 +7,7 @@
 #include "shared.h"
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
-#include "fog_common.glsl"
+#include "view_ray.glsl"
 layout(set = 0, binding = 1) uniform sampler2D opaqueDepth;
 layout(location = 0) flat in uint inPrism;
 layout(location = 1) in float inThickness;

@@ -7,7 +7,7 @@
 #include "shared.h"
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
-#include "fog_common.glsl"
+#include "view_ray.glsl"
 
 layout(set = 0, binding = 1) uniform sampler2D opaqueDepth;
 struct Prism { vec4 planes[5]; };  // outward: inside where dot(xyz, p) + w <= 0 (camera-relative p)

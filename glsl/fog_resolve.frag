@@ -4,7 +4,7 @@
 #include "shared.h"
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
-#include "fog_common.glsl"
+#include "view_ray.glsl"
 layout(set = 0, binding = 1) uniform sampler2D fogDepth;
 layout(push_constant) uniform Push { vec4 emission; };
 layout(location = 0) in vec3 inRay;

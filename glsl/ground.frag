@@ -7,15 +7,14 @@
 #include "shading.glsl"
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+#include "view_ray.glsl"
 layout(location = 0) in vec3 inRelative;
 layout(location = 1) in vec3 inNormal;
 layout(location = 2) in vec4 inAlbedo;
 layout(location = 0) out vec4 outColor;
 
 void main() {
-  vec2 ndc = gl_FragCoord.xy * frame.viewport.zw * 2.0 - 1.0;
-  vec3 dir = frame.cameraForward.xyz + ndc.x * frame.cameraRight.w * frame.cameraRight.xyz -
-             ndc.y * frame.cameraUp.w * frame.cameraUp.xyz;  // planar depth t: point = t dir
+  vec3 dir = pixelRay();  // planar depth t: point = t dir
   float t = dir.y < 0.0 ? frame.ground.x / dir.y : frame.depthRange.y;
   float n = frame.depthRange.x, f = frame.depthRange.y;
   gl_FragDepth = clamp(n * (f - t) / (t * (f - n)), 0.0, 1.0);  // reversed Z, as Camera::clipFromView

@@ -10,6 +10,7 @@
 #include "volume_common.glsl"
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+#include "view_ray.glsl"
 layout(set = 0, binding = 1) uniform Volume { VolumeUniforms volume; };
 layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Cells { uint cells[]; };
@@ -37,11 +38,6 @@ layout(location = 2) flat in uint inId;
 #endif
 layout(location = 0) out vec4 outColor;
 
-// Planar depth from reversed-Z depth: z = n (f - d) / (d (f - n)).
-float planarDepth(float z) {
-  float n = frame.depthRange.x, f = frame.depthRange.y;
-  return n * f / (z * (f - n) + n);
-}
 
 // The ray eye + t dir (t = planar depth) through tet `tet`: entry and exit depths and the scalar there.
 bool tetSegment(uint tet, vec3 dir, out float tIn, out float tOut, out float sIn, out float sOut) {
@@ -157,9 +153,7 @@ ivec3 kuhnTet(vec3 u) {
 }
 
 void main() {
-  vec2 ndc = gl_FragCoord.xy * frame.viewport.zw * 2.0 - 1.0;
-  vec3 dir = frame.cameraForward.xyz + ndc.x * frame.cameraRight.w * frame.cameraRight.xyz -
-             ndc.y * frame.cameraUp.w * frame.cameraUp.xyz;  // planar depth t: point = t dir
+  vec3 dir = pixelRay();  // planar depth t: point = t dir
   float metresPerDepth = length(dir);
   float s0 = inValuesLo.x, s1 = inValuesLo.y, s2 = inValuesLo.z, s3 = inValuesLo.w;
   float s4 = inValuesHi.x, s5 = inValuesHi.y, s6 = inValuesHi.z, s7 = inValuesHi.w;
@@ -200,9 +194,7 @@ void main() {
 }
 #else
 void main() {
-  vec2 ndc = gl_FragCoord.xy * frame.viewport.zw * 2.0 - 1.0;
-  vec3 dir = frame.cameraForward.xyz + ndc.x * frame.cameraRight.w * frame.cameraRight.xyz -
-             ndc.y * frame.cameraUp.w * frame.cameraUp.xyz;  // planar depth t: point = t dir
+  vec3 dir = pixelRay();  // planar depth t: point = t dir
   float metresPerDepth = length(dir);
 
   float tIn, tOut, sf, sb;

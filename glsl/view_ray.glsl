@@ -1,7 +1,8 @@
-// Shared by the fog fragment shaders: the pixel's view ray and planar depths.
-#ifndef NEBEL_FOG_COMMON_GLSL
-#define NEBEL_FOG_COMMON_GLSL
+// The pixel's view ray and planar depths, for fragment shaders (include after the Frame uniform block).
+#ifndef NEBEL_VIEW_RAY_GLSL
+#define NEBEL_VIEW_RAY_GLSL
 
+// Planar depth from reversed-Z depth: z = n (f - d) / (d (f - n)).
 float planarDepth(float z) {
   float n = frame.depthRange.x, f = frame.depthRange.y;
   return n * f / (z * (f - n) + n);
