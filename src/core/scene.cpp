@@ -17,6 +17,12 @@ namespace {
 
 using nlohmann::json;
 
+// A JSON value for an error message: invalid UTF-8 replaced (never throws), long values shortened.
+std::string show(const json& v) {
+  std::string text = v.dump(-1, ' ', false, json::error_handler_t::replace);
+  return text.size() > 80 ? text.substr(0, 77) + "..." : text;
+}
+
 size_t editDistance(const std::string& a, const std::string& b) {
   std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
   for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
@@ -81,19 +87,19 @@ class Reader {
     if (!has(key)) return def;
     const json& v = raw(key);
     if (!v.is_number_integer() && !(v.is_number_float() && std::floor(v.get<double>()) == v.get<double>()))
-      invalid(key, fmt::format("must be an integer, got {}", v.dump()));
+      invalid(key, fmt::format("must be an integer, got {}", show(v)));
     double d = v.get<double>();
-    if (d < lo || d > hi) invalid(key, fmt::format("must be in [{}, {}], got {}", lo, hi, v.dump()));
+    if (d < lo || d > hi) invalid(key, fmt::format("must be in [{}, {}], got {}", lo, hi, show(v)));
     return int(d);
   }
   bool boolean(const char* key, bool def) const {
     if (!has(key)) return def;
-    if (!raw(key).is_boolean()) invalid(key, fmt::format("must be true or false, got {}", raw(key).dump()));
+    if (!raw(key).is_boolean()) invalid(key, fmt::format("must be true or false, got {}", show(raw(key))));
     return raw(key).get<bool>();
   }
   std::string string(const char* key, const std::string& def) const {
     if (!has(key)) return def;
-    if (!raw(key).is_string()) invalid(key, fmt::format("must be a string, got {}", raw(key).dump()));
+    if (!raw(key).is_string()) invalid(key, fmt::format("must be a string, got {}", show(raw(key))));
     return raw(key).get<std::string>();
   }
   template <int N>
@@ -103,7 +109,7 @@ class Reader {
   }
   template <int N>
   glm::vec<N, double> asVector(const json& v, const char* key) const {
-    if (!v.is_array() || v.size() != size_t(N)) invalid(key, fmt::format("must be an array of {} numbers, got {}", N, v.dump()));
+    if (!v.is_array() || v.size() != size_t(N)) invalid(key, fmt::format("must be an array of {} numbers, got {}", N, show(v)));
     glm::vec<N, double> out;
     for (int i = 0; i < N; ++i) out[i] = asNumber(v[size_t(i)], key);
     return out;
@@ -115,7 +121,7 @@ class Reader {
     return glm::vec3(c);
   }
   double asNumber(const json& v, const char* key) const {
-    if (!v.is_number()) invalid(key, fmt::format("must be a number, got {}", v.dump()));
+    if (!v.is_number()) invalid(key, fmt::format("must be a number, got {}", show(v)));
     double d = v.get<double>();
     if (!std::isfinite(d)) invalid(key, "must be finite");
     return d;
@@ -169,7 +175,7 @@ PiecewiseLinear<Value> readTransfer(const Reader& r, const char* key, ReadValue 
   const json& v = r.raw(key);
   if (!v.is_array() || v.empty()) r.invalid(key, "must be a non-empty array of [s, value] pairs");
   for (const json& knot : v) {
-    if (!knot.is_array() || knot.size() != 2) r.invalid(key, fmt::format("each knot must be [s, value], got {}", knot.dump()));
+    if (!knot.is_array() || knot.size() != 2) r.invalid(key, fmt::format("each knot must be [s, value], got {}", show(knot)));
     float s = float(r.asNumber(knot[0], key));
     if (!tf.knots.empty() && !(s > tf.knots.back()))
       r.invalid(key, fmt::format("knot positions must increase strictly, got {} after {}", s, tf.knots.back()));
@@ -259,13 +265,25 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
 }
 
 // Applies "a.b.0.c=value" to the document. The value is JSON where it parses as JSON, else a string.
-void applyOverride(JsonDocument& doc, const std::string& assignment) {
-  size_t eq = assignment.find('=');
+void applyOverride(JsonDocument& doc, const std::string& fullAssignment) {
+  // Messages quote the option, shortened: a value may be megabytes long.
+  const std::string assignment = fullAssignment.size() > 120 ? fullAssignment.substr(0, 117) + "..." : fullAssignment;
+  size_t eq = fullAssignment.find('=');
   if (eq == std::string::npos || eq == 0) fail("--set {}: expected key.path=value", assignment);
-  std::string path = assignment.substr(0, eq);
-  std::string text = assignment.substr(eq + 1);
-  json value = json::parse(text, nullptr, false);
-  if (value.is_discarded()) value = text;
+  std::string path = fullAssignment.substr(0, eq);
+  std::string text = fullAssignment.substr(eq + 1);
+  // The value is JSON if it parses as such (with the scene files' limits), else a bare string.
+  json value;
+  try {
+    value = parseJson(text, "--set " + assignment).root;
+  } catch (const UserError&) {
+    value = text;
+  }
+  try {
+    (void)value.dump();
+  } catch (const json::type_error&) {
+    fail("--set {}: not valid UTF-8", show(json(assignment)));  // show() replaces the bad bytes
+  }
   json* node = &doc.root;
   std::string pointer;
   std::stringstream ss(path);

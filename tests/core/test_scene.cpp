@@ -135,3 +135,13 @@ TEST(Scene, TransformsReadAsRowsOrComponents) {
   EXPECT_NEAR(up.y, 2.0, 1e-12);
   EXPECT_NEAR(up.z, 0.0, 1e-12);
 }
+
+TEST(Scene, SetValuesThatAreNotUtf8OrTooDeepAreErrors) {
+  // Found by tests/fuzz (fuzz_scene): a bare-string value with invalid UTF-8 made nlohmann throw
+  // type_error 316 while the error message was formatted.
+  EXPECT_NE(errorOf("{}", {"camera.fov_y_deg=\xff"}).find("not valid UTF-8"), std::string::npos);
+  std::string deep = "camera.fov_y_deg=" + std::string(100000, '[');
+  std::string e = errorOf("{}", {deep});
+  EXPECT_NE(e.find("camera.fov_y_deg"), std::string::npos);
+  EXPECT_LT(e.size(), 400u);  // the option is quoted shortened
+}

@@ -1,0 +1,26 @@
+// libFuzzer target: the scene parser (strict JSON reader + validation) on arbitrary bytes.
+// Any exception other than nebel::UserError, an abort (NEBEL_CHECK) or a sanitizer report is a bug.
+#include "core/error.h"
+#include "core/scene.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  // Relative paths resolve against a folder that does not exist: parseScene must not touch files.
+  try {
+    (void)nebel::parseScene(text, "fuzz.json", "/nonexistent/nebel-fuzz");
+  } catch (const nebel::UserError&) {
+  }
+  // The same text as a --set override value (JSON or a bare string) on a minimal valid scene.
+  try {
+    const std::string firstLine = text.substr(0, text.find('\n'));
+    (void)nebel::parseScene("{}", "fuzz.json", "/nonexistent/nebel-fuzz", {"camera.fov_y_deg=" + firstLine});
+    (void)nebel::parseScene("{}", "fuzz.json", "/nonexistent/nebel-fuzz", {firstLine});
+  } catch (const nebel::UserError&) {
+  }
+  return 0;
+}
