@@ -60,8 +60,14 @@ class StructureCheck {
     if (magic != int64_t(openvdb::OPENVDB_MAGIC)) notVdb();
     uint32_t version = 0, major = 0, minor = 0;
     read(&version, 4);
-    if (version < openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION || version > openvdb::OPENVDB_FILE_VERSION)
-      return;  // older or newer layouts: leave the checking to OpenVDB
+    // Layouts this walk does not know are refused, not handed to OpenVDB unchecked: its readers trust
+    // the sizes they read (tests/fuzz found a 40-byte file of version 0 that allocated 3.7 GB).
+    if (version < openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION)
+      fail("{}: OpenVDB file format version {} is older than nebel reads ({}, OpenVDB 1.0)", file_.string(), version,
+           int(openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION));
+    if (version > openvdb::OPENVDB_FILE_VERSION)
+      fail("{}: OpenVDB file format version {} is newer than this OpenVDB ({}) reads", file_.string(), version,
+           int(openvdb::OPENVDB_FILE_VERSION));
     read(&major, 4);
     read(&minor, 4);
     char hasGridOffsets = 0;

@@ -285,3 +285,17 @@ TEST(VdbShared, BlenderFluidFile) {
 
 }  // namespace
 }  // namespace nebel
+
+// Found by tests/fuzz (fuzz_vdb): a 40-byte file claiming format version 0 went to OpenVDB unchecked,
+// whose metadata reader allocated 3.7 GB. Unknown versions are now a clean error naming the file.
+TEST(VdbRegression, UnknownFormatVersionIsAnError) {
+  std::filesystem::path file =
+      std::filesystem::path(NEBEL_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_vdb/oom-file-metadata-length";
+  try {
+    nebel::describeVdbFile(file);
+    FAIL() << "no error";
+  } catch (const nebel::UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("version 0"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+  }
+}
