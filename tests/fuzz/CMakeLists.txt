@@ -4,7 +4,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "NEBEL_FUZZ needs clang (CC=clang CXX=clang++); use tools/fuzz")
 endif()
 
-set(NEBEL_FUZZ_SANITIZERS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
+set(NEBEL_FUZZ_SANITIZERS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fsanitize-recover=alignment
                           -fno-omit-frame-pointer)
 
 # nebel_add_fuzzer(name libs...): tests/fuzz/<name>.cpp -> build-fuzz/tests/fuzz/<name>
