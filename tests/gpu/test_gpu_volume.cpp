@@ -30,136 +30,27 @@ using test::boxMesh;
 
 namespace {
 
-// The table image is created with STORAGE | SAMPLED usage only (no TRANSFER_SRC), so a
-// vkCmdCopyImageToBuffer from it would be a validation error; this compute shader reads it instead
-// with texelFetch (no filtering: the stored floats bit for bit) into a buffer, x fastest.
-// GLSL source (compiled with glslangValidator -V, SPIR-V 1.0):
-//   #version 450
-//   layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
-//   layout(set = 0, binding = 0) uniform sampler3D table;
-//   layout(std430, set = 0, binding = 1) writeonly buffer Texels { vec4 texels[]; };
-//   layout(push_constant) uniform Push { ivec4 n; } pc;
-//   void main() {
-//     ivec3 id = ivec3(gl_GlobalInvocationID);
-//     if (any(greaterThanEqual(id, pc.n.xyz))) return;
-//     texels[id.x + pc.n.x * (id.y + pc.n.y * id.z)] = texelFetch(table, id, 0);
-//   }
-const uint32_t kReadTableSpv[] = {
-    0x07230203, 0x00010000, 0x0008000b, 0x00000046, 0x00000000, 0x00020011, 0x00000001, 0x0006000b,
-    0x00000001, 0x4c534c47, 0x6474732e, 0x3035342e, 0x00000000, 0x0003000e, 0x00000000, 0x00000001,
-    0x0006000f, 0x00000005, 0x00000004, 0x6e69616d, 0x00000000, 0x0000000d, 0x00060010, 0x00000004,
-    0x00000011, 0x00000004, 0x00000004, 0x00000004, 0x00030003, 0x00000002, 0x000001c2, 0x00040005,
-    0x00000004, 0x6e69616d, 0x00000000, 0x00030005, 0x00000009, 0x00006469, 0x00080005, 0x0000000d,
-    0x475f6c67, 0x61626f6c, 0x766e496c, 0x7461636f, 0x496e6f69, 0x00000044, 0x00040005, 0x00000012,
-    0x68737550, 0x00000000, 0x00040006, 0x00000012, 0x00000000, 0x0000006e, 0x00030005, 0x00000014,
-    0x00006370, 0x00040005, 0x00000024, 0x65786554, 0x0000736c, 0x00050006, 0x00000024, 0x00000000,
-    0x65786574, 0x0000736c, 0x00030005, 0x00000026, 0x00000000, 0x00040005, 0x0000003d, 0x6c626174,
-    0x00000065, 0x00040047, 0x0000000d, 0x0000000b, 0x0000001c, 0x00050048, 0x00000012, 0x00000000,
-    0x00000023, 0x00000000, 0x00030047, 0x00000012, 0x00000002, 0x00040047, 0x00000023, 0x00000006,
-    0x00000010, 0x00040048, 0x00000024, 0x00000000, 0x00000019, 0x00050048, 0x00000024, 0x00000000,
-    0x00000023, 0x00000000, 0x00030047, 0x00000024, 0x00000003, 0x00040047, 0x00000026, 0x00000022,
-    0x00000000, 0x00040047, 0x00000026, 0x00000021, 0x00000001, 0x00040047, 0x0000003d, 0x00000022,
-    0x00000000, 0x00040047, 0x0000003d, 0x00000021, 0x00000000, 0x00040047, 0x00000045, 0x0000000b,
-    0x00000019, 0x00020013, 0x00000002, 0x00030021, 0x00000003, 0x00000002, 0x00040015, 0x00000006,
-    0x00000020, 0x00000001, 0x00040017, 0x00000007, 0x00000006, 0x00000003, 0x00040020, 0x00000008,
-    0x00000007, 0x00000007, 0x00040015, 0x0000000a, 0x00000020, 0x00000000, 0x00040017, 0x0000000b,
-    0x0000000a, 0x00000003, 0x00040020, 0x0000000c, 0x00000001, 0x0000000b, 0x0004003b, 0x0000000c,
-    0x0000000d, 0x00000001, 0x00040017, 0x00000011, 0x00000006, 0x00000004, 0x0003001e, 0x00000012,
-    0x00000011, 0x00040020, 0x00000013, 0x00000009, 0x00000012, 0x0004003b, 0x00000013, 0x00000014,
-    0x00000009, 0x0004002b, 0x00000006, 0x00000015, 0x00000000, 0x00040020, 0x00000016, 0x00000009,
-    0x00000011, 0x00020014, 0x0000001a, 0x00040017, 0x0000001b, 0x0000001a, 0x00000003, 0x00030016,
-    0x00000021, 0x00000020, 0x00040017, 0x00000022, 0x00000021, 0x00000004, 0x0003001d, 0x00000023,
-    0x00000022, 0x0003001e, 0x00000024, 0x00000023, 0x00040020, 0x00000025, 0x00000002, 0x00000024,
-    0x0004003b, 0x00000025, 0x00000026, 0x00000002, 0x0004002b, 0x0000000a, 0x00000027, 0x00000000,
-    0x00040020, 0x00000028, 0x00000007, 0x00000006, 0x00040020, 0x0000002b, 0x00000009, 0x00000006,
-    0x0004002b, 0x0000000a, 0x0000002e, 0x00000001, 0x0004002b, 0x0000000a, 0x00000033, 0x00000002,
-    0x00090019, 0x0000003a, 0x00000021, 0x00000002, 0x00000000, 0x00000000, 0x00000000, 0x00000001,
-    0x00000000, 0x0003001b, 0x0000003b, 0x0000003a, 0x00040020, 0x0000003c, 0x00000000, 0x0000003b,
-    0x0004003b, 0x0000003c, 0x0000003d, 0x00000000, 0x00040020, 0x00000042, 0x00000002, 0x00000022,
-    0x0004002b, 0x0000000a, 0x00000044, 0x00000004, 0x0006002c, 0x0000000b, 0x00000045, 0x00000044,
-    0x00000044, 0x00000044, 0x00050036, 0x00000002, 0x00000004, 0x00000000, 0x00000003, 0x000200f8,
-    0x00000005, 0x0004003b, 0x00000008, 0x00000009, 0x00000007, 0x0004003d, 0x0000000b, 0x0000000e,
-    0x0000000d, 0x0004007c, 0x00000007, 0x0000000f, 0x0000000e, 0x0003003e, 0x00000009, 0x0000000f,
-    0x0004003d, 0x00000007, 0x00000010, 0x00000009, 0x00050041, 0x00000016, 0x00000017, 0x00000014,
-    0x00000015, 0x0004003d, 0x00000011, 0x00000018, 0x00000017, 0x0008004f, 0x00000007, 0x00000019,
-    0x00000018, 0x00000018, 0x00000000, 0x00000001, 0x00000002, 0x000500af, 0x0000001b, 0x0000001c,
-    0x00000010, 0x00000019, 0x0004009a, 0x0000001a, 0x0000001d, 0x0000001c, 0x000300f7, 0x0000001f,
-    0x00000000, 0x000400fa, 0x0000001d, 0x0000001e, 0x0000001f, 0x000200f8, 0x0000001e, 0x000100fd,
-    0x000200f8, 0x0000001f, 0x00050041, 0x00000028, 0x00000029, 0x00000009, 0x00000027, 0x0004003d,
-    0x00000006, 0x0000002a, 0x00000029, 0x00060041, 0x0000002b, 0x0000002c, 0x00000014, 0x00000015,
-    0x00000027, 0x0004003d, 0x00000006, 0x0000002d, 0x0000002c, 0x00050041, 0x00000028, 0x0000002f,
-    0x00000009, 0x0000002e, 0x0004003d, 0x00000006, 0x00000030, 0x0000002f, 0x00060041, 0x0000002b,
-    0x00000031, 0x00000014, 0x00000015, 0x0000002e, 0x0004003d, 0x00000006, 0x00000032, 0x00000031,
-    0x00050041, 0x00000028, 0x00000034, 0x00000009, 0x00000033, 0x0004003d, 0x00000006, 0x00000035,
-    0x00000034, 0x00050084, 0x00000006, 0x00000036, 0x00000032, 0x00000035, 0x00050080, 0x00000006,
-    0x00000037, 0x00000030, 0x00000036, 0x00050084, 0x00000006, 0x00000038, 0x0000002d, 0x00000037,
-    0x00050080, 0x00000006, 0x00000039, 0x0000002a, 0x00000038, 0x0004003d, 0x0000003b, 0x0000003e,
-    0x0000003d, 0x0004003d, 0x00000007, 0x0000003f, 0x00000009, 0x00040064, 0x0000003a, 0x00000040,
-    0x0000003e, 0x0007005f, 0x00000022, 0x00000041, 0x00000040, 0x0000003f, 0x00000002, 0x00000015,
-    0x00060041, 0x00000042, 0x00000043, 0x00000026, 0x00000015, 0x00000039, 0x0003003e, 0x00000043,
-    0x00000041, 0x000100fd, 0x00010038,
-};
-
-vk::Pipeline makeReadTablePipeline(vk::Context& ctx) {
-  VkDescriptorSetLayoutBinding b[2] = {
-      {0, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr},
-      {1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr}};
-  VkDescriptorSetLayoutCreateInfo dl{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-  dl.flags = VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR;
-  dl.bindingCount = 2;
-  dl.pBindings = b;
-  VkDescriptorSetLayout setLayout;
-  VK_CHECK(vkCreateDescriptorSetLayout(ctx.device, &dl, nullptr, &setLayout));
-  VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, 16};
-  VkPipelineLayoutCreateInfo pl{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-  pl.setLayoutCount = 1;
-  pl.pSetLayouts = &setLayout;
-  pl.pushConstantRangeCount = 1;
-  pl.pPushConstantRanges = &range;
-  VkPipelineLayout layout;
-  VK_CHECK(vkCreatePipelineLayout(ctx.device, &pl, nullptr, &layout));
-  VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-  mi.codeSize = sizeof kReadTableSpv;
-  mi.pCode = kReadTableSpv;
-  VkShaderModule module;
-  VK_CHECK(vkCreateShaderModule(ctx.device, &mi, nullptr, &module));
-  VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-  ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main", nullptr};
-  ci.layout = layout;
-  VkPipeline pipeline;
-  VkResult r = vkCreateComputePipelines(ctx.device, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline);
-  vkDestroyShaderModule(ctx.device, module, nullptr);
-  VK_CHECK(r);
-  return vk::Pipeline(ctx, pipeline, layout, setLayout, VK_PIPELINE_BIND_POINT_COMPUTE);
-}
-
 // The pre-integration table of a volume, texel (i, j, k) at i + nSf (j + nSb k) like buildPreintTableCpu.
 std::vector<glm::vec4> readTable(vk::Context& ctx, const VolumeRenderer& volume) {
   glm::ivec3 n = volume.preintParams().resolution;
   size_t count = size_t(n.x) * size_t(n.y) * size_t(n.z);
-  vk::Buffer out(ctx, VkDeviceSize(count * sizeof(glm::vec4)), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true, "table readback");
-  vk::Pipeline pipeline = makeReadTablePipeline(ctx);
-  VkSamplerCreateInfo si{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
-  si.magFilter = si.minFilter = VK_FILTER_NEAREST;
-  si.addressModeU = si.addressModeV = si.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-  VkSampler sampler;
-  VK_CHECK(vkCreateSampler(ctx.device, &si, nullptr, &sampler));
-  glm::ivec4 push(n, 0);
+  vk::Buffer out(ctx, VkDeviceSize(count * sizeof(glm::vec4)), VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "table readback");
+  const vk::Image& table = volume.preintTable();
   ctx.submitOnce([&](VkCommandBuffer cmd) {
-    // The build's writes (an earlier submission) made visible to this compute read; layout unchanged.
-    vk::imageBarrier(cmd, volume.preintTable(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
-                     VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                     VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+    // Copy the stored floats bit for bit (x fastest, as buildPreintTableCpu), then back to sampling.
+    vk::imageBarrier(cmd, table, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                     VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
+                     VK_ACCESS_2_TRANSFER_READ_BIT);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageExtent = table.extent();
+    vkCmdCopyImageToBuffer(cmd, table.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, out.handle(), 1, &region);
+    vk::imageBarrier(cmd, table, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+                     VK_PIPELINE_STAGE_2_COPY_BIT, 0, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
                      VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
-    vk::bindPipeline(ctx, cmd, pipeline,
-                     {vk::Descriptor::sampledImage(sampler, volume.preintTable().view()),
-                      vk::Descriptor::storageBuffer(out.handle())},
-                     &push, sizeof push);
-    vkCmdDispatch(cmd, uint32_t((n.x + 3) / 4), uint32_t((n.y + 3) / 4), uint32_t((n.z + 3) / 4));
-    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                      VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT);
+    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_HOST_BIT,
+                      VK_ACCESS_2_HOST_READ_BIT);
   });
-  vkDestroySampler(ctx.device, sampler, nullptr);
   std::vector<glm::vec4> texels(count);
   std::memcpy(texels.data(), out.mapped(), count * sizeof(glm::vec4));
   return texels;
@@ -529,17 +420,10 @@ TEST_F(GpuVolume, DrawOrderIsExactBackToFront) {
 // meeting on a ray make the image independent of it.
 TEST_F(GpuVolume, FramesAreDeterministic) {
   auto t0 = std::chrono::steady_clock::now();
-  LatticeMesh mesh = boxMesh({10, 10, 10}, 0.1, [](int x, int y, int z) {
-    double r2 = (x - 4.5) * (x - 4.5) + (y - 4.5) * (y - 4.5) + (z - 4.5) * (z - 4.5);
-    float v = float(std::exp(-r2 / 10.0)) * (0.6f + 0.4f * test::hashNoise(x, y, z, 7));
-    return v < 0.08f ? 0.0f : v;
-  });
+  LatticeMesh mesh = boxMesh({10, 10, 10}, 0.1, [](int x, int y, int z) { return test::noiseBlob(x, y, z, 4.5, 10.0); });
   TransferRGB e;
-  e.knots = {0.0f, 0.3f, 0.6f, 1.0f};
-  e.values = {glm::vec3(0.0f), glm::vec3(1.2f, 0.3f, 0.1f), glm::vec3(0.4f, 0.8f, 1.5f), glm::vec3(2.0f)};
   TransferScalar rho;
-  rho.knots = {0.0f, 0.5f, 1.0f};
-  rho.values = {0.0f, 2.0f, 8.0f};
+  test::noiseBlobTransfer(e, rho);
   for (VolumeMethod method : {VolumeMethod::Preintegrated, VolumeMethod::Exact}) {
     const char* name = method == VolumeMethod::Preintegrated ? "preintegrated" : "exact";
     SceneDesc s = test::volumeScene({1.8, 1.3, 2.0}, {0.45, 0.45, 0.45}, e, rho, method);

@@ -87,17 +87,10 @@ TEST_P(VolumePixels, LinearRamp) {
 }
 
 TEST_P(VolumePixels, NoiseBlob) {
-  LatticeMesh mesh = boxMesh({12, 12, 12}, 0.1, [](int x, int y, int z) {
-    double r2 = (x - 5.5) * (x - 5.5) + (y - 5.5) * (y - 5.5) + (z - 5.5) * (z - 5.5);
-    float v = float(std::exp(-r2 / 12.0)) * (0.6f + 0.4f * test::hashNoise(x, y, z, 7));
-    return v < 0.08f ? 0.0f : v;
-  });
+  LatticeMesh mesh = boxMesh({12, 12, 12}, 0.1, [](int x, int y, int z) { return test::noiseBlob(x, y, z, 5.5, 12.0); });
   TransferRGB e;
-  e.knots = {0.0f, 0.3f, 0.6f, 1.0f};
-  e.values = {glm::vec3(0.0f), glm::vec3(1.2f, 0.3f, 0.1f), glm::vec3(0.4f, 0.8f, 1.5f), glm::vec3(2.0f)};
   TransferScalar rho;
-  rho.knots = {0.0f, 0.5f, 1.0f};
-  rho.values = {0.0f, 2.0f, 8.0f};
+  test::noiseBlobTransfer(e, rho);
   SceneDesc s = test::volumeScene({2.0, 1.5, 2.2}, {0.55, 0.55, 0.55}, e, rho, GetParam().method);
   expectMatchesReference("noise-blob", s, mesh);
 }

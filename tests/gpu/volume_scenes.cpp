@@ -5,6 +5,8 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <cmath>
+
 namespace nebel::test {
 
 LatticeMesh boxMesh(glm::ivec3 n, double voxel, const std::function<float(int, int, int)>& value, glm::dvec3 origin) {
@@ -48,6 +50,19 @@ TransferScalar rampAbsorption(float atOne) {
   t.knots = {0.0f, 1.0f};
   t.values = {0.0f, atOne};
   return t;
+}
+
+float noiseBlob(int x, int y, int z, double centre, double width) {
+  double r2 = (x - centre) * (x - centre) + (y - centre) * (y - centre) + (z - centre) * (z - centre);
+  float v = float(std::exp(-r2 / width)) * (0.6f + 0.4f * hashNoise(x, y, z, 7));
+  return v < 0.08f ? 0.0f : v;
+}
+
+void noiseBlobTransfer(TransferRGB& e, TransferScalar& rho) {
+  e.knots = {0.0f, 0.3f, 0.6f, 1.0f};
+  e.values = {glm::vec3(0.0f), glm::vec3(1.2f, 0.3f, 0.1f), glm::vec3(0.4f, 0.8f, 1.5f), glm::vec3(2.0f)};
+  rho.knots = {0.0f, 0.5f, 1.0f};
+  rho.values = {0.0f, 2.0f, 8.0f};
 }
 
 float hashNoise(int x, int y, int z, uint32_t seed) {

@@ -21,6 +21,12 @@ SceneDesc volumeScene(glm::dvec3 eye, glm::dvec3 centre, TransferRGB emission, T
 TransferRGB rampEmission(glm::vec3 atOne);     // e(s) = s x atOne
 TransferScalar rampAbsorption(float atOne);   // rho(s) = s x atOne
 
+// A Gaussian blob around `centre` (voxels) of variance `width` voxels^2, modulated by hashNoise and cut to
+// 0 below 0.08, so the mesh has a ragged boundary: the "noise blob" of the GPU tests.
+float noiseBlob(int x, int y, int z, double centre, double width);
+// Its transfer functions: multi-knot emission and extinction (up to 8 per metre).
+void noiseBlobTransfer(TransferRGB& emission, TransferScalar& absorption);
+
 // Deterministic value noise in [0, 1] (hash of the lattice point, smoothed): for "noise blob" scenes.
 float hashNoise(int x, int y, int z, uint32_t seed);
 
