@@ -14,6 +14,7 @@ nebel_add_shader_library(nebel_shaders SOURCES
   fog_depth.frag
   fog_resolve.frag
   preint_table.comp
+  radiance.comp
   volume_cull.comp
   volume_args.comp
   volume_classify.comp

@@ -209,5 +209,44 @@ vec4 segmentIntegralExact(float sf, float sb, float l) {
   return vec4(radiance, tauAcc);
 }
 
+// A cloud segment (optics cloud): f linear from f0 to f1, g (rgb) from g0 to g1 over l metres;
+// extinction rho = k f, emission albedo x g x rho. The float twin of segment.h integrateCloudSegment:
+// the same equal-depth sub-intervals (depth <= NEBEL_SUB_DEPTH) with 8-point Gauss-Legendre.
+vec4 cloudSegmentExact(float f0, float f1, vec3 g0, vec3 g1, float l, float k, vec3 albedo) {
+  float ra = k * max(f0, 0.0), rb = k * max(f1, 0.0);
+  float D = 0.5 * l * (ra + rb);
+  if (!(D > 0.0)) return vec4(0.0);
+  float c = 0.5 * (rb - ra);
+  float nSub = ceil(D / NEBEL_SUB_DEPTH);
+  vec3 radiance = vec3(0.0);
+  float x0 = 0.0, tau0 = 0.0;
+  for (int i = 1; i <= NEBEL_MAX_SUB; ++i) {
+    if (tau0 >= NEBEL_OPAQUE_DEPTH) break;
+    float x1, tau1;
+    if (float(i) >= nSub) {
+      x1 = 1.0;
+      tau1 = D;
+    } else {
+      tau1 = D * (float(i) / nSub);
+      float tp = tau1 / l;
+      x1 = clamp(2.0 * tp / (ra + sqrt(max(ra * ra + 4.0 * c * tp, 0.0))), x0, 1.0);
+    }
+    float half_ = 0.5 * (x1 - x0), mid = 0.5 * (x0 + x1);
+    vec3 sum = vec3(0.0);
+    for (int q = 0; q < 4; ++q) {
+      float xm = mid - half_ * kNebelGlX[q], xp = mid + half_ * kNebelGlX[q];
+      float dm = l * (xm - x0) * (ra + c * (xm + x0));
+      float dp = l * (xp - x0) * (ra + c * (xp + x0));
+      sum += kNebelGlW[q] * (exp(-dm) * (ra + xm * (rb - ra)) * (g0 + xm * (g1 - g0)) +
+                             exp(-dp) * (ra + xp * (rb - ra)) * (g0 + xp * (g1 - g0)));
+    }
+    radiance += (exp(-tau0) * half_ * l) * sum;
+    if (float(i) >= nSub) break;
+    x0 = x1;
+    tau0 = tau1;
+  }
+  return vec4(albedo * radiance, D);
+}
+
 #endif  // NEBEL_TRANSFER_BINDING
 #endif  // NEBEL_OPTICS_GLSL

@@ -51,7 +51,9 @@ struct VolumeUniforms {
   uvec4 counts;         // x: cells, y: max visibility key, z: flags (kVolumeZeroIsEmpty, ...), w: method
   vec4 tableRange;      // pre-integration table: sMin, sMax, lMax, lScale (optics/preint.h)
   ivec4 tableSize;      // nSf, nSb, nL, axis
-  vec4 tableLimits;     // x: max |d rho / ds| x one Sf texel's span (extinction change per texel, per metre)
+  vec4 tableLimits;     // x: max |d rho / ds| x one Sf texel's span (extinction change per texel, per metre);
+                        // y: optics cloud: rho_max, the extinction the table was pre-integrated for
+  vec4 cloud;           // optics cloud: rgb albedo, a = k (rho(f) = k x f per metre)
 };
 
 // A segment whose optical depth changes by more than this between neighbouring Sf (or Sb) texels
@@ -63,6 +65,7 @@ struct VolumeUniforms {
 // counts.z flags.
 #define NEBEL_ZERO_IS_EMPTY 1u  // e(0) = rho(0) = 0: tets whose four values are 0 are skipped
 #define NEBEL_CELLS 2u          // primitive "cells": one sorted primitive per lattice cell, not per tet
+#define NEBEL_CLOUD 4u          // optics cloud: emission albedo x g x rho(f) from the radiance buffer
 
 // counts.w methods.
 #define NEBEL_METHOD_PREINTEGRATED 0u

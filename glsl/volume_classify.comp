@@ -66,7 +66,8 @@ void main() {
     s[j] = pv.w;
   }
   uint base = local * 5u;
-  bool exactMethod = volume.counts.w == NEBEL_METHOD_EXACT;
+  // Cloud fragments need the barycentrics (for g): every cloud fan is exact.
+  bool exactMethod = volume.counts.w == NEBEL_METHOD_EXACT || (volume.counts.z & NEBEL_CLOUD) != 0u;
   float near = frame.depthRange.x;
   vec3 forward = frame.cameraForward.xyz;
   float depth[4];

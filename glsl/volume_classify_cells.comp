@@ -20,7 +20,8 @@ struct CellVertex {
   vec4 valuesLo;  // the cell's corner values 0..3 (flat: the fragment needs no buffer reads)
   vec4 valuesHi;  // corners 4..7
   uint cellCoord; // packed lattice coordinate of corner 0
-  uint pad0, pad1, pad2;
+  uint cellIndex; // index into the cells buffer (optics cloud: the fragment fetches the corners' g)
+  uint pad1, pad2;
 };
 layout(std430, set = 0, binding = 6) writeonly buffer Fans { CellVertex fans[]; };
 layout(push_constant) uniform Push { uint chunkFirst; uint chunkTets; };
@@ -79,7 +80,7 @@ void main() {
     }
     for (uint k = 0u; k < 8u; ++k) {
       vec2 p = q[min(int(k), max(n - 1, 0))];
-      fans[base + k] = CellVertex(vec4(n > 0 ? p : vec2(0.0), 1.0, 1.0), lo4, hi4, coord, 0u, 0u, 0u);
+      fans[base + k] = CellVertex(vec4(n > 0 ? p : vec2(0.0), 1.0, 1.0), lo4, hi4, coord, cell, 0u, 0u);
     }
     return;
   }
@@ -117,6 +118,6 @@ void main() {
   }
   for (int k = 0; k < 8; ++k) {
     vec2 pt = n >= 3 ? hull[min(k, n - 1)] : vec2(0.0);
-    fans[base + uint(k)] = CellVertex(vec4(pt, n >= 3 ? zMax : 0.0, 1.0), lo4, hi4, coord, 0u, 0u, 0u);
+    fans[base + uint(k)] = CellVertex(vec4(pt, n >= 3 ? zMax : 0.0, 1.0), lo4, hi4, coord, cell, 0u, 0u);
   }
 }

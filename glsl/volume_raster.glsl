@@ -18,19 +18,24 @@ layout(set = 0, binding = 4) uniform sampler2D opaqueDepth;
 #define NEBEL_TRANSFER_SET 0
 #define NEBEL_TRANSFER_BINDING 5
 #include "optics.glsl"
+// Optics cloud: g per mesh vertex (rgb) from the radiance pass (another buffer is bound otherwise).
+layout(std430, set = 0, binding = 6) readonly buffer Radiance { vec4 radiance[]; };
 #if NEBEL_RASTER == 0
-layout(set = 0, binding = 6) uniform sampler3D preintTable;
+layout(set = 0, binding = 7) uniform sampler3D preintTable;
 #endif
 
 // Specialization constant 0: the volume's media can exceed NEBEL_TABLE_MAX_TEXEL_DEPTH (the host
 // knows from rho's steepest slope and the longest tet edge); off, the exact fallback is compiled out,
 // since even untaken it costs ~25% of the fragment time on lavapipe.
 layout(constant_id = 0) const bool kTableFallback = false;
+// Specialization constant 1: optics cloud (NEBEL_CLOUD): emission albedo x g x rho(f), rho = k f.
+layout(constant_id = 1) const bool kCloud = false;
 
 #if NEBEL_PRIMITIVE == 1
 layout(location = 0) flat in vec4 inValuesLo;  // the cell's corner values 0..3
 layout(location = 1) flat in vec4 inValuesHi;  // 4..7
 layout(location = 2) flat in uint inCell;      // its packed lattice coordinate
+layout(location = 3) flat in uint inCellIndex; // its index in the cells buffer
 #else
 layout(location = 0) in float inFront;
 layout(location = 1) in vec2 inBack;
@@ -39,16 +44,16 @@ layout(location = 2) flat in uint inId;
 layout(location = 0) out vec4 outColor;
 
 
-// The ray eye + t dir (t = planar depth) through tet `tet`: entry and exit depths and the scalar there.
-bool tetSegment(uint tet, vec3 dir, out float tIn, out float tOut, out float sIn, out float sOut) {
+// The ray eye + t dir (t = planar depth) through tet `tet`: entry and exit depths, the barycentric
+// weights of its 4 vertices there and their vertex indices.
+bool tetSegmentWeights(uint tet, vec3 dir, out float tIn, out float tOut, out vec4 wIn, out vec4 wOut,
+                       out uvec4 index) {
   uint cell = tet / 6u, p = tet % 6u;
   vec3 v[4];
-  float s[4];
   vec3 origin = volume.relFromLattice[3].xyz;
   for (uint j = 0u; j < 4u; ++j) {
-    vec4 pv = vertices[cells[cell * CELL_STRIDE + kKuhnCorners[4u * p + j]]].positionValue;
-    v[j] = pv.xyz + origin;
-    s[j] = pv.w;
+    index[j] = cells[cell * CELL_STRIDE + kKuhnCorners[4u * p + j]];
+    v[j] = vertices[index[j]].positionValue.xyz + origin;
   }
   tIn = -1e30;
   tOut = 1e30;
@@ -75,12 +80,22 @@ bool tetSegment(uint tet, vec3 dir, out float tIn, out float tOut, out float sIn
   if (!(tOut > tIn)) return false;
   // Barycentric weight of vertex i at x: (dot(n_i, x) - c_i) / h_i.
   vec3 xIn = tIn * dir, xOut = tOut * dir;
-  sIn = 0.0;
-  sOut = 0.0;
   for (int i = 0; i < 4; ++i) {
-    sIn += clamp((dot(n[i], xIn) - c[i]) / h[i], 0.0, 1.0) * s[i];
-    sOut += clamp((dot(n[i], xOut) - c[i]) / h[i], 0.0, 1.0) * s[i];
+    wIn[i] = clamp((dot(n[i], xIn) - c[i]) / h[i], 0.0, 1.0);
+    wOut[i] = clamp((dot(n[i], xOut) - c[i]) / h[i], 0.0, 1.0);
   }
+  return true;
+}
+
+// The same with the scalar at both ends.
+bool tetSegment(uint tet, vec3 dir, out float tIn, out float tOut, out float sIn, out float sOut) {
+  vec4 wIn, wOut;
+  uvec4 index;
+  if (!tetSegmentWeights(tet, dir, tIn, tOut, wIn, wOut, index)) return false;
+  vec4 s = vec4(vertices[index.x].positionValue.w, vertices[index.y].positionValue.w,
+                vertices[index.z].positionValue.w, vertices[index.w].positionValue.w);
+  sIn = dot(wIn, s);
+  sOut = dot(wOut, s);
   return true;
 }
 
@@ -132,6 +147,33 @@ vec4 integratePiece(float s0, float s1, float len) {
 #endif
 }
 
+// One piece of a cloud ray: density f0 -> f1 and radiance g0 -> g1 over len metres.
+vec4 integrateCloud(float f0, float f1, vec3 g0, vec3 g1, float len) {
+  float k = volume.cloud.a;
+  vec3 albedo = volume.cloud.rgb;
+  f0 = max(f0, 0.0);
+  f1 = max(f1, 0.0);
+#if NEBEL_RASTER == 0
+  // The seed's trick: the table holds kappa(g) = g x rho_max pre-integrated at rho_max; the segment is
+  // stretched to l' = l x rho(f) / rho_max, rho(f) its mean extinction (the optical depth is exact).
+  // g is rgb: one lookup per channel (the table is linear in kappa, so channels are independent).
+  float tau = 0.5 * k * (f0 + f1) * len;
+  float lp = tau / volume.tableLimits.y;
+  vec3 c;
+  for (int ch = 0; ch < 3; ++ch) {
+    vec3 tc = nebelPreintTexCoord(g0[ch], g1[ch], lp, volume.tableRange.x, volume.tableRange.y, volume.tableRange.z,
+                                  volume.tableRange.w, volume.tableSize.w, volume.tableSize.xyz);
+    c[ch] = texture(preintTable, tc).r;
+  }
+  return vec4(albedo * c, tau);
+#elif NEBEL_RASTER == 1
+  return cloudSegmentExact(f0, f1, g0, g1, len, k, albedo);
+#else
+  // PCP: emission only, l x the exact mean of albedo x g x k f (linear x linear).
+  return vec4(len * k * albedo * (2.0 * g0 * f0 + g0 * f1 + g1 * f0 + 2.0 * g1 * f1) / 6.0, 0.0);
+#endif
+}
+
 #if NEBEL_PRIMITIVE == 1
 // The scalar at cell-local u inside Kuhn tet (a0, a1, a2) (the tet where u[a0] >= u[a1] >= u[a2]):
 // linear interpolation along the tet's path 0 -> e_a0 -> e_a0 + e_a1 -> 7 (Freudenthal). Written with
@@ -157,6 +199,10 @@ void main() {
   float metresPerDepth = length(dir);
   float s0 = inValuesLo.x, s1 = inValuesLo.y, s2 = inValuesLo.z, s3 = inValuesLo.w;
   float s4 = inValuesHi.x, s5 = inValuesHi.y, s6 = inValuesHi.z, s7 = inValuesHi.w;
+  vec3 g[8];  // optics cloud: the corners' radiance
+  if (kCloud) {
+    for (uint k = 0u; k < 8u; ++k) g[k] = radiance[cells[inCellIndex * CELL_STRIDE + k]].rgb;
+  }
   // The ray in the cell's local lattice coordinates (affine: the parameter t is the same).
   vec3 o = volume.eyeLattice.xyz - vec3(unpackCell(inCell));
   vec3 d = mat3(volume.latticeFromRel) * dir;
@@ -181,8 +227,19 @@ void main() {
     float ta = cuts[i], tb = cuts[i + 1];
     if (!(tb > ta)) continue;
     ivec3 ax = kuhnTet(o + (0.5 * (ta + tb)) * d);
-    vec4 piece = integratePiece(kuhnValue(s0, s1, s2, s3, s4, s5, s6, s7, o + ta * d, ax),
-                                kuhnValue(s0, s1, s2, s3, s4, s5, s6, s7, o + tb * d, ax), (tb - ta) * metresPerDepth);
+    vec3 ua = o + ta * d, ub = o + tb * d;
+    float fa = kuhnValue(s0, s1, s2, s3, s4, s5, s6, s7, ua, ax), fb = kuhnValue(s0, s1, s2, s3, s4, s5, s6, s7, ub, ax);
+    vec4 piece;
+    if (kCloud) {
+      vec3 ga, gb;
+      for (int ch = 0; ch < 3; ++ch) {
+        ga[ch] = kuhnValue(g[0][ch], g[1][ch], g[2][ch], g[3][ch], g[4][ch], g[5][ch], g[6][ch], g[7][ch], ua, ax);
+        gb[ch] = kuhnValue(g[0][ch], g[1][ch], g[2][ch], g[3][ch], g[4][ch], g[5][ch], g[6][ch], g[7][ch], ub, ax);
+      }
+      piece = integrateCloud(fa, fb, ga, gb, (tb - ta) * metresPerDepth);
+    } else {
+      piece = integratePiece(fa, fb, (tb - ta) * metresPerDepth);
+    }
     radiance += exp(-tau) * piece.rgb;
     tau += piece.a;
   }
@@ -198,7 +255,21 @@ void main() {
   float metresPerDepth = length(dir);
 
   float tIn, tOut, sf, sb;
-  if ((inId & NEBEL_FAN_EXACT) != 0u) {
+  vec3 gf = vec3(0.0), gb = vec3(0.0);
+  if (kCloud) {  // the classification marks every cloud fan exact: g needs the barycentrics
+    vec4 wIn, wOut;
+    uvec4 index;
+    if (!tetSegmentWeights(inId & ~NEBEL_FAN_EXACT, dir, tIn, tOut, wIn, wOut, index)) discard;
+    vec4 pv[4] = vec4[4](vertices[index.x].positionValue, vertices[index.y].positionValue,
+                         vertices[index.z].positionValue, vertices[index.w].positionValue);
+    sf = dot(wIn, vec4(pv[0].w, pv[1].w, pv[2].w, pv[3].w));
+    sb = dot(wOut, vec4(pv[0].w, pv[1].w, pv[2].w, pv[3].w));
+    for (int i = 0; i < 4; ++i) {
+      vec3 gi = radiance[index[i]].rgb;
+      gf += wIn[i] * gi;
+      gb += wOut[i] * gi;
+    }
+  } else if ((inId & NEBEL_FAN_EXACT) != 0u) {
     if (!tetSegment(inId & ~NEBEL_FAN_EXACT, dir, tIn, tOut, sf, sb)) discard;
   } else {
     // The fan lies on the tet's front faces (clip w = planar depth); the back values are exact too.
@@ -216,7 +287,7 @@ void main() {
   float s0 = mix(sf, sb, fa), s1 = mix(sf, sb, fb);
   float len = (b - a) * metresPerDepth;
 
-  vec4 seg = integratePiece(s0, s1, len);
+  vec4 seg = kCloud ? integrateCloud(s0, s1, mix(gf, gb, fa), mix(gf, gb, fb), len) : integratePiece(s0, s1, len);
 #if NEBEL_RASTER == 2
   outColor = vec4(seg.rgb, 0.0);  // PCP: emission only, added
 #else

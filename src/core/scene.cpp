@@ -235,25 +235,47 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
     vol.procedural.size = p.integer("size", 64, 8, 1024);
   }
   vol.grid = r.string("grid", vol.grid);
-  if (r.has("emission")) {
-    vol.emission = readTransfer<glm::vec3>(r, "emission", [&](const json& c) {
-      glm::dvec3 v = r.asVector<3>(c, "emission");
-      if (v.x < 0 || v.y < 0 || v.z < 0) r.invalid("emission", "values must be >= 0");
-      return glm::vec3(v);
-    });
-  } else {
+  std::string optics = r.string("optics", "emissive");
+  if (optics == "emissive") vol.optics = VolumeOptics::Emissive;
+  else if (optics == "cloud") vol.optics = VolumeOptics::Cloud;
+  else r.invalid("optics", fmt::format("must be \"emissive\" or \"cloud\", got \"{}\"", optics));
+  if (vol.optics == VolumeOptics::Cloud) {
+    // Cloud: the emission comes from the lighting; rho(f) is linear in f.
+    if (r.has("emission"))
+      r.invalid("emission", "a volume with \"optics\": \"cloud\" takes its emission from the sun and sky (see \"albedo\")");
+    if (r.has("absorption") && !r.raw("absorption").is_number())
+      r.invalid("absorption", "with \"optics\": \"cloud\" must be a number: extinction per metre per unit density");
+    vol.cloudExtinction = r.numberIn("absorption", vol.cloudExtinction, 0.0, 1e9, true, true);
+    glm::dvec3 a = r.vector<3>("albedo", glm::dvec3(1.0));
+    if (a.x < 0 || a.y < 0 || a.z < 0 || a.x > 1 || a.y > 1 || a.z > 1) r.invalid("albedo", "components must be in [0, 1]");
+    vol.albedo = glm::vec3(a);
+    // No transfer functions: the renderers integrate albedo x g x rho(f) and rho(f) themselves.
     vol.emission.knots = {0.0f};
     vol.emission.values = {glm::vec3(0.0f)};
-  }
-  if (r.has("absorption")) {
-    vol.absorption = readTransfer<float>(r, "absorption", [&](const json& c) {
-      double v = r.asNumber(c, "absorption");
-      if (v < 0 || v > 1e9) r.invalid("absorption", fmt::format("values must be in [0, 1e9] per metre, got {}", v));
-      return float(v);
-    });
-  } else {
     vol.absorption.knots = {0.0f};
     vol.absorption.values = {0.0f};
+  } else {
+    if (r.has("albedo")) r.invalid("albedo", "only applies to \"optics\": \"cloud\"");
+    if (r.has("emission")) {
+      vol.emission = readTransfer<glm::vec3>(r, "emission", [&](const json& c) {
+        glm::dvec3 v = r.asVector<3>(c, "emission");
+        if (v.x < 0 || v.y < 0 || v.z < 0) r.invalid("emission", "values must be >= 0");
+        return glm::vec3(v);
+      });
+    } else {
+      vol.emission.knots = {0.0f};
+      vol.emission.values = {glm::vec3(0.0f)};
+    }
+    if (r.has("absorption")) {
+      vol.absorption = readTransfer<float>(r, "absorption", [&](const json& c) {
+        double v = r.asNumber(c, "absorption");
+        if (v < 0 || v > 1e9) r.invalid("absorption", fmt::format("values must be in [0, 1e9] per metre, got {}", v));
+        return float(v);
+      });
+    } else {
+      vol.absorption.knots = {0.0f};
+      vol.absorption.values = {0.0f};
+    }
   }
   std::string method = r.string("method", "preintegrated");
   if (method == "preintegrated") vol.method = VolumeMethod::Preintegrated;
@@ -355,7 +377,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     for (size_t i = 0; i < vols.size(); ++i) {
       std::string idx = std::to_string(i);
       Reader r(doc, vols[i], "/volumes/" + idx, "volumes." + idx,
-               {"file", "procedural", "grid", "emission", "absorption", "method", "transform", "density_scale"});
+               {"file", "procedural", "grid", "optics", "emission", "absorption", "albedo", "method", "transform", "density_scale"});
       VolumeDesc v;
       readVolume(r, baseDir, v);
       scene.volumes.push_back(std::move(v));

@@ -54,6 +54,25 @@ LightingParams lightingFromScene(const SceneDesc& scene, double extinctionPerDen
   return p;
 }
 
+LightingParams cloudLighting(const SceneDesc& scene, const VolumeDesc& volume) {
+  LightingParams p = lightingFromScene(scene, volume.cloudExtinction);
+  p.albedo = volume.albedo;
+  return p;
+}
+
+double radianceUpperBound(const LightingParams& params) {
+  double bound = 0.0;
+  for (int c = 0; c < 3; ++c) {
+    double m = 1.0, term = 1.0;
+    for (int n = 1; n < params.octaves; ++n) {
+      term *= params.octaveContribution * double(params.albedo[c]);
+      m += term;
+    }
+    bound = std::max(bound, (0.25 * double(params.sunRadiance[c]) + 0.5 * double(params.ambient[c])) * m);
+  }
+  return bound;
+}
+
 double DensityGrid::sample(const glm::dvec3& p) const {
   double w[3];
   int i0[3], i1[3];

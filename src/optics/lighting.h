@@ -73,6 +73,10 @@ inline constexpr double kLightingMaxDepth = 120.0;
 
 // The scene's sun and ambient (no sun when scene.sun.enabled is false).
 LightingParams lightingFromScene(const SceneDesc& scene, double extinctionPerDensity);
+// The lighting of one `optics: cloud` volume: the scene's sun and sky, the volume's k and albedo.
+LightingParams cloudLighting(const SceneDesc& scene, const VolumeDesc& volume);
+// An upper bound of every channel of g (M(tau) <= M(0) and w <= 1): the pre-integration table's g axis.
+double radianceUpperBound(const LightingParams& params);
 
 // A dense box of density values in lattice coordinates (x fastest): the march's random-access input,
 // and what the GPU pass reads as a 3D texture.

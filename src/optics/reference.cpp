@@ -2,6 +2,7 @@
 #include "optics/reference.h"
 
 #include "core/error.h"
+#include "optics/lighting.h"
 #include "optics/shading.h"
 #include "volume/kuhn.h"
 
@@ -22,6 +23,12 @@ ReferenceRenderer::ReferenceRenderer(const SceneDesc& scene, const std::vector<L
     vol.mesh = &m;
     vol.integrator = SegmentIntegrator(scene.volumes[v].emission, scene.volumes[v].absorption);
     vol.emissiveOnly = scene.volumes[v].method == VolumeMethod::Pcp;
+    if (scene.volumes[v].optics == VolumeOptics::Cloud) {
+      vol.cloud = true;
+      vol.cloudK = scene.volumes[v].cloudExtinction;
+      vol.albedo = glm::dvec3(scene.volumes[v].albedo);
+      vol.radiance = computeVertexRadiance(m, cloudLighting(scene, scene.volumes[v]));
+    }
     double det = glm::determinant(m.worldFromLattice);
     NEBEL_CHECK(std::isfinite(det) && det != 0.0, "volume {}: singular worldFromLattice (det {})", v, det);
     vol.latticeFromWorld = glm::inverse(m.worldFromLattice);
@@ -37,6 +44,13 @@ ReferenceRenderer::ReferenceRenderer(const SceneDesc& scene, const std::vector<L
           int32_t(c);
     }
   }
+}
+
+void ReferenceRenderer::setRadiance(int v, std::vector<glm::vec3> g) {
+  Volume& vol = volumes_[size_t(v)];
+  NEBEL_CHECK(vol.cloud && g.size() == vol.mesh->values.size(), "volume {}: {} radiance values for {} vertices", v,
+              g.size(), vol.mesh->values.size());
+  vol.radiance = std::move(g);
 }
 
 void ReferenceRenderer::volumeSegments(int v, const glm::dvec3& eye, const glm::dvec3& dir, double t0, double t1,
@@ -108,17 +122,40 @@ void ReferenceRenderer::volumeSegments(int v, const glm::dvec3& eye, const glm::
       }
       const int* ax = kKuhnAxes[p];
       double sv[4];
-      for (int j = 0; j < 4; ++j) sv[j] = double(mesh.values[cell.corners[size_t(kuhnCorner(p, j))]]);
-      auto sAt = [&](double t) {
+      uint32_t corner[4];
+      for (int j = 0; j < 4; ++j) {
+        corner[j] = cell.corners[size_t(kuhnCorner(p, j))];
+        sv[j] = double(mesh.values[corner[j]]);
+      }
+      auto weights = [&](double t, double w[4]) {
         glm::dvec3 u = oc + t * d;  // the tet's linear function (barycentrics of the Kuhn simplex)
-        return sv[0] * (1.0 - u[ax[0]]) + sv[1] * (u[ax[0]] - u[ax[1]]) + sv[2] * (u[ax[1]] - u[ax[2]]) +
-               sv[3] * u[ax[2]];
+        w[0] = 1.0 - u[ax[0]];
+        w[1] = u[ax[0]] - u[ax[1]];
+        w[2] = u[ax[1]] - u[ax[2]];
+        w[3] = u[ax[2]];
       };
+      double wa[4], wb[4];
+      weights(pa, wa);
+      weights(pb, wb);
+      double sa = 0.0, sb = 0.0;
+      for (int j = 0; j < 4; ++j) {
+        sa += wa[j] * sv[j];
+        sb += wb[j] * sv[j];
+      }
       RaySegment seg;
       seg.t0 = pa;
       seg.t1 = pb;
       seg.volume = v;
-      seg.result = vol.integrator.integrate(sAt(pa), sAt(pb), (pb - pa) * metresPerT, vol.emissiveOnly);
+      if (vol.cloud) {
+        glm::dvec3 ga(0.0), gb(0.0);
+        for (int j = 0; j < 4; ++j) {
+          ga += wa[j] * glm::dvec3(vol.radiance[corner[j]]);
+          gb += wb[j] * glm::dvec3(vol.radiance[corner[j]]);
+        }
+        seg.result = integrateCloudSegment(sa, sb, ga, gb, (pb - pa) * metresPerT, vol.cloudK, vol.albedo, vol.emissiveOnly);
+      } else {
+        seg.result = vol.integrator.integrate(sa, sb, (pb - pa) * metresPerT, vol.emissiveOnly);
+      }
       out.push_back(seg);
     }
   }

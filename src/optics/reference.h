@@ -41,6 +41,10 @@ class ReferenceRenderer {
   // `meshes`: one per scene.volumes[i] (same order); kept by reference: must outlive the renderer.
   ReferenceRenderer(const SceneDesc& scene, const std::vector<LatticeMesh>& meshes);
 
+  // Optics cloud: replaces volume v's g per vertex (by default the CPU lighting, computeVertexRadiance;
+  // tests give the GPU's to isolate the raster's error from the lighting's).
+  void setRadiance(int v, std::vector<glm::vec3> g);
+
   // All media segments along eye + t dir for t in [t0, t1], sorted by start t.
   std::vector<RaySegment> segments(const glm::dvec3& eye, const glm::dvec3& dir, double t0, double t1) const;
   // Their front-to-back composite (radiance, optical depth).
@@ -58,6 +62,10 @@ class ReferenceRenderer {
     std::vector<int32_t> cellIndex;  // dense (cellDims) -> index into mesh->cells, -1 = empty
     SegmentIntegrator integrator;
     bool emissiveOnly = false;
+    bool cloud = false;                  // VolumeOptics::Cloud: g per vertex, rho = k f
+    std::vector<glm::vec3> radiance;     // g per mesh vertex (computeVertexRadiance)
+    double cloudK = 0.0;
+    glm::dvec3 albedo{1.0};
   };
   void volumeSegments(int v, const glm::dvec3& eye, const glm::dvec3& dir, double t0, double t1,
                       std::vector<RaySegment>& out) const;

@@ -313,4 +313,52 @@ SegmentResultF segmentIntegralExactF(const GpuTransfer& t, float sf, float sb, f
   return out;
 }
 
+SegmentResult integrateCloudSegment(double ff, double fb, const glm::dvec3& gf, const glm::dvec3& gb, double l,
+                                    double k, const glm::dvec3& albedo, bool emissiveOnly) {
+  NEBEL_CHECK(std::isfinite(ff) && std::isfinite(fb) && std::isfinite(l) && l >= 0.0 && k >= 0.0,
+              "cloud segment: ff {} fb {} l {} k {}", ff, fb, l, k);
+  SegmentResult out;
+  if (!(l > 0.0)) return out;
+  const double ra = k * std::max(ff, 0.0), rb = k * std::max(fb, 0.0);
+  if (emissiveOnly) {
+    out.radiance = l * albedo * (2.0 * gf * ra + gf * rb + gb * ra + 2.0 * gb * rb) / 6.0;
+    return out;
+  }
+  // tau(x) = l (ra x + c x^2), x in [0, 1].
+  const double c = 0.5 * (rb - ra);
+  const double depth = 0.5 * l * (ra + rb);
+  out.opticalDepth = depth;
+  if (!(depth > 0.0)) return out;
+  static constexpr double kX[4] = {0.18343464249564980, 0.52553240991632899, 0.79666647741362674, 0.96028985649753623};
+  static constexpr double kW[4] = {0.36268378337836198, 0.31370664587788729, 0.22238103445337447, 0.10122853629037626};
+  const int subs = int(std::min(std::ceil(depth / kSegmentMaxSubDepth), 1e6));
+  double x0 = 0.0, tau0 = 0.0;
+  for (int i = 1; i <= subs; ++i) {
+    if (tau0 > 60.0) break;  // exp(-60) ~ 1e-26: nothing behind can change a channel
+    double x1, tau1;
+    if (i == subs) {
+      x1 = 1.0;
+      tau1 = depth;
+    } else {
+      tau1 = depth * double(i) / double(subs);
+      double tp = tau1 / l;
+      x1 = std::clamp(2.0 * tp / (ra + std::sqrt(std::max(ra * ra + 4.0 * c * tp, 0.0))), x0, 1.0);
+    }
+    const double half = 0.5 * (x1 - x0), mid = 0.5 * (x0 + x1);
+    glm::dvec3 sum(0.0);
+    for (int q = 0; q < 4; ++q) {
+      for (double sign : {-1.0, 1.0}) {
+        double x = mid + sign * half * kX[q];
+        double dtau = l * (x - x0) * (ra + c * (x + x0));
+        double rho = ra + x * (rb - ra);
+        sum += kW[q] * std::exp(-dtau) * rho * (gf + x * (gb - gf));
+      }
+    }
+    out.radiance += std::exp(-tau0) * half * l * albedo * sum;
+    x0 = x1;
+    tau0 = tau1;
+  }
+  return out;
+}
+
 }  // namespace nebel

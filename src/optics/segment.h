@@ -70,6 +70,15 @@ class SegmentIntegrator {
 SegmentResult integrateSegment(const TransferRGB& e, const TransferScalar& rho, double sf, double sb,
                                double lengthMetres, bool emissiveOnly = false);
 
+// A segment of a cloud (VolumeOptics::Cloud): density f linear from ff to fb and the lit radiance g
+// linear from gf to gb over l metres; extinction rho = k x max(f, 0) per metre, emission
+// albedo x g x rho per metre (docs/lighting.md). Same scheme as SegmentIntegrator: equal-depth
+// sub-intervals of depth <= kSegmentMaxSubDepth, 8-point Gauss-Legendre on each (the integrand is a
+// quadratic polynomial times exp(-quadratic), as smooth as the transfer-function case). emissiveOnly:
+// radiance = l x the exact mean of albedo x g x rho (linear x linear), opticalDepth = 0.
+SegmentResult integrateCloudSegment(double ff, double fb, const glm::dvec3& gf, const glm::dvec3& gb, double l,
+                                    double k, const glm::dvec3& albedo, bool emissiveOnly = false);
+
 // alpha = 1 - exp(-tau) without cancellation for thin segments.
 inline double alphaFromTau(double tau) { return -std::expm1(-tau); }
 

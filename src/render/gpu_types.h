@@ -12,7 +12,7 @@ static_assert(offsetof(FrameUniforms, clipFromWorld) == 128);
 static_assert(offsetof(FrameUniforms, eyeWorld) == 192);
 static_assert(offsetof(FrameUniforms, ground) == 192 + 12 * 16);
 static_assert(sizeof(OpaqueVertex) == 48);
-static_assert(sizeof(VolumeUniforms) == 2 * 64 + 6 * 16, "VolumeUniforms layout must match glsl/shared.h");
+static_assert(sizeof(VolumeUniforms) == 2 * 64 + 7 * 16, "VolumeUniforms layout must match glsl/shared.h");
 static_assert(offsetof(VolumeUniforms, eyeLattice) == 128);
 
 }  // namespace nebel::gpu

@@ -97,8 +97,12 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
   if (scene_.terrain.enabled)
     terrain_ = std::make_unique<TerrainRenderer>(ctx, scene_, kColorFormat, kDepthFormat, width, height);
   bool opaqueSurfaces = scene_.ground.enabled || scene_.terrain.enabled;
-  for (size_t i = 0; i < meshes.size(); ++i)
-    volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, scene_.volumes[i], meshes[i], scene_.quality, opaqueSurfaces));
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    const VolumeDesc& v = scene_.volumes[i];
+    LightingParams lighting = cloudLighting(scene_, v);
+    volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, v, meshes[i], scene_.quality, opaqueSurfaces,
+                                                        v.optics == VolumeOptics::Cloud ? &lighting : nullptr));
+  }
 
   VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
   ai.commandPool = ctx.commandPool;

@@ -54,7 +54,7 @@ uint32_t methodId(VolumeMethod m) {
 }  // namespace
 
 VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const LatticeMesh& mesh,
-                               const QualityDesc& quality, bool opaqueDepth)
+                               const QualityDesc& quality, bool opaqueDepth, const LightingParams* lighting)
     : ctx_(ctx), method_(desc.method) {
   tetCount_ = mesh.tetCount();
   if (mesh.cells.size() > (size_t(1) << 32) / 6)
@@ -93,7 +93,20 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
   vertices_ = vk::uploadBuffer(ctx, verts.data(), verts.size() * sizeof(gpu::VolumeVertex), storage, "vertices");
   cells_ = vk::uploadBuffer(ctx, cells.data(), cells.size() * sizeof(uint32_t), storage, "cells");
-  GpuTransfer transfer = packTransferGpu(desc.emission, desc.absorption);
+  // Optics cloud: g per vertex from the radiance pass; the table (and the exact fallback) integrate the
+  // stand-in functions of s = g at rho_max: emission kappa(g) = g x rho_max, absorption rho_max.
+  TransferRGB emission = desc.emission;
+  TransferScalar absorption = desc.absorption;
+  if (desc.optics == VolumeOptics::Cloud) {
+    NEBEL_CHECK(lighting != nullptr, "{}: a cloud volume needs its lighting", desc.file.string());
+    setUpCloud(mesh, *lighting);
+    flags_ |= NEBEL_CLOUD;
+    emission.knots = {0.0f, float(gMax_)};
+    emission.values = {glm::vec3(0.0f), glm::vec3(float(gMax_ * rhoMax_))};
+    absorption.knots = {0.0f, float(gMax_)};
+    absorption.values = {float(rhoMax_), float(rhoMax_)};
+  }
+  GpuTransfer transfer = packTransferGpu(emission, absorption);
   if (transfer.knots.size() > kGpuMaxTransferKnots)
     fail("{}: the transfer functions have {} distinct knots; at most {}", desc.file.string(), transfer.knots.size(),
          kGpuMaxTransferKnots);
@@ -125,7 +138,8 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
 
   tableSampler_ = vk::Sampler(ctx, VK_FILTER_LINEAR);
   depthSampler_ = vk::Sampler(ctx, VK_FILTER_NEAREST);
-  if (method_ == VolumeMethod::Preintegrated) buildTable(desc, mesh, quality);
+  if (method_ == VolumeMethod::Preintegrated)
+    buildTable(emission, absorption, 0.0, cloud_ ? gMax_ : std::max<double>(mesh.maxValue(), 1e-30), mesh, quality);
 
   const VkDescriptorType U = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                          T = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
@@ -136,14 +150,15 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   vk::GraphicsPipelineDesc g;
   g.vertexShader = cells_mode_ ? "volume_cells.vert" : "volume.vert";
   g.fragmentShader = fragmentShader(method_, cells_mode_);
-  g.bindings = {U, U, S, S, T, S};
+  g.bindings = {U, U, S, S, T, S, S};
   if (method_ == VolumeMethod::Preintegrated) g.bindings.push_back(T);
   g.vertexBindings = {{0, vertexBytes, VK_VERTEX_INPUT_RATE_VERTEX}};
   if (cells_mode_)
     g.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 0},
                           {1, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 16},
                           {2, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 32},
-                          {3, 0, VK_FORMAT_R32_UINT, 48}};
+                          {3, 0, VK_FORMAT_R32_UINT, 48},
+                          {4, 0, VK_FORMAT_R32_UINT, 52}};
   else
     g.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 0},
                           {1, 0, VK_FORMAT_R32G32B32_SFLOAT, 16},
@@ -158,26 +173,78 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   g.blend = method_ == VolumeMethod::Pcp ? vk::Blend::Additive : vk::Blend::Premultiplied;
   // The table's exact fallback only where a segment (at most the longest tet edge) can need it.
   bool fallback = method_ == VolumeMethod::Preintegrated && preint_.lMax * rhoSlopePerTexel_ > NEBEL_TABLE_MAX_TEXEL_DEPTH;
-  g.fragmentConstants = {fallback ? 1u : 0u};
+  g.fragmentConstants = {fallback ? 1u : 0u, cloud_ ? 1u : 0u};
   raster_ = vk::makeGraphicsPipeline(ctx, g);
 
   gpuBytes_ = vertices_.size() + cells_.size() + transfer_.size() + keys_.size() + ids_.size() + fans_.size() +
               fanIndices_.size() + (sort_ ? sort_->scratchBytes() : 0) +
-              (method_ == VolumeMethod::Preintegrated ? preint_.texelCount() * 16 : 0);
+              (method_ == VolumeMethod::Preintegrated ? preint_.texelCount() * 16 : 0) +
+              (cloud_ ? radiance_.size() + size_t(vertexDims_.x) * size_t(vertexDims_.y) * size_t(vertexDims_.z) * 4 : 0);
+}
+
+void VolumeRenderer::setUpCloud(const LatticeMesh& mesh, const LightingParams& lighting) {
+  cloud_ = true;
+  cloudK_ = lighting.extinctionPerDensity;
+  albedo_ = lighting.albedo;
+  vertexCount_ = uint32_t(mesh.values.size());
+  gMax_ = std::max(radianceUpperBound(lighting), 1e-6);
+  rhoMax_ = cloudK_ * std::max<double>(mesh.maxValue(), 1e-30);
+  DensityGrid grid = denseGridOf(mesh);
+  density_ = vk::uploadImage3D(ctx_, VK_FORMAT_R32_SFLOAT, {uint32_t(grid.dims.x), uint32_t(grid.dims.y), uint32_t(grid.dims.z)},
+                               grid.values.data(), grid.values.size() * sizeof(float), "density");
+  densitySampler_ = vk::Sampler(ctx_, VK_FILTER_LINEAR);
+  radiance_ = vk::Buffer(ctx_, std::max<VkDeviceSize>(VkDeviceSize(vertexCount_) * 16, 16),
+                         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false, "radiance");
+  GpuLightingUniforms lu = packLightingUniforms(mesh, lighting);
+  lightingUniforms_ = vk::uploadBuffer(ctx_, &lu, sizeof lu, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, "lighting");
+  radiancePass_ = vk::makeComputePipeline(ctx_, "radiance.comp",
+                                          {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
+                                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                                          0);
+}
+
+// The `radiance` pass: g at every vertex, once (the sun and the cloud do not move), in the first frame.
+void VolumeRenderer::recordRadiance(VkCommandBuffer cmd, vk::PassTimer& timer) {
+  timer.begin(cmd, "radiance");
+  vk::bindPipeline(ctx_, cmd, radiancePass_,
+                   {vk::Descriptor::uniformBuffer(lightingUniforms_.handle()),
+                    vk::Descriptor::sampledImage(densitySampler_.handle(), density_.view()),
+                    vk::Descriptor::storageBuffer(vertices_.handle()), vk::Descriptor::storageBuffer(radiance_.handle())});
+  uint32_t groups = (vertexCount_ + 63) / 64;
+  uint32_t gx = std::min<uint32_t>(std::max(groups, 1u), 65535u), gy = (groups + gx - 1) / gx;
+  vkCmdDispatch(cmd, gx, std::max(gy, 1u), 1);
+  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                    VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+                    VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT);
+  timer.end(cmd);
+  radianceDone_ = true;
+}
+
+std::vector<glm::vec4> VolumeRenderer::readRadiance() const {
+  std::vector<glm::vec4> out;
+  if (!cloud_ || !radianceDone_ || vertexCount_ == 0) return out;
+  out.resize(vertexCount_);
+  vk::Buffer staging(ctx_, VkDeviceSize(vertexCount_) * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "radiance readback");
+  ctx_.submitOnce([&](VkCommandBuffer cmd) {
+    VkBufferCopy copy{0, 0, VkDeviceSize(vertexCount_) * 16};
+    vkCmdCopyBuffer(cmd, radiance_.handle(), staging.handle(), 1, &copy);
+  });
+  std::memcpy(out.data(), staging.mapped(), size_t(vertexCount_) * 16);
+  return out;
 }
 
 VolumeRenderer::~VolumeRenderer() { vkDeviceWaitIdle(ctx_.device); }
 
-void VolumeRenderer::buildTable(const VolumeDesc& desc, const LatticeMesh& mesh, const QualityDesc& quality) {
-  double sMax = std::max<double>(mesh.maxValue(), 1e-30);
-  preint_ = makePreintParams(desc.emission, desc.absorption, 0.0, sMax, std::max(mesh.maxTetEdgeMetres(), 1e-30),
+void VolumeRenderer::buildTable(const TransferRGB& emission, const TransferScalar& absorption, double sMin, double sMax,
+                                const LatticeMesh& mesh, const QualityDesc& quality) {
+  preint_ = makePreintParams(emission, absorption, sMin, sMax, std::max(mesh.maxTetEdgeMetres(), 1e-30),
                              quality.preintTable);
   glm::ivec3 n = preint_.resolution;
   // The largest change of extinction across one scalar texel (rho is piecewise linear: its steepest piece).
   double slope = 0.0;
-  for (size_t k = 1; k < desc.absorption.knots.size(); ++k)
-    slope = std::max(slope, std::abs(double(desc.absorption.values[k] - desc.absorption.values[k - 1])) /
-                                double(desc.absorption.knots[k] - desc.absorption.knots[k - 1]));
+  for (size_t k = 1; k < absorption.knots.size(); ++k)
+    slope = std::max(slope, std::abs(double(absorption.values[k] - absorption.values[k - 1])) /
+                                double(absorption.knots[k] - absorption.knots[k - 1]));
   rhoSlopePerTexel_ = slope * (preint_.sMax - preint_.sMin) / double(std::max(1, std::min(n.x, n.y) - 1));
   table_ = vk::Image(ctx_, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(n.x), uint32_t(n.y), uint32_t(n.z)},
                      VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
@@ -223,6 +290,7 @@ uint32_t VolumeRenderer::lastVisibleTets() const {
 
 void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
                             vk::PassTimer& timer) {
+  if (cloud_ && !radianceDone_) recordRadiance(cmd, timer);
   gpu::VolumeUniforms u{};
   glm::dmat4 relFromLattice = glm::translate(glm::dmat4(1.0), -camera.eye) * worldFromLattice_;
   relFromLattice[3] = glm::dvec4(originWorld_ - camera.eye, 1.0);  // the same translation, subtracted in double
@@ -233,7 +301,8 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
   u.counts = glm::uvec4(cellCount_, maxKey_, flags_, methodId(method_));
   u.tableRange = glm::vec4(float(preint_.sMin), float(preint_.sMax), float(preint_.lMax), float(preint_.lScale));
   u.tableSize = glm::ivec4(preint_.resolution, int(preint_.axis));
-  u.tableLimits = glm::vec4(float(rhoSlopePerTexel_), 0.0f, 0.0f, 0.0f);
+  u.tableLimits = glm::vec4(float(rhoSlopePerTexel_), float(rhoMax_), 0.0f, 0.0f);
+  u.cloud = glm::vec4(albedo_, float(cloudK_));
   uniforms_.write(&u, 1);
 
   vk::Descriptor frame = vk::Descriptor::uniformBuffer(targets.frameUniforms);
@@ -288,7 +357,8 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
     std::vector<vk::Descriptor> d = {frame, volume, verts, cells,
                                      vk::Descriptor::sampledImage(depthSampler_.handle(), targets.depth.view(),
                                                                   VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL),
-                                     vk::Descriptor::storageBuffer(transfer_.handle())};
+                                     vk::Descriptor::storageBuffer(transfer_.handle()),
+                                     vk::Descriptor::storageBuffer(cloud_ ? radiance_.handle() : vertices_.handle())};
     if (method_ == VolumeMethod::Preintegrated) d.push_back(vk::Descriptor::sampledImage(tableSampler_.handle(), table_.view()));
     vk::bindPipeline(ctx_, cmd, raster_, d);
     VkDeviceSize offset = 0;

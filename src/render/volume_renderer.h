@@ -4,6 +4,7 @@
 
 #include "core/camera.h"
 #include "core/scene.h"
+#include "optics/lighting.h"
 #include "optics/preint.h"
 #include "render/radix_sort.h"
 #include "volume/lattice_mesh.h"
@@ -26,8 +27,9 @@ struct VolumeTargets {
 class VolumeRenderer {
  public:
   // `opaqueDepth`: the scene draws opaque surfaces, so fans are depth-tested for early rejection.
+  // `lighting`: required for desc.optics == Cloud (the radiance pass's sun, sky, k and albedo).
   VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const LatticeMesh& mesh, const QualityDesc& quality,
-                 bool opaqueDepth);
+                 bool opaqueDepth, const LightingParams* lighting = nullptr);
 
   // Records the volume's passes for this camera (uniforms are written now: one frame in flight).
   void record(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets, vk::PassTimer& timer);
@@ -37,6 +39,10 @@ class VolumeRenderer {
   // The tet ids of the last frame in drawing order (for tests: the visibility order on the GPU).
   std::vector<uint32_t> readDrawOrder() const;
   const vk::Image& preintTable() const { return table_; }
+  // Optics cloud: g (rgb) and the sun's transmittance per mesh vertex, as the radiance pass wrote them
+  // (after the first frame; empty before it and for emissive volumes).
+  std::vector<glm::vec4> readRadiance() const;
+  bool cloud() const { return cloud_; }
   const PreintParams& preintParams() const { return preint_; }
 
   double distanceFrom(const glm::dvec3& eye) const;  // to the bbox centre, for ordering volumes
@@ -45,7 +51,10 @@ class VolumeRenderer {
   VolumeMethod method() const { return method_; }
 
  private:
-  void buildTable(const VolumeDesc& desc, const LatticeMesh& mesh, const QualityDesc& quality);
+  void buildTable(const TransferRGB& emission, const TransferScalar& absorption, double sMin, double sMax,
+                  const LatticeMesh& mesh, const QualityDesc& quality);
+  void setUpCloud(const LatticeMesh& mesh, const LightingParams& lighting);
+  void recordRadiance(VkCommandBuffer cmd, vk::PassTimer& timer);
 
   vk::Context& ctx_;
   VolumeMethod method_;
@@ -66,6 +75,14 @@ class VolumeRenderer {
   PreintParams preint_;
   double rhoSlopePerTexel_ = 0.0;  // see NEBEL_TABLE_MAX_TEXEL_DEPTH
   size_t gpuBytes_ = 0;
+  // Optics cloud.
+  bool cloud_ = false;
+  bool radianceDone_ = false;
+  uint32_t vertexCount_ = 0;
+  glm::vec3 albedo_{1.0f};
+  double cloudK_ = 0.0;    // rho(f) = k f
+  double rhoMax_ = 0.0;    // k x max f: the table's extinction
+  double gMax_ = 0.0;      // the table's g axis: [0, gMax]
 
   vk::Buffer uniforms_;  // VolumeUniforms, host-visible
   vk::Buffer vertices_, cells_, transfer_;
@@ -75,6 +92,11 @@ class VolumeRenderer {
   vk::Image table_;
   vk::Sampler tableSampler_, depthSampler_;
   vk::Pipeline cull_, argsPipeline_, classify_, raster_;
+  vk::Image density_;                 // optics cloud: f on the lattice bbox (the radiance pass's input)
+  vk::Sampler densitySampler_;
+  vk::Buffer radiance_;               // optics cloud: vec4 per vertex (rgb g, a = sun transmittance)
+  vk::Buffer lightingUniforms_;
+  vk::Pipeline radiancePass_;
 
  public:
   ~VolumeRenderer();

@@ -122,9 +122,10 @@ Buffer uploadBuffer(Context& ctx, const void* data, VkDeviceSize bytes, VkBuffer
   return dst;
 }
 
-Image uploadImage2D(Context& ctx, VkFormat format, uint32_t width, uint32_t height, const void* texels,
-                    VkDeviceSize bytes, const char* name) {
-  Image img(ctx, VK_IMAGE_TYPE_2D, format, {width, height, 1}, VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
+namespace {
+Image uploadImage(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, const void* texels,
+                  VkDeviceSize bytes, const char* name) {
+  Image img(ctx, type, format, extent, VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
             VK_IMAGE_ASPECT_COLOR_BIT, name);
   Buffer staging(ctx, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true, "staging");
   std::memcpy(staging.mapped(), texels, size_t(bytes));
@@ -133,14 +134,26 @@ Image uploadImage2D(Context& ctx, VkFormat format, uint32_t width, uint32_t heig
                  VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
     VkBufferImageCopy region{};
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-    region.imageExtent = {width, height, 1};
+    region.imageExtent = extent;
     vkCmdCopyBufferToImage(cmd, staging.handle(), img.handle(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
-    // Sampled by fragment shaders from now on.
+    // Sampled by shaders from now on.
     imageBarrier(cmd, img, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
-                 VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                 VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                 VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                  VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
   });
   return img;
+}
+}  // namespace
+
+Image uploadImage2D(Context& ctx, VkFormat format, uint32_t width, uint32_t height, const void* texels,
+                    VkDeviceSize bytes, const char* name) {
+  return uploadImage(ctx, VK_IMAGE_TYPE_2D, format, {width, height, 1}, texels, bytes, name);
+}
+
+Image uploadImage3D(Context& ctx, VkFormat format, VkExtent3D extent, const void* texels, VkDeviceSize bytes,
+                    const char* name) {
+  return uploadImage(ctx, VK_IMAGE_TYPE_3D, format, extent, texels, bytes, name);
 }
 
 void beginRendering(VkCommandBuffer cmd, const Image& color, const VkClearColorValue* clear, const Image& depth,

@@ -67,6 +67,9 @@ Buffer uploadBuffer(Context& ctx, const void* data, VkDeviceSize bytes, VkBuffer
 // A sampled 2D image from tightly packed texels (one-shot upload), left in SHADER_READ_ONLY_OPTIMAL.
 Image uploadImage2D(Context& ctx, VkFormat format, uint32_t width, uint32_t height, const void* texels,
                     VkDeviceSize bytes, const char* name = "");
+// The same for a 3D image (sampled by compute and fragment shaders).
+Image uploadImage3D(Context& ctx, VkFormat format, VkExtent3D extent, const void* texels, VkDeviceSize bytes,
+                    const char* name = "");
 
 class Sampler {
  public:

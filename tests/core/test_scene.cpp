@@ -124,6 +124,28 @@ TEST(Scene, VolumePathsResolveAgainstTheSceneFolder) {
   EXPECT_NE(errorOf(R"({"volumes": [{"file": "a.vdb", "method": "fast"}]})").find("volumes.0.method"), std::string::npos);
 }
 
+TEST(Scene, CloudOpticsKeys) {
+  SceneDesc s = parse(R"({"volumes": [{"file": "c.vdb", "optics": "cloud", "absorption": 0.25, "albedo": [0.9, 0.8, 0.7]}]})");
+  ASSERT_EQ(s.volumes.size(), 1u);
+  EXPECT_EQ(s.volumes[0].optics, VolumeOptics::Cloud);
+  EXPECT_DOUBLE_EQ(s.volumes[0].cloudExtinction, 0.25);
+  EXPECT_FLOAT_EQ(s.volumes[0].albedo.y, 0.8f);
+  SceneDesc d = parse(R"({"volumes": [{"file": "c.vdb", "optics": "cloud"}]})");
+  EXPECT_DOUBLE_EQ(d.volumes[0].cloudExtinction, 0.1);
+  EXPECT_EQ(d.volumes[0].albedo, glm::vec3(1.0f));
+  EXPECT_EQ(parse(R"({"volumes": [{"file": "c.vdb"}]})").volumes[0].optics, VolumeOptics::Emissive);
+  // Each mistake names the key.
+  EXPECT_NE(errorOf(R"({"volumes": [{"file": "c.vdb", "optics": "cloud", "emission": [[0, [1, 1, 1]]]}]})").find("volumes.0.emission"),
+            std::string::npos);
+  EXPECT_NE(errorOf(R"({"volumes": [{"file": "c.vdb", "optics": "cloud", "absorption": [[0, 0], [1, 1]]}]})").find("must be a number"),
+            std::string::npos);
+  EXPECT_NE(errorOf(R"({"volumes": [{"file": "c.vdb", "optics": "cloud", "absorption": 0}]})").find("volumes.0.absorption"),
+            std::string::npos);
+  EXPECT_NE(errorOf(R"({"volumes": [{"file": "c.vdb", "optics": "cloud", "albedo": [1.5, 1, 1]}]})").find("[0, 1]"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"volumes": [{"file": "c.vdb", "albedo": [1, 1, 1]}]})").find("only applies"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"volumes": [{"file": "c.vdb", "optics": "smoke"}]})").find("volumes.0.optics"), std::string::npos);
+}
+
 TEST(Scene, TransformsReadAsRowsOrComponents) {
   SceneDesc s = parse(R"({"volumes": [{"file": "a.vdb", "transform": [[1,0,0,5],[0,1,0,6],[0,0,1,7],[0,0,0,1]]},
                                        {"file": "b.vdb", "transform": {"rotate_axis": [1,0,0], "rotate_deg": -90, "translate": [0, 1, 0]}}]})");

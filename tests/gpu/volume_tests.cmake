@@ -1,3 +1,4 @@
 # GPU tests of the volume pipeline's building blocks (pre-integration table, visibility order,
 # determinism); included by tests/gpu/CMakeLists.txt.
 nebel_add_test(NAME test_gpu_volume LABEL gpu SOURCES test_gpu_volume.cpp LIBS nebel_gputest nebel_optics)
+nebel_add_test(NAME test_cloud LABEL pixel SOURCES test_cloud.cpp LIBS nebel_gputest nebel_optics)

@@ -203,3 +203,41 @@ TEST(SegmentFloat, MatchesOracle) {
   EXPECT_NEAR(segmentIntegralExactF(c, 0.5f, 0.5f, 1000.0f).radiance.x, 0.1f, 1e-6f);
   EXPECT_EQ(segmentIntegralExactF(c, 0.5f, 0.5f, 0.0f).radiance.x, 0.0f);
 }
+
+// Cloud segments (optics cloud): emission albedo x g x rho(f), rho = k f.
+TEST(CloudSegment, ConstantRadianceGivesOneMinusTransmittanceForAnyDensityRamp) {
+  // d/ds exp(-tau) = -rho exp(-tau): with g constant the integral is g (1 - exp(-tau)) exactly.
+  const glm::dvec3 albedo(0.9, 0.8, 0.7), g(1.5, 1.2, 0.9);
+  for (double depth : {1e-7, 1e-3, 0.5, 3.0, 40.0, 1e4}) {
+    for (auto [ff, fb] : {std::pair{1.0, 1.0}, std::pair{0.0, 1.0}, std::pair{1.0, 0.05}}) {
+      double l = 2.0, k = depth / (0.5 * l * (ff + fb));
+      SegmentResult r = integrateCloudSegment(ff, fb, g, g, l, k, albedo);
+      EXPECT_NEAR(r.opticalDepth, depth, 1e-12 * depth);
+      for (int c = 0; c < 3; ++c) {
+        double expect = albedo[c] * g[c] * -std::expm1(-depth);
+        EXPECT_NEAR(r.radiance[c], expect, 1e-12 * std::max(expect, 1e-300)) << depth << " " << ff << " " << fb;
+      }
+    }
+  }
+}
+
+TEST(CloudSegment, LinearRadianceInConstantDensityMatchesClosedForm) {
+  // integral_0^L (g0 + (g1 - g0) s / L) rho e^(-rho s) ds = g0 (1 - e^-tau) + (g1 - g0) ((1 - e^-tau) / tau - e^-tau).
+  for (double tau : {1e-4, 0.3, 2.0, 15.0}) {
+    double l = 3.0, f = 0.7, k = tau / (f * l);
+    glm::dvec3 g0(2.0, 1.0, 0.0), g1(0.5, 1.0, 3.0);
+    SegmentResult r = integrateCloudSegment(f, f, g0, g1, l, k, glm::dvec3(1.0));
+    for (int c = 0; c < 3; ++c) {
+      double a = -std::expm1(-tau);
+      double expect = g0[c] * a + (g1[c] - g0[c]) * (a / tau - std::exp(-tau));
+      EXPECT_NEAR(r.radiance[c], expect, 1e-10 * std::max(1.0, std::abs(expect))) << tau << " " << c;
+    }
+  }
+}
+
+TEST(CloudSegment, EmissiveOnlyIsLengthTimesTheMeanOfTheProduct) {
+  SegmentResult r = integrateCloudSegment(0.0, 1.0, glm::dvec3(0.0), glm::dvec3(6.0), 2.0, 0.5, glm::dvec3(1.0), true);
+  // mean over x of (6x)(0.5x) = 3 x^2 -> 1; times l = 2.
+  EXPECT_NEAR(r.radiance.x, 2.0, 1e-12);
+  EXPECT_EQ(r.opticalDepth, 0.0);
+}

@@ -1,0 +1,177 @@
+// Cloud optics on the GPU (optics: cloud): the `radiance` pass against its CPU twin, and the three
+// methods against the CPU reference, which integrates albedo x g x rho(f) with rho = k f exactly over
+// the same piecewise-linear f and g.
+//
+// Tolerances (linear radiance, relative above 1, as in test_volume_pixels.cpp):
+// - radiance pass vs CPU lighting: max |g_gpu - g_cpu| <= 1e-3 x max g. The GPU sums optical depth in
+//   float and the texture unit interpolates with 8-bit fractional weights (lavapipe), the CPU in double
+//   with exact weights; measured on lavapipe: 5e-7 x max g (printed); the budget leaves room for GPUs.
+// - Pixels, with the reference given the GPU's g (so only the raster is judged):
+//   exact <= 1e-3 (float quadrature and plane intersections, as for emissive volumes);
+//   pcp <= 2/255 (the same fan attributes as emissive PCP);
+//   preintegrated (the seed's rho_max trick): <= 2/255. The trick is exact where f is constant along a
+//   segment; on this blob f changes by up to ~50% across a cell, and the measured error is printed.
+// - End to end, the reference with its own CPU lighting: exact <= 2/255 (adds the lighting difference).
+#include "gpu_test.h"
+#include "volume_scenes.h"
+
+#include "optics/lighting.h"
+#include "optics/reference.h"
+#include "render/volume_renderer.h"
+
+#include <cmath>
+
+using namespace nebel;
+using test::boxMesh;
+
+namespace {
+
+const char* name(VolumeMethod m) {
+  return m == VolumeMethod::Preintegrated ? "preintegrated" : m == VolumeMethod::Exact ? "exact" : "pcp";
+}
+
+// A cloud blob 2.4 m across (optical diameter ~4), lit from the upper left, with a blue sky.
+LatticeMesh cloudMesh() {
+  return boxMesh({16, 16, 16}, 0.15, [](int x, int y, int z) { return test::noiseBlob(x, y, z, 7.5, 20.0); });
+}
+
+SceneDesc cloudScene(VolumeMethod method, VolumePrimitive primitive) {
+  SceneDesc s = test::volumeScene({3.2, 2.0, 3.6}, {1.1, 1.1, 1.1}, {}, {}, method);
+  s.volumes[0].optics = VolumeOptics::Cloud;
+  s.volumes[0].cloudExtinction = 2.0;
+  s.volumes[0].albedo = glm::vec3(0.95f, 0.9f, 0.85f);
+  s.volumes[0].emission.knots = {0.0f};
+  s.volumes[0].emission.values = {glm::vec3(0.0f)};
+  s.volumes[0].absorption.knots = {0.0f};
+  s.volumes[0].absorption.values = {0.0f};
+  s.sun.enabled = true;
+  s.sun.direction = glm::normalize(glm::vec3(-0.5f, 0.8f, 0.3f));
+  s.sun.color = glm::vec3(1.0f, 0.95f, 0.9f);
+  s.sun.intensity = 3.0f;
+  s.ambient = glm::vec3(0.1f, 0.15f, 0.25f);
+  s.quality.primitive = primitive;
+  return s;
+}
+
+// Renders one frame and returns the image and the GPU's g per vertex.
+ImageRGBA renderCloud(vk::Context& ctx, const SceneDesc& scene, const LatticeMesh& mesh, std::vector<glm::vec3>& g,
+                      FrameStats& stats) {
+  std::vector<LatticeMesh> meshes{mesh};
+  Renderer r(ctx, scene, scene.image.width, scene.image.height, meshes);
+  r.renderFrame(scene.camera, stats);
+  std::vector<glm::vec4> rad = r.volume(0).readRadiance();
+  g.resize(rad.size());
+  for (size_t i = 0; i < rad.size(); ++i) g[i] = glm::vec3(rad[i]);
+  return r.readback();
+}
+
+}  // namespace
+
+class Cloud : public test::GpuTest {};
+
+TEST_F(Cloud, RadiancePassMatchesCpuLighting) {
+  LatticeMesh mesh = cloudMesh();
+  SceneDesc s = cloudScene(VolumeMethod::Exact, VolumePrimitive::Tets);
+  FrameStats stats;
+  std::vector<glm::vec3> gpu;
+  renderCloud(*ctx, s, mesh, gpu, stats);
+  std::vector<glm::vec3> cpu = computeVertexRadiance(mesh, cloudLighting(s, s.volumes[0]));
+  ASSERT_EQ(gpu.size(), cpu.size());
+  double gMax = 0.0, maxDiff = 0.0, sumDiff = 0.0;
+  for (size_t i = 0; i < cpu.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_TRUE(std::isfinite(gpu[i][c])) << i;
+      gMax = std::max(gMax, double(cpu[i][c]));
+      double d = std::abs(double(gpu[i][c]) - double(cpu[i][c]));
+      maxDiff = std::max(maxDiff, d);
+      sumDiff += d;
+    }
+  std::printf("radiance pass vs CPU: max |diff| %.2e, mean %.2e, of max g %.3f (%zu vertices)\n", maxDiff,
+              sumDiff / double(3 * cpu.size()), gMax, cpu.size());
+  EXPECT_GT(gMax, 0.1);
+  EXPECT_LE(maxDiff, 1e-3 * gMax);
+  // The pass is named in the frame's statistics.
+  bool named = false;
+  for (auto& [pass, ms] : stats.passMs) named = named || pass == "radiance";
+  EXPECT_TRUE(named);
+}
+
+TEST_F(Cloud, SunlitSideIsBrighterThanTheShadowedSide) {
+  // A behavioural check of the lighting, independent of the reference: g falls into the cloud away
+  // from the sun.
+  LatticeMesh mesh = cloudMesh();
+  SceneDesc s = cloudScene(VolumeMethod::Exact, VolumePrimitive::Tets);
+  std::vector<glm::vec3> g = computeVertexRadiance(mesh, cloudLighting(s, s.volumes[0]));
+  double sunSide = 0.0, farSide = 0.0;
+  int nSun = 0, nFar = 0;
+  glm::dvec3 sun = glm::dvec3(s.sun.direction);
+  for (uint32_t v = 0; v < mesh.values.size(); ++v) {
+    if (mesh.values[v] < 0.3f) continue;
+    glm::dvec3 p = mesh.vertexWorld(v) - glm::dvec3(1.1);
+    double side = glm::dot(p, sun);
+    if (side > 0.5) sunSide += g[v].r, ++nSun;
+    if (side < -0.5) farSide += g[v].r, ++nFar;
+  }
+  ASSERT_GT(nSun, 0);
+  ASSERT_GT(nFar, 0);
+  EXPECT_GT(sunSide / nSun, 1.5 * farSide / nFar);
+}
+
+struct CloudVariant {
+  VolumeMethod method;
+  VolumePrimitive primitive;
+};
+
+class CloudPixels : public test::GpuTest, public ::testing::WithParamInterface<CloudVariant> {};
+
+TEST_P(CloudPixels, NoiseCloudAgainstReference) {
+  LatticeMesh mesh = cloudMesh();
+  SceneDesc s = cloudScene(GetParam().method, GetParam().primitive);
+  FrameStats stats;
+  std::vector<glm::vec3> g;
+  ImageRGBA gpu = renderCloud(*ctx, s, mesh, g, stats);
+  std::vector<LatticeMesh> meshes{mesh};
+  ReferenceRenderer ref(s, meshes);
+  ref.setRadiance(0, g);
+  ImageRGBA expected = ref.render();
+  double budget = GetParam().method == VolumeMethod::Exact ? 1e-3 : 2.0 / 255.0;
+  test::ImageDiff d = test::compareImages(gpu, expected, budget, /*withAlpha=*/true, /*relative=*/true);
+  std::string label = std::string("cloud-") + name(GetParam().method) +
+                      (GetParam().primitive == VolumePrimitive::Cells ? "-cells" : "-tets");
+  std::printf("%-28s max %.2e rms %.2e tets %llu\n", label.c_str(), d.maxAbs, d.rms, (unsigned long long)stats.tets);
+  EXPECT_EQ(d.nonFinite, 0u);
+  EXPECT_LE(d.maxAbs, budget) << d.pixelsOver << " pixels over";
+  EXPECT_GT(stats.tets, 0u);
+  // The cloud is visible: it changes the image (a blank render would pass a loose budget). PCP only
+  // adds light (alpha 0): judge it by the radiance above the background.
+  double sum = 0.0;
+  for (size_t i = 0; i < expected.pixels.size(); i += 4)
+    sum += GetParam().method == VolumeMethod::Pcp ? expected.pixels[i] - s.image.background.r : expected.pixels[i + 3];
+  EXPECT_GT(sum / double(expected.width * expected.height), 0.05);
+  if (HasFailure()) test::writeDiff(label, gpu, expected);
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, CloudPixels,
+                         ::testing::Values(CloudVariant{VolumeMethod::Preintegrated, VolumePrimitive::Tets},
+                                           CloudVariant{VolumeMethod::Exact, VolumePrimitive::Tets},
+                                           CloudVariant{VolumeMethod::Pcp, VolumePrimitive::Tets},
+                                           CloudVariant{VolumeMethod::Preintegrated, VolumePrimitive::Cells},
+                                           CloudVariant{VolumeMethod::Exact, VolumePrimitive::Cells},
+                                           CloudVariant{VolumeMethod::Pcp, VolumePrimitive::Cells}),
+                         [](const ::testing::TestParamInfo<CloudVariant>& i) {
+                           return std::string(name(i.param.method)) +
+                                  (i.param.primitive == VolumePrimitive::Cells ? "_cells" : "_tets");
+                         });
+
+TEST_F(Cloud, EndToEndAgainstReferenceWithItsOwnLighting) {
+  LatticeMesh mesh = cloudMesh();
+  SceneDesc s = cloudScene(VolumeMethod::Exact, VolumePrimitive::Cells);
+  FrameStats stats;
+  std::vector<glm::vec3> g;
+  ImageRGBA gpu = renderCloud(*ctx, s, mesh, g, stats);
+  ImageRGBA expected = renderReference(s, {mesh});
+  test::ImageDiff d = test::compareImages(gpu, expected, 2.0 / 255.0, true, true);
+  std::printf("cloud end to end: max %.2e rms %.2e\n", d.maxAbs, d.rms);
+  EXPECT_EQ(d.nonFinite, 0u);
+  EXPECT_LE(d.maxAbs, 2.0 / 255.0);
+}
