@@ -104,13 +104,11 @@ void checkOutputName(const std::string& output) {
 
 }  // namespace
 
-int runRender(const RenderOptions& o) {
-  checkOutputName(o.output);
-  if (!o.statsFile.empty() && std::filesystem::path(o.statsFile) == std::filesystem::path(o.output))
-    fail("--stats {}: the same file as the output image", o.statsFile);
+namespace {
 
-  Clock::time_point setupStart = Clock::now();
-  SceneDesc scene = loadSceneFor(o.scene, o.overrides, o.width, o.height);
+// One scene (one step of a series): meshes, renderer, frames, image and stats.
+void renderScene(const RenderOptions& o, const SceneDesc& scene, const std::string& output, const std::string& statsFile,
+                 Clock::time_point setupStart) {
   std::vector<LatticeMesh> meshes = loadMeshes(scene, o.common.verbose);
   size_t meshTets = 0, meshBytes = 0;
   for (const LatticeMesh& m : meshes) {
@@ -137,7 +135,7 @@ int runRender(const RenderOptions& o) {
     Clock::time_point t0 = Clock::now();
     bool last = frame + 1 == o.frames;
     CameraDesc next = o.orbitDeg != 0.0 ? Camera::orbit(camera, o.orbitDeg) : camera;
-    renderer.renderFrame(camera, stats, /*measureLodError=*/!o.statsFile.empty() && last, last ? nullptr : &next);
+    renderer.renderFrame(camera, stats, /*measureLodError=*/!statsFile.empty() && last, last ? nullptr : &next);
     frameTotalMs += msSince(t0);
     for (auto& [name, ms] : stats.passMs) {
       if (!passTotals.count(name)) passOrder.push_back(name);
@@ -153,9 +151,9 @@ int runRender(const RenderOptions& o) {
     fail("{} Vulkan validation message(s) while rendering {}", ctx.validationMessageCount(), o.scene);
 
   DisplaySettings display{scene.image.exposureEv, scene.image.tonemap};
-  writeImage(o.output, image, display);
+  writeImage(output, image, display);
 
-  if (!o.statsFile.empty()) {
+  if (!statsFile.empty()) {
     nlohmann::ordered_json j;
     j["device"] = ctx.summary.name;
     j["device_type"] = ctx.summary.type;
@@ -179,11 +177,37 @@ int runRender(const RenderOptions& o) {
     j["cpu_mesh_bytes_per_tet"] = meshTets ? double(meshBytes) / double(meshTets) : 0.0;
     j["volume_gpu_bytes"] = renderer.volumeGpuBytes();
     j["validation"] = ctx.validationEnabled();
-    writeTextAtomic(o.statsFile, j.dump(2) + "\n");
+    writeTextAtomic(statsFile, j.dump(2) + "\n");
   }
   if (o.common.verbose) {
     std::fprintf(stderr, "nebel: set-up %.1f ms, %.2f ms a frame over %d frame(s)\n", setupMs, frameTotalMs / o.frames, o.frames);
     for (const auto& name : passOrder) std::fprintf(stderr, "nebel:   %-16s %8.3f ms GPU\n", name.c_str(), passTotals[name] / o.frames);
+  }
+}
+
+}  // namespace
+
+int runRender(const RenderOptions& o) {
+  checkOutputName(o.output);
+  if (!o.statsFile.empty() && std::filesystem::path(o.statsFile) == std::filesystem::path(o.output))
+    fail("--stats {}: the same file as the output image", o.statsFile);
+  Clock::time_point setupStart = Clock::now();
+  SceneDesc scene = loadSceneFor(o.scene, o.overrides, o.width, o.height);
+  int steps = seriesSteps(scene);
+  if (steps == 0) {
+    renderScene(o, scene, o.output, o.statsFile, setupStart);
+    return 0;
+  }
+  // A time series: one image per step, named by the output's {frame} field.
+  if (o.output.find("{frame") == std::string::npos)
+    fail("-o {}: the scene is a time series of {} steps; put a {{frame}} field in the output name, e.g. "
+         "storm_{{frame:02}}.png", o.output, steps);
+  for (int step = 0; step < steps; ++step) {
+    int frame = seriesFrame(scene, step);
+    std::string output = formatFrame(o.output, frame, "-o");
+    std::string stats = o.statsFile.empty() ? "" : formatFrame(o.statsFile, frame, "--stats");
+    renderScene(o, sceneAtStep(scene, step), output, stats, step == 0 ? setupStart : Clock::now());
+    if (!o.common.quiet) std::fprintf(stderr, "nebel: step %d/%d -> %s\n", step + 1, steps, output.c_str());
   }
   return 0;
 }

@@ -282,9 +282,58 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
   else if (method == "exact") vol.method = VolumeMethod::Exact;
   else if (method == "pcp") vol.method = VolumeMethod::Pcp;
   else r.invalid("method", fmt::format("must be \"preintegrated\", \"exact\" or \"pcp\", got \"{}\"", method));
+  if (r.has("series")) {
+    Reader t = child(r, "series", {"first", "last"});
+    vol.series = true;
+    vol.seriesFirst = t.integer("first", 0, 0, 100000000);
+    vol.seriesLast = t.integer("last", vol.seriesFirst, vol.seriesFirst, vol.seriesFirst + 99999);
+    std::string pattern = vol.file.string();
+    if (vol.file.empty() || pattern.find("{frame") == std::string::npos)
+      r.invalid("series", "needs a \"file\" with a {frame} field, e.g. \"Storm.pvm-t{frame:02}\"");
+    try {
+      (void)fmt::format(fmt::runtime(pattern), fmt::arg("frame", vol.seriesFirst));
+    } catch (const fmt::format_error& e) {
+      r.invalid("file", fmt::format("bad {{frame}} pattern '{}' ({})", pattern, e.what()));
+    }
+  }
   if (r.has("transform")) vol.worldFromFile = readTransform(r, "transform");
   vol.densityScale = r.numberIn("density_scale", 1.0, 0.0, 1e12, false, false);
 }
+
+}  // namespace
+
+std::string formatFrame(const std::string& pattern, int frame, const std::string& what) {
+  try {
+    return fmt::format(fmt::runtime(pattern), fmt::arg("frame", frame));
+  } catch (const fmt::format_error& e) {
+    fail("{}: bad {{frame}} pattern '{}' ({})", what, pattern, e.what());
+  }
+}
+
+int seriesSteps(const SceneDesc& scene) {
+  int steps = 0;
+  for (const VolumeDesc& v : scene.volumes)
+    if (v.series) steps = std::max(steps, v.seriesLast - v.seriesFirst + 1);
+  return steps;
+}
+
+int seriesFrame(const SceneDesc& scene, int step) {
+  for (const VolumeDesc& v : scene.volumes)
+    if (v.series) return v.seriesFirst + std::min(step, v.seriesLast - v.seriesFirst);
+  return step;
+}
+
+SceneDesc sceneAtStep(const SceneDesc& scene, int step) {
+  SceneDesc s = scene;
+  for (VolumeDesc& v : s.volumes) {
+    if (!v.series) continue;
+    v.file = formatFrame(v.file.string(), v.seriesFirst + std::min(step, v.seriesLast - v.seriesFirst), "series");
+    v.series = false;
+  }
+  return s;
+}
+
+namespace {
 
 // Applies "a.b.0.c=value" to the document. The value is JSON where it parses as JSON, else a string.
 void applyOverride(JsonDocument& doc, const std::string& fullAssignment) {
@@ -377,7 +426,8 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     for (size_t i = 0; i < vols.size(); ++i) {
       std::string idx = std::to_string(i);
       Reader r(doc, vols[i], "/volumes/" + idx, "volumes." + idx,
-               {"file", "procedural", "grid", "optics", "emission", "absorption", "albedo", "method", "transform", "density_scale"});
+               {"file", "procedural", "grid", "optics", "emission", "absorption", "albedo", "method", "series", "transform",
+                "density_scale"});
       VolumeDesc v;
       readVolume(r, baseDir, v);
       scene.volumes.push_back(std::move(v));

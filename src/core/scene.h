@@ -80,6 +80,10 @@ struct VolumeDesc {
   VolumeOptics optics = VolumeOptics::Emissive;
   double cloudExtinction = 0.1;  // cloud: rho(f) = this x f per metre ("absorption": a number)
   glm::vec3 albedo{1.0f};        // cloud: single-scattering albedo
+  // "series": {"first", "last"}: a time series, one file per step; `file` then holds the pattern with
+  // a {frame} field in fmt syntax (e.g. "Storm.pvm-t{frame:02}"), formatted with frame = first..last.
+  bool series = false;
+  int seriesFirst = 0, seriesLast = 0;
   glm::dmat4 worldFromFile{1.0};  // "transform": world from the file's world space
   double densityScale = 1.0;      // s = densityScale x voxel value
 };
@@ -137,6 +141,15 @@ struct SceneDesc {
   FogDesc fog;
   QualityDesc quality;
 };
+
+// Steps of the scene's time series (the longest series volume; 0: no volume is a series), and the scene
+// at step i in [0, steps): each series volume's file formatted with frame = first + min(i, its length - 1).
+int seriesSteps(const SceneDesc& scene);
+SceneDesc sceneAtStep(const SceneDesc& scene, int step);
+// The frame number of step i of the first series volume (for output names).
+int seriesFrame(const SceneDesc& scene, int step);
+// `pattern` with {frame} formatted (fmt syntax); UserError naming `what` if the pattern is malformed.
+std::string formatFrame(const std::string& pattern, int frame, const std::string& what);
 
 // Reads and validates a scene file; `overrides` are "key.path=value" strings (value: JSON, or a bare
 // string). Throws UserError naming file:line:column or the key and the problem.

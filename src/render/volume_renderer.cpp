@@ -187,6 +187,7 @@ void VolumeRenderer::setUpCloud(const LatticeMesh& mesh, const LightingParams& l
   cloudK_ = lighting.extinctionPerDensity;
   albedo_ = lighting.albedo;
   vertexCount_ = uint32_t(mesh.values.size());
+  lit_ = radianceUpperBound(lighting) > 0.0;
   gMax_ = std::max(radianceUpperBound(lighting), 1e-6);
   rhoMax_ = cloudK_ * std::max<double>(mesh.maxValue(), 1e-30);
   DensityGrid grid = denseGridOf(mesh);
@@ -194,7 +195,8 @@ void VolumeRenderer::setUpCloud(const LatticeMesh& mesh, const LightingParams& l
                                grid.values.data(), grid.values.size() * sizeof(float), "density");
   densitySampler_ = vk::Sampler(ctx_, VK_FILTER_LINEAR);
   radiance_ = vk::Buffer(ctx_, std::max<VkDeviceSize>(VkDeviceSize(vertexCount_) * 16, 16),
-                         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false, "radiance");
+                         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                         false, "radiance");
   GpuLightingUniforms lu = packLightingUniforms(mesh, lighting);
   lightingUniforms_ = vk::uploadBuffer(ctx_, &lu, sizeof lu, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, "lighting");
   radiancePass_ = vk::makeComputePipeline(ctx_, "radiance.comp",
@@ -205,6 +207,14 @@ void VolumeRenderer::setUpCloud(const LatticeMesh& mesh, const LightingParams& l
 
 // The `radiance` pass: g at every vertex, once (the sun and the cloud do not move), in the first frame.
 void VolumeRenderer::recordRadiance(VkCommandBuffer cmd, vk::PassTimer& timer) {
+  radianceDone_ = true;
+  if (!lit_) {  // no sun and no sky: g = 0, no lighting pass
+    vkCmdFillBuffer(cmd, radiance_.handle(), 0, VK_WHOLE_SIZE, 0);
+    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                      VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+                      VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT);
+    return;
+  }
   timer.begin(cmd, "radiance");
   vk::bindPipeline(ctx_, cmd, radiancePass_,
                    {vk::Descriptor::uniformBuffer(lightingUniforms_.handle()),
@@ -217,7 +227,6 @@ void VolumeRenderer::recordRadiance(VkCommandBuffer cmd, vk::PassTimer& timer) {
                     VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
                     VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT);
   timer.end(cmd);
-  radianceDone_ = true;
 }
 
 std::vector<glm::vec4> VolumeRenderer::readRadiance() const {

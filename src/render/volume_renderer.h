@@ -78,6 +78,7 @@ class VolumeRenderer {
   // Optics cloud.
   bool cloud_ = false;
   bool radianceDone_ = false;
+  bool lit_ = false;       // a sun or a sky lights the cloud (else g = 0 and the radiance pass is skipped)
   uint32_t vertexCount_ = 0;
   glm::vec3 albedo_{1.0f};
   double cloudK_ = 0.0;    // rho(f) = k f

@@ -2,11 +2,15 @@
 // mesh (and value policy) as a file's grid.
 #include "volume/procedural_volume.h"
 
+#include "core/error.h"
 #include "volume/cloudgen.h"
+#include "volume/pvm.h"
 #include "volume/vdb_volume.h"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <tbb/parallel_for.h>
+
+#include <fstream>
 
 namespace nebel {
 
@@ -28,8 +32,35 @@ LatticeMesh proceduralCloudMesh(const VolumeDesc& desc) {
   return buildLatticeMesh(n, values, desc.worldFromFile * fileFromIndex);
 }
 
+namespace {
+
+bool isPvmFile(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  char magic[4] = {};
+  in.read(magic, 4);
+  return in.gcount() == 4 && magic[0] == 'P' && magic[1] == 'V' && magic[2] == 'M';
+}
+
+// A PVM volume (Röttger's format, as `nebel import` reads it): values raw / max possible x
+// density_scale; voxel (i, j, k) at (i, j, k) x the file's voxel scales in the file's frame.
+LatticeMesh pvmMesh(const VolumeDesc& desc) {
+  DenseVolume vol = readPvm(desc.file);
+  glm::ivec3 n = vol.dims;
+  std::vector<float> values(size_t(vol.voxelCount()));
+  for (int k = 0; k < n.z; ++k)
+    for (int j = 0; j < n.y; ++j)
+      for (int i = 0; i < n.x; ++i)
+        values[size_t(i) + size_t(n.x) * (size_t(j) + size_t(n.y) * size_t(k))] = float(desc.densityScale) * vol.value(i, j, k);
+  return buildLatticeMesh(n, values, desc.worldFromFile * glm::scale(glm::dmat4(1.0), vol.scale));
+}
+
+}  // namespace
+
 LatticeMesh loadSceneVolume(const VolumeDesc& desc) {
-  return desc.procedural.enabled ? proceduralCloudMesh(desc) : loadVolumeMesh(desc);
+  if (desc.procedural.enabled) return proceduralCloudMesh(desc);
+  if (!std::filesystem::exists(desc.file)) fail("{}: no such file", desc.file.string());
+  if (isPvmFile(desc.file)) return pvmMesh(desc);
+  return loadVolumeMesh(desc);
 }
 
 }  // namespace nebel

@@ -215,3 +215,50 @@ TEST_F(Cli, ImportsTheStormAndMakesClouds) {
   EXPECT_NE(bad.output.find("c.vdb"), std::string::npos) << bad.output;
   EXPECT_FALSE(fs::exists(dir / "x.vdb"));
 }
+
+TEST_F(Cli, RendersTheStormSeriesOneImagePerStep) {
+  fs::path scene = fs::path(NEBEL_SOURCE_DIR) / "scenes" / "storm.json";
+  if (!fs::exists(fs::path(NEBEL_SHARED_DATA) / "storm" / "Storm.pvm-t21")) GTEST_SKIP() << "storm data absent";
+  // Without a {frame} field in the output the series is refused before anything is written.
+  Result bad = run("render " + scene.string() + " -o " + (dir / "s.png").string());
+  EXPECT_EQ(bad.exitCode, 1);
+  EXPECT_NE(bad.output.find("{frame"), std::string::npos) << bad.output;
+  EXPECT_TRUE(folderHoldsOnly({}));
+  // Steps 1..3 (t01 is all zero: an empty cloud renders the background) at a small size.
+  Result r = run("render " + scene.string() + " -o " + (dir / "s_{frame:02}.exr").string() + " --stats " +
+                 (dir / "s_{frame:02}.json").string() + " --width 48 --height 36 --set volumes.0.series.last=3");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_TRUE(folderHoldsOnly({"s_01.exr", "s_02.exr", "s_03.exr", "s_01.json", "s_02.json", "s_03.json"}));
+  auto alphaSum = [&](const char* name) {
+    nebel::ImageRGBA img = nebel::readExr(dir / name);
+    double a = 0.0;
+    for (size_t i = 3; i < img.pixels.size(); i += 4) a += img.pixels[i];
+    return a;
+  };
+  EXPECT_EQ(alphaSum("s_01.exr"), 0.0);  // t01 holds no storm
+  EXPECT_GT(alphaSum("s_03.exr"), 1.0);  // later steps do
+  nlohmann::json st = nlohmann::json::parse(std::ifstream(dir / "s_03.json"));
+  EXPECT_TRUE(st["passes"].contains("radiance"));  // a lit cloud: the lighting pass ran
+  EXPECT_TRUE(st["passes"].contains("sort"));
+  // A bad pattern names the key.
+  Result pat = run("render " + scene.string() + " -o " + (dir / "x_{frame}.png").string() +
+                   " --set volumes.0.file=Storm-{frame:q}");
+  EXPECT_EQ(pat.exitCode, 1);
+  EXPECT_NE(pat.output.find("volumes.0.file"), std::string::npos) << pat.output;
+}
+
+TEST_F(Cli, ShippedCloudScenesRender) {
+  // Every shipped scene renders (small), clouds are lit, and only what a scene holds runs.
+  for (const char* name : {"default.json", "cirrus.json", "cumulus_field.json", "smoke.json"}) {
+    fs::path scene = fs::path(NEBEL_SOURCE_DIR) / "scenes" / name;
+    if (std::string(name) == "smoke.json" && !fs::exists(fs::path(NEBEL_SHARED_DATA) / "vdb" / "fluid_data_0190.vdb"))
+      continue;
+    fs::path out = dir / (std::string(name) + ".png"), stats = dir / (std::string(name) + ".st.json");
+    Result r = run("render " + scene.string() + " -o " + out.string() + " --width 48 --height 36 --stats " + stats.string());
+    ASSERT_EQ(r.exitCode, 0) << name << ": " << r.output;
+    nlohmann::json st = nlohmann::json::parse(std::ifstream(stats));
+    EXPECT_TRUE(st["passes"].contains("radiance")) << name;
+    EXPECT_GT(st["tets"].get<int>(), 0) << name;
+    EXPECT_EQ(st["passes"].contains("fog"), std::string(name) == "default.json") << name;
+  }
+}

@@ -96,6 +96,25 @@ TEST_F(Cloud, RadiancePassMatchesCpuLighting) {
   EXPECT_TRUE(named);
 }
 
+TEST_F(Cloud, WithoutSunOrSkyNoRadiancePassRunsAndTheCloudOnlyAbsorbs) {
+  LatticeMesh mesh = cloudMesh();
+  SceneDesc s = cloudScene(VolumeMethod::Preintegrated, VolumePrimitive::Cells);
+  s.sun.enabled = false;
+  s.ambient = glm::vec3(0.0f);
+  FrameStats stats;
+  std::vector<glm::vec3> g;
+  ImageRGBA img = renderCloud(*ctx, s, mesh, g, stats);
+  for (auto& [pass, ms] : stats.passMs) EXPECT_NE(pass, "radiance");
+  for (const glm::vec3& v : g) ASSERT_EQ(v, glm::vec3(0.0f));
+  // Dark cloud over the background: radiance = T x background <= background, alpha > 0 somewhere.
+  double alpha = 0.0;
+  for (size_t i = 0; i < img.pixels.size(); i += 4) {
+    ASSERT_LE(img.pixels[i + 2], s.image.background.b + 1e-6f);
+    alpha += img.pixels[i + 3];
+  }
+  EXPECT_GT(alpha, 10.0);
+}
+
 TEST_F(Cloud, SunlitSideIsBrighterThanTheShadowedSide) {
   // A behavioural check of the lighting, independent of the reference: g falls into the cloud away
   // from the sun.
