@@ -61,6 +61,10 @@ struct VolumeUniforms {
 // transparent and an opaque texel (rho ~1e4 per metre at the default table: 3e-2 max error with
 // the table alone, 5e-4 with this fallback; ordinary clouds stay far below the limit).
 #define NEBEL_TABLE_MAX_TEXEL_DEPTH 0.1
+// Optics cloud: a segment whose optical depth per unit length changes by more than this along it
+// (k |f_back - f_front| l) is integrated exactly instead of by the rho_max trick (tests/gpu/test_cloud.cpp
+// measures the trick's error against the change).
+#define NEBEL_CLOUD_MAX_DEPTH_CHANGE 0.5
 
 // counts.z flags.
 #define NEBEL_ZERO_IS_EMPTY 1u  // e(0) = rho(0) = 0: tets whose four values are 0 are skipped

@@ -157,6 +157,10 @@ vec4 integrateCloud(float f0, float f1, vec3 g0, vec3 g1, float len) {
   // The seed's trick: the table holds kappa(g) = g x rho_max pre-integrated at rho_max; the segment is
   // stretched to l' = l x rho(f) / rho_max, rho(f) its mean extinction (the optical depth is exact).
   // g is rgb: one lookup per channel (the table is linear in kappa, so channels are independent).
+  // Where the density changes by more than NEBEL_CLOUD_MAX_DEPTH_CHANGE in optical depth along the
+  // segment, the stretched uniform segment weights the emission too wrongly: integrate exactly.
+  if (kTableFallback && k * abs(f1 - f0) * len > NEBEL_CLOUD_MAX_DEPTH_CHANGE)
+    return cloudSegmentExact(f0, f1, g0, g1, len, k, albedo);
   float tau = 0.5 * k * (f0 + f1) * len;
   float lp = tau / volume.tableLimits.y;
   vec3 c;

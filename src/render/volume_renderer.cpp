@@ -172,7 +172,9 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   g.depthWrite = false;
   g.blend = method_ == VolumeMethod::Pcp ? vk::Blend::Additive : vk::Blend::Premultiplied;
   // The table's exact fallback only where a segment (at most the longest tet edge) can need it.
-  bool fallback = method_ == VolumeMethod::Preintegrated && preint_.lMax * rhoSlopePerTexel_ > NEBEL_TABLE_MAX_TEXEL_DEPTH;
+  bool fallback = method_ == VolumeMethod::Preintegrated &&
+                  (cloud_ ? rhoMax_ * preint_.lMax > NEBEL_CLOUD_MAX_DEPTH_CHANGE
+                          : preint_.lMax * rhoSlopePerTexel_ > NEBEL_TABLE_MAX_TEXEL_DEPTH);
   g.fragmentConstants = {fallback ? 1u : 0u, cloud_ ? 1u : 0u};
   raster_ = vk::makeGraphicsPipeline(ctx, g);
 

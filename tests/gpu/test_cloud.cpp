@@ -194,3 +194,40 @@ TEST_F(Cloud, EndToEndAgainstReferenceWithItsOwnLighting) {
   EXPECT_EQ(d.nonFinite, 0u);
   EXPECT_LE(d.maxAbs, 2.0 / 255.0);
 }
+
+TEST_F(Cloud, RhoMaxTrickErrorAcrossOpticalThickness) {
+  // What the seed's trick costs: preintegrated (table at rho_max, stretched segments) and exact against
+  // the reference (given the GPU's g), from a thin cloud to one whose cells are optically thick. The
+  // trick is exact for constant f along a segment; its error comes from f varying inside a cell (the
+  // emission weights along the segment differ from those of a uniform medium of the same depth).
+  LatticeMesh mesh = cloudMesh();
+  double worst = 0.0;
+  for (double k : {0.25, 2.0, 8.0, 32.0}) {
+    double err[2] = {0.0, 0.0};
+    for (int m = 0; m < 2; ++m) {
+      SceneDesc s = cloudScene(m == 0 ? VolumeMethod::Preintegrated : VolumeMethod::Exact, VolumePrimitive::Cells);
+      s.volumes[0].cloudExtinction = k;
+      FrameStats stats;
+      std::vector<glm::vec3> g;
+      ImageRGBA gpu = renderCloud(*ctx, s, mesh, g, stats);
+      std::vector<LatticeMesh> meshes{mesh};  // the reference keeps a reference to them
+      ReferenceRenderer ref(s, meshes);
+      ref.setRadiance(0, g);
+      ImageRGBA expected = ref.render();
+      test::ImageDiff d = test::compareImages(gpu, expected, 1.0, true, true);
+      EXPECT_EQ(d.nonFinite, 0u);
+      err[m] = d.maxAbs;
+    }
+    // Optical depth of one cell at the blob's peak density (~1): k x 0.15 m.
+    std::printf("k %6.2f (cell depth %.3f): trick max err %.2e, exact %.2e\n", k, k * 0.15, err[0], err[1]);
+    EXPECT_LE(err[1], 1e-3);
+    // Measured (lavapipe, 128x128x64 table): 1.1e-4, 2.1e-3, 7.6e-3, 2.2e-2. Up to cells of optical
+    // depth ~1 the trick keeps the pixel budget; beyond, segments whose depth changes by more than
+    // NEBEL_CLOUD_MAX_DEPTH_CHANGE are integrated exactly, and the rest still err by up to ~2e-2
+    // (without that fallback: 5.5e-2). A finer l axis (512) does not change these: the error is the
+    // trick's (the emission weights of a uniform medium), not the table's.
+    EXPECT_LE(err[0], k * 0.15 <= 1.2 ? 2.0 / 255.0 : 3e-2) << k;
+    worst = std::max(worst, err[0]);
+  }
+  EXPECT_GT(worst, 1e-4);  // the trick is an approximation: a zero error would mean it was not used
+}
