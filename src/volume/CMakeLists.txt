@@ -7,5 +7,6 @@ add_library(nebel_volume STATIC
   pvm.cpp
   cloudgen.cpp
   vdb_write.cpp
+  tet_hierarchy.cpp
 )
 target_link_libraries(nebel_volume PUBLIC nebel_core PRIVATE OpenVDB::openvdb TBB::tbb)
