@@ -27,5 +27,7 @@ nebel_add_shader_library(nebel_shaders SOURCES
   volume_cells_preint.frag
   volume_cells_exact.frag
   volume_cells_pcp.frag
+  present.vert
+  present.frag
   ${NEBEL_SORT_SHADERS}
 )

@@ -1,5 +1,6 @@
 // nebel's command line: parse, dispatch, and turn every error into a message and exit code 1.
 #include "app/commands.h"
+#include "app/viewer.h"
 #include "app/volume_tools.h"
 #include "core/error.h"
 #include "vk/vk.h"
@@ -28,6 +29,28 @@ int main(int argc, char** argv) {
   renderCmd->add_flag("-v,--verbose", render.common.verbose, "Print the device and per-stage timings");
   renderCmd->add_flag("-q,--quiet", render.common.quiet, "No progress output");
   renderCmd->footer("Example: nebel render scenes/default.json -o out.png --frames 10 --orbit 2 --stats stats.json");
+
+  nebel::ViewOptions view;
+  CLI::App* viewCmd = app.add_subcommand("view", "Show a scene in a window (same renderer as render; reloads the file when it changes)");
+  viewCmd->add_option("scene", view.scene, "Scene file (JSON)")->required();
+  viewCmd->add_option("--width", view.width, "Initial window width (default: image.width)")->check(CLI::Range(1, 16384));
+  viewCmd->add_option("--height", view.height, "Initial window height (default: image.height)")->check(CLI::Range(1, 16384));
+  viewCmd->add_option("--frames", view.frames, "Render this many frames, then exit")->check(CLI::Range(1, 1000000));
+  viewCmd->add_option("--screenshot", view.screenshot, "Write the last frame (.png or .exr, as render -o) on exit");
+  viewCmd->add_option("--camera-out", view.cameraOut, "Write the final camera and settings as JSON (with the --set keys for render)");
+  viewCmd->add_option("--set", view.overrides, "Override a scene key: key.path=value (JSON value)");
+  viewCmd->add_option("--device", view.common.device, "Vulkan device: index or name substring (see `nebel devices`)");
+  viewCmd->add_flag("--no-overlay", view.noOverlay, "No Dear ImGui panel (the window title still shows the numbers)");
+  viewCmd->add_flag("-v,--verbose", view.common.verbose, "Print the device and timings");
+  viewCmd->add_flag("-q,--quiet", view.common.quiet, "No progress output");
+  // Hidden (tests): synthetic input per frame, and the last swapchain image before the overlay.
+  viewCmd->add_option("--events", view.events, "")->group("");
+  viewCmd->add_option("--script", view.scriptFile, "")->group("");
+  viewCmd->add_option("--present-out", view.presentOut, "")->group("");
+  viewCmd->footer(
+      "Mouse: left drag orbit, middle or shift+left drag pan, wheel or right drag zoom. Keys: W A S D Q E fly (shift: faster),\n"
+      "F frame the scene, R reset the camera, G fog, C clouds, T terrain, M method, L quality, P screenshot, H help, Esc quit.\n"
+      "Example: nebel view scenes/default.json");
 
   nebel::ReferenceOptions ref;
   CLI::App* refCmd = app.add_subcommand("reference", "Render a scene on the CPU, exactly in double precision (the oracle)");
@@ -71,6 +94,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*renderCmd) return nebel::runRender(render);
+    if (*viewCmd) return nebel::runView(view);
     if (*refCmd) return nebel::runReference(ref);
     if (*infoCmd) return nebel::runInfo(infoFile);
     if (*importCmd) return nebel::runImport(import);

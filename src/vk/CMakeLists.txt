@@ -3,5 +3,6 @@ add_library(nebel_vk STATIC
   context.cpp
   resources.cpp
   pipeline.cpp
+  swapchain.cpp
 )
 target_link_libraries(nebel_vk PUBLIC nebel_core Vulkan::Vulkan)

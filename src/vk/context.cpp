@@ -105,6 +105,19 @@ DeviceSummary summarise(VkPhysicalDevice pd) {
   return s;
 }
 
+// The first queue family with graphics and compute (and presentation, when asked), or -1.
+int graphicsComputeFamily(VkInstance inst, VkPhysicalDevice pd, const ContextOptions& options) {
+  uint32_t nq = 0;
+  vkGetPhysicalDeviceQueueFamilyProperties(pd, &nq, nullptr);
+  std::vector<VkQueueFamilyProperties> families(nq);
+  vkGetPhysicalDeviceQueueFamilyProperties(pd, &nq, families.data());
+  for (uint32_t i = 0; i < nq; ++i)
+    if ((families[i].queueFlags & (VK_QUEUE_GRAPHICS_BIT | VK_QUEUE_COMPUTE_BIT)) == (VK_QUEUE_GRAPHICS_BIT | VK_QUEUE_COMPUTE_BIT) &&
+        (!options.canPresent || options.canPresent(inst, pd, i)))
+      return int(i);
+  return -1;
+}
+
 }  // namespace
 
 std::vector<DeviceSummary> Context::listDevices() {
@@ -202,6 +215,7 @@ Context::Context(const ContextOptions& options) {
       VkPhysicalDeviceProperties p;
       vkGetPhysicalDeviceProperties(devs[i], &p);
       if (p.apiVersion < VK_API_VERSION_1_3) continue;
+      if (options.canPresent && graphicsComputeFamily(instance, devs[i], options) < 0) continue;  // cannot show a window
       if (typeScore(p.deviceType) > best) best = typeScore(p.deviceType), chosen = int(i);
     }
     if (chosen < 0) fail("no Vulkan 1.3 device found (install mesa-vulkan-drivers for lavapipe); devices are:{}", listing());
@@ -225,6 +239,12 @@ Context::Context(const ContextOptions& options) {
     }
   }
   if (!found) fail("{}: no queue with graphics and compute", summary.name);
+  if (options.canPresent) {
+    int family = graphicsComputeFamily(instance, physicalDevice, options);
+    if (family < 0) fail("{}: no graphics+compute queue can present to the window", summary.name);
+    queueFamily = uint32_t(family);
+    timestampsSupported = families[queueFamily].timestampValidBits > 0;
+  }
 
   VkPhysicalDeviceVulkan13Features f13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
   VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES, &f13};

@@ -19,6 +19,9 @@ struct ContextOptions {
   bool verbose = false;
   std::vector<const char*> instanceExtensions;  // e.g. from glfwGetRequiredInstanceExtensions
   bool needSwapchain = false;
+  // Windowed use (nebel view): when set, only a device whose graphics+compute queue family can present
+  // qualifies (e.g. glfwGetPhysicalDevicePresentationSupport). Headless use leaves it empty.
+  std::function<bool(VkInstance, VkPhysicalDevice, uint32_t queueFamily)> canPresent;
 };
 
 struct DeviceSummary {
