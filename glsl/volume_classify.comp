@@ -55,15 +55,23 @@ void main() {
   uint local = gl_GlobalInvocationID.x;
   uint index = chunkFirst + local;
   if (local >= chunkTets || index >= visibleTets) return;
-  uint tet = ids[index];
-  uint cell = tet / 6u, p = tet % 6u;
+  bool lod = (volume.counts.z & NEBEL_LOD) != 0u;
+  uint tet = lod ? index : ids[index];  // the hierarchy's list is already in drawing order
   vec3 v[4];
   float s[4];
-  vec3 origin = volume.relFromLattice[3].xyz;
-  for (uint j = 0u; j < 4u; ++j) {
-    vec4 pv = vertices[cells[cell * CELL_STRIDE + kKuhnCorners[4u * p + j]]].positionValue;
-    v[j] = pv.xyz + origin;
-    s[j] = pv.w;
+  if (lod) {
+    for (uint j = 0u; j < 4u; ++j) {
+      v[j] = (volume.relFromLattice * vec4(vec3(unpackCell(cells[tet * LOD_STRIDE + j])), 1.0)).xyz;
+      s[j] = uintBitsToFloat(cells[tet * LOD_STRIDE + 4u + j]);
+    }
+  } else {
+    uint cell = tet / 6u, p = tet % 6u;
+    vec3 origin = volume.relFromLattice[3].xyz;
+    for (uint j = 0u; j < 4u; ++j) {
+      vec4 pv = vertices[cells[cell * CELL_STRIDE + kKuhnCorners[4u * p + j]]].positionValue;
+      v[j] = pv.xyz + origin;
+      s[j] = pv.w;
+    }
   }
   uint base = local * 5u;
   // Cloud fragments need the barycentrics (for g): every cloud fan is exact.

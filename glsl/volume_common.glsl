@@ -17,4 +17,8 @@ const ivec3 kKuhnAxes[6] = ivec3[6](ivec3(0, 1, 2), ivec3(0, 2, 1), ivec3(1, 0, 
 
 ivec3 unpackCell(uint packed) { return ivec3(packed & 2047u, (packed >> 11) & 2047u, packed >> 22); }
 
+// Level of detail (NEBEL_LOD): a tet of the per-frame list is 4 packed lattice points, then their 4
+// values as float bits (src/render/volume_renderer.cpp selectLod).
+#define LOD_STRIDE 8u
+
 #endif

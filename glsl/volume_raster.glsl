@@ -45,15 +45,29 @@ layout(location = 0) out vec4 outColor;
 
 
 // The ray eye + t dir (t = planar depth) through tet `tet`: entry and exit depths, the barycentric
-// weights of its 4 vertices there and their vertex indices.
+// weights of its 4 vertices there, their values and their indices into the radiance buffer (mesh
+// vertices; with NEBEL_LOD lattice points, x fastest, clamped to the grid).
 bool tetSegmentWeights(uint tet, vec3 dir, out float tIn, out float tOut, out vec4 wIn, out vec4 wOut,
-                       out uvec4 index) {
-  uint cell = tet / 6u, p = tet % 6u;
+                       out uvec4 index, out vec4 sv) {
   vec3 v[4];
-  vec3 origin = volume.relFromLattice[3].xyz;
-  for (uint j = 0u; j < 4u; ++j) {
-    index[j] = cells[cell * CELL_STRIDE + kKuhnCorners[4u * p + j]];
-    v[j] = vertices[index[j]].positionValue.xyz + origin;
+  if ((volume.counts.z & NEBEL_LOD) != 0u) {
+    ivec3 hi = volume.vertexDims.xyz - 1;
+    for (uint j = 0u; j < 4u; ++j) {
+      ivec3 c = unpackCell(cells[tet * LOD_STRIDE + j]);
+      v[j] = (volume.relFromLattice * vec4(vec3(c), 1.0)).xyz;
+      sv[j] = uintBitsToFloat(cells[tet * LOD_STRIDE + 4u + j]);
+      c = min(c, hi);
+      index[j] = uint(c.x + volume.vertexDims.x * (c.y + volume.vertexDims.y * c.z));
+    }
+  } else {
+    uint cell = tet / 6u, p = tet % 6u;
+    vec3 origin = volume.relFromLattice[3].xyz;
+    for (uint j = 0u; j < 4u; ++j) {
+      index[j] = cells[cell * CELL_STRIDE + kKuhnCorners[4u * p + j]];
+      vec4 pv = vertices[index[j]].positionValue;
+      v[j] = pv.xyz + origin;
+      sv[j] = pv.w;
+    }
   }
   tIn = -1e30;
   tOut = 1e30;
@@ -89,11 +103,9 @@ bool tetSegmentWeights(uint tet, vec3 dir, out float tIn, out float tOut, out ve
 
 // The same with the scalar at both ends.
 bool tetSegment(uint tet, vec3 dir, out float tIn, out float tOut, out float sIn, out float sOut) {
-  vec4 wIn, wOut;
+  vec4 wIn, wOut, s;
   uvec4 index;
-  if (!tetSegmentWeights(tet, dir, tIn, tOut, wIn, wOut, index)) return false;
-  vec4 s = vec4(vertices[index.x].positionValue.w, vertices[index.y].positionValue.w,
-                vertices[index.z].positionValue.w, vertices[index.w].positionValue.w);
+  if (!tetSegmentWeights(tet, dir, tIn, tOut, wIn, wOut, index, s)) return false;
   sIn = dot(wIn, s);
   sOut = dot(wOut, s);
   return true;
@@ -261,13 +273,11 @@ void main() {
   float tIn, tOut, sf, sb;
   vec3 gf = vec3(0.0), gb = vec3(0.0);
   if (kCloud) {  // the classification marks every cloud fan exact: g needs the barycentrics
-    vec4 wIn, wOut;
+    vec4 wIn, wOut, sv;
     uvec4 index;
-    if (!tetSegmentWeights(inId & ~NEBEL_FAN_EXACT, dir, tIn, tOut, wIn, wOut, index)) discard;
-    vec4 pv[4] = vec4[4](vertices[index.x].positionValue, vertices[index.y].positionValue,
-                         vertices[index.z].positionValue, vertices[index.w].positionValue);
-    sf = dot(wIn, vec4(pv[0].w, pv[1].w, pv[2].w, pv[3].w));
-    sb = dot(wOut, vec4(pv[0].w, pv[1].w, pv[2].w, pv[3].w));
+    if (!tetSegmentWeights(inId & ~NEBEL_FAN_EXACT, dir, tIn, tOut, wIn, wOut, index, sv)) discard;
+    sf = dot(wIn, sv);
+    sb = dot(wOut, sv);
     for (int i = 0; i < 4; ++i) {
       vec3 gi = radiance[index[i]].rgb;
       gf += wIn[i] * gi;

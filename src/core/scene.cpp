@@ -484,7 +484,8 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     else r.invalid("method", fmt::format("must be \"pcp\", \"pcp_multipass\", \"mip\" or \"preintegrated\", got \"{}\"", m));
   }
   if (root.has("quality")) {
-    Reader r = child(root, "quality", {"preint_table", "primitive"});
+    Reader r = child(root, "quality", {"preint_table", "primitive", "lod_error"});
+    scene.quality.lodErrorPixels = r.numberIn("lod_error", 0.0, 0.0, 1e6, false, false);
     std::string prim = r.string("primitive", "tets");
     if (prim == "tets") scene.quality.primitive = VolumePrimitive::Tets;
     else if (prim == "cells") scene.quality.primitive = VolumePrimitive::Cells;

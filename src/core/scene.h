@@ -126,6 +126,10 @@ enum class VolumePrimitive { Tets, Cells };
 struct QualityDesc {
   glm::ivec3 preintTable{128, 128, 64};  // (Sf, Sb, l) resolution of the pre-integration table
   VolumePrimitive primitive = VolumePrimitive::Tets;
+  // Volumes' level of detail: the screen-space error in pixels the tetrahedral hierarchy may make
+  // (src/volume/tet_hierarchy.h); 0 = the full-resolution lattice mesh (GPU-sorted). Above 0 the
+  // volume draws the hierarchy's view-dependent cut, one fan per tet, in its BSP order.
+  double lodErrorPixels = 0.0;
 };
 
 struct SceneDesc {

@@ -96,13 +96,23 @@ void ReferenceRenderer::volumeSegments(int v, const glm::dvec3& eye, const glm::
     int32_t idx = vol.cellIndex[size_t(c.x) + size_t(vol.cellDims.x) * (size_t(c.y) + size_t(vol.cellDims.y) * size_t(c.z))];
     if (idx < 0) continue;
     const LatticeCell& cell = mesh.cells[size_t(idx)];
-    const glm::dvec3 oc = o - glm::dvec3(c);  // local u(t) = oc + t d
+    // local u(t) = oc + t d. With leafDiagonals_, axes where the cell's corner 0 is odd are mirrored
+    // (u -> 1 - u), so the Kuhn split below runs along the cell's all-even to all-odd diagonal.
+    glm::dvec3 oc = o - glm::dvec3(c), dl = d;
+    int mask = 0;
+    if (leafDiagonals_)
+      for (int a = 0; a < 3; ++a)
+        if (c[a] & 1) {
+          oc[a] = 1.0 - oc[a];
+          dl[a] = -d[a];
+          mask |= 1 << a;
+        }
     // Cut at the planes u_i = u_j.
     double cuts[5] = {ca, 0, 0, 0, cb};
     int nc = 1;
     const int pairs[3][2] = {{0, 1}, {0, 2}, {1, 2}};
     for (const auto& pr : pairs) {
-      double dd = d[pr[0]] - d[pr[1]];
+      double dd = dl[pr[0]] - dl[pr[1]];
       if (dd == 0.0) continue;
       double t = -(oc[pr[0]] - oc[pr[1]]) / dd;
       if (t > ca && t < cb) cuts[nc++] = t;
@@ -113,7 +123,7 @@ void ReferenceRenderer::volumeSegments(int v, const glm::dvec3& eye, const glm::
     for (int r = 0; r + 1 < nc; ++r) {
       const double pa = cuts[r], pb = cuts[r + 1];
       if (!(pb > pa)) continue;
-      glm::dvec3 um = oc + (0.5 * (pa + pb)) * d;
+      glm::dvec3 um = oc + (0.5 * (pa + pb)) * dl;
       // Tet p: the axis order with u[a0] >= u[a1] >= u[a2] at the midpoint.
       int p = 0;
       for (; p < 5; ++p) {
@@ -124,11 +134,11 @@ void ReferenceRenderer::volumeSegments(int v, const glm::dvec3& eye, const glm::
       double sv[4];
       uint32_t corner[4];
       for (int j = 0; j < 4; ++j) {
-        corner[j] = cell.corners[size_t(kuhnCorner(p, j))];
+        corner[j] = cell.corners[size_t(kuhnCorner(p, j) ^ mask)];
         sv[j] = double(mesh.values[corner[j]]);
       }
       auto weights = [&](double t, double w[4]) {
-        glm::dvec3 u = oc + t * d;  // the tet's linear function (barycentrics of the Kuhn simplex)
+        glm::dvec3 u = oc + t * dl;  // the tet's linear function (barycentrics of the Kuhn simplex)
         w[0] = 1.0 - u[ax[0]];
         w[1] = u[ax[0]] - u[ax[1]];
         w[2] = u[ax[1]] - u[ax[2]];

@@ -44,6 +44,9 @@ class ReferenceRenderer {
   // Optics cloud: replaces volume v's g per vertex (by default the CPU lighting, computeVertexRadiance;
   // tests give the GPU's to isolate the raster's error from the lighting's).
   void setRadiance(int v, std::vector<glm::vec3> g);
+  // Split every cell along its all-even to all-odd corner diagonal instead of Kuhn's 0 -> 7: the field
+  // of the LOD hierarchy's leaves (src/volume/tet_hierarchy.h lodLeafField), for testing LOD renders.
+  void setLeafDiagonals(bool on) { leafDiagonals_ = on; }
 
   // All media segments along eye + t dir for t in [t0, t1], sorted by start t.
   std::vector<RaySegment> segments(const glm::dvec3& eye, const glm::dvec3& dir, double t0, double t1) const;
@@ -72,6 +75,7 @@ class ReferenceRenderer {
 
   const SceneDesc& scene_;
   std::vector<Volume> volumes_;
+  bool leafDiagonals_ = false;
 };
 
 using ReferenceImage = ImageRGBA;  // rgba in ImageRGBA::pixels (w x h x 4, row 0 at the top)

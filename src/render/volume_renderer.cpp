@@ -7,11 +7,13 @@
 #include "optics/gpu_layout.h"
 #include "render/gpu_types.h"
 #include "render/renderer.h"
+#include "terrain/terrain_lod.h"
 
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
 #include <bit>
+#include <numbers>
 #include <cstring>
 
 namespace nebel {
@@ -73,7 +75,7 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   maxKey_ = 4u * uint32_t(vertexDims_.x + vertexDims_.y + vertexDims_.z) + 3u;
   glm::vec3 e0 = desc.emission.eval(0.0f);
   if (e0 == glm::vec3(0.0f) && desc.absorption.eval(0.0f) == 0.0f) flags_ |= NEBEL_ZERO_IS_EMPTY;
-  cells_mode_ = quality.primitive == VolumePrimitive::Cells;
+  cells_mode_ = quality.primitive == VolumePrimitive::Cells && !(quality.lodErrorPixels > 0.0);  // LOD draws tets
   if (cells_mode_) {
     flags_ |= NEBEL_CELLS;
     vertsPerPrim_ = 8;
@@ -97,6 +99,10 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   // stand-in functions of s = g at rho_max: emission kappa(g) = g x rho_max, absorption rho_max.
   TransferRGB emission = desc.emission;
   TransferScalar absorption = desc.absorption;
+  if (quality.lodErrorPixels > 0.0) {
+    setUpLod(mesh, quality);
+    flags_ |= NEBEL_LOD;
+  }
   if (desc.optics == VolumeOptics::Cloud) {
     NEBEL_CHECK(lighting != nullptr, "{}: a cloud volume needs its lighting", desc.file.string());
     setUpCloud(mesh, *lighting);
@@ -114,15 +120,17 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   transfer_ = vk::uploadBuffer(ctx, tb.data(), tb.size(), storage, "transfer");
 
   // Per-frame buffers: every primitive (tet, or cell) may be visible.
-  size_t tets = std::max<size_t>(cells_mode_ ? cellCount_ : tetCount_, 1);
-  keys_ = vk::Buffer(ctx, tets * 4, storage, false, "keys");
+  // With LOD: the most tets the hierarchy may select (the drawing order comes with them: no keys).
+  size_t tets = lod_ ? size_t(lodCapacity_) : std::max<size_t>(cells_mode_ ? cellCount_ : tetCount_, 1);
+  size_t sorted = lod_ ? 1 : tets;
+  keys_ = vk::Buffer(ctx, sorted * 4, storage, false, "keys");
   count_ = vk::Buffer(ctx, 16, storage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "count");
   args_ = vk::Buffer(ctx, kDrawArgsOffset + kMaxChunks * 32, storage | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, false, "args");
   uint32_t vertexBytes = cells_mode_ ? kCellVertexBytes : kFanVertexBytes;
   chunkTets_ = uint32_t(std::min<size_t>(tets, kMaxFanBytes / (vertsPerPrim_ * vertexBytes)));
   chunkCount_ = uint32_t((tets + chunkTets_ - 1) / chunkTets_);
   if (chunkCount_ > kMaxChunks) fail("{}: {} tets are more than {} chunks of {}", desc.file.string(), tets, kMaxChunks, chunkTets_);
-  ids_ = vk::Buffer(ctx, tets * 4, storage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false, "ids");
+  ids_ = vk::Buffer(ctx, sorted * 4, storage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false, "ids");
   fans_ = vk::Buffer(ctx, VkDeviceSize(chunkTets_) * vertsPerPrim_ * vertexBytes,
                      storage | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, false, "fans");
   std::vector<uint32_t> indices(size_t(chunkTets_) * indicesPerPrim_);
@@ -133,7 +141,7 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   for (uint32_t t = 0; t < chunkTets_; ++t)
     for (uint32_t k = 0; k < indicesPerPrim_; ++k) indices[size_t(t) * indicesPerPrim_ + k] = t * vertsPerPrim_ + pattern[k];
   fanIndices_ = vk::uploadBuffer(ctx, indices.data(), indices.size() * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT, "fan indices");
-  if (method_ != VolumeMethod::Pcp) sort_ = std::make_unique<RadixSort>(ctx, uint32_t(tets));
+  if (method_ != VolumeMethod::Pcp && !lod_) sort_ = std::make_unique<RadixSort>(ctx, uint32_t(tets));
   uniforms_ = vk::Buffer(ctx, sizeof(gpu::VolumeUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true, "volume");
 
   tableSampler_ = vk::Sampler(ctx, VK_FILTER_LINEAR);
@@ -193,6 +201,24 @@ void VolumeRenderer::setUpCloud(const LatticeMesh& mesh, const LightingParams& l
   gMax_ = std::max(radianceUpperBound(lighting), 1e-6);
   rhoMax_ = cloudK_ * std::max<double>(mesh.maxValue(), 1e-30);
   DensityGrid grid = denseGridOf(mesh);
+  if (lod_) {
+    // The hierarchy's tets have lattice points for vertices: g at every point of the grid.
+    size_t points = grid.values.size();
+    if (points * 16 > (size_t(128) << 20))
+      fail("{}: a lit cloud with quality.lod_error needs g at all {} lattice points; at most 8 M (128 MiB)",
+           "volume", points);
+    std::vector<gpu::VolumeVertex> dense(points);
+    for (int z = 0; z < grid.dims.z; ++z)
+      for (int y = 0; y < grid.dims.y; ++y)
+        for (int x = 0; x < grid.dims.x; ++x) {
+          size_t i = size_t(x) + size_t(grid.dims.x) * (size_t(y) + size_t(grid.dims.y) * size_t(z));
+          glm::dvec3 w = glm::dvec3(worldFromLattice_ * glm::dvec4(x, y, z, 1.0)) - originWorld_;
+          dense[i].positionValue = glm::vec4(glm::vec3(w), grid.values[i]);
+        }
+    denseVertices_ = vk::uploadBuffer(ctx_, dense.data(), dense.size() * sizeof(gpu::VolumeVertex),
+                                      VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "dense vertices");
+    vertexCount_ = uint32_t(points);
+  }
   density_ = vk::uploadImage3D(ctx_, VK_FORMAT_R32_SFLOAT, {uint32_t(grid.dims.x), uint32_t(grid.dims.y), uint32_t(grid.dims.z)},
                                grid.values.data(), grid.values.size() * sizeof(float), "density");
   densitySampler_ = vk::Sampler(ctx_, VK_FILTER_LINEAR);
@@ -200,6 +226,7 @@ void VolumeRenderer::setUpCloud(const LatticeMesh& mesh, const LightingParams& l
                          VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                          false, "radiance");
   GpuLightingUniforms lu = packLightingUniforms(mesh, lighting);
+  lu.vertexDims.w = int(vertexCount_);  // with LOD: every lattice point
   lightingUniforms_ = vk::uploadBuffer(ctx_, &lu, sizeof lu, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, "lighting");
   radiancePass_ = vk::makeComputePipeline(ctx_, "radiance.comp",
                                           {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
@@ -221,7 +248,8 @@ void VolumeRenderer::recordRadiance(VkCommandBuffer cmd, vk::PassTimer& timer) {
   vk::bindPipeline(ctx_, cmd, radiancePass_,
                    {vk::Descriptor::uniformBuffer(lightingUniforms_.handle()),
                     vk::Descriptor::sampledImage(densitySampler_.handle(), density_.view()),
-                    vk::Descriptor::storageBuffer(vertices_.handle()), vk::Descriptor::storageBuffer(radiance_.handle())});
+                    vk::Descriptor::storageBuffer(lod_ ? denseVertices_.handle() : vertices_.handle()),
+                    vk::Descriptor::storageBuffer(radiance_.handle())});
   uint32_t groups = (vertexCount_ + 63) / 64;
   uint32_t gx = std::min<uint32_t>(std::max(groups, 1u), 65535u), gy = (groups + gx - 1) / gx;
   vkCmdDispatch(cmd, gx, std::max(gy, 1u), 1);
@@ -229,6 +257,56 @@ void VolumeRenderer::recordRadiance(VkCommandBuffer cmd, vk::PassTimer& timer) {
                     VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
                     VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT);
   timer.end(cmd);
+}
+
+void VolumeRenderer::setUpLod(const LatticeMesh& mesh, const QualityDesc& quality) {
+  lod_ = true;
+  lodError_ = quality.lodErrorPixels;
+  DensityGrid grid = denseGridOf(mesh);
+  dense_ = std::move(grid.values);
+  hierarchy_ = std::make_unique<TetHierarchy>(vertexDims_, std::span<const float>(dense_));
+  glm::ivec3 p = hierarchy_->paddedDims();
+  size_t leaves = 6 * size_t(p.x - 1) * size_t(p.y - 1) * size_t(p.z - 1);
+  // One frame's list stays within a storage buffer's range (128 MiB on lavapipe): 4 M tets.
+  lodCapacity_ = uint32_t(std::min<size_t>(std::max<size_t>(leaves, 1), (size_t(128) << 20) / (8 * 4)));
+}
+
+uint32_t VolumeRenderer::selectLod(const Camera& camera) {
+  double fovYDeg = 2.0 * std::atan(camera.tanHalfFovY) * 180.0 / std::numbers::pi;
+  std::array<glm::dvec4, 6> planes = frustumPlanes(camera.eye, camera.forward, camera.up, fovYDeg, camera.aspect,
+                                                   camera.nearMetres, camera.farMetres);
+  LodView view = makeLodView(worldFromLattice_, camera.eye, fovYDeg, camera.height, &planes);
+  lodScratch_.clear();
+  lastLod_ = hierarchy_->select(view, lodError_, lodScratch_);
+  if (lodScratch_.size() > lodCapacity_)
+    fail("quality.lod_error {}: {} tets in one frame, more than {}: raise the error", lodError_, lodScratch_.size(),
+         lodCapacity_);
+  VkDeviceSize need = VkDeviceSize(std::max<size_t>(lodScratch_.size(), 1)) * 32;
+  if (!lodTets_.handle() || lodTets_.size() < need) {
+    // The previous frame has completed (one frame in flight): the old list can go.
+    VkDeviceSize bytes = std::min<VkDeviceSize>(std::max<VkDeviceSize>(need + need / 2, 4096 * 32),
+                                                VkDeviceSize(lodCapacity_) * 32);
+    lodTets_ = vk::Buffer(ctx_, std::max(bytes, need), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true, "lod tets");
+  }
+  const bool skipEmpty = (flags_ & NEBEL_ZERO_IS_EMPTY) != 0;
+  uint32_t* out = static_cast<uint32_t*>(lodTets_.mapped());
+  uint32_t n = 0;
+  for (const LodTet& t : lodScratch_) {
+    float v[4];
+    bool any = false;
+    for (int j = 0; j < 4; ++j) {
+      v[j] = latticeValue(vertexDims_, dense_, unpackLattice(t.v[j]));
+      any = any || v[j] != 0.0f;
+    }
+    if (skipEmpty && !any) continue;  // e = rho = 0 everywhere in it
+    for (int j = 0; j < 4; ++j) {
+      out[size_t(n) * 8 + size_t(j)] = t.v[j];
+      out[size_t(n) * 8 + 4 + size_t(j)] = std::bit_cast<uint32_t>(v[j]);
+    }
+    ++n;
+  }
+  *static_cast<uint32_t*>(count_.mapped()) = n;  // read by the argument pass after the submit
+  return n;
 }
 
 std::vector<glm::vec4> VolumeRenderer::readRadiance() const {
@@ -248,8 +326,9 @@ VolumeRenderer::~VolumeRenderer() { vkDeviceWaitIdle(ctx_.device); }
 
 void VolumeRenderer::buildTable(const TransferRGB& emission, const TransferScalar& absorption, double sMin, double sMax,
                                 const LatticeMesh& mesh, const QualityDesc& quality) {
-  preint_ = makePreintParams(emission, absorption, sMin, sMax, std::max(mesh.maxTetEdgeMetres(), 1e-30),
-                             quality.preintTable);
+  // The longest segment: a cell's diagonal, or with LOD a root cube's (the coarsest tets).
+  double lMax = mesh.maxTetEdgeMetres() * (lod_ ? double(hierarchy_->rootSize()) : 1.0);
+  preint_ = makePreintParams(emission, absorption, sMin, sMax, std::max(lMax, 1e-30), quality.preintTable);
   glm::ivec3 n = preint_.resolution;
   // The largest change of extinction across one scalar texel (rho is piecewise linear: its steepest piece).
   double slope = 0.0;
@@ -302,6 +381,7 @@ uint32_t VolumeRenderer::lastVisibleTets() const {
 void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
                             vk::PassTimer& timer) {
   if (cloud_ && !radianceDone_) recordRadiance(cmd, timer);
+  if (lod_) selectLod(camera);  // before the descriptors: the list's buffer may grow
   gpu::VolumeUniforms u{};
   glm::dmat4 relFromLattice = glm::translate(glm::dmat4(1.0), -camera.eye) * worldFromLattice_;
   relFromLattice[3] = glm::dvec4(originWorld_ - camera.eye, 1.0);  // the same translation, subtracted in double
@@ -319,34 +399,45 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
   vk::Descriptor frame = vk::Descriptor::uniformBuffer(targets.frameUniforms);
   vk::Descriptor volume = vk::Descriptor::uniformBuffer(uniforms_.handle());
   vk::Descriptor verts = vk::Descriptor::storageBuffer(vertices_.handle());
-  vk::Descriptor cells = vk::Descriptor::storageBuffer(cells_.handle());
+  vk::Descriptor cells = vk::Descriptor::storageBuffer(lod_ ? lodTets_.handle() : cells_.handle());
   vk::Descriptor count = vk::Descriptor::storageBuffer(count_.handle());
 
-  // 1. cull + keys: visible tets append (key, id).
-  timer.begin(cmd, "cull");
-  vkCmdFillBuffer(cmd, count_.handle(), 0, 16, 0);
-  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                    VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
-  vk::bindPipeline(ctx_, cmd, cull_,
-                   {frame, volume, verts, cells, vk::Descriptor::storageBuffer(keys_.handle()),
-                    vk::Descriptor::storageBuffer(ids_.handle()), count});
-  vkCmdDispatch(cmd, (cellCount_ + 63) / 64, 1, 1);
-  // The count and the pairs feed the argument pass, the sort and the classification.
-  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
-  // 2. indirect arguments per chunk from the count.
-  ArgsPush ap{chunkTets_, chunkCount_, indicesPerPrim_};
-  vk::bindPipeline(ctx_, cmd, argsPipeline_, {count, vk::Descriptor::storageBuffer(args_.handle())}, &ap, sizeof ap);
-  vkCmdDispatch(cmd, 1, 1, 1);
-  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                    VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT, VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT);
-  timer.end(cmd);
-
-  // 3. back-to-front order (ascending key); PCP adds emission in any order and skips it.
-  if (sort_) {
-    timer.begin(cmd, "sort");
-    sort_->record(cmd, keys_.handle(), ids_.handle(), count_.handle(), 0, uint32_t(std::bit_width(maxKey_)));
+  if (lod_) {
+    // 1-3 with LOD: the hierarchy's cut for this eye, in its (exact) BSP order, selected on the CPU above.
+    timer.begin(cmd, "args");
+    ArgsPush ap{chunkTets_, chunkCount_, indicesPerPrim_};
+    vk::bindPipeline(ctx_, cmd, argsPipeline_, {count, vk::Descriptor::storageBuffer(args_.handle())}, &ap, sizeof ap);
+    vkCmdDispatch(cmd, 1, 1, 1);
+    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                      VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT, VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT);
     timer.end(cmd);
+  } else {
+    // 1. cull + keys: visible tets append (key, id).
+    timer.begin(cmd, "cull");
+    vkCmdFillBuffer(cmd, count_.handle(), 0, 16, 0);
+    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                      VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+    vk::bindPipeline(ctx_, cmd, cull_,
+                     {frame, volume, verts, cells, vk::Descriptor::storageBuffer(keys_.handle()),
+                      vk::Descriptor::storageBuffer(ids_.handle()), count});
+    vkCmdDispatch(cmd, (cellCount_ + 63) / 64, 1, 1);
+    // The count and the pairs feed the argument pass, the sort and the classification.
+    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                      VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+    // 2. indirect arguments per chunk from the count.
+    ArgsPush ap{chunkTets_, chunkCount_, indicesPerPrim_};
+    vk::bindPipeline(ctx_, cmd, argsPipeline_, {count, vk::Descriptor::storageBuffer(args_.handle())}, &ap, sizeof ap);
+    vkCmdDispatch(cmd, 1, 1, 1);
+    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                      VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT, VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT);
+    timer.end(cmd);
+
+    // 3. back-to-front order (ascending key); PCP adds emission in any order and skips it.
+    if (sort_) {
+      timer.begin(cmd, "sort");
+      sort_->record(cmd, keys_.handle(), ids_.handle(), count_.handle(), 0, uint32_t(std::bit_width(maxKey_)));
+      timer.end(cmd);
+    }
   }
 
   // 4. per chunk: fans in sorted order, then one indexed indirect draw of them.

@@ -8,6 +8,7 @@
 #include "optics/preint.h"
 #include "render/radix_sort.h"
 #include "volume/lattice_mesh.h"
+#include "volume/tet_hierarchy.h"
 #include "vk/pipeline.h"
 #include "vk/resources.h"
 
@@ -35,6 +36,10 @@ class VolumeRenderer {
   void record(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets, vk::PassTimer& timer);
   // Tets that passed culling in the last frame (read after the frame's fence).
   uint32_t lastVisibleTets() const;
+  // quality.lod_error > 0: the hierarchy's selection of the last frame (tets emitted, before dropping
+  // the all-empty ones) and whether this volume draws the hierarchy at all.
+  bool lod() const { return lod_; }
+  const LodStats& lastLodStats() const { return lastLod_; }
 
   // The tet ids of the last frame in drawing order (for tests: the visibility order on the GPU).
   std::vector<uint32_t> readDrawOrder() const;
@@ -55,6 +60,8 @@ class VolumeRenderer {
                   const LatticeMesh& mesh, const QualityDesc& quality);
   void setUpCloud(const LatticeMesh& mesh, const LightingParams& lighting);
   void recordRadiance(VkCommandBuffer cmd, vk::PassTimer& timer);
+  void setUpLod(const LatticeMesh& mesh, const QualityDesc& quality);
+  uint32_t selectLod(const Camera& camera);  // this frame's tets into lodTets_; returns their count
 
   vk::Context& ctx_;
   VolumeMethod method_;
@@ -84,6 +91,14 @@ class VolumeRenderer {
   double cloudK_ = 0.0;    // rho(f) = k f
   double rhoMax_ = 0.0;    // k x max f: the table's extinction
   double gMax_ = 0.0;      // the table's g axis: [0, gMax]
+  // Level of detail (quality.lod_error > 0).
+  bool lod_ = false;
+  double lodError_ = 0.0;
+  std::unique_ptr<TetHierarchy> hierarchy_;
+  std::vector<float> dense_;      // the values on the lattice bbox (vertexDims_, x fastest)
+  std::vector<LodTet> lodScratch_;
+  LodStats lastLod_;
+  uint32_t lodCapacity_ = 0;      // tets a frame at most (lodTets_ is 32 bytes a tet)
 
   vk::Buffer uniforms_;  // VolumeUniforms, host-visible
   vk::Buffer vertices_, cells_, transfer_;
@@ -97,6 +112,8 @@ class VolumeRenderer {
   vk::Sampler densitySampler_;
   vk::Buffer radiance_;               // optics cloud: vec4 per vertex (rgb g, a = sun transmittance)
   vk::Buffer lightingUniforms_;
+  vk::Buffer lodTets_;        // per frame, host-visible: 4 packed lattice points + 4 values a tet
+  vk::Buffer denseVertices_;  // optics cloud with LOD: a VolumeVertex per lattice point (radiance pass input)
   vk::Pipeline radiancePass_;
 
  public:
