@@ -9,6 +9,7 @@ nebel_add_shader_library(nebel_shaders SOURCES
   ground.frag
   terrain.frag
   fog.vert
+  fog_pcp.vert
   fog_pcp.frag
   fog_mip.frag
   fog_depth.frag

@@ -7,6 +7,7 @@
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
 #include "view_ray.glsl"
+#include "haze.glsl"
 layout(set = 0, binding = 1) uniform sampler2D opaqueDepth;
 layout(push_constant) uniform Push { vec4 emission; };
 layout(location = 0) flat in uint inPrism;
@@ -16,5 +17,7 @@ layout(location = 0) out vec4 outColor;
 void main() {
   float tOpaque = planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r);
   if (1.0 / gl_FragCoord.w > tOpaque * (1.0 + 1e-5)) discard;  // this exit point lies behind the surface
-  outColor = vec4(emission.rgb * max(inThickness, 0.0), 0.0);
+  vec3 value = emission.rgb * max(inThickness, 0.0);
+  if (hazeOn()) value *= 1.0 - oneMinusExp(hazeOpticalDepth(pixelRay() / gl_FragCoord.w));  // haze to this face
+  outColor = vec4(value, 0.0);
 }

@@ -33,6 +33,7 @@ struct FrameUniforms {
   vec4 sunRadiance;       // rgb = colour x intensity
   vec4 ambient;           // rgb sky irradiance on surfaces
   vec4 ground;            // x = ground height - eye height, y = checker metres (0 = off), z = 1 when enabled
+  vec4 hazeEye;           // haze (glsl/haze.glsl): rgb = extinction per metre at the eye, w = 1 / scale height (0 = off)
 };
 
 // Vertex of the opaque pass (ground plane now, terrain later): camera-relative position, normal, albedo.

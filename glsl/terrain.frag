@@ -1,10 +1,13 @@
 #version 460
-// The terrain: its colour texture (or a 1x1 texture of its albedo) under sun and ambient light.
+// The terrain: its colour texture (or a 1x1 texture of its albedo) under sun and ambient light, seen
+// through the haze (glsl/haze.glsl) where the scene has one: L = L_surface T + S (1 - T), and
+// A = 1 - mean(T) (the haze is a medium in front of the surface).
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 #include "shading.glsl"
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+#include "haze.glsl"
 layout(set = 0, binding = 1) uniform sampler2D albedoTexture;
 layout(location = 0) in vec3 inRelative;
 layout(location = 1) in vec3 inNormal;
@@ -13,5 +16,13 @@ layout(location = 0) out vec4 outColor;
 
 void main() {
   vec3 albedo = texture(albedoTexture, inAlbedo.xy).rgb;
-  outColor = vec4(surfaceRadiance(frame, albedo, normalize(inNormal)), 0.0);
+  vec3 radiance = surfaceRadiance(frame, albedo, normalize(inNormal));
+  if (!hazeOn()) {
+    outColor = vec4(radiance, 0.0);
+    return;
+  }
+  vec3 tau = hazeOpticalDepth(inRelative);
+  vec3 scattered = oneMinusExp(tau);  // 1 - T
+  radiance = radiance * (1.0 - scattered) + hazeSource(normalize(inRelative)) * scattered;
+  outColor = vec4(radiance, (scattered.r + scattered.g + scattered.b) / 3.0);
 }

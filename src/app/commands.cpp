@@ -168,6 +168,10 @@ void renderScene(const RenderOptions& o, const SceneDesc& scene, const std::stri
     j["passes"] = passes;
     j["tets"] = stats.tets;
     j["prisms"] = stats.prisms;
+    nlohmann::ordered_json layers = nlohmann::ordered_json::array();
+    for (const auto& [name, count] : stats.fogLayerPrisms) layers.push_back({{"name", name}, {"prisms", count}});
+    j["fog_layers"] = layers;
+    j["lod_error_px"] = scene.quality.lodErrorPixels;
     j["triangles"] = stats.triangles;
     j["tets_per_s"] = frameTotalMs > 0 ? double(stats.tets) / (frameTotalMs / o.frames) * 1e3 : 0.0;
     if (stats.lodErrorMeasured)  // the last frame's terrain LOD against the full-resolution map

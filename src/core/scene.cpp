@@ -300,6 +300,31 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
   vol.densityScale = r.numberIn("density_scale", 1.0, 0.0, 1e12, false, false);
 }
 
+// The keys a fog layer shares with the ground fog. `extra`: an entry of "fog.layers" (its base may be
+// other than the terrain).
+void readFogLayer(const Reader& r, const std::filesystem::path& baseDir, FogLayerDesc& f, bool extra) {
+  if (r.has("thickness_map") == r.has("procedural"))
+    fail("{}: {} needs exactly one of \"thickness_map\" and \"procedural\"{}", r.whereSelf(), r.label(),
+         extra ? "" : " (or only \"layers\")");
+  if (r.has("thickness_map")) f.thicknessMap = resolvePath(baseDir, r.string("thickness_map", ""));
+  if (r.has("procedural")) {
+    Reader p = child(r, "procedural", {"seed"});
+    f.procedural = true;
+    f.seed = uint32_t(p.integer("seed", 1, 0, 2147483647));
+  }
+  f.thicknessScale = r.numberIn("thickness_scale", f.thicknessScale, 0.0, 1e6, false, false);
+  f.displaceMetres = r.numberIn("displace", f.displaceMetres, -1e6, 1e6, false, false);
+  f.emission = r.color("emission", f.emission);
+  f.absorption = float(r.numberIn("absorption", f.absorption, 0.0, 1e9, false, false));
+  std::string m = r.string("method", "pcp");
+  if (m == "pcp") f.method = FogMethod::Pcp;
+  else if (m == "pcp_multipass") f.method = FogMethod::PcpMultipass;
+  else if (m == "mip") f.method = FogMethod::Mip;
+  else if (m == "preintegrated")
+    r.invalid("method", "\"preintegrated\" fog is not implemented yet; use \"pcp\", \"pcp_multipass\" or \"mip\"");
+  else r.invalid("method", fmt::format("must be \"pcp\", \"pcp_multipass\", \"mip\" or \"preintegrated\", got \"{}\"", m));
+}
+
 }  // namespace
 
 std::string formatFrame(const std::string& pattern, int frame, const std::string& what) {
@@ -389,7 +414,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
   for (const auto& o : overrides) applyOverride(doc, o);
   SceneDesc scene;
   Reader root(doc, doc.root, "", "",
-              {"image", "camera", "sky", "ground", "sun", "ambient", "volumes", "terrain", "fog", "quality", "comment"});
+              {"image", "camera", "sky", "ground", "sun", "ambient", "volumes", "terrain", "fog", "haze", "quality", "comment"});
   if (root.has("image")) readImage(child(root, "image", {"width", "height", "background", "exposure_ev", "tonemap"}), scene.image);
   if (root.has("camera"))
     readCamera(child(root, "camera", {"position", "look_at", "up", "fov_y_deg", "near", "far"}), scene.camera);
@@ -459,29 +484,65 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     }
   }
   if (root.has("fog")) {
-    Reader r = child(root, "fog", {"thickness_map", "procedural", "thickness_scale", "displace", "emission", "absorption", "method"});
+    Reader r = child(root, "fog",
+                     {"thickness_map", "procedural", "thickness_scale", "displace", "emission", "absorption", "method", "layers"});
     FogDesc& f = scene.fog;
     f.enabled = true;
     if (!scene.terrain.enabled) fail("{}: 'fog' lies on a terrain: the scene needs a \"terrain\"", r.whereSelf());
-    if (r.has("thickness_map") == r.has("procedural"))
-      fail("{}: 'fog' needs exactly one of \"thickness_map\" and \"procedural\"", r.whereSelf());
-    if (r.has("thickness_map")) f.thicknessMap = resolvePath(baseDir, r.string("thickness_map", ""));
-    if (r.has("procedural")) {
-      Reader p = child(r, "procedural", {"seed"});
-      f.procedural = true;
-      f.seed = uint32_t(p.integer("seed", 1, 0, 2147483647));
+    bool hasLayers = r.has("layers");
+    if (hasLayers) {
+      const json& layers = r.raw("layers");
+      if (!layers.is_array()) r.invalid("layers", "must be an array of fog layer objects");
+      for (size_t i = 0; i < layers.size(); ++i) {
+        std::string idx = std::to_string(i);
+        Reader l(doc, layers[i], r.childPointer("layers") + "/" + idx, r.childDotted("layers") + "." + idx,
+                 {"name", "base", "thickness_map", "procedural", "thickness_scale", "displace", "emission", "absorption",
+                  "method", "lod"});
+        FogLayerDesc layer;
+        readFogLayer(l, baseDir, layer, /*extra=*/true);
+        layer.name = l.string("name", "layer " + idx);
+        if (l.has("base")) {
+          const json& b = l.raw("base");
+          if (b.is_string()) {
+            if (b.get<std::string>() != "terrain")
+              l.invalid("base", fmt::format("must be \"terrain\" or {{\"height_map\", \"height_scale\"}}, got {}", show(b)));
+          } else {
+            Reader br = child(l, "base", {"height_map", "height_scale"});
+            if (!br.has("height_map")) fail("{}: {} needs a \"height_map\" (or use \"base\": \"terrain\")", br.whereSelf(), br.label());
+            layer.baseIsTerrain = false;
+            layer.baseHeightMap = resolvePath(baseDir, br.string("height_map", ""));
+            layer.baseHeightScale = br.numberIn("height_scale", layer.baseHeightScale, 0.0, 1e6, false, false);
+          }
+        }
+        if (l.has("lod")) {
+          Reader lr = child(l, "lod", {"res_factor"});
+          layer.lodResFactor = lr.numberIn("res_factor", layer.lodResFactor, 0.0, 1e6, true, false);
+        }
+        f.layers.push_back(std::move(layer));
+      }
     }
-    f.thicknessScale = r.numberIn("thickness_scale", f.thicknessScale, 0.0, 1e6, false, false);
-    f.displaceMetres = r.numberIn("displace", f.displaceMetres, -1e6, 1e6, false, false);
-    f.emission = r.color("emission", f.emission);
-    f.absorption = float(r.numberIn("absorption", f.absorption, 0.0, 1e9, false, false));
-    std::string m = r.string("method", "pcp");
-    if (m == "pcp") f.method = FogMethod::Pcp;
-    else if (m == "pcp_multipass") f.method = FogMethod::PcpMultipass;
-    else if (m == "mip") f.method = FogMethod::Mip;
-    else if (m == "preintegrated")
-      r.invalid("method", "\"preintegrated\" fog is not implemented yet; use \"pcp\", \"pcp_multipass\" or \"mip\"");
-    else r.invalid("method", fmt::format("must be \"pcp\", \"pcp_multipass\", \"mip\" or \"preintegrated\", got \"{}\"", m));
+    // The ground fog: needs its thickness map, unless the fog is only its layers.
+    if (r.has("thickness_map") || r.has("procedural") || !hasLayers) {
+      readFogLayer(r, baseDir, f, /*extra=*/false);
+    } else {
+      for (const char* key : {"thickness_scale", "displace", "emission", "absorption", "method"})
+        if (r.has(key))
+          r.invalid(key, "applies to the ground fog, which needs \"thickness_map\" or \"procedural\" (this fog has only \"layers\")");
+    }
+  }
+  if (root.has("haze")) {
+    Reader r = child(root, "haze", {"density", "scale_height", "rayleigh", "sea_level"});
+    HazeDesc& h = scene.haze;
+    h.enabled = true;
+    if (!scene.terrain.enabled) fail("{}: 'haze' lies over a terrain: the scene needs a \"terrain\"", r.whereSelf());
+    h.density = r.numberIn("density", h.density, 0.0, 1e9, false, false);
+    h.scaleHeightMetres = r.numberIn("scale_height", h.scaleHeightMetres, 1.0, 1e9, false, false);
+    glm::dvec3 b = r.vector<3>("rayleigh", h.rayleigh);
+    for (int i = 0; i < 3; ++i)
+      if (!(b[i] >= 0.0 && b[i] <= 1.0))
+        r.invalid("rayleigh", fmt::format("components must be in [0, 1] per metre, got [{}, {}, {}]", b.x, b.y, b.z));
+    h.rayleigh = b;
+    h.seaLevelMetres = r.numberIn("sea_level", h.seaLevelMetres, -1e6, 1e6, false, false);
   }
   if (root.has("quality")) {
     Reader r = child(root, "quality", {"preint_table", "primitive", "lod_error"});

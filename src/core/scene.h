@@ -106,17 +106,45 @@ struct TerrainDesc {
 
 enum class FogMethod { Pcp, PcpMultipass, Mip, Preintegrated };
 
-// Ground fog: a layer of thickness value / maxval x thicknessScale (+ displace) metres above the terrain.
-struct FogDesc {
-  bool enabled = false;
+// One layer of fog (PCP prisms): thickness value / maxval x thicknessScale metres above its base lifted
+// by displaceMetres. The ground fog (FogDesc itself) lies on the terrain and shares its LOD mesh; the
+// extra layers in FogDesc::layers have a base of their own (the terrain's height field or another map,
+// never drawn as a surface) and their own Röttger LOD (the terrain's `res` x lodResFactor, the fog map's
+// roughness merged in).
+struct FogLayerDesc {
   std::filesystem::path thicknessMap;
   double thicknessScale = 38.25;
   double displaceMetres = 0.0;
   glm::vec3 emission{0.0075f, 0.0075f, 0.01f};  // radiance per metre
   float absorption = 0.0f;                        // per metre (preintegrated only)
   FogMethod method = FogMethod::Pcp;
-  bool procedural = false;  // "procedural": {"seed"}: fog pooled in the terrain's valleys
+  bool procedural = false;  // "procedural": {"seed"}: fog pooled in the base's valleys
   uint32_t seed = 1;
+  // Extra layers only ("layers": [...]); the ground fog's base is the terrain mesh itself.
+  std::string name;               // for stats and messages; default "layer N"
+  bool baseIsTerrain = true;      // "base": "terrain"; else {"height_map", "height_scale"}
+  std::filesystem::path baseHeightMap;
+  double baseHeightScale = 100.0;  // base elevation = value / maxval x this (metres)
+  double lodResFactor = 1.0;       // the layer's LOD resolution = terrain.lodRes x this
+};
+
+// Ground fog on the terrain (the FogLayerDesc part; present when thicknessMap or procedural is set)
+// plus any extra layers. `enabled` switches all of it.
+struct FogDesc : FogLayerDesc {
+  bool enabled = false;
+  std::vector<FogLayerDesc> layers;
+  bool hasGround() const { return enabled && (procedural || !thicknessMap.empty()); }
+};
+
+// Haze: aerial perspective on the terrain (and its fog) from Rayleigh scattering in an exponential
+// atmosphere: extinction = scattering = density x rayleigh x exp(-(y - seaLevel) / scaleHeight) per
+// metre, closed form along each eye-to-surface segment (docs/scene-format.md).
+struct HazeDesc {
+  bool enabled = false;
+  double density = 1.0;                              // multiplies `rayleigh`
+  double scaleHeightMetres = 8000.0;
+  glm::dvec3 rayleigh{5.802e-6, 13.558e-6, 33.1e-6};  // per metre at sea level (clear air, 680/550/440 nm)
+  double seaLevelMetres = 0.0;                       // the height where the coefficients are `rayleigh`
 };
 
 // What the volume passes sort and rasterise: one Shirley-Tuchman fan per tet (the seed's method) or
@@ -143,6 +171,7 @@ struct SceneDesc {
   std::vector<VolumeDesc> volumes;
   TerrainDesc terrain;
   FogDesc fog;
+  HazeDesc haze;
   QualityDesc quality;
 };
 

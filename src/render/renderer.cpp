@@ -34,6 +34,12 @@ gpu::FrameUniforms frameUniforms(const SceneDesc& scene, const Camera& cam) {
   f.ambient = glm::vec4(scene.ambient, 0.0f);
   f.ground = glm::vec4(float(scene.ground.heightMetres - cam.eye.y), float(scene.ground.checkerMetres),
                        scene.ground.enabled ? 1.0f : 0.0f, 0.0f);
+  if (scene.haze.enabled && scene.haze.density > 0.0) {
+    // Extinction at the eye's height, in double (exp of a large height difference underflows to no haze).
+    const HazeDesc& h = scene.haze;
+    glm::dvec3 atEye = h.density * h.rayleigh * std::exp(-(cam.eye.y - h.seaLevelMetres) / h.scaleHeightMetres);
+    f.hazeEye = glm::vec4(glm::vec3(atEye), float(1.0 / h.scaleHeightMetres));
+  }
   return f;
 }
 

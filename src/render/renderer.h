@@ -22,7 +22,9 @@ class TerrainRenderer;
 struct FrameStats {
   std::vector<std::pair<std::string, double>> passMs;  // GPU milliseconds per pass, in frame order
   uint64_t tets = 0;       // tetrahedra drawn this frame
-  uint64_t prisms = 0;     // fog prisms drawn this frame
+  uint64_t prisms = 0;     // fog prisms drawn this frame, all layers
+  // Per fog layer in scene order ("ground" for the ground fog, then fog.layers by name): its prisms.
+  std::vector<std::pair<std::string, uint64_t>> fogLayerPrisms;
   uint64_t triangles = 0;  // opaque triangles drawn this frame
   // Terrain LOD against the full-resolution map, in pixels (measured only when asked: it is costly).
   bool lodErrorMeasured = false;

@@ -1,5 +1,6 @@
-// Terrain and PCP fog: per frame the LOD mesh and one convex prism per fogged triangle (bottom =
-// terrain + displace, top = bottom + thickness; its sides are vertical, so the 5 faces are planar).
+// Terrain and PCP fog: per frame the LOD meshes and one convex prism per fogged triangle of each fog
+// layer's mesh (bottom = base + displace, top = bottom + thickness; its sides are vertical, so the 5
+// faces are planar). The ground fog's base is the terrain mesh; an extra layer's is its own LOD mesh.
 #include "render/terrain_renderer.h"
 
 #include "core/error.h"
@@ -7,6 +8,7 @@
 #include "render/renderer.h"
 #include "terrain/heightmap.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -28,16 +30,46 @@ glm::vec4 plane(const glm::dvec3& n, const glm::dvec3& p) { return glm::vec4(glm
 
 TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFormat colorFormat, VkFormat depthFormat,
                                  int width, int height)
-    : ctx_(ctx), terrain_(scene.terrain), fog_(scene.fog), fogEnabled_(scene.fog.enabled),
-      linear_(ctx, VK_FILTER_LINEAR), nearest_(ctx, VK_FILTER_NEAREST) {
+    : ctx_(ctx), terrain_(scene.terrain), linear_(ctx, VK_FILTER_LINEAR), nearest_(ctx, VK_FILTER_NEAREST) {
   heights_ = terrain_.procedural ? proceduralTerrain(terrain_.seed, terrain_.proceduralResolution)
                                  : readHeightMap(terrain_.heightMap);
   const HeightField& heights = heights_;
+  auto thicknessOf = [](const FogLayerDesc& f, const HeightField& base) {
+    return f.procedural ? proceduralFogMap(base, f.seed, std::max(base.width, base.height)) : readHeightMap(f.thicknessMap);
+  };
+  // The ground fog: its roughness merged into the terrain's own LOD, its prisms on the terrain mesh.
+  const bool ground = scene.fog.hasGround();
   HeightField fogMap;
-  if (fogEnabled_)
-    fogMap = fog_.procedural ? proceduralFogMap(heights, fog_.seed, std::max(heights.width, heights.height))
-                             : readHeightMap(fog_.thicknessMap);
-  lod_ = std::make_unique<TerrainLod>(heights, fogEnabled_ ? &fogMap : nullptr, terrain_, fogEnabled_ ? &fog_ : nullptr);
+  if (ground) {
+    fogMap = thicknessOf(scene.fog, heights);
+    FogLayer g;
+    g.desc = scene.fog;
+    g.name = "ground";
+    g.lodRes = terrain_.lodRes;
+    layers_.push_back(std::move(g));
+  }
+  lod_ = std::make_unique<TerrainLod>(heights, ground ? &fogMap : nullptr, terrain_, ground ? &scene.fog : nullptr);
+  // Extra layers: each its own LOD over its base (the terrain's map or its own), spanning the terrain.
+  if (scene.fog.enabled) {
+    for (const FogLayerDesc& d : scene.fog.layers) {
+      FogLayer l;
+      l.desc = d;
+      l.name = d.name;
+      l.lodRes = terrain_.lodRes * d.lodResFactor;
+      TerrainDesc base = terrain_;
+      HeightField own;
+      if (!d.baseIsTerrain) {
+        own = readHeightMap(d.baseHeightMap);
+        base.heightMap = d.baseHeightMap;
+        base.heightScale = d.baseHeightScale;
+        base.procedural = false;
+      }
+      const HeightField& baseHeights = d.baseIsTerrain ? heights : own;
+      HeightField thickness = thicknessOf(d, baseHeights);
+      l.lod = std::make_unique<TerrainLod>(baseHeights, &thickness, base, &d);
+      layers_.push_back(std::move(l));
+    }
+  }
 
   if (!terrain_.texture.empty()) {
     ColorImage tex = readColorImage(terrain_.texture);
@@ -68,42 +100,60 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFor
   t.depthWrite = true;
   terrainPipeline_ = vk::makeGraphicsPipeline(ctx, t);
 
-  if (fogEnabled_) {
-    vk::GraphicsPipelineDesc f;
-    f.vertexShader = "fog.vert";
-    f.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
-    f.pushConstantBytes = sizeof(FogPush);
-    f.vertexBindings = {{0, sizeof(glm::vec4), VK_VERTEX_INPUT_RATE_VERTEX}};
-    f.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 0}};
-    f.colorFormat = colorFormat;
-    f.depthFormat = depthFormat;
-    if (fog_.method == FogMethod::PcpMultipass) {
-      // Pass 1 draws every face into a float target of signed depths; pass 2 turns that into colour.
-      fogDepth_ = vk::Image(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32_SFLOAT, {uint32_t(width), uint32_t(height), 1},
-                            VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT,
-                            "fog depths");
-      f.fragmentShader = "fog_depth.frag";
-      f.colorFormat = VK_FORMAT_R32G32_SFLOAT;
-      f.cullMode = VK_CULL_MODE_NONE;
-      f.blend = vk::Blend::AdditiveAll;
-      fogPipeline_ = vk::makeGraphicsPipeline(ctx, f);
-      vk::GraphicsPipelineDesc r;
-      r.vertexShader = "fullscreen.vert";
-      r.fragmentShader = "fog_resolve.frag";
-      r.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
-      r.pushConstantBytes = sizeof(FogPush);
-      r.colorFormat = colorFormat;
-      r.depthFormat = depthFormat;
-      r.blend = vk::Blend::Additive;
-      fogResolvePipeline_ = vk::makeGraphicsPipeline(ctx, r);
-    } else {
-      if (fog_.method == FogMethod::Pcp) f.bindings.push_back(VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
-      f.fragmentShader = fog_.method == FogMethod::Mip ? "fog_mip.frag" : "fog_pcp.frag";
-      f.cullMode = VK_CULL_MODE_FRONT_BIT;  // back faces: exactly one fragment per pixel ray through a convex prism
-      f.blend = fog_.method == FogMethod::Mip ? vk::Blend::Max : vk::Blend::Additive;
-      fogPipeline_ = vk::makeGraphicsPipeline(ctx, f);
-    }
+  // The fog pipelines of the methods the layers use, one each.
+  auto uses = [&](FogMethod m) {
+    return std::any_of(layers_.begin(), layers_.end(), [&](const FogLayer& l) { return l.desc.method == m; });
+  };
+  vk::GraphicsPipelineDesc f;
+  f.vertexShader = "fog.vert";
+  f.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
+  f.pushConstantBytes = sizeof(FogPush);
+  f.vertexBindings = {{0, sizeof(glm::vec4), VK_VERTEX_INPUT_RATE_VERTEX}};
+  f.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 0}};
+  f.colorFormat = colorFormat;
+  f.depthFormat = depthFormat;
+  f.cullMode = VK_CULL_MODE_FRONT_BIT;  // back faces: exactly one fragment per pixel ray through a convex prism
+  if (uses(FogMethod::Pcp)) {
+    vk::GraphicsPipelineDesc p = f;
+    p.bindings.push_back(VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
+    p.vertexShader = "fog_pcp.vert";  // reads the planes: fragments get them flat
+    p.fragmentShader = "fog_pcp.frag";
+    p.blend = vk::Blend::Additive;
+    fogPcpPipeline_ = vk::makeGraphicsPipeline(ctx, p);
   }
+  if (uses(FogMethod::Mip)) {
+    vk::GraphicsPipelineDesc m = f;
+    m.fragmentShader = "fog_mip.frag";
+    m.blend = vk::Blend::Max;
+    fogMipPipeline_ = vk::makeGraphicsPipeline(ctx, m);
+  }
+  if (uses(FogMethod::PcpMultipass)) {
+    // Pass 1 draws every face into a float target of signed depths; pass 2 turns that into colour.
+    fogDepth_ = vk::Image(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32_SFLOAT, {uint32_t(width), uint32_t(height), 1},
+                          VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT,
+                          "fog depths");
+    vk::GraphicsPipelineDesc d = f;
+    d.fragmentShader = "fog_depth.frag";
+    d.colorFormat = VK_FORMAT_R32G32_SFLOAT;
+    d.cullMode = VK_CULL_MODE_NONE;
+    d.blend = vk::Blend::AdditiveAll;
+    fogDepthPipeline_ = vk::makeGraphicsPipeline(ctx, d);
+    vk::GraphicsPipelineDesc r;
+    r.vertexShader = "fullscreen.vert";
+    r.fragmentShader = "fog_resolve.frag";
+    r.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
+    r.pushConstantBytes = sizeof(FogPush);
+    r.colorFormat = colorFormat;
+    r.depthFormat = depthFormat;
+    r.blend = vk::Blend::Additive;
+    fogResolvePipeline_ = vk::makeGraphicsPipeline(ctx, r);
+  }
+}
+
+uint32_t TerrainRenderer::prismCount() const {
+  uint32_t n = 0;
+  for (const FogLayer& l : layers_) n += l.prismCount;
+  return n;
 }
 
 void TerrainRenderer::ensureCapacity(vk::Buffer& buffer, VkDeviceSize bytes, VkBufferUsageFlags usage, const char* name) {
@@ -117,26 +167,91 @@ std::array<glm::dvec4, 6> TerrainRenderer::planesOf(const Camera& camera) const 
                        camera.aspect, camera.nearMetres, camera.farMetres);
 }
 
+TerrainRenderer::FrameMeshes TerrainRenderer::buildMeshes(const glm::dvec3& eye,
+                                                          const std::array<glm::dvec4, 6>& planes) const {
+  // TerrainLod::build is const and deterministic: the same meshes on a worker thread or here.
+  FrameMeshes m;
+  m.terrain = lod_->build(eye, planes, terrain_.lodRes);
+  m.layers.resize(layers_.size());
+  for (size_t i = 0; i < layers_.size(); ++i)
+    if (layers_[i].lod) m.layers[i] = layers_[i].lod->build(eye, planes, layers_[i].lodRes);
+  return m;
+}
+
 void TerrainRenderer::prefetch(const Camera& next) {
   if (pending_.valid()) pending_.wait();
   pendingEye_ = next.eye;
   pendingPlanes_ = planesOf(next);
-  // TerrainLod::build is const and deterministic: the mesh is the same as one built in prepare().
-  pending_ = std::async(std::launch::async, [this, eye = pendingEye_, planes = pendingPlanes_] {
-    return lod_->build(eye, planes, terrain_.lodRes);
-  });
+  pending_ = std::async(std::launch::async, [this, eye = pendingEye_, planes = pendingPlanes_] { return buildMeshes(eye, planes); });
+}
+
+uint32_t TerrainRenderer::writePrisms(const TerrainMesh& mesh, const glm::dvec3& rel, double displace, uint32_t first) {
+  auto* pv = static_cast<glm::vec4*>(prismVertices_.mapped());
+  auto* pp = static_cast<PrismPlanes*>(prismPlanes_.mapped());
+  const glm::dvec3 up(0.0, 1.0, 0.0);
+  uint32_t count = 0;
+  for (size_t t = 0; t < mesh.triangleCount(); ++t) {
+    uint32_t idx[3] = {mesh.indices[3 * t], mesh.indices[3 * t + 1], mesh.indices[3 * t + 2]};
+    float f[3] = {mesh.fogThickness[idx[0]], mesh.fogThickness[idx[1]], mesh.fogThickness[idx[2]]};
+    if (!(f[0] > 0.0f || f[1] > 0.0f || f[2] > 0.0f)) continue;
+    glm::dvec3 lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = glm::dvec3(mesh.positions[idx[k]]) + rel + up * displace;
+      hi[k] = lo[k] + up * double(std::max(f[k], 0.0f));
+    }
+    glm::dvec3 centre = (lo[0] + lo[1] + lo[2] + hi[0] + hi[1] + hi[2]) / 6.0;
+    // Faces as (a, b, c) triangles; each oriented so its normal points away from the centre.
+    const glm::dvec3* faces[8][3] = {{&lo[0], &lo[1], &lo[2]}, {&hi[0], &hi[1], &hi[2]},
+                                     {&lo[0], &lo[1], &hi[1]}, {&lo[0], &hi[1], &hi[0]},
+                                     {&lo[1], &lo[2], &hi[2]}, {&lo[1], &hi[2], &hi[1]},
+                                     {&lo[2], &lo[0], &hi[0]}, {&lo[2], &hi[0], &hi[2]}};
+    const uint32_t prism = first + count;
+    glm::vec4* v = pv + size_t(prism) * 24;
+    for (int fi = 0; fi < 8; ++fi) {
+      glm::dvec3 a = *faces[fi][0], b = *faces[fi][1], c = *faces[fi][2];
+      glm::dvec3 n = glm::cross(b - a, c - a);
+      if (glm::dot(n, (a + b + c) / 3.0 - centre) < 0.0) std::swap(b, c);
+      // w: the fog column's thickness under the vertex (lo[k] and hi[k] share column k).
+      auto column = [&](const glm::dvec3& p) {
+        for (int k = 0; k < 3; ++k)
+          if (p == lo[k] || p == hi[k]) return std::max(f[k], 0.0f);
+        return 0.0f;
+      };
+      v[fi * 3 + 0] = glm::vec4(glm::vec3(a), column(a));
+      v[fi * 3 + 1] = glm::vec4(glm::vec3(b), column(b));
+      v[fi * 3 + 2] = glm::vec4(glm::vec3(c), column(c));
+    }
+    // Planes: bottom (outward down), top (outward up), three vertical sides (outward horizontally).
+    PrismPlanes& P = pp[prism];
+    glm::dvec3 nb = glm::cross(lo[1] - lo[0], lo[2] - lo[0]);
+    if (nb.y > 0) nb = -nb;
+    glm::dvec3 nt = glm::cross(hi[1] - hi[0], hi[2] - hi[0]);
+    if (nt.y < 0) nt = -nt;
+    P.planes[0] = glm::length(nb) > 0 ? plane(glm::normalize(nb), lo[0]) : glm::vec4(0, 0, 0, -1);
+    P.planes[1] = glm::length(nt) > 0 ? plane(glm::normalize(nt), hi[0]) : glm::vec4(0, 0, 0, -1);
+    for (int k = 0; k < 3; ++k) {
+      glm::dvec3 e = lo[(k + 1) % 3] - lo[k];
+      glm::dvec3 n = glm::cross(e, up);
+      glm::dvec3 inward = lo[(k + 2) % 3] - lo[k];
+      if (glm::dot(n, inward) > 0) n = -n;
+      P.planes[2 + k] = glm::length(n) > 0 ? plane(glm::normalize(n), lo[k]) : glm::vec4(0, 0, 0, -1);
+    }
+    ++count;
+  }
+  return count;
 }
 
 void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool measureLodError) {
   std::array<glm::dvec4, 6> planes = planesOf(camera);
-  TerrainMesh mesh;
+  FrameMeshes meshes;
   if (pending_.valid()) {
-    TerrainMesh prefetched = pending_.get();
-    if (pendingEye_ == camera.eye && pendingPlanes_ == planes) mesh = std::move(prefetched);
-    else mesh = lod_->build(camera.eye, planes, terrain_.lodRes);
+    FrameMeshes prefetched = pending_.get();
+    if (pendingEye_ == camera.eye && pendingPlanes_ == planes) meshes = std::move(prefetched);
+    else meshes = buildMeshes(camera.eye, planes);
   } else {
-    mesh = lod_->build(camera.eye, planes, terrain_.lodRes);
+    meshes = buildMeshes(camera.eye, planes);
   }
+  const TerrainMesh& mesh = meshes.terrain;
   size_t nv = mesh.positions.size();
   glm::dvec3 rel = mesh.origin - camera.eye;  // camera-relative, in double
 
@@ -159,7 +274,7 @@ void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool meas
   ensureCapacity(indices_, std::max<size_t>(mesh.indices.size(), 1) * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT, "terrain indices");
   std::memcpy(indices_.mapped(), mesh.indices.data(), mesh.indices.size() * 4);
   indexCount_ = uint32_t(mesh.indices.size());
-  stats.triangles += mesh.triangleCount();
+  stats.triangles += mesh.triangleCount();  // the layers' base meshes are not drawn: not counted
   if (measureLodError) {
     ScreenSpaceErrorStats e;
     screenSpaceError(mesh, heights_, terrain_, camera.eye, 2.0 * std::atan(camera.tanHalfFovY) * 180.0 / M_PI,
@@ -169,63 +284,23 @@ void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool meas
     stats.lodErrorMeanPixels = e.meanPixels;
   }
 
-  prismCount_ = 0;
-  if (!fogEnabled_) return;
-  // One prism per triangle with fog at any corner; its back faces drawn, its planes in a buffer.
-  size_t tris = mesh.triangleCount();
+  if (layers_.empty()) return;
+  // One prism per triangle with fog at any corner, every layer's in one buffer (its back faces drawn,
+  // its planes in a second buffer), each layer a range of it.
+  size_t tris = 0;
+  for (size_t i = 0; i < layers_.size(); ++i) tris += (layers_[i].lod ? meshes.layers[i] : mesh).triangleCount();
   ensureCapacity(prismVertices_, std::max<size_t>(tris, 1) * 24 * sizeof(glm::vec4), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, "prisms");
   ensureCapacity(prismPlanes_, std::max<size_t>(tris, 1) * sizeof(PrismPlanes), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "prism planes");
-  auto* pv = static_cast<glm::vec4*>(prismVertices_.mapped());
-  auto* pp = static_cast<PrismPlanes*>(prismPlanes_.mapped());
-  const glm::dvec3 up(0.0, 1.0, 0.0);
-  for (size_t t = 0; t < tris; ++t) {
-    uint32_t idx[3] = {mesh.indices[3 * t], mesh.indices[3 * t + 1], mesh.indices[3 * t + 2]};
-    float f[3] = {mesh.fogThickness[idx[0]], mesh.fogThickness[idx[1]], mesh.fogThickness[idx[2]]};
-    if (!(f[0] > 0.0f || f[1] > 0.0f || f[2] > 0.0f)) continue;
-    glm::dvec3 lo[3], hi[3];
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = glm::dvec3(mesh.positions[idx[k]]) + rel + up * fog_.displaceMetres;
-      hi[k] = lo[k] + up * double(std::max(f[k], 0.0f));
-    }
-    glm::dvec3 centre = (lo[0] + lo[1] + lo[2] + hi[0] + hi[1] + hi[2]) / 6.0;
-    // Faces as (a, b, c) triangles; each oriented so its normal points away from the centre.
-    const glm::dvec3* faces[8][3] = {{&lo[0], &lo[1], &lo[2]}, {&hi[0], &hi[1], &hi[2]},
-                                     {&lo[0], &lo[1], &hi[1]}, {&lo[0], &hi[1], &hi[0]},
-                                     {&lo[1], &lo[2], &hi[2]}, {&lo[1], &hi[2], &hi[1]},
-                                     {&lo[2], &lo[0], &hi[0]}, {&lo[2], &hi[0], &hi[2]}};
-    glm::vec4* v = pv + size_t(prismCount_) * 24;
-    for (int fi = 0; fi < 8; ++fi) {
-      glm::dvec3 a = *faces[fi][0], b = *faces[fi][1], c = *faces[fi][2];
-      glm::dvec3 n = glm::cross(b - a, c - a);
-      if (glm::dot(n, (a + b + c) / 3.0 - centre) < 0.0) std::swap(b, c);
-      // w: the fog column's thickness under the vertex (lo[k] and hi[k] share column k).
-      auto column = [&](const glm::dvec3& p) {
-        for (int k = 0; k < 3; ++k)
-          if (p == lo[k] || p == hi[k]) return std::max(f[k], 0.0f);
-        return 0.0f;
-      };
-      v[fi * 3 + 0] = glm::vec4(glm::vec3(a), column(a));
-      v[fi * 3 + 1] = glm::vec4(glm::vec3(b), column(b));
-      v[fi * 3 + 2] = glm::vec4(glm::vec3(c), column(c));
-    }
-    // Planes: bottom (outward down), top (outward up), three vertical sides (outward horizontally).
-    PrismPlanes& P = pp[prismCount_];
-    glm::dvec3 nb = glm::cross(lo[1] - lo[0], lo[2] - lo[0]);
-    if (nb.y > 0) nb = -nb;
-    glm::dvec3 nt = glm::cross(hi[1] - hi[0], hi[2] - hi[0]);
-    if (nt.y < 0) nt = -nt;
-    P.planes[0] = glm::length(nb) > 0 ? plane(glm::normalize(nb), lo[0]) : glm::vec4(0, 0, 0, -1);
-    P.planes[1] = glm::length(nt) > 0 ? plane(glm::normalize(nt), hi[0]) : glm::vec4(0, 0, 0, -1);
-    for (int k = 0; k < 3; ++k) {
-      glm::dvec3 e = lo[(k + 1) % 3] - lo[k];
-      glm::dvec3 n = glm::cross(e, up);
-      glm::dvec3 inward = lo[(k + 2) % 3] - lo[k];
-      if (glm::dot(n, inward) > 0) n = -n;
-      P.planes[2 + k] = glm::length(n) > 0 ? plane(glm::normalize(n), lo[k]) : glm::vec4(0, 0, 0, -1);
-    }
-    ++prismCount_;
+  uint32_t next = 0;
+  for (size_t i = 0; i < layers_.size(); ++i) {
+    FogLayer& l = layers_[i];
+    const TerrainMesh& m = l.lod ? meshes.layers[i] : mesh;
+    l.firstPrism = next;
+    l.prismCount = writePrisms(m, m.origin - camera.eye, l.desc.displaceMetres, next);
+    next += l.prismCount;
+    stats.prisms += l.prismCount;
+    stats.fogLayerPrisms.emplace_back(l.name, l.prismCount);
   }
-  stats.prisms += prismCount_;
 }
 
 void TerrainRenderer::recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms) {
@@ -241,45 +316,59 @@ void TerrainRenderer::recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuf
 
 void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& color,
                                 const vk::Image& depth) {
-  FogPush push{glm::vec4(fog_.emission, 0.0f)};
   vk::Descriptor frame = vk::Descriptor::uniformBuffer(frameUniforms);
   vk::Descriptor opaqueDepth =
       vk::Descriptor::sampledImage(nearest_.handle(), depth.view(), VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL);
   VkDeviceSize offset = 0;
   VkBuffer vb = prismVertices_.handle();
-  if (fog_.method == FogMethod::PcpMultipass) {
-    // Pass 1: signed depths of all faces into the float target (last frame's contents discarded).
-    vk::imageBarrier(cmd, fogDepth_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
-                     VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, 0, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                     VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
-    VkClearColorValue zero{{0.0f, 0.0f, 0.0f, 0.0f}};
-    vk::beginRendering(cmd, fogDepth_, &zero, depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
-    if (prismCount_ > 0) {
-      vk::bindPipeline(ctx, cmd, fogPipeline_, {frame, opaqueDepth});
-      vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
-      vkCmdDraw(cmd, prismCount_ * 24, 1, 0, 0);
-    }
-    vkCmdEndRendering(cmd);
-    // Pass 2 samples what pass 1 accumulated.
-    vk::imageBarrier(cmd, fogDepth_, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
-                     VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
-                     VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+  // pcp and mip layers draw inside one rendering of `color`; a pcp_multipass layer ends it. A later
+  // rendering's blending reads what an earlier one wrote: a barrier between them.
+  bool open = false, written = false;
+  auto beginColor = [&] {
+    if (written)
+      vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                        VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                        VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
     vk::beginRendering(cmd, color, nullptr, depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
-    vk::bindPipeline(ctx, cmd, fogResolvePipeline_,
-                     {frame, vk::Descriptor::sampledImage(nearest_.handle(), fogDepth_.view())}, &push, sizeof push);
-    vkCmdDraw(cmd, 3, 1, 0, 0);
-    vkCmdEndRendering(cmd);
-    return;
-  }
-  vk::beginRendering(cmd, color, nullptr, depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
-  if (prismCount_ > 0) {
-    std::vector<vk::Descriptor> d = {frame, opaqueDepth};
-    if (fog_.method == FogMethod::Pcp) d.push_back(vk::Descriptor::storageBuffer(prismPlanes_.handle()));
-    vk::bindPipeline(ctx, cmd, fogPipeline_, d, &push, sizeof push);
+  };
+  for (const FogLayer& l : layers_) {
+    if (l.prismCount == 0) continue;  // nothing to add
+    FogPush push{glm::vec4(l.desc.emission, 0.0f)};
+    const uint32_t firstVertex = l.firstPrism * 24, vertexCount = l.prismCount * 24;  // gl_VertexIndex / 24: the prism
+    if (l.desc.method == FogMethod::PcpMultipass) {
+      if (open) vkCmdEndRendering(cmd), open = false, written = true;
+      // Pass 1: signed depths of the layer's faces into the float target (earlier contents discarded).
+      vk::imageBarrier(cmd, fogDepth_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                       VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, 0, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                       VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+      VkClearColorValue zero{{0.0f, 0.0f, 0.0f, 0.0f}};
+      vk::beginRendering(cmd, fogDepth_, &zero, depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+      vk::bindPipeline(ctx, cmd, fogDepthPipeline_, {frame, opaqueDepth});
+      vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
+      vkCmdDraw(cmd, vertexCount, 1, firstVertex, 0);
+      vkCmdEndRendering(cmd);
+      // Pass 2 samples what pass 1 accumulated.
+      vk::imageBarrier(cmd, fogDepth_, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+                       VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                       VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+      beginColor();
+      vk::bindPipeline(ctx, cmd, fogResolvePipeline_,
+                       {frame, vk::Descriptor::sampledImage(nearest_.handle(), fogDepth_.view())}, &push, sizeof push);
+      vkCmdDraw(cmd, 3, 1, 0, 0);
+      vkCmdEndRendering(cmd);
+      written = true;
+      continue;
+    }
+    if (!open) beginColor(), open = true;
+    if (l.desc.method == FogMethod::Pcp)
+      vk::bindPipeline(ctx, cmd, fogPcpPipeline_, {frame, opaqueDepth, vk::Descriptor::storageBuffer(prismPlanes_.handle())},
+                       &push, sizeof push);
+    else
+      vk::bindPipeline(ctx, cmd, fogMipPipeline_, {frame, opaqueDepth}, &push, sizeof push);
     vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
-    vkCmdDraw(cmd, prismCount_ * 24, 1, 0, 0);
+    vkCmdDraw(cmd, vertexCount, 1, firstVertex, 0);
   }
-  vkCmdEndRendering(cmd);
+  if (open) vkCmdEndRendering(cmd);
 }
 
 }  // namespace nebel

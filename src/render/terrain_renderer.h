@@ -1,6 +1,8 @@
-// The GPU side of the terrain and its ground fog: the maps are loaded and the LOD hierarchy is built
-// once; every frame the CPU builds the view-dependent mesh and the fog prisms (Röttger's PCP: a prism
+// The GPU side of the terrain and its fog layers: the maps are loaded and the LOD hierarchies are built
+// once; every frame the CPU builds the view-dependent meshes and the fog prisms (Röttger's PCP: a prism
 // on every LOD triangle with fog), uploads them, and the passes draw the terrain (opaque) and the fog.
+// The ground fog stands on the terrain's own mesh; each extra layer (fog.layers, e.g. libMini's sky
+// layer) has its own LOD over its own base height field, whose surface is never drawn.
 #pragma once
 
 #include "core/camera.h"
@@ -22,40 +24,56 @@ class TerrainRenderer {
   TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFormat colorFormat, VkFormat depthFormat, int width,
                   int height);
 
-  // This frame's LOD mesh and prisms, built on the CPU and written to host-visible buffers.
+  // This frame's LOD meshes (the terrain's and each extra fog layer's) and prisms, built on the CPU and
+  // written to host-visible buffers.
   void prepare(const Camera& camera, FrameStats& stats, bool measureLodError = false);
   // Inside the opaque pass's rendering: the terrain mesh, writing depth.
   void recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms);
-  // The fog of the scene's method into `color` (depth read-only and sampled); begins and ends its own
-  // renderings: pcp and mip one, pcp_multipass two (signed depths into a float target, then colour).
+  // Every fog layer, in scene order, each by its own method into `color` (depth read-only and
+  // sampled); begins and ends its own renderings: pcp and mip layers share one, each pcp_multipass
+  // layer takes two (signed depths into a float target, then colour).
   void recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& color, const vk::Image& depth);
 
-  // Starts building the LOD mesh for the next frame's camera on a worker thread, so it overlaps the
-  // GPU's work on this frame; prepare() uses it when the camera matches.
+  // Starts building the LOD meshes for the next frame's camera on a worker thread, so it overlaps the
+  // GPU's work on this frame; prepare() uses them when the camera matches.
   void prefetch(const Camera& next);
 
-  bool hasFog() const { return fogEnabled_; }
-  uint32_t prismCount() const { return prismCount_; }
+  bool hasFog() const { return !layers_.empty(); }
+  uint32_t prismCount() const;  // all layers, last frame
 
  private:
+  // One fog layer: the ground fog (no LOD of its own: its prisms stand on the terrain mesh) or an extra
+  // layer with its own LOD over its base height field (never drawn as a surface).
+  struct FogLayer {
+    FogLayerDesc desc;
+    std::string name;
+    std::unique_ptr<TerrainLod> lod;  // null: the ground fog
+    double lodRes = 0.0;
+    uint32_t firstPrism = 0, prismCount = 0;  // this frame's range in the prism buffers
+  };
+  struct FrameMeshes {
+    TerrainMesh terrain;
+    std::vector<TerrainMesh> layers;  // per layer with its own LOD (empty for the ground fog)
+  };
+  FrameMeshes buildMeshes(const glm::dvec3& eye, const std::array<glm::dvec4, 6>& planes) const;
+  // Prisms on every triangle of `mesh` with fog at a corner, from index `first`; returns their count.
+  uint32_t writePrisms(const TerrainMesh& mesh, const glm::dvec3& rel, double displace, uint32_t first);
   void ensureCapacity(vk::Buffer& buffer, VkDeviceSize bytes, VkBufferUsageFlags usage, const char* name);
   std::array<glm::dvec4, 6> planesOf(const Camera& camera) const;
 
   vk::Context& ctx_;
   TerrainDesc terrain_;
-  FogDesc fog_;
-  bool fogEnabled_ = false;
+  std::vector<FogLayer> layers_;  // empty: no fog
   std::unique_ptr<TerrainLod> lod_;
   HeightField heights_;  // the map as read, for measuring the LOD's error
   vk::Image texture_;
   vk::Sampler linear_, nearest_;
-  vk::Pipeline terrainPipeline_, fogPipeline_, fogResolvePipeline_;
+  vk::Pipeline terrainPipeline_, fogPcpPipeline_, fogMipPipeline_, fogDepthPipeline_, fogResolvePipeline_;
   vk::Image fogDepth_;  // pcp_multipass: per pixel (sum of signed depths, sum of signs)
   vk::Buffer vertices_, indices_, prismVertices_, prismPlanes_;
   uint32_t indexCount_ = 0;
-  uint32_t prismCount_ = 0;
-  // Declared after lod_: destroyed (and so waited for) before it.
-  std::future<TerrainMesh> pending_;
+  // Declared after lod_ and layers_: destroyed (and so waited for) before them.
+  std::future<FrameMeshes> pending_;
   glm::dvec3 pendingEye_{0.0};
   std::array<glm::dvec4, 6> pendingPlanes_{};
 };

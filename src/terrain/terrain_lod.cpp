@@ -26,7 +26,7 @@ constexpr int kMidDj[4] = {-1, 0, +1, 0};
 }  // namespace
 
 TerrainLod::TerrainLod(const HeightField& heights, const HeightField* fog, const TerrainDesc& terrain,
-                       const FogDesc* fogDesc, const TerrainLodOptions& options)
+                       const FogLayerDesc* fogDesc, const TerrainLodOptions& options)
     : opt_(options) {
   const std::string what = terrain.heightMap.empty() ? std::string("terrain") : terrain.heightMap.string();
   if (heights.width < 2 || heights.height < 2 ||
@@ -110,9 +110,12 @@ TerrainLod::TerrainLod(const HeightField& heights, const HeightField* fog, const
               for (int di = -1; di <= 1; ++di) {
                 size_t k = idx(i + di, j + dj);
                 float y = y_[k];
-                float top = y;
-                if (hasFog_ && fog_[k] > 0) top = float(y + std::max(0.0, displace) + fog_[k]);
-                bmin = std::min(bmin, y);
+                float bottom = y, top = y;
+                if (hasFog_ && fog_[k] > 0) {  // the prism spans y + displace .. y + displace + fog
+                  bottom = float(y + std::min(0.0, displace));
+                  top = float(y + std::max(0.0, displace + fog_[k]));
+                }
+                bmin = std::min(bmin, bottom);
                 bmax = std::max(bmax, top);
               }
           } else {

@@ -53,9 +53,11 @@ struct TerrainLodOptions {
 class TerrainLod {
  public:
   // heights: values x terrain.heightScale = metres; fog (optional): values x fog->thicknessScale = metres
-  // (fog ignored when fog or fogDesc is null). Throws UserError for empty maps or bad parameters.
+  // (fog ignored when fog or fogDesc is null). The same class builds the LOD of an extra fog layer
+  // (scene.h FogLayerDesc): `heights` is then the layer's base and `terrain` carries its height scale.
+  // Throws UserError for empty maps or bad parameters.
   TerrainLod(const HeightField& heights, const HeightField* fog, const TerrainDesc& terrain,
-             const FogDesc* fogDesc, const TerrainLodOptions& options = {});
+             const FogLayerDesc* fogDesc, const TerrainLodOptions& options = {});
 
   // One frame's mesh. frustumPlanes: world space, inside where dot(n, p) + d >= 0 (n = xyz, d = w);
   // planes with n = 0 and d >= 0 accept everything. res: Röttger's resolution constant.
@@ -82,7 +84,7 @@ class TerrainLod {
   std::vector<float> y_;          // metres, S x S, row j on z = Z(j)
   std::vector<float> fog_;        // metres (empty without fog)
   std::vector<float> d2_;         // per node centre: d2 normalised by the node's edge length (d2 units)
-  std::vector<float> boxMin_, boxMax_;  // per node centre: height range (terrain .. terrain + fog top)
+  std::vector<float> boxMin_, boxMax_;  // per node centre: height range (terrain and fog bottom .. fog top)
 
   friend struct LodBuilder;
 };

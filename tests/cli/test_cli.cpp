@@ -164,12 +164,24 @@ TEST_F(Cli, RendersTheYukonDemoWithFog) {
                  (dir / "st.json").string());
   ASSERT_EQ(r.exitCode, 0) << r.output;
   nlohmann::json st = nlohmann::json::parse(std::ifstream(dir / "st.json"));
-  // libMini draws 6,638 triangles and 3,482 prisms at this camera (anchors.md); the LOD is the same
-  // algorithm, so the counts must be of the same order (the image size does not change the LOD).
+  // The same without the sky layer (the scene's fog.layers), to count the ground fog's prisms alone.
+  Result g = run("render " + scene.string() + " -o " + (dir / "g.png").string() +
+                 " --width 64 --height 64 --set fog.layers=[] --stats " + (dir / "sg.json").string());
+  ASSERT_EQ(g.exitCode, 0) << g.output;
+  nlohmann::json sg = nlohmann::json::parse(std::ifstream(dir / "sg.json"));
+  // libMini draws 6,638 triangles, 3,482 ground-fog prisms and 988 sky prisms at this camera
+  // (anchors.md); the LOD is the same algorithm, so the counts must be of the same order (the image size
+  // does not change the LOD). "prisms" counts both layers; the sky layer's are the difference (measured:
+  // 3,436 + 700; its 64 x 64 maps give a 65 x 65 LOD grid, see docs/yukon.md).
   EXPECT_GT(st["triangles"].get<int>(), 4000);
   EXPECT_LT(st["triangles"].get<int>(), 10000);
-  EXPECT_GT(st["prisms"].get<int>(), 2000);
-  EXPECT_LT(st["prisms"].get<int>(), 5000);
+  // The sky layer's base is not drawn: the same terrain triangles with and without it.
+  EXPECT_EQ(st["triangles"].get<int>(), sg["triangles"].get<int>());
+  int ground = sg["prisms"].get<int>(), sky = st["prisms"].get<int>() - ground;
+  EXPECT_GT(ground, 2000);
+  EXPECT_LT(ground, 5000);
+  EXPECT_GT(sky, 400);
+  EXPECT_LT(sky, 2000);
   EXPECT_TRUE(st["passes"].contains("fog"));
   EXPECT_FALSE(st["passes"].contains("sort"));  // no volumes
   // The LOD's screen error against the full-resolution map at res 1e4 (measured: mean 0.53 px at 512x512).
@@ -187,6 +199,9 @@ TEST_F(Cli, TerrainAndFogErrorsNameTheFile) {
       {R"({"terrain": {"height_map": "bad.pgm"}})", "bad.pgm"},
       {R"({"terrain": {"height_map": "short.pgm"}})", "short.pgm"},
       {R"({"terrain": {"procedural": {}}, "fog": {"thickness_map": "missing-fog.pgm"}})", "missing-fog.pgm"},
+      {R"({"terrain": {"procedural": {}}, "fog": {"layers": [{"thickness_map": "missing-layer.pgm"}]}})", "missing-layer.pgm"},
+      {R"({"terrain": {"procedural": {}}, "fog": {"layers": [{"procedural": {}, "base": {"height_map": "missing-base.pgm"}}]}})",
+       "missing-base.pgm"},
       {R"({"fog": {"procedural": {}}})", "terrain"},
       {R"({"terrain": {"procedural": {}}, "fog": {"procedural": {}, "method": "mipp"}})", "fog.method"},
       {R"({"terrain": {"procedural": {}, "size": [0, 10]}})", "terrain.size"},

@@ -167,3 +167,108 @@ TEST(Scene, SetValuesThatAreNotUtf8OrTooDeepAreErrors) {
   EXPECT_NE(e.find("camera.fov_y_deg"), std::string::npos);
   EXPECT_LT(e.size(), 400u);  // the option is quoted shortened
 }
+
+TEST(Scene, FogLayersReadEveryKeyAndNameTheirErrors) {
+  const std::string terrain = R"("terrain": {"procedural": {}, "lod": {"res": 8000}})";
+  SceneDesc s = parse("{" + terrain + R"(, "fog": {"thickness_map": "g.pgm", "layers": [
+      {"name": "sky", "base": {"height_map": "maps/b.pgm", "height_scale": 38.25}, "thickness_map": "t.pgm",
+       "thickness_scale": 102, "displace": 150, "emission": [0.00175, 0.002125, 0.0025], "absorption": 0.5,
+       "method": "mip", "lod": {"res_factor": 0.125}},
+      {"procedural": {"seed": 7}}]}})");
+  ASSERT_TRUE(s.fog.hasGround());
+  EXPECT_EQ(s.fog.thicknessMap, std::filesystem::path("/base/g.pgm"));
+  ASSERT_EQ(s.fog.layers.size(), 2u);
+  const FogLayerDesc& sky = s.fog.layers[0];
+  EXPECT_EQ(sky.name, "sky");
+  EXPECT_FALSE(sky.baseIsTerrain);
+  EXPECT_EQ(sky.baseHeightMap, std::filesystem::path("/base/maps/b.pgm"));
+  EXPECT_DOUBLE_EQ(sky.baseHeightScale, 38.25);
+  EXPECT_EQ(sky.thicknessMap, std::filesystem::path("/base/t.pgm"));
+  EXPECT_DOUBLE_EQ(sky.thicknessScale, 102.0);
+  EXPECT_DOUBLE_EQ(sky.displaceMetres, 150.0);
+  EXPECT_FLOAT_EQ(sky.emission.y, 0.002125f);
+  EXPECT_FLOAT_EQ(sky.absorption, 0.5f);
+  EXPECT_EQ(sky.method, FogMethod::Mip);
+  EXPECT_DOUBLE_EQ(sky.lodResFactor, 0.125);
+  // Defaults: the base is the terrain, the ground fog's defaults, the terrain's res, a name by index.
+  const FogLayerDesc& d = s.fog.layers[1];
+  EXPECT_EQ(d.name, "layer 1");
+  EXPECT_TRUE(d.baseIsTerrain);
+  EXPECT_TRUE(d.procedural);
+  EXPECT_EQ(d.seed, 7u);
+  EXPECT_DOUBLE_EQ(d.thicknessScale, 38.25);
+  EXPECT_DOUBLE_EQ(d.displaceMetres, 0.0);
+  EXPECT_EQ(d.emission, glm::vec3(0.0075f, 0.0075f, 0.01f));
+  EXPECT_EQ(d.method, FogMethod::Pcp);
+  EXPECT_DOUBLE_EQ(d.lodResFactor, 1.0);
+  EXPECT_TRUE(parse("{" + terrain + R"(, "fog": {"thickness_map": "g.pgm", "layers": [{"base": "terrain", "thickness_map": "t.pgm"}]}})")
+                  .fog.layers[0].baseIsTerrain);
+  // A fog of layers only has no ground fog; --set drops the layers.
+  SceneDesc only = parse("{" + terrain + R"(, "fog": {"layers": [{"thickness_map": "t.pgm"}]}})");
+  EXPECT_TRUE(only.fog.enabled);
+  EXPECT_FALSE(only.fog.hasGround());
+  EXPECT_EQ(only.fog.layers.size(), 1u);
+  SceneDesc dropped = parse("{" + terrain + R"(, "fog": {"thickness_map": "g.pgm", "layers": [{"thickness_map": "t.pgm"}]}})",
+                            {"fog.layers=[]"});
+  EXPECT_TRUE(dropped.fog.hasGround());
+  EXPECT_TRUE(dropped.fog.layers.empty());
+
+  // Each mistake names the key (and its position).
+  auto fogError = [&](const std::string& fog) { return errorOf("{" + terrain + ", \"fog\": " + fog + "}"); };
+  struct Case {
+    std::string fog, mustContain;
+  } cases[] = {
+      {R"({"thickness_map": "g.pgm", "layers": {}})", "fog.layers: must be an array"},
+      {R"({"layers": [3]})", "'fog.layers.0' must be an object"},
+      {R"({"layers": [{}]})", "'fog.layers.0' needs exactly one of \"thickness_map\" and \"procedural\""},
+      {R"({"layers": [{"thickness_map": "t.pgm", "procedural": {}}]})", "exactly one of"},
+      {R"({"layers": [{"thickness_map": "t.pgm", "base": "sky"}]})", "fog.layers.0.base: must be \"terrain\""},
+      {R"({"layers": [{"thickness_map": "t.pgm", "base": {"height_scale": 3}}]})", "'fog.layers.0.base' needs a \"height_map\""},
+      {R"({"layers": [{"thickness_map": "t.pgm", "base": {"height_map": "b.pgm", "height_scale": -1}}]})",
+       "fog.layers.0.base.height_scale"},
+      {R"({"layers": [{"thickness_map": "t.pgm", "base": {"height_map": "b.pgm", "textrue": "x.ppm"}}]})", "unknown key 'textrue'"},
+      {R"({"layers": [{"thickness_map": "t.pgm", "lod": {"res_factor": 0}}]})", "fog.layers.0.lod.res_factor"},
+      {R"({"layers": [{"thickness_map": "t.pgm", "lod": {"res": 10}}]})", "did you mean 'res_factor'"},
+      {R"({"layers": [{"thickness_map": "t.pgm", "method": "pcpp"}]})", "fog.layers.0.method"},
+      {R"({"layers": [{"thickness_map": "t.pgm", "method": "preintegrated"}]})", "not implemented yet"},
+      {R"({"layers": [{"thickness_map": "t.pgm", "emission": [-1, 0, 0]}]})", "fog.layers.0.emission"},
+      {R"({"layers": [{"thickness_map": "t.pgm", "thickness_scale": -2}]})", "fog.layers.0.thickness_scale"},
+      {R"({"layers": [{"thickness_map": "t.pgm", "name": 5}]})", "fog.layers.0.name: must be a string"},
+      {R"({"layers": [{"thickness_map": "t.pgm", "texture": "x.ppm"}]})", "unknown key 'texture' in 'fog.layers.0'"},
+      {R"({"layers": [{"thickness_map": "t.pgm"}], "displace": 3})", "fog.displace: applies to the ground fog"},
+      {R"({"emission": [1, 1, 1]})", "'fog' needs exactly one of \"thickness_map\" and \"procedural\" (or only \"layers\")"},
+      {R"({"thickness_map": "g.pgm", "base": "terrain"})", "unknown key 'base' in 'fog'"},
+  };
+  for (const Case& c : cases) {
+    std::string e = fogError(c.fog);
+    EXPECT_NE(e.find(c.mustContain), std::string::npos) << c.fog << "\n" << e;
+  }
+  EXPECT_NE(fogError("{\"layers\": [{\"thickness_map\": \"t.pgm\",\n \"displace\": \"up\"}]}").find("s.json:2:2: fog.layers.0.displace"),
+            std::string::npos);
+  // Layers lie over the terrain, as the ground fog does.
+  EXPECT_NE(errorOf(R"({"fog": {"layers": [{"thickness_map": "t.pgm"}]}})").find("needs a \"terrain\""), std::string::npos);
+}
+
+TEST(Scene, HazeKeysDefaultsAndErrors) {
+  const std::string terrain = R"("terrain": {"procedural": {}})";
+  SceneDesc d = parse("{" + terrain + R"(, "haze": {}})");
+  EXPECT_TRUE(d.haze.enabled);
+  EXPECT_DOUBLE_EQ(d.haze.density, 1.0);
+  EXPECT_DOUBLE_EQ(d.haze.scaleHeightMetres, 8000.0);
+  EXPECT_EQ(d.haze.rayleigh, glm::dvec3(5.802e-6, 13.558e-6, 33.1e-6));
+  EXPECT_DOUBLE_EQ(d.haze.seaLevelMetres, 0.0);
+  EXPECT_FALSE(parse("{" + terrain + "}").haze.enabled);
+  SceneDesc s = parse("{" + terrain + R"(, "haze": {"density": 20, "scale_height": 1200, "rayleigh": [1e-5, 2e-5, 4e-5], "sea_level": -50}})");
+  EXPECT_DOUBLE_EQ(s.haze.density, 20.0);
+  EXPECT_DOUBLE_EQ(s.haze.scaleHeightMetres, 1200.0);
+  EXPECT_DOUBLE_EQ(s.haze.rayleigh.z, 4e-5);
+  EXPECT_DOUBLE_EQ(s.haze.seaLevelMetres, -50.0);
+  auto hazeError = [&](const std::string& haze) { return errorOf("{" + terrain + ", \"haze\": " + haze + "}"); };
+  EXPECT_NE(hazeError(R"({"density": -1})").find("haze.density"), std::string::npos);
+  EXPECT_NE(hazeError(R"({"scale_height": 0})").find("haze.scale_height"), std::string::npos);
+  EXPECT_NE(hazeError(R"({"rayleigh": [1e-5, -1, 0]})").find("haze.rayleigh: components must be in [0, 1]"), std::string::npos);
+  EXPECT_NE(hazeError(R"({"rayleigh": [1e-5, 0]})").find("haze.rayleigh"), std::string::npos);
+  EXPECT_NE(hazeError(R"({"sea_level": "low"})").find("haze.sea_level: must be a number"), std::string::npos);
+  EXPECT_NE(hazeError(R"({"scale_hieght": 10})").find("did you mean 'scale_height'"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"haze": {}})").find("needs a \"terrain\""), std::string::npos);
+}

@@ -1,6 +1,7 @@
 // PCP ground fog against its closed form: a uniform layer over flat ground adds emission x (the path
 // length inside the layer) to every pixel, seen from above the layer and from inside it, and fog
-// behind an opaque hill is hidden.
+// behind an opaque hill is hidden. Extra fog layers (fog.layers: a base of their own, never drawn, and
+// their own LOD) against the same closed form, seen from below, from inside and from above.
 #include "gpu_test.h"
 
 #include "core/camera.h"
@@ -28,6 +29,7 @@ class Fog : public test::GpuTest {
     fs::create_directories(dir);
     writePgm(dir / "flat.pgm", 17, 0);
     writePgm(dir / "fog.pgm", 17, 255);
+    writePgm(dir / "base.pgm", 17, 255);
   }
   void TearDown() override {
     fs::remove_all(dir);
@@ -120,4 +122,217 @@ TEST_F(Fog, FogBehindAGroundPlaneAboveItIsHidden) {
   s.fog.enabled = false;
   ImageRGBA b = test::renderGpu(*ctx, s);
   for (size_t i = 0; i < a.pixels.size(); ++i) ASSERT_EQ(a.pixels[i], b.pixels[i]);
+}
+
+// An extra layer: base flat at h0 = 30 m (a map of 255s x height_scale 30), displaced 5 m, uniform
+// 10 m thick: the slab 35 <= y <= 45, over the flat terrain y = 0; its base is not drawn.
+namespace {
+
+constexpr double kLayerBottom = 35.0, kLayerTop = 45.0;
+
+class FogLayers : public Fog {
+ protected:
+  SceneDesc layerScene(double eyeHeight, double pitchDeg, bool groundFog, FogMethod layerMethod = FogMethod::Pcp) {
+    SceneDesc s = scene(eyeHeight, groundFog);
+    s.camera.lookAt = {0.0, eyeHeight + std::tan(pitchDeg * M_PI / 180.0), -1.0};
+    s.fog.enabled = true;
+    if (!groundFog) s.fog.thicknessMap.clear();  // the layer alone
+    FogLayerDesc l;
+    l.name = "sky";
+    l.baseIsTerrain = false;
+    l.baseHeightMap = dir / "base.pgm";
+    l.baseHeightScale = 30.0;
+    l.thicknessMap = dir / "fog.pgm";
+    l.thicknessScale = 10.0;
+    l.displaceMetres = 5.0;
+    l.emission = {0.004f, 0.002f, 0.001f};
+    l.method = layerMethod;
+    l.lodResFactor = 0.125;
+    s.fog.layers.push_back(l);
+    return s;
+  }
+
+  // Length of the pixel ray inside [lo, hi] in y, from the near plane to the terrain y = 0 (or far).
+  static double slabLength(const Camera& cam, const glm::dvec3& ray, double lo, double hi) {
+    glm::dvec3 d = glm::normalize(ray);
+    double t0 = cam.nearMetres * glm::length(ray);  // the near plane, as a distance along the ray
+    double t1 = d.y < 0.0 ? cam.eye.y / -d.y : 1e30;
+    if (d.y != 0.0) {
+      double a = (lo - cam.eye.y) / d.y, b = (hi - cam.eye.y) / d.y;
+      t0 = std::max(t0, std::min(a, b));
+      t1 = std::min(t1, std::max(a, b));
+    } else if (cam.eye.y < lo || cam.eye.y > hi) {
+      return 0.0;
+    }
+    return std::max(t1 - t0, 0.0);
+  }
+
+  // with - without = layer emission x slab length (+ ground emission x length in 0..10 m).
+  void expectLayerClosedForm(double eyeHeight, double pitchDeg, bool groundFog = false,
+                             FogMethod layerMethod = FogMethod::Pcp) {
+    SceneDesc with = layerScene(eyeHeight, pitchDeg, groundFog, layerMethod);
+    SceneDesc without = with;
+    without.fog.enabled = false;
+    FrameStats stats;
+    ImageRGBA a = test::renderGpu(*ctx, with, &stats);
+    ImageRGBA b = test::renderGpu(*ctx, without);
+    ASSERT_EQ(stats.fogLayerPrisms.size(), groundFog ? 2u : 1u);
+    EXPECT_EQ(stats.fogLayerPrisms.back().first, "sky");
+    EXPECT_GT(stats.fogLayerPrisms.back().second, 0u);
+    if (groundFog) {
+      EXPECT_EQ(stats.fogLayerPrisms[0].first, "ground");
+      EXPECT_EQ(stats.prisms, stats.fogLayerPrisms[0].second + stats.fogLayerPrisms[1].second);
+    }
+    Camera cam = Camera::fromDesc(with.camera, with.image.width, with.image.height);
+    double maxRel = 0.0, minLength = 1e30;
+    for (int y = 0; y < a.height; ++y)
+      for (int x = 0; x < a.width; ++x) {
+        glm::dvec3 ray = cam.rayDirection(x + 0.5, y + 0.5);
+        double layer = slabLength(cam, ray, kLayerBottom, kLayerTop);
+        double ground = groundFog ? slabLength(cam, ray, 0.0, 10.0) : 0.0;
+        ASSERT_GT(layer, 0.0) << "every pixel's ray crosses the layer";
+        minLength = std::min(minLength, layer);
+        for (int c = 0; c < 3; ++c) {
+          double want = with.fog.layers[0].emission[c] * layer + (groundFog ? with.fog.emission[c] * ground : 0.0);
+          double got = double(a.at(x, y)[c]) - double(b.at(x, y)[c]);
+          ASSERT_TRUE(std::isfinite(got));
+          maxRel = std::max(maxRel, std::abs(got - want) / want);
+        }
+      }
+    EXPECT_LT(maxRel, 1e-3) << "eye height " << eyeHeight << ", pitch " << pitchDeg;
+    std::printf("fog layer, eye %.1f m, pitch %.0f deg: max relative error %.2e (shortest path %.2f m), %llu prisms\n",
+                eyeHeight, pitchDeg, maxRel, minLength, (unsigned long long)stats.prisms);
+  }
+};
+
+}  // namespace
+
+TEST_F(FogLayers, UniformLayerSeenFromBelow) { expectLayerClosedForm(10.0, 35.0); }
+
+TEST_F(FogLayers, UniformLayerSeenFromInsideLookingDown) { expectLayerClosedForm(40.0, -35.0); }
+
+TEST_F(FogLayers, UniformLayerSeenFromInsideLookingUp) { expectLayerClosedForm(40.0, 35.0); }
+
+TEST_F(FogLayers, UniformLayerSeenFromAbove) { expectLayerClosedForm(80.0, -35.0); }
+
+// The ground fog and the layer add (the terrain seen through both); the layer by the multipass method
+// takes renderings of its own between the ground fog's and the colour target's.
+TEST_F(FogLayers, GroundFogAndALayerAdd) {
+  expectLayerClosedForm(80.0, -35.0, /*groundFog=*/true);
+  expectLayerClosedForm(80.0, -35.0, /*groundFog=*/true, FogMethod::PcpMultipass);
+  expectLayerClosedForm(40.0, -35.0, /*groundFog=*/true, FogMethod::PcpMultipass);
+}
+
+// Haze over the flat terrain y = 0 (no texture: its albedo), seen from 300 m up: every pixel is the
+// surface radiance L0 attenuated by T = exp(-tau) plus the in-scattered S (1 - T), with tau the closed
+// form of the exponential atmosphere's optical depth along the eye-to-surface segment, and the fog's
+// light attenuated by the haze in front of it.
+namespace {
+
+class Haze : public Fog {
+ protected:
+  SceneDesc hazeScene(bool fog) {
+    SceneDesc s = scene(300.0, fog);
+    s.ambient = {0.2f, 0.25f, 0.3f};
+    s.sun.enabled = true;
+    s.sun.direction = glm::normalize(glm::vec3(0.3f, 0.8f, -0.5f));
+    s.sun.color = {1.0f, 0.95f, 0.9f};
+    s.sun.intensity = 3.0f;
+    s.haze.enabled = true;
+    s.haze.density = 40.0;
+    s.haze.scaleHeightMetres = 250.0;
+    s.haze.seaLevelMetres = 20.0;
+    return s;
+  }
+  // Optical depth from the eye along unit d for `length` metres: the closed form, and by quadrature.
+  static glm::dvec3 opticalDepth(const SceneDesc& s, const glm::dvec3& d, double length) {
+    const HazeDesc& h = s.haze;
+    glm::dvec3 atEye = h.density * h.rayleigh * std::exp(-(s.camera.position.y - h.seaLevelMetres) / h.scaleHeightMetres);
+    double x = length * d.y / h.scaleHeightMetres;
+    return atEye * (length * (std::abs(x) < 1e-8 ? 1.0 : -std::expm1(-x) / x));
+  }
+  static glm::dvec3 opticalDepthByQuadrature(const SceneDesc& s, const glm::dvec3& d, double length, int n = 2000) {
+    const HazeDesc& h = s.haze;
+    glm::dvec3 sum(0.0);
+    for (int i = 0; i <= n; ++i) {  // Simpson
+      double t = length * i / n, y = s.camera.position.y + t * d.y;
+      double w = (i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0);
+      sum += w * h.density * h.rayleigh * std::exp(-(y - h.seaLevelMetres) / h.scaleHeightMetres);
+    }
+    return sum * (length / n / 3.0);
+  }
+};
+
+}  // namespace
+
+TEST_F(Haze, TerrainSeenThroughAnExponentialAtmosphere) {
+  SceneDesc s = hazeScene(false);
+  ImageRGBA a = test::renderGpu(*ctx, s);
+  Camera cam = Camera::fromDesc(s.camera, s.image.width, s.image.height);
+  const glm::dvec3 albedo(s.terrain.albedo), ambient(s.ambient), sunDir(s.sun.direction);
+  const glm::dvec3 sun = glm::dvec3(s.sun.color) * double(s.sun.intensity);
+  const glm::dvec3 surface = albedo * (ambient + sun * std::max(sunDir.y, 0.0));  // the flat terrain's normal is +y
+  double maxRel = 0.0, maxAlpha = 0.0, minT = 1.0, maxT = 0.0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) {
+      glm::dvec3 d = glm::normalize(cam.rayDirection(x + 0.5, y + 0.5));
+      double length = s.camera.position.y / -d.y;
+      glm::dvec3 tau = opticalDepth(s, d, length);
+      if (x == a.width / 2 && y == a.height / 2) {
+        glm::dvec3 q = opticalDepthByQuadrature(s, d, length);
+        for (int c = 0; c < 3; ++c) ASSERT_NEAR(tau[c], q[c], 1e-10 * q[c]) << "the closed form itself";
+      }
+      double c2 = glm::dot(d, sunDir);
+      glm::dvec3 source = 0.5 * ambient + sun * (3.0 / 16.0) * (1.0 + c2 * c2);
+      double meanScattered = 0.0;
+      for (int c = 0; c < 3; ++c) {
+        double T = std::exp(-tau[c]);
+        double want = surface[c] * T + source[c] * (1.0 - T);
+        maxRel = std::max(maxRel, std::abs(double(a.at(x, y)[c]) - want) / want);
+        minT = std::min(minT, T), maxT = std::max(maxT, T);
+        meanScattered += (1.0 - T) / 3.0;
+      }
+      maxAlpha = std::max(maxAlpha, std::abs(double(a.at(x, y)[3]) - meanScattered));
+    }
+  EXPECT_LT(maxRel, 1e-5);  // measured 2e-7 (float)
+  EXPECT_LT(maxAlpha, 1e-5);
+  EXPECT_LT(minT, 0.6);  // the haze matters in this view (blue), and varies across it
+  EXPECT_GT(maxT, 0.9);  // (red)
+  std::printf("haze: max relative error %.2e, alpha %.2e, transmittance %.3f..%.3f\n", maxRel, maxAlpha, minT, maxT);
+  // Density 0 is no haze: the image without it.
+  SceneDesc off = s;
+  off.haze.density = 0.0;
+  SceneDesc none = s;
+  none.haze.enabled = false;
+  ImageRGBA b = test::renderGpu(*ctx, off), c = test::renderGpu(*ctx, none);
+  EXPECT_EQ(b.pixels, c.pixels);
+}
+
+TEST_F(Haze, AttenuatesTheFogInFrontOfTheTerrain) {
+  SceneDesc with = hazeScene(true), without = hazeScene(false);
+  ImageRGBA a = test::renderGpu(*ctx, with), b = test::renderGpu(*ctx, without);
+  Camera cam = Camera::fromDesc(with.camera, with.image.width, with.image.height);
+  double maxRel = 0.0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) {
+      glm::dvec3 d = glm::normalize(cam.rayDirection(x + 0.5, y + 0.5));
+      // The fog between y = 10 and y = 0: emission x the integral of the haze's transmittance over it.
+      double t0 = (with.camera.position.y - 10.0) / -d.y, t1 = with.camera.position.y / -d.y;
+      glm::dvec3 want(0.0);
+      const int n = 400;
+      for (int i = 0; i <= n; ++i) {
+        double t = t0 + (t1 - t0) * i / n, w = (i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0);
+        glm::dvec3 tau = opticalDepth(with, d, t);
+        want += w * glm::dvec3(std::exp(-tau.x), std::exp(-tau.y), std::exp(-tau.z));
+      }
+      want *= (t1 - t0) / n / 3.0 * glm::dvec3(with.fog.emission);
+      for (int c = 0; c < 3; ++c) {
+        double got = double(a.at(x, y)[c]) - double(b.at(x, y)[c]);
+        maxRel = std::max(maxRel, std::abs(got - want[c]) / want[c]);
+      }
+    }
+  // The fog takes the haze's transmittance at its segment's midpoint: exact to second order in the
+  // change of the optical depth across the 10 m layer (measured 4e-5).
+  EXPECT_LT(maxRel, 3e-4);
+  std::printf("fog through haze: max relative error %.2e\n", maxRel);
 }
