@@ -3,7 +3,7 @@
 // (model, units and march: src/optics/lighting.h and docs/lighting.md). One invocation per vertex.
 //
 // What the renderer provides (descriptor set 0):
-//   binding 0  uniform LightingUniforms (std140, 176 bytes) = nebel::GpuLightingUniforms, filled by
+//   binding 0  uniform LightingUniforms (std140, 208 bytes) = nebel::GpuLightingUniforms, filled by
 //              nebel::packLightingUniforms(mesh, params) (src/optics/lighting.h).
 //   binding 1  sampler3D density: the mesh's vertex values on its lattice bbox, extent = vertexDims,
 //              texel (i, j, k) = value of the vertex at lattice (i, j, k), 0 where the mesh has no vertex
@@ -30,8 +30,10 @@ layout(std140, set = 0, binding = 0) uniform LightingUniforms {
   vec4 ambient;         // rgb = ambient / 2; w = octave extinction a
   vec4 albedo;          // rgb; w = octave contribution b
   ivec4 vertexDims;     // xyz; w = vertex count
-  ivec4 counts;         // x = octaves N, y = sky directions K, z = marchSteps
-  vec4 coarse;          // x = coarse step (sky and back rays), y = back-ray depth cap
+  ivec4 counts;         // x = octaves N, y = sky directions K, z = marchSteps, w = escape ring R
+  vec4 coarse;          // x = sky-ray step, y = escape-ray depth cap, z = escape-ray step
+  vec4 escapeU;         // xyz = u: the escape ring is cos(2 pi j/R) u + sin(2 pi j/R) v
+  vec4 escapeV;         // xyz = v ((u, v, sun) orthonormal)
 } u;
 
 layout(set = 0, binding = 1) uniform sampler3D density;
@@ -79,49 +81,68 @@ float march(vec3 p, vec3 dirWorld, float stepVoxels, float maxDepth) {
   return tau;
 }
 
-// M(tau) = exp(-tau) + w sum_{n=1}^{N-1} (b albedo)^n exp(-a^n tau)
-vec3 octaves(float tau, float w) {
+// The octave weights (b albedo W)^n of this vertex, n = 0..N-1 (lighting.cpp VertexOctaves).
+vec3 octC[16];
+float octA[16];
+
+// M(tau) = exp(-tau) + sum_{n=1}^{N-1} (b albedo W)^n exp(-a^n tau)
+vec3 octaves(float tau) {
   vec3 m = vec3(exp(-tau));
-  vec3 bAlbedo = u.albedo.w * u.albedo.rgb;
-  vec3 c = vec3(1.0);
-  float a = 1.0;
-  for (int n = 1; n < u.counts.x; ++n) {
-    a *= u.ambient.w;
-    c *= bAlbedo;
-    m += w * c * exp(-a * tau);
-  }
+  for (int n = 1; n < u.counts.x; ++n) m += octC[n] * exp(-octA[n] * tau);
   return m;
 }
+
+// 1 - exp(-tau) without cancellation for small tau (the CPU's -expm1).
+float oneMinusExp(float tau) { return tau < 1e-3 ? tau * (1.0 - 0.5 * tau) : 1.0 - exp(-tau); }
 
 void main() {
   uint v = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
   if (v >= uint(u.vertexDims.w)) return;
   vec3 p = round(mat3(u.latticeFromRel) * vertices[v].positionValue.xyz);
 
-  float aLast = pow(u.ambient.w, float(max(u.counts.x - 1, 0)));
+  int N = u.counts.x;
+  float aLast = pow(u.ambient.w, float(max(N - 1, 0)));
   float maxDepth = min(kMaxDepth, 13.9 / max(aLast, 1e-30));
   float step = u.sunRadiance.w, coarse = u.coarse.x;
   vec3 sun = u.sunDirection.xyz;
 
   float tauS = march(p, sun, step, maxDepth);
-  float tauB = march(p, -sun, coarse, u.coarse.y);
-  float chord = tauS + tauB;
-  float w = chord < 1e-3 ? chord * (1.0 - 0.5 * chord) : 1.0 - exp(-chord);
+
+  // W = 1 - P, P = mean of exp(-tau_j) over +sun (tauS), -sun and the ring (lighting.h).
+  float W = 0.0;
+  if (N > 1) {
+    int R = u.counts.w;
+    float escStep = u.coarse.z;
+    float sumW = oneMinusExp(tauS) + oneMinusExp(march(p, -sun, escStep, u.coarse.y));
+    for (int j = 0; j < R; ++j) {
+      float phi = 6.28318530717959 * float(j) / float(R);
+      vec3 dir = cos(phi) * u.escapeU.xyz + sin(phi) * u.escapeV.xyz;
+      sumW += oneMinusExp(march(p, dir, escStep, u.coarse.y));
+    }
+    W = sumW / float(R + 2);
+  }
+  vec3 bAlbedoW = (u.albedo.w * W) * u.albedo.rgb;
+  octC[0] = vec3(1.0);
+  octA[0] = 1.0;
+  for (int n = 1; n < N; ++n) {
+    octC[n] = octC[n - 1] * bAlbedoW;
+    octA[n] = octA[n - 1] * u.ambient.w;
+  }
 
   vec3 g = vec3(0.0);
-  if (any(notEqual(u.sunRadiance.rgb, vec3(0.0)))) g += u.sunRadiance.rgb * octaves(tauS, w);
+  if (any(notEqual(u.sunRadiance.rgb, vec3(0.0)))) g += u.sunRadiance.rgb * octaves(tauS);
   if (any(notEqual(u.ambient.rgb, vec3(0.0)))) {
     int K = u.counts.y;
     vec3 m = vec3(0.0);
     if (K <= 0) {
-      m = octaves(0.0, w);
+      m = octaves(0.0);
     } else {
       const float golden = 3.14159265358979 * (3.0 - sqrt(5.0));
       for (int i = 0; i < K; ++i) {
         float c = 1.0 - (float(i) + 0.5) / float(K);
         float sn = sqrt(max(0.0, 1.0 - c * c));
         float phi = float(i) * golden;
-        m += octaves(march(p, vec3(sn * cos(phi), c, sn * sin(phi)), coarse, maxDepth), w);
+        m += octaves(march(p, vec3(sn * cos(phi), c, sn * sin(phi)), coarse, maxDepth));
       }
       m /= float(K);
     }

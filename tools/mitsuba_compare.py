@@ -1,17 +1,21 @@
 #!/usr/bin/env python3
 """Compare nebel's cloud lighting (src/optics/lighting.h) with a Mitsuba 3 path-traced reference.
 
-The same cloud (a deterministic 32^3 blob of Gaussian lobes with noise, zero on the border), the same
-sun (a directional emitter with irradiance E = pi x sunRadiance, see lighting.h), an isotropic phase and
-albedo 0.99 in both. nebel's side: the test binary's Lighting.ExternalCloud hook computes g at every
-lattice vertex (computeVertexRadiance, timed); this script then integrates the renderer's model,
-emission albedo x g x rho and absorption rho along camera rays (f and g trilinear, midpoint rule, step
-1/4 voxel), in numpy. Mitsuba's side: volpath, unbounded depth, heterogeneous medium with a trilinear
-grid of the same vertex values, inside a null-BSDF cube.
+The same cloud (deterministic 32^3 blobs of Gaussian lobes with noise, zero on the border: "lobes", and a
+held-out "towers"), the same light (a directional sun with irradiance E = pi x sunRadiance, see
+lighting.h, or a uniform sky over the upper hemisphere), an isotropic phase and albedo 0.99 in both.
+nebel's side: the test binary's Lighting.ExternalCloud hook computes g at every lattice vertex
+(computeVertexRadiance, timed); this script then integrates the renderer's model, emission
+albedo x g x rho and absorption rho along camera rays (f and g trilinear, midpoint rule, step 1/4 voxel),
+in numpy. Mitsuba's side: volpath, unbounded depth, heterogeneous medium with a trilinear grid of the
+same vertex values, inside a null-BSDF cube. SETUPS lists the views; those marked "fit" are the only
+ones --fit scores, the "check" ones (other optical thicknesses, the other cloud, the sky) are printed
+beside. Results and their reading: docs/lighting.md.
 
-Usage (Mitsuba from PyPI in a venv outside the repo, e.g. /tmp/mtsvenv):
+Usage (Mitsuba from PyPI in a venv outside the repo, e.g. /tmp/mtsvenv; variant scalar_rgb):
   /tmp/mtsvenv/bin/python tools/mitsuba_compare.py --test-binary build-light/tests/optics/test_lighting \
-      [--spp 256] [--size 128] [--fit] [--out /tmp/nebel_mts]
+      [--setups A_sun45_side,...] [--params octaves=1,...] [--fit --fit-grid "a=0.8:0.82;b=0.88:0.9"] \
+      [--spp 512] [--size 128] [--out /tmp/nebel_mts] [--mitsuba-only] [--seed 1]
 """
 import argparse
 import itertools
@@ -29,15 +33,25 @@ VOXEL = 10.0          # metres
 EXTINCTION = 0.1      # per metre at f = 1: mean free path 10 m in the core
 ALBEDO = 0.99
 SUN_RADIANCE = 1.0    # color x intensity (white)
+SKY_RADIANCE = 1.0    # the "sky" setups: ambient (uniform radiance over the upper hemisphere), no sun
 
 
-def make_cloud(n=N, seed=7):
+CLOUDS = {
+    # name: (Gaussian lobes (centre, radius) in [0, 1]^3, noise seed)
+    "lobes": ([((0.5, 0.42, 0.5), 0.22), ((0.33, 0.38, 0.45), 0.15), ((0.66, 0.40, 0.56), 0.16),
+               ((0.52, 0.6, 0.48), 0.14), ((0.45, 0.3, 0.62), 0.12)], 7),
+    # a second, held-out shape: a flatter, wider cumulus with a tower and a detached puff
+    "towers": ([((0.38, 0.34, 0.5), 0.17), ((0.6, 0.32, 0.42), 0.15), ((0.55, 0.55, 0.52), 0.12),
+                ((0.5, 0.72, 0.5), 0.08), ((0.8, 0.36, 0.66), 0.08), ((0.25, 0.3, 0.32), 0.09)], 3),
+}
+
+
+def make_cloud(n=N, cloud="lobes"):
+    lobes, seed = CLOUDS[cloud]
     rng = np.random.default_rng(seed)
     z, y, x = np.meshgrid(np.arange(n), np.arange(n), np.arange(n), indexing="ij")
     p = np.stack([x, y, z], -1).astype(np.float64) / (n - 1)
     f = np.zeros((n, n, n))
-    lobes = [((0.5, 0.42, 0.5), 0.22), ((0.33, 0.38, 0.45), 0.15), ((0.66, 0.40, 0.56), 0.16),
-             ((0.52, 0.6, 0.48), 0.14), ((0.45, 0.3, 0.62), 0.12)]
     for c, r in lobes:
         d2 = np.sum((p - np.array(c)) ** 2, -1)
         f = np.maximum(f, np.exp(-d2 / (2 * r * r)))
@@ -81,8 +95,8 @@ def camera_rays(eye, target, fov_deg, size):
     return d / np.linalg.norm(d, axis=-1, keepdims=True)
 
 
-def render_nebel(f, g, eye, dirs, step_vox=0.25):
-    """L = integral albedo g rho T dt, rho = EXTINCTION f; returns (rgb, alpha)."""
+def render_nebel(f, g, eye, dirs, extinction, step_vox=0.25):
+    """L = integral albedo g rho T dt, rho = extinction f; returns (rgb, alpha)."""
     n = f.shape[0]
     lo, hi = np.zeros(3), np.full(3, (n - 1) * VOXEL)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -103,7 +117,7 @@ def render_nebel(f, g, eye, dirs, step_vox=0.25):
             break
         tm = 0.5 * (ta + tb)
         q = (eye + tm[..., None] * dirs) / VOXEL
-        rho = EXTINCTION * trilinear(f, q)
+        rho = extinction * trilinear(f, q)
         gg = trilinear(g, q)
         seg = np.where(live, tb - ta, 0)
         # exact within the step for constant rho and g: g (1 - exp(-rho l)) x albedo
@@ -113,7 +127,10 @@ def render_nebel(f, g, eye, dirs, step_vox=0.25):
     return L, 1 - np.exp(-tau)
 
 
-def render_mitsuba(f, eye, target, fov, size, spp, sun_dir, variant):
+def render_mitsuba(f, eye, target, fov, size, spp, sun_dir, variant, extinction, seed=0, light="sun"):
+    """light "sun": a directional sun of irradiance pi x SUN_RADIANCE; "sky": no sun, a uniform sky of
+    radiance SKY_RADIANCE over the upper hemisphere (an envmap: its top half rows are +y, Mitsuba's
+    latitude-longitude convention), black below."""
     import mitsuba as mi
     mi.set_variant(variant)
     T = mi.ScalarTransform4f
@@ -128,10 +145,11 @@ def render_mitsuba(f, eye, target, fov, size, spp, sun_dir, variant):
             "type": "perspective", "fov": fov, "fov_axis": "x",
             "to_world": T().look_at(origin=list(map(float, eye)), target=list(map(float, target)), up=[0, 1, 0]),
             "film": {"type": "hdrfilm", "width": size, "height": size, "rfilter": {"type": "box"}, "pixel_format": "rgb"},
-            "sampler": {"type": "independent", "sample_count": spp},
+            "sampler": {"type": "independent", "sample_count": spp, "seed": seed},
         },
-        "sun": {"type": "directional", "direction": [float(-c) for c in sun_dir],
-                "irradiance": {"type": "rgb", "value": [math.pi * SUN_RADIANCE] * 3}},
+        "light": ({"type": "directional", "direction": [float(-c) for c in sun_dir],
+                   "irradiance": {"type": "rgb", "value": [math.pi * SUN_RADIANCE] * 3}} if light == "sun" else
+                  {"type": "envmap", "bitmap": mi.Bitmap(sky_bitmap())}),
         "cloud": {
             "type": "cube",
             "to_world": T().translate([box_lo + ext / 2] * 3).scale(ext / 2),
@@ -139,7 +157,7 @@ def render_mitsuba(f, eye, target, fov, size, spp, sun_dir, variant):
             "interior": {
                 "type": "heterogeneous",
                 "albedo": ALBEDO,
-                "scale": EXTINCTION,
+                "scale": extinction,
                 "sigma_t": {"type": "gridvolume", "grid": grid, "filter_type": "trilinear",
                             "to_world": T().translate([box_lo] * 3).scale(ext)},
                 "phase": {"type": "isotropic"},
@@ -147,18 +165,30 @@ def render_mitsuba(f, eye, target, fov, size, spp, sun_dir, variant):
         },
     })
     t = time.perf_counter()
-    img = np.array(mi.render(scene, spp=spp))
+    img = np.array(mi.render(scene, spp=spp, seed=seed))
     return img[..., :3], time.perf_counter() - t
 
 
-def nebel_g(binary, out, f, sun_dir, a, b, octaves, sky=0):
+def sky_bitmap(h=64):
+    img = np.zeros((h, 2 * h, 3), dtype=np.float32)
+    img[: h // 2] = SKY_RADIANCE
+    return img
+
+
+def nebel_g(binary, out, f, sun_dir, extinction, params, light="sun"):
+    """g at every vertex from the test binary's Lighting.ExternalCloud hook; params: extra LightingParams keys."""
     os.makedirs(out, exist_ok=True)
     f.tofile(os.path.join(out, "density.f32"))
     with open(os.path.join(out, "params.txt"), "w") as p:
-        p.write(f"dims {N} {N} {N}\nvoxel {VOXEL}\nextinction {EXTINCTION}\n")
+        p.write(f"dims {N} {N} {N}\nvoxel {VOXEL}\nextinction {extinction}\n")
         p.write("sun_direction {} {} {}\n".format(*sun_dir))
-        p.write(f"sun_radiance {SUN_RADIANCE} {SUN_RADIANCE} {SUN_RADIANCE}\nambient 0 0 0\n")
-        p.write(f"albedo {ALBEDO} {ALBEDO} {ALBEDO}\noctaves {octaves}\na {a}\nb {b}\nsky {sky}\n")
+        if light == "sun":
+            p.write(f"sun_radiance {SUN_RADIANCE} {SUN_RADIANCE} {SUN_RADIANCE}\nambient 0 0 0\nsky 0\n")
+        else:  # the sky alone, with the default K sky directions
+            p.write(f"sun_radiance 0 0 0\nambient {SKY_RADIANCE} {SKY_RADIANCE} {SKY_RADIANCE}\n")
+        p.write(f"albedo {ALBEDO} {ALBEDO} {ALBEDO}\n")
+        for k, v in params.items():
+            p.write(f"{k} {v}\n")
     env = dict(os.environ, NEBEL_LIGHTING_INPUT=out)
     subprocess.run([binary, "--gtest_filter=Lighting.ExternalCloud"], env=env, check=True, stdout=subprocess.DEVNULL)
     g = np.fromfile(os.path.join(out, "g.f32"), dtype=np.float32).reshape(N, N, N, 3)
@@ -178,91 +208,144 @@ def metrics(yn, ym, alpha):
         return 0.25 * (x[0::2, 0::2] + x[1::2, 0::2] + x[0::2, 1::2] + x[1::2, 1::2])
     yn2, ym2, m2 = down(yn), down(ym), down(mask.astype(float)) == 1
     m2 &= ym2 > 0.02 * ym2.max()
-    rel = np.abs(yn2[m2] - ym2[m2]) / ym2[m2]
-    return {"mean_luminance_error": float(err_mean), "mean_abs_pixel_rel_error": float(rel.mean()),
-            "median_pixel_rel_error": float(np.median(rel)), "pixels": int(m2.sum())}
+    rel = (yn2[m2] - ym2[m2]) / ym2[m2]
+    # contrast: the mean signed error in the darkest and the brightest quarter of the reference's pixels
+    order = np.argsort(ym2[m2])
+    q = max(len(order) // 4, 1)
+    return {"mean_luminance_error": float(err_mean), "mean_abs_pixel_rel_error": float(np.abs(rel).mean()),
+            "median_pixel_rel_error": float(np.median(np.abs(rel))), "pixels": int(m2.sum()),
+            "darkest_quarter_error": float(rel[order[:q]].mean()), "brightest_quarter_error": float(rel[order[-q:]].mean())}
 
 
+# name: sun direction (towards the sun), eye, fov, extinction factor, cloud, role[, light]. The camera looks
+# at the centre of the lattice. "fit": the constants were fitted on these; "check": never used for fitting.
+# light: "sun" (default) or "sky" (no sun; the sun direction then only orients nebel's escape rays).
 SETUPS = {
-    # name: (sun direction towards the sun, eye, fov)
-    "A_sun45_side": (np.array([0.5, 0.7071, 0.5]), np.array([155.0, 255.0, 1100.0]), 30.0),
-    "B_sun_low_back": (np.array([-0.6, 0.35, -0.72]), np.array([1000.0, 300.0, 700.0]), 30.0),
-    "C_sun_top_view": (np.array([0.0, 1.0, 0.0]), np.array([155.0, 1200.0, 500.0]), 30.0),
+    "A_sun45_side": (np.array([0.5, 0.7071, 0.5]), np.array([155.0, 255.0, 1100.0]), 30.0, 1.0, "lobes", "fit"),
+    "B_sun_low_back": (np.array([-0.6, 0.35, -0.72]), np.array([1000.0, 300.0, 700.0]), 30.0, 1.0, "lobes", "fit"),
+    "C_sun_top_view": (np.array([0.0, 1.0, 0.0]), np.array([155.0, 1200.0, 500.0]), 30.0, 1.0, "lobes", "fit"),
+    # held out: half and double the optical thickness, same cloud and views
+    "A_half": (np.array([0.5, 0.7071, 0.5]), np.array([155.0, 255.0, 1100.0]), 30.0, 0.5, "lobes", "check"),
+    "B_half": (np.array([-0.6, 0.35, -0.72]), np.array([1000.0, 300.0, 700.0]), 30.0, 0.5, "lobes", "check"),
+    "C_half": (np.array([0.0, 1.0, 0.0]), np.array([155.0, 1200.0, 500.0]), 30.0, 0.5, "lobes", "check"),
+    "A_double": (np.array([0.5, 0.7071, 0.5]), np.array([155.0, 255.0, 1100.0]), 30.0, 2.0, "lobes", "check"),
+    "B_double": (np.array([-0.6, 0.35, -0.72]), np.array([1000.0, 300.0, 700.0]), 30.0, 2.0, "lobes", "check"),
+    "C_double": (np.array([0.0, 1.0, 0.0]), np.array([155.0, 1200.0, 500.0]), 30.0, 2.0, "lobes", "check"),
+    # held out: another cloud shape, other sun directions and views
+    "D_towers_side": (np.array([-0.7, 0.5, 0.5]), np.array([-300.0, 350.0, 1000.0]), 30.0, 1.0, "towers", "check"),
+    "E_towers_back": (np.array([0.3, 0.25, -0.92]), np.array([300.0, 200.0, 1150.0]), 30.0, 1.0, "towers", "check"),
+    # held out: the sky term (no sun), views A and C
+    "F_sky_side": (np.array([0.0, 1.0, 0.0]), np.array([155.0, 255.0, 1100.0]), 30.0, 1.0, "lobes", "check", "sky"),
+    "G_sky_top": (np.array([0.0, 1.0, 0.0]), np.array([155.0, 1200.0, 500.0]), 30.0, 1.0, "lobes", "check", "sky"),
 }
+
+
+def light_of(name):
+    return SETUPS[name][6] if len(SETUPS[name]) > 6 else "sun"
+FIT_SETUPS = [k for k, v in SETUPS.items() if v[5] == "fit"]
+
+
+def parse_params(text):
+    """"octaves=4,a=0.8" -> {"octaves": "4", "a": "0.8"} (keys of the Lighting.ExternalCloud hook)."""
+    out = {}
+    for item in filter(None, text.split(",")):
+        k, v = item.split("=")
+        out[k.strip()] = v.strip()
+    return out
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--test-binary", required=True)
     ap.add_argument("--out", default="/tmp/nebel_mts")
-    ap.add_argument("--spp", type=int, default=256)
+    ap.add_argument("--spp", type=int, default=512)
     ap.add_argument("--size", type=int, default=128)
-    ap.add_argument("--variant", default="llvm_ad_rgb")
+    ap.add_argument("--variant", default="scalar_rgb")
+    ap.add_argument("--seed", type=int, default=0, help="Mitsuba sampler seed (a second seed measures its noise)")
     ap.add_argument("--setups", default=",".join(SETUPS))
-    ap.add_argument("--fit", action="store_true", help="grid-search a, b, N on setup A (uses cached Mitsuba images)")
-    ap.add_argument("--fit-grid", default="4,6,8;0.5,0.6,0.7,0.8;0.6,0.7,0.8,0.9", help="N values;a values;b values")
-    ap.add_argument("--a", type=float, default=0.8)
-    ap.add_argument("--b", type=float, default=0.8)
-    ap.add_argument("--octaves", type=int, default=4)
+    ap.add_argument("--params", default="", help="LightingParams overrides, e.g. 'octaves=1' (default: the defaults)")
+    ap.add_argument("--fit", action="store_true", help="grid-search the --fit-grid keys, scored on the fit setups only")
+    ap.add_argument("--fit-grid", default="", help="key=v1:v2:...;key2=... (cartesian product)")
+    ap.add_argument("--mitsuba-only", action="store_true", help="render (and cache) the references, nothing else")
     args = ap.parse_args()
-    f = make_cloud()
-    centre = np.full(3, (N - 1) * VOXEL / 2)
-    print(f"cloud {N}^3, voxel {VOXEL} m, max optical depth across ~{EXTINCTION * VOXEL * f.sum(axis=0).max():.1f}")
+    names = args.setups.split(",")
+    clouds = {c: make_cloud(cloud=c) for c in {SETUPS[n][4] for n in names}}
+    for c, f in clouds.items():
+        print(f"cloud {c}: {N}^3, voxel {VOXEL} m, max optical depth along an axis at extinction {EXTINCTION}: "
+              f"{EXTINCTION * VOXEL * f.sum(axis=0).max():.1f}")
     refs = {}
-    for name in args.setups.split(","):
-        sun, eye, fov = SETUPS[name]
+    for name in names:
+        sun, eye, fov, kx, cloud = SETUPS[name][:5]
         sun = sun / np.linalg.norm(sun)
-        cache = os.path.join(args.out, f"mitsuba_{name}_{args.size}_{args.spp}.npy")
+        centre = np.full(3, (N - 1) * VOXEL / 2)
+        suffix = f"_s{args.seed}" if args.seed else ""
+        cache = os.path.join(args.out, f"mitsuba_{name}_{args.size}_{args.spp}{suffix}.npy")
         if os.path.exists(cache):
             img, secs = np.load(cache), float(open(cache + ".time").read())
         else:
-            img, secs = render_mitsuba(f, eye, centre, fov, args.size, args.spp, sun, args.variant)
+            print(f"rendering {name} with Mitsuba ({args.spp} spp)...", flush=True)
+            img, secs = render_mitsuba(clouds[cloud], eye, centre, fov, args.size, args.spp, sun, args.variant,
+                                       kx * EXTINCTION, args.seed, light_of(name))
             os.makedirs(args.out, exist_ok=True)
             np.save(cache, img)
             open(cache + ".time", "w").write(str(secs))
         refs[name] = (img, secs)
+    if args.mitsuba_only:
+        return
     dirs_cache = {}
-    def evaluate(name, a, b, octaves):
-        sun, eye, fov = SETUPS[name]
+
+    def evaluate(name, params):
+        sun, eye, fov, kx, cloud = SETUPS[name][:5]
         sun = sun / np.linalg.norm(sun)
-        g, gsecs = nebel_g(args.test_binary, args.out, f, sun, a, b, octaves)
+        centre = np.full(3, (N - 1) * VOXEL / 2)
+        g, gsecs = nebel_g(args.test_binary, args.out, clouds[cloud], sun, kx * EXTINCTION, params, light_of(name))
         if name not in dirs_cache:
             dirs_cache[name] = camera_rays(eye, centre, fov, args.size)
         t = time.perf_counter()
-        L, alpha = render_nebel(f, g, eye, dirs_cache[name])
+        L, alpha = render_nebel(clouds[cloud], g, eye, dirs_cache[name], kx * EXTINCTION)
         rsecs = time.perf_counter() - t
         return L, alpha, gsecs, rsecs
+
+    base = parse_params(args.params)
     if args.fit:
-        # Score on the first setup only; the others are printed as validation.
-        names = args.setups.split(",")
+        # Scored on the fit setups only (sum of |mean error| + mean per-pixel error); the rest is printed.
+        keys, values = [], []
+        for part in filter(None, args.fit_grid.split(";")):
+            k, v = part.split("=")
+            keys.append(k)
+            values.append(v.split(":"))
         best = None
-        grid = [[float(x) for x in part.split(",")] for part in args.fit_grid.split(";")]
-        for octaves, a, b in itertools.product([int(n) for n in grid[0]], grid[1], grid[2]):
-            ms = []
+        for combo in itertools.product(*values):
+            params = dict(base, **dict(zip(keys, combo)))
+            score, line = 0.0, []
             for name in names:
-                L, alpha, _, _ = evaluate(name, a, b, octaves)
-                ms.append(metrics(lum(L), lum(refs[name][0]), alpha))
-            score = abs(ms[0]["mean_luminance_error"]) + ms[0]["mean_abs_pixel_rel_error"]
-            print(f"N={octaves} a={a} b={b}: " + "  ".join(
-                f"{n[:1]} mean {m['mean_luminance_error']:+.3f} pix {m['mean_abs_pixel_rel_error']:.3f}" for n, m in zip(names, ms)),
-                flush=True)
+                L, alpha, _, _ = evaluate(name, params)
+                m = metrics(lum(L), lum(refs[name][0]), alpha)
+                if SETUPS[name][5] == "fit":
+                    score += abs(m["mean_luminance_error"]) + m["mean_abs_pixel_rel_error"]
+                line.append(f"{name.split('_')[0]}{'' if SETUPS[name][3] == 1 else SETUPS[name][3]} "
+                            f"{m['mean_luminance_error']:+.3f}/{m['mean_abs_pixel_rel_error']:.2f}")
+            print(" ".join(f"{k}={v}" for k, v in zip(keys, combo)), f"score {score:.3f}:", "  ".join(line), flush=True)
             if best is None or score < best[0]:
-                best = (score, octaves, a, b)
-        print("best on", names[0], best)
+                best = (score, combo)
+        print("best on", FIT_SETUPS, dict(zip(keys, best[1])), f"score {best[0]:.3f}")
         return
     results = {}
-    for name in args.setups.split(","):
-        L, alpha, gsecs, rsecs = evaluate(name, args.a, args.b, args.octaves)
+    for name in names:
+        L, alpha, gsecs, rsecs = evaluate(name, base)
         img, msecs = refs[name]
         yn, ym = lum(L), lum(img)
-        # orientation sanity check: the error must be far smaller than against the mirrored image
         m = metrics(yn, ym, alpha)
+        # orientation sanity check: the error must be far smaller than against the mirrored image
         m["mirrored_mean_abs_pixel_rel_error"] = metrics(yn[:, ::-1], ym, alpha[:, ::-1])["mean_abs_pixel_rel_error"]
-        m.update({"nebel_lighting_s": gsecs, "nebel_numpy_render_s": rsecs, "mitsuba_s": msecs,
+        m.update({"role": SETUPS[name][5], "nebel_lighting_s": gsecs, "nebel_numpy_render_s": rsecs, "mitsuba_s": msecs,
                   "speed_ratio_mitsuba_over_lighting": msecs / gsecs,
                   "mean_Y_nebel": float(yn[alpha > 0.05].mean()), "mean_Y_mitsuba": float(ym[alpha > 0.05].mean())})
         results[name] = m
-        print(name, json.dumps(m, indent=1))
+        print(f"{name:16s} ({m['role']}): mean {m['mean_luminance_error']:+.3f}  per-pixel mean "
+              f"{m['mean_abs_pixel_rel_error']:.3f} median {m['median_pixel_rel_error']:.3f}  darkest quarter "
+              f"{m['darkest_quarter_error']:+.3f} brightest {m['brightest_quarter_error']:+.3f}  "
+              f"lighting {1e3 * gsecs:.1f} ms", flush=True)
         np.save(os.path.join(args.out, f"nebel_{name}.npy"), L)
         try:
             import matplotlib

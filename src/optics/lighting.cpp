@@ -19,29 +19,52 @@ glm::dvec3 sunDir(const LightingParams& p) {
   return n > 0.0 && std::isfinite(n) ? d / n : glm::dvec3(0.0, 1.0, 0.0);
 }
 
-// M(tau) per channel (lighting.h), w = surrounding-medium weight.
+// M(tau) per channel (lighting.h) for one vertex: the octave weights (b albedo W)^n depend on the vertex
+// (W), the extinction factors a^n do not.
 struct Octaves {
   int n = 1;
   double a[16];
-  glm::dvec3 c[16];
-  Octaves(const LightingParams& p) {
+  glm::dvec3 bAlbedo;
+  explicit Octaves(const LightingParams& p) {
     n = std::clamp(p.octaves, 1, 16);
-    const glm::dvec3 bAlbedo = p.octaveContribution * glm::dvec3(p.albedo);
+    bAlbedo = p.octaveContribution * glm::dvec3(p.albedo);
     a[0] = 1.0;
-    c[0] = glm::dvec3(1.0);
-    for (int k = 1; k < n; ++k) {
-      a[k] = a[k - 1] * p.octaveExtinction;
-      c[k] = c[k - 1] * bAlbedo;
-    }
-  }
-  glm::dvec3 eval(double tau, double w) const {
-    glm::dvec3 m(std::exp(-tau));
-    for (int k = 1; k < n; ++k) m += w * c[k] * std::exp(-a[k] * tau);
-    return m;
+    for (int k = 1; k < n; ++k) a[k] = a[k - 1] * p.octaveExtinction;
   }
   // Beyond this depth every term is below 1e-6 x its tau = 0 value (a^(N-1) tau > 13.8).
   double maxDepth() const { return std::min(kLightingMaxDepth, 13.9 / a[n - 1]); }
 };
+
+// The octaves at one vertex: c[k] = (b albedo W)^k.
+struct VertexOctaves {
+  const Octaves& o;
+  glm::dvec3 c[16];
+  VertexOctaves(const Octaves& oct, double w) : o(oct) {
+    c[0] = glm::dvec3(1.0);
+    for (int k = 1; k < o.n; ++k) c[k] = c[k - 1] * (w * o.bAlbedo);
+  }
+  // The exponentials in float (the GPU's precision; 12 octaves x (1 + K) of them per vertex).
+  glm::dvec3 eval(double tau) const {
+    const float t = float(tau);
+    glm::dvec3 m(std::exp(-t));
+    for (int k = 1; k < o.n; ++k) m += c[k] * double(std::exp(-float(o.a[k]) * t));
+    return m;
+  }
+};
+
+// Frisvad, "Building an Orthonormal Basis from a 3D Unit Vector Without Normalization", JGT 16(3), 2012,
+// with y (up) as the pole: (u, v, s) orthonormal, continuous in s except near s = -y (a sun straight
+// below), where a fixed basis takes over.
+void orthonormalBasis(const glm::dvec3& s, glm::dvec3& u, glm::dvec3& v) {
+  if (s.y < -0.9999999) {
+    u = glm::dvec3(1.0, 0.0, 0.0);
+    v = glm::dvec3(0.0, 0.0, 1.0);
+    return;
+  }
+  const double a = 1.0 / (1.0 + s.y), b = -s.x * s.z * a;
+  u = glm::dvec3(1.0 - s.x * s.x * a, -s.x, b);
+  v = glm::dvec3(b, -s.z, 1.0 - s.z * s.z * a);
+}
 
 }  // namespace
 
@@ -195,6 +218,17 @@ double marchOpticalDepth(const DensityGrid& grid, const glm::dmat3& latticeFromW
                params.extinctionPerDensity, maxDepth);
 }
 
+std::vector<glm::dvec3> escapeDirections(const glm::dvec3& s, int ring) {
+  glm::dvec3 u, v;
+  orthonormalBasis(s, u, v);
+  std::vector<glm::dvec3> dirs{s, -s};
+  for (int j = 0; j < ring; ++j) {
+    const double phi = 2.0 * std::numbers::pi * j / ring;
+    dirs.push_back(std::cos(phi) * u + std::sin(phi) * v);
+  }
+  return dirs;
+}
+
 std::vector<glm::dvec3> skyDirections(int k) {
   std::vector<glm::dvec3> dirs;
   const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
@@ -213,6 +247,7 @@ struct Prepared {
   glm::dvec3 sunTerm;  // E / (4 pi) = sunRadiance / 4
   glm::dvec3 skyTerm;  // ambient / 2
   std::vector<glm::dvec3> sky;
+  std::vector<glm::dvec3> escape;  // -s, then the ring (+s is the sun ray itself)
   Octaves oct;
   FastSampler sampler;
   Prepared(const DensityGrid& g, const LightingParams& p)
@@ -222,26 +257,43 @@ struct Prepared {
         skyTerm(0.5 * glm::dvec3(p.ambient)),
         sky(skyDirections(std::max(p.skyDirections, 0))),
         oct(p),
-        sampler(g) {}
+        sampler(g) {
+    escape = escapeDirections(sun, std::max(p.escapeRing, 0));
+    escape.erase(escape.begin());
+  }
 };
+
+// 1 - exp(-tau) in float without cancellation for small tau (the shader's oneMinusExp).
+double oneMinusExp(double tau) {
+  const float t = float(tau);
+  return t < 1e-3f ? double(t * (1.0f - 0.5f * t)) : double(1.0f - std::exp(-t));
+}
+
+// W = 1 - P, P the mean of exp(-tau_j) over the escape directions; tauS is the sun ray's depth.
+double scatterAgain(const DensityGrid& grid, const Prepared& pr, const glm::dvec3& p, const LightingParams& params,
+                    double tauS) {
+  const double coarse = params.stepVoxels * params.escapeStepFactor, k = params.extinctionPerDensity;
+  double w = oneMinusExp(tauS);
+  for (const glm::dvec3& dir : pr.escape)
+    w += oneMinusExp(march(grid, pr.sampler, pr.latticeFromWorld, p, dir, coarse, params.marchSteps, k, kEscapeMaxDepth));
+  return w / double(pr.escape.size() + 1);
+}
 
 glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dvec3& p, const LightingParams& params) {
   const double maxDepth = pr.oct.maxDepth(), k = params.extinctionPerDensity;
   const glm::dmat3& L = pr.latticeFromWorld;
   const double tauS = march(grid, pr.sampler, L, p, pr.sun, params.stepVoxels, params.marchSteps, k, maxDepth);
-  // The weight w saturates (1 - 1e-3) at depth 7: the back ray and the sky rays use the coarse step.
-  const double coarse = params.stepVoxels * params.skyStepFactor;
-  const double tauB = march(grid, pr.sampler, L, p, -pr.sun, coarse, params.marchSteps, k, 7.0);
-  const double w = -std::expm1(-(tauS + tauB));
+  // Single scattering only: no escape rays.
+  const VertexOctaves oct(pr.oct, pr.oct.n > 1 ? scatterAgain(grid, pr, p, params, tauS) : 0.0);
   glm::dvec3 g(0.0);
-  if (pr.sunTerm != glm::dvec3(0.0)) g += pr.sunTerm * pr.oct.eval(tauS, w);
+  if (pr.sunTerm != glm::dvec3(0.0)) g += pr.sunTerm * oct.eval(tauS);
   if (pr.skyTerm != glm::dvec3(0.0)) {
     glm::dvec3 m(0.0);
     if (pr.sky.empty()) {
-      m = pr.oct.eval(0.0, w);
+      m = oct.eval(0.0);
     } else {
-      for (const glm::dvec3& dir : pr.sky)
-        m += pr.oct.eval(march(grid, pr.sampler, L, p, dir, coarse, params.marchSteps, k, maxDepth), w);
+      const double coarse = params.stepVoxels * params.skyStepFactor;
+      for (const glm::dvec3& dir : pr.sky) m += oct.eval(march(grid, pr.sampler, L, p, dir, coarse, params.marchSteps, k, maxDepth));
       m /= double(pr.sky.size());
     }
     g += pr.skyTerm * m;
@@ -250,6 +302,13 @@ glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dve
 }
 
 }  // namespace
+
+double scatterAgainProbability(const DensityGrid& grid, const glm::dvec3& p, const LightingParams& params) {
+  const Prepared pr(grid, params);
+  const double tauS = march(grid, pr.sampler, pr.latticeFromWorld, p, pr.sun, params.stepVoxels, params.marchSteps,
+                            params.extinctionPerDensity, pr.oct.maxDepth());
+  return scatterAgain(grid, pr, p, params, tauS);
+}
 
 glm::vec3 vertexRadianceAt(const DensityGrid& grid, const glm::dvec3& p, const LightingParams& params) {
   const Prepared pr(grid, params);
@@ -290,8 +349,14 @@ GpuLightingUniforms packLightingUniforms(const LatticeMesh& mesh, const Lighting
   u.ambient = glm::vec4(0.5f * p.ambient, float(p.octaveExtinction));
   u.albedo = glm::vec4(p.albedo, float(p.octaveContribution));
   u.vertexDims = glm::ivec4(glm::max(mesh.vertexDims, glm::ivec3(1)), int(mesh.values.size()));
-  u.counts = glm::ivec4(std::clamp(p.octaves, 1, 16), std::max(p.skyDirections, 0), p.marchSteps, 0);
-  u.coarse = glm::vec4(float(p.stepVoxels * p.skyStepFactor), 7.0f, 0.0f, 0.0f);
+  u.counts = glm::ivec4(std::clamp(p.octaves, 1, 16), std::max(p.skyDirections, 0), p.marchSteps,
+                        std::max(p.escapeRing, 0));
+  u.coarse = glm::vec4(float(p.stepVoxels * p.skyStepFactor), float(kEscapeMaxDepth), float(p.stepVoxels * p.escapeStepFactor),
+                       0.0f);
+  glm::dvec3 eu, ev;
+  orthonormalBasis(sunDir(p), eu, ev);
+  u.escapeU = glm::vec4(glm::vec3(eu), 0.0f);
+  u.escapeV = glm::vec4(glm::vec3(ev), 0.0f);
   return u;
 }
 

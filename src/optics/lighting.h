@@ -17,19 +17,29 @@
 //
 // Model, per vertex x (lattice coordinates; the field is sampled TRILINEARLY from the vertex values,
 // which on the GPU is one 3D-texture fetch):
-//   tau_s  = optical depth from x towards the sun (to the lattice bbox), tau_b = the same away from it,
+//   tau_s  = optical depth from x towards the sun s (to the lattice bbox),
+//   tau_j  = optical depths along the 2 + R escape directions: +s (tau_s), -s, and R directions evenly
+//            spaced around the sun's equator (cos(2 pi j/R) u + sin(2 pi j/R) v, (u, v, s) the
+//            orthonormal basis of Frisvad 2012 built from s with +y as its pole; continuous in s except
+//            for a sun straight below); -s and the ring stop at depth 7,
+//   P      = (1/(2 + R)) sum_j exp(-tau_j)     (probability that a photon scattered isotropically at x
+//            leaves the medium without interacting again: the escape probability),
+//   W      = 1 - P                             (the probability that it scatters again),
 //   tau_i  = optical depth along K fixed upward directions w_i (equal-area Fibonacci points on the
 //            upper hemisphere: cos(theta_i) = 1 - (i + 1/2)/K, phi_i = i x golden angle),
-//   w      = 1 - exp(-(tau_s + tau_b))           (how much medium surrounds x along the sun's line),
-//   M(tau) = exp(-tau) + w x sum_{n=1}^{N-1} (b albedo)^n exp(-a^n tau)      (per colour channel),
+//   M(tau) = exp(-tau) + sum_{n=1}^{N-1} (b albedo W)^n exp(-a^n tau)      (per colour channel),
 //   g      = E / (4 pi) x M(tau_s) + ambient / 2 x (1/K) sum_i M(tau_i).
 // The n >= 1 terms are the multiple-scattering octaves of Wrenninge, Kulla & Lundqvist, "Oz: the Great
 // and Volumetric", SIGGRAPH 2013 Talks (extinction attenuated by a^n, contribution b^n; their phase
-// eccentricity c^n is moot for the isotropic phase). The weight w is ours, in the spirit of the
-// "powder" term of Schneider & Vos, "The Real-time Volumetric Cloudscapes of Horizon: Zero Dawn",
-// SIGGRAPH 2015 Advances: it switches the octaves off where there is no medium to scatter light back,
-// so thin fog gets exact single scattering (the plain Oz sum would brighten it by sum b^n). a, b, N
-// were fitted against Mitsuba 3 path tracing (tools/mitsuba_compare.py, docs/lighting.md).
+// eccentricity c^n is moot for the isotropic phase), each weighted by W^n: octave n needs n more
+// interactions, and each happens with the escape-probability estimate W (the first-flight escape
+// probability of escape-probability methods in radiative transfer, e.g. Rybicki, "Escape probability
+// methods", in Methods in Radiative Transfer, Kalkofen (ed.), Cambridge University Press 1984). In a
+// thin medium W ~ tau, so octave n is O(tau^n): single scattering is exact to first order and the
+// second-order term has the right order; deep in a thick cloud W -> 1 and the sum is plain Oz. a and b
+// were fitted against Mitsuba 3 path tracing on one cloud, N and R chosen (tools/mitsuba_compare.py,
+// docs/lighting.md, which also records the checks on other optical thicknesses, another cloud and the
+// sky term). Every term of M decreases with tau and W < 1: g <= radianceUpperBound(params).
 //
 // March: the ray x + t w (t in metres, w unit in world) is clipped to the lattice bbox [0, dims - 1]^3
 // (the mesh field is 0 outside it) and integrated with the midpoint rule; the step is stepVoxels
@@ -37,10 +47,11 @@
 // midpoints fall at half-integers, where the trilinear field is linear between samples: the optical
 // depth is then exact (to float rounding of the samples). Otherwise the error is the midpoint rule's,
 // O(step^2 x f''), plus the difference between trilinear and the mesh's Kuhn-linear field (both
-// interpolate the same vertex values; they agree on cell edges along axes). The march stops once
+// interpolate the same vertex values; they agree on cell edges along axes). The sun and sky rays stop once
 // tau > min(kLightingMaxDepth, 13.9 / a^(N-1)) (every term above is then below 1e-6 of its value at
-// tau = 0). The back ray (tau_b) and the sky rays march with the coarse step stepVoxels x skyStepFactor;
-// the back ray stops at depth 7 (w is then within 1e-3 of 1).
+// tau = 0). The sky rays march with the coarse step stepVoxels x skyStepFactor, the escape rays (-s and
+// the ring) with stepVoxels x escapeStepFactor, and stop at depth kEscapeMaxDepth (exp(-7) < 1e-3).
+// With N = 1 (single scattering only) the escape rays are not marched.
 #pragma once
 
 #include "core/scene.h"
@@ -60,22 +71,27 @@ struct LightingParams {
   glm::vec3 albedo{1.0f};                    // single-scattering albedo (the octaves use albedo^n)
   double extinctionPerDensity = 0.1;         // rho(f) = extinctionPerDensity x f, per metre
   double stepVoxels = 1.0;                   // march step, lattice units along the dominant axis
-  double skyStepFactor = 2.0;                // sky rays and the back ray: step x this
+  double skyStepFactor = 2.0;                // sky rays: step x this
+  double escapeStepFactor = 3.0;             // escape rays: step x this
   int marchSteps = 4096;                     // at most this many steps per ray
   int skyDirections = 6;                     // K; 0 = the sky is unoccluded (tau_i = 0)
-  int octaves = 4;                           // N (1 = single scattering only)
-  double octaveExtinction = 0.8;             // a (fitted, docs/lighting.md)
-  double octaveContribution = 0.8;           // b (fitted, docs/lighting.md)
+  int octaves = 12;                          // N (1 = single scattering only)
+  double octaveExtinction = 0.82;            // a (fitted, docs/lighting.md)
+  double octaveContribution = 0.89;          // b (fitted, docs/lighting.md)
+  int escapeRing = 6;                        // R: escape directions around the sun's equator (plus +-s)
 };
 
 // Stop marching beyond this optical depth (see above).
 inline constexpr double kLightingMaxDepth = 120.0;
+// The escape rays stop beyond this depth (exp(-7) < 1e-3 of the escape probability).
+inline constexpr double kEscapeMaxDepth = 7.0;
 
 // The scene's sun and ambient (no sun when scene.sun.enabled is false).
 LightingParams lightingFromScene(const SceneDesc& scene, double extinctionPerDensity);
 // The lighting of one `optics: cloud` volume: the scene's sun and sky, the volume's k and albedo.
 LightingParams cloudLighting(const SceneDesc& scene, const VolumeDesc& volume);
-// An upper bound of every channel of g (M(tau) <= M(0) and w <= 1): the pre-integration table's g axis.
+// An upper bound of every channel of g: every term of M decreases with tau and W <= 1, so
+// M(tau) <= M(0)|_{W=1} = 1 + sum_{n=1}^{N-1} (b albedo)^n; the pre-integration table's g axis.
 double radianceUpperBound(const LightingParams& params);
 
 // A dense box of density values in lattice coordinates (x fastest): the march's random-access input,
@@ -99,6 +115,11 @@ double marchOpticalDepth(const DensityGrid& grid, const glm::dmat3& latticeFromW
 
 // The K upward directions (world) of the sky estimate.
 std::vector<glm::dvec3> skyDirections(int k);
+// The escape directions (world) for the sun direction s: +s, -s, then the ring of `ring` around s.
+std::vector<glm::dvec3> escapeDirections(const glm::dvec3& s, int ring);
+
+// The escape-probability weight W at lattice point p (see above), for the params' sun direction.
+double scatterAgainProbability(const DensityGrid& grid, const glm::dvec3& p, const LightingParams& params);
 
 // g at lattice point p (see above).
 glm::vec3 vertexRadianceAt(const DensityGrid& grid, const glm::dvec3& p, const LightingParams& params);
@@ -117,10 +138,13 @@ struct GpuLightingUniforms {
   glm::vec4 ambient;         // rgb = ambient / 2; w = octaveExtinction a
   glm::vec4 albedo;          // rgb; w = octaveContribution b
   glm::ivec4 vertexDims;     // xyz lattice bbox; w = vertex count
-  glm::ivec4 counts;         // x = octaves N, y = sky directions K, z = marchSteps, w = 0
-  glm::vec4 coarse;          // x = coarse step (stepVoxels x skyStepFactor), y = back-ray depth cap (7), zw = 0
+  glm::ivec4 counts;         // x = octaves N, y = sky directions K, z = marchSteps, w = escape ring R
+  glm::vec4 coarse;          // x = sky step (stepVoxels x skyStepFactor), y = escape-ray depth cap (7),
+                             // z = escape step (stepVoxels x escapeStepFactor), w = 0
+  glm::vec4 escapeU;         // xyz = u, the escape ring's first axis (world unit, _|_ s); w = 0
+  glm::vec4 escapeV;         // xyz = v, its second axis ((u, v, s) orthonormal); w = 0
 };
-static_assert(sizeof(GpuLightingUniforms) == 176);
+static_assert(sizeof(GpuLightingUniforms) == 208);
 GpuLightingUniforms packLightingUniforms(const LatticeMesh& mesh, const LightingParams& params);
 
 }  // namespace nebel

@@ -5,7 +5,7 @@
 // Tolerances (linear radiance, relative above 1, as in test_volume_pixels.cpp):
 // - radiance pass vs CPU lighting: max |g_gpu - g_cpu| <= 1e-3 x max g. The GPU sums optical depth in
 //   float and the texture unit interpolates with 8-bit fractional weights (lavapipe), the CPU in double
-//   with exact weights; measured on lavapipe: 5e-7 x max g (printed); the budget leaves room for GPUs.
+//   with exact weights; measured on lavapipe: 3e-7 x max g (printed); the budget leaves room for GPUs.
 // - Pixels, with the reference given the GPU's g (so only the raster is judged):
 //   exact <= 1e-3 (float quadrature and plane intersections, as for emissive volumes);
 //   pcp <= 2/255 (the same fan attributes as emissive PCP);
@@ -221,10 +221,10 @@ TEST_F(Cloud, RhoMaxTrickErrorAcrossOpticalThickness) {
     // Optical depth of one cell at the blob's peak density (~1): k x 0.15 m.
     std::printf("k %6.2f (cell depth %.3f): trick max err %.2e, exact %.2e\n", k, k * 0.15, err[0], err[1]);
     EXPECT_LE(err[1], 1e-3);
-    // Measured (lavapipe, 128x128x64 table): 1.1e-4, 2.1e-3, 7.6e-3, 2.2e-2. Up to cells of optical
+    // Measured (lavapipe, 128x128x64 table): 2.3e-5, 7.3e-4, 6.1e-3, 2.0e-2. Up to cells of optical
     // depth ~1 the trick keeps the pixel budget; beyond, segments whose depth changes by more than
     // NEBEL_CLOUD_MAX_DEPTH_CHANGE are integrated exactly, and the rest still err by up to ~2e-2
-    // (without that fallback: 5.5e-2). A finer l axis (512) does not change these: the error is the
+    // (without that fallback: ~5e-2). A finer l axis (512) does not change these: the error is the
     // trick's (the emission weights of a uniform medium), not the table's.
     EXPECT_LE(err[0], k * 0.15 <= 1.2 ? 2.0 / 255.0 : 3e-2) << k;
     worst = std::max(worst, err[0]);

@@ -15,6 +15,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <random>
 #include <sstream>
 #include <string>
 
@@ -190,7 +191,10 @@ TEST(Lighting, DeterministicAndGridVariantAgrees) {
   }
 }
 
-TEST(Lighting, SixtyFourCubedUnderASecond) {
+TEST(Lighting, SixtyFourCubedIsFiniteAndWithinTheBound) {
+  // A 64^3 cloud: every g finite, non-negative and under radianceUpperBound. The time is printed, not
+  // asserted (speed belongs in benchmarks; measured on 2 shared cores: 0.18 s before the escape rays,
+  // 0.29 s with them, docs/lighting.md).
   const int n = 64;
   LatticeMesh m = makeBox({n, n, n}, [&](glm::ivec3 q) { return blob(q, n); }, glm::scale(glm::dmat4(1.0), glm::dvec3(10.0)));
   LightingParams p;
@@ -199,10 +203,16 @@ TEST(Lighting, SixtyFourCubedUnderASecond) {
   p.ambient = glm::vec3(0.2f);
   p.extinctionPerDensity = 0.1;
   const auto t0 = std::chrono::steady_clock::now();
-  const auto g = computeVertexRadiance(m, p);
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::vector<glm::vec3> g = computeVertexRadiance(m, p);
+  double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("64^3 (%zu vertices): %.1f ms\n", g.size(), 1e3 * s);
-  EXPECT_LT(s, 1.0);
+  const double bound = radianceUpperBound(p);
+  for (const glm::vec3& v : g)
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_TRUE(std::isfinite(v[c]));
+      ASSERT_GE(v[c], 0.0f);
+      ASSERT_LE(v[c], bound);
+    }
 }
 
 TEST(Lighting, PackedUniforms) {
@@ -216,6 +226,115 @@ TEST(Lighting, PackedUniforms) {
   EXPECT_FLOAT_EQ(u.sunRadiance.x, 1.0f);
   EXPECT_FLOAT_EQ(u.ambient.x, 0.5f);
   EXPECT_EQ(u.vertexDims, glm::ivec4(3, 4, 5, 60));
+  EXPECT_EQ(u.counts, glm::ivec4(p.octaves, p.skyDirections, p.marchSteps, p.escapeRing));
+  EXPECT_FLOAT_EQ(u.coarse.y, float(kEscapeMaxDepth));
+  EXPECT_FLOAT_EQ(u.coarse.z, float(p.stepVoxels * p.escapeStepFactor));
+  // The escape ring's axes: orthonormal with the sun, and the ring of escapeDirections.
+  const glm::dvec3 s = glm::normalize(glm::dvec3(p.sunDirection)), eu(u.escapeU), ev(u.escapeV);
+  EXPECT_NEAR(glm::length(eu), 1.0, 1e-6);
+  EXPECT_NEAR(glm::length(ev), 1.0, 1e-6);
+  EXPECT_NEAR(glm::dot(eu, ev), 0.0, 1e-6);
+  EXPECT_NEAR(glm::dot(eu, s), 0.0, 1e-6);
+  EXPECT_NEAR(glm::dot(ev, s), 0.0, 1e-6);
+  const std::vector<glm::dvec3> dirs = escapeDirections(s, p.escapeRing);
+  ASSERT_EQ(dirs.size(), size_t(p.escapeRing + 2));
+  EXPECT_NEAR(glm::length(dirs[0] - s), 0.0, 1e-12);
+  EXPECT_NEAR(glm::length(dirs[1] + s), 0.0, 1e-12);
+  EXPECT_NEAR(glm::length(dirs[2] - eu), 0.0, 1e-6);
+}
+
+TEST(Lighting, EscapeProbabilityOfAUniformCube) {
+  // A uniform cube, sun along +y: from the centre every escape ray crosses the same constant density to
+  // the bbox, so tau_j = rho x (distance to the bbox along w_j) and W = 1 - mean exp(-tau_j) exactly.
+  const int n = 9;
+  const double voxel = 2.0, k = 0.05, f = 0.8;
+  LatticeMesh m = makeBox({n, n, n}, [&](glm::ivec3) { return float(f); }, glm::scale(glm::dmat4(1.0), glm::dvec3(voxel)));
+  const DensityGrid grid = denseGridOf(m);
+  LightingParams p;
+  p.extinctionPerDensity = k;
+  p.sunDirection = glm::vec3(0.0f, 1.0f, 0.0f);
+  const glm::dvec3 c(0.5 * (n - 1));
+  double expected = 0.0;
+  const std::vector<glm::dvec3> dirs = escapeDirections({0.0, 1.0, 0.0}, p.escapeRing);
+  for (const glm::dvec3& w : dirs) {
+    const double half = 0.5 * (n - 1) * voxel, chord = half / std::max({std::abs(w.x), std::abs(w.y), std::abs(w.z)});
+    expected += -std::expm1(-std::min(k * f * chord, 1e9));
+  }
+  expected /= double(dirs.size());
+  EXPECT_NEAR(scatterAgainProbability(grid, c, p), expected, 1e-6);
+  // Thick: W -> 1 (each ray stops at depth 7: W >= 1 - exp(-7)); empty: W = 0.
+  p.extinctionPerDensity = 50.0;
+  EXPECT_GE(scatterAgainProbability(grid, c, p), 1.0 - std::exp(-7.0) - 1e-9);
+  LatticeMesh empty = makeBox({n, n, n}, [](glm::ivec3) { return 0.0f; }, glm::dmat4(1.0));
+  EXPECT_EQ(scatterAgainProbability(denseGridOf(empty), c, p), 0.0);
+}
+
+TEST(Lighting, ThinMediumIsSingleScatteringToFirstOrder) {
+  // Octave n is weighted by W^n and W <= max_j tau_j <= tau_max (every optical depth in the box), so
+  // |M(tau_s) - exp(-tau_s)| <= sum_n (b albedo tau_max)^n: single scattering is exact to first order in
+  // a thin medium, and the multiple-scattering excess is positive and O(tau).
+  const int n = 16;
+  const double voxel = 10.0, k = 1e-5;
+  LatticeMesh m = makeBox({n, n, n}, [&](glm::ivec3 q) { return blob(q, n); }, glm::scale(glm::dmat4(1.0), glm::dvec3(voxel)));
+  LightingParams full;
+  full.sunDirection = glm::vec3(0.3f, 0.8f, -0.4f);
+  full.sunRadiance = glm::vec3(4.0f);
+  full.extinctionPerDensity = k;
+  LightingParams single = full;
+  single.octaves = 1;
+  const double tauMax = k * 1.0 * std::sqrt(3.0) * (n - 1) * voxel;  // blob <= 1
+  const double x = full.octaveContribution * tauMax;
+  const double bound = x / (1.0 - x);
+  const auto gf = computeVertexRadiance(m, full), gs = computeVertexRadiance(m, single);
+  double centreExcess = 0.0;
+  for (size_t v = 0; v < gf.size(); ++v) {
+    const double excess = (double(gf[v].x) - double(gs[v].x)) / (double(full.sunRadiance.x) / 4.0);
+    EXPECT_GE(excess, -1e-7) << v;
+    EXPECT_LE(excess, bound + 1e-7) << v;
+  }
+  const uint32_t centre = vid(m, {n / 2, n / 2, n / 2});
+  centreExcess = (double(gf[centre].x) - double(gs[centre].x)) / (double(full.sunRadiance.x) / 4.0);
+  EXPECT_GT(centreExcess, 0.05 * bound);  // the second-order term is there, O(tau)
+}
+
+TEST(Lighting, RadianceNeverExceedsItsUpperBound) {
+  // radianceUpperBound sizes the pre-integration table's g axis: every channel of g must stay below it,
+  // whatever the medium. Random clouds (sparse noise, dense noise, a thick slab), optical thicknesses,
+  // suns, skies, albedos and octave constants.
+  std::mt19937 rng(12345);
+  std::uniform_real_distribution<float> U(0.0f, 1.0f);
+  double worstRatio = 0.0;
+  for (int trial = 0; trial < 12; ++trial) {
+    const int n = 6 + trial % 5;
+    const int kind = trial % 3;
+    std::vector<float> vals(size_t(n) * n * n);
+    for (float& v : vals) {
+      const float r = U(rng);
+      v = kind == 0 ? (r < 0.3f ? 3.0f * U(rng) : 0.0f) : kind == 1 ? 2.0f * r : 1.0f;
+    }
+    LatticeMesh m = makeBox({n, n, n}, [&](glm::ivec3 q) { return vals[size_t(q.x) + size_t(n) * (q.y + size_t(n) * q.z)]; },
+                            glm::scale(glm::dmat4(1.0), glm::dvec3(1.0 + 9.0 * U(rng))));
+    LightingParams p;
+    p.sunDirection = glm::vec3(2.0f * U(rng) - 1.0f, U(rng), 2.0f * U(rng) - 1.0f);
+    p.sunRadiance = glm::vec3(5.0f * U(rng), 5.0f * U(rng), 5.0f * U(rng));
+    p.ambient = trial % 4 == 3 ? glm::vec3(0.0f) : glm::vec3(U(rng), U(rng), U(rng));
+    p.albedo = glm::vec3(0.5f + 0.5f * U(rng), 0.9f + 0.1f * U(rng), 1.0f);
+    p.extinctionPerDensity = std::pow(10.0, -3.0 + 4.0 * U(rng));  // 1e-3 .. 10 per metre
+    if (trial % 4 == 1) {
+      p.octaves = 16;
+      p.octaveContribution = 0.99;
+      p.octaveExtinction = 0.95;
+    }
+    const double bound = radianceUpperBound(p);
+    for (const glm::vec3& g : computeVertexRadiance(m, p))
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_TRUE(std::isfinite(g[c]));
+        ASSERT_GE(g[c], 0.0f);
+        ASSERT_LE(double(g[c]), bound * (1.0 + 1e-6)) << "trial " << trial;
+        worstRatio = std::max(worstRatio, double(g[c]) / bound);
+      }
+  }
+  std::printf("max g / bound over the random clouds: %.3f\n", worstRatio);
 }
 
 // Driven by tools/mitsuba_compare.py: NEBEL_LIGHTING_INPUT=dir with dir/params.txt ("key value..." lines)
@@ -254,6 +373,8 @@ TEST(Lighting, ExternalCloud) {
   if (kv.count("b")) p.octaveContribution = kv["b"][0];
   if (kv.count("step")) p.stepVoxels = kv["step"][0];
   if (kv.count("sky")) p.skyDirections = int(kv["sky"][0]);
+  if (kv.count("escape")) p.escapeRing = int(kv["escape"][0]);
+  if (kv.count("escape_step")) p.escapeStepFactor = kv["escape_step"][0];
   computeVertexRadiance(m, p);  // warm-up (TBB threads)
   const int reps = 3;
   const auto t0 = std::chrono::steady_clock::now();
