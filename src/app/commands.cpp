@@ -22,11 +22,6 @@
 #include <unistd.h>
 
 namespace nebel {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 std::string lowerExtension(const std::filesystem::path& p) {
   std::string ext = p.extension().string();
@@ -55,6 +50,12 @@ void writeTextAtomic(const std::filesystem::path& path, const std::string& text)
     fail("{}: cannot write ({})", path.string(), ec.message());
   }
 }
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 // Progress on stderr for longer work, only on a terminal.
 class Progress {

@@ -1,6 +1,7 @@
 // The nebel subcommands; main.cpp parses the command line into these option structs.
 #pragma once
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,11 @@ struct ReferenceOptions {
   int height = 0;
   std::vector<std::string> overrides;
 };
+
+// Shared by the subcommands and the viewer: a path's extension in lower case (".exr"), and a text
+// file written whole or not at all (a temporary file renamed over it; UserError naming the path).
+std::string lowerExtension(const std::filesystem::path& p);
+void writeTextAtomic(const std::filesystem::path& path, const std::string& text);
 
 int runRender(const RenderOptions& options);
 int runReference(const ReferenceOptions& options);

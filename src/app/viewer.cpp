@@ -26,6 +26,8 @@
 // viewer waits for every load and rebuild before the next frame, so the result does not depend on timing.
 #include "app/viewer.h"
 
+#include "app/commands.h"
+
 #include "core/camera.h"
 #include "core/error.h"
 #include "core/image_io.h"
@@ -706,34 +708,6 @@ void swapchainBarrier(VkCommandBuffer cmd, VkImage image, VkImageLayout from, Vk
   di.imageMemoryBarrierCount = 1;
   di.pImageMemoryBarriers = &b;
   vkCmdPipelineBarrier2(cmd, &di);
-}
-
-void writeTextAtomic(const fs::path& path, const std::string& text) {
-  fs::path tmp = path;
-  tmp += ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) fail("{}: cannot write", path.string());
-    out << text;
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      fail("{}: write failed", path.string());
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    fail("{}: cannot write ({})", path.string(), ec.message());
-  }
-}
-
-std::string lowerExtension(const fs::path& p) {
-  std::string ext = p.extension().string();
-  for (char& c : ext) c = char(std::tolower((unsigned char)c));
-  return ext;
 }
 
 // The present pass's command buffer (its own pool: the context's belongs to the Renderer) and fence.
