@@ -313,12 +313,7 @@ std::vector<glm::vec4> VolumeRenderer::readRadiance() const {
   std::vector<glm::vec4> out;
   if (!cloud_ || !radianceDone_ || vertexCount_ == 0) return out;
   out.resize(vertexCount_);
-  vk::Buffer staging(ctx_, VkDeviceSize(vertexCount_) * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "radiance readback");
-  ctx_.submitOnce([&](VkCommandBuffer cmd) {
-    VkBufferCopy copy{0, 0, VkDeviceSize(vertexCount_) * 16};
-    vkCmdCopyBuffer(cmd, radiance_.handle(), staging.handle(), 1, &copy);
-  });
-  std::memcpy(out.data(), staging.mapped(), size_t(vertexCount_) * 16);
+  vk::readBuffer(ctx_, radiance_.handle(), VkDeviceSize(vertexCount_) * 16, out.data(), "radiance readback");
   return out;
 }
 
@@ -363,13 +358,7 @@ double VolumeRenderer::distanceFrom(const glm::dvec3& eye) const { return glm::l
 std::vector<uint32_t> VolumeRenderer::readDrawOrder() const {
   uint32_t n = *static_cast<const uint32_t*>(count_.mapped());
   std::vector<uint32_t> out(n);
-  if (n == 0) return out;
-  vk::Buffer staging(ctx_, VkDeviceSize(n) * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "order readback");
-  ctx_.submitOnce([&](VkCommandBuffer cmd) {
-    VkBufferCopy copy{0, 0, VkDeviceSize(n) * 4};
-    vkCmdCopyBuffer(cmd, ids_.handle(), staging.handle(), 1, &copy);
-  });
-  std::memcpy(out.data(), staging.mapped(), size_t(n) * 4);
+  vk::readBuffer(ctx_, ids_.handle(), VkDeviceSize(n) * 4, out.data(), "order readback");
   return out;
 }
 

@@ -122,6 +122,16 @@ Buffer uploadBuffer(Context& ctx, const void* data, VkDeviceSize bytes, VkBuffer
   return dst;
 }
 
+void readBuffer(Context& ctx, VkBuffer buffer, VkDeviceSize bytes, void* dst, const char* name) {
+  if (bytes == 0) return;
+  Buffer staging(ctx, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, name);
+  ctx.submitOnce([&](VkCommandBuffer cmd) {
+    VkBufferCopy copy{0, 0, bytes};
+    vkCmdCopyBuffer(cmd, buffer, staging.handle(), 1, &copy);
+  });
+  std::memcpy(dst, staging.mapped(), size_t(bytes));
+}
+
 namespace {
 Image uploadImage(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, const void* texels,
                   VkDeviceSize bytes, const char* name) {

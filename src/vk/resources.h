@@ -64,6 +64,9 @@ class Image {
 // Uploads `bytes` into a new device-local buffer through a staging buffer (one-shot submit).
 Buffer uploadBuffer(Context& ctx, const void* data, VkDeviceSize bytes, VkBufferUsageFlags usage, const char* name = "");
 
+// Copies the first `bytes` of a buffer (TRANSFER_SRC) into `dst` through a staging buffer, waiting for it.
+void readBuffer(Context& ctx, VkBuffer buffer, VkDeviceSize bytes, void* dst, const char* name = "readback");
+
 // A sampled 2D image from tightly packed texels (one-shot upload), left in SHADER_READ_ONLY_OPTIMAL.
 Image uploadImage2D(Context& ctx, VkFormat format, uint32_t width, uint32_t height, const void* texels,
                     VkDeviceSize bytes, const char* name = "");
