@@ -3,29 +3,63 @@
 
 #include "core/error.h"
 
+#include <atomic>
+#include <cstdlib>
+
 namespace nebel::vk {
 
-Buffer::Buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool hostVisible, const char*) : ctx_(&ctx), size_(size) {
-  VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
-  bi.size = std::max<VkDeviceSize>(size, 16);
-  bi.usage = usage;
-  VK_CHECK(vkCreateBuffer(ctx.device, &bi, nullptr, &buffer_));
-  VkMemoryRequirements req;
-  vkGetBufferMemoryRequirements(ctx.device, buffer_, &req);
-  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-  ai.allocationSize = req.size;
-  ai.memoryTypeIndex = hostVisible
-      ? ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT,
-                           VK_MEMORY_PROPERTY_HOST_CACHED_BIT)
-      : ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-  VkResult r = vkAllocateMemory(ctx.device, &ai, nullptr, &memory_);
-  if (r != VK_SUCCESS) {
-    vkDestroyBuffer(ctx.device, buffer_, nullptr);
-    buffer_ = VK_NULL_HANDLE;
-    VK_CHECK(r);
+namespace {
+
+// Test hook: NEBEL_FAIL_ALLOCATION_AT=k makes the k-th device memory allocation of the process (Buffer
+// and Image, counted from 1) fail with VK_ERROR_OUT_OF_DEVICE_MEMORY without calling the driver, so
+// tests can check that every allocation failure ends cleanly (tests/cli: Cli.AllocationFailure...).
+VkResult allocateMemory(Context& ctx, const VkMemoryAllocateInfo& info, VkDeviceMemory* memory) {
+  static const long failAt = [] {
+    const char* env = std::getenv("NEBEL_FAIL_ALLOCATION_AT");
+    return env ? std::strtol(env, nullptr, 10) : 0L;
+  }();
+  static std::atomic<long> count{0};
+  if (failAt > 0 && count.fetch_add(1) + 1 == failAt) return VK_ERROR_OUT_OF_DEVICE_MEMORY;
+  return vkAllocateMemory(ctx.device, &info, nullptr, memory);
+}
+
+[[noreturn]] void allocationFailed(VkResult r, const char* what, const char* name, VkDeviceSize bytes) {
+  const std::string label = name && *name ? fmt::format("{} '{}'", what, name) : std::string(what);
+  if (r == VK_ERROR_OUT_OF_DEVICE_MEMORY || r == VK_ERROR_OUT_OF_HOST_MEMORY)
+    throw VulkanError(fmt::format("out of {} memory allocating {} ({} bytes)",
+                                  r == VK_ERROR_OUT_OF_DEVICE_MEMORY ? "device" : "host", label, bytes),
+                      r);
+  throw VulkanError(fmt::format("allocating {} ({} bytes) failed: {}", label, bytes, resultName(r)), r);
+}
+
+}  // namespace
+
+Buffer::Buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool hostVisible, const char* name)
+    : ctx_(&ctx), size_(size) {
+  try {  // on any failure, release what was created (the destructor does not run for a throwing constructor)
+    VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+    bi.size = std::max<VkDeviceSize>(size, 16);
+    bi.usage = usage;
+    VK_CHECK(vkCreateBuffer(ctx.device, &bi, nullptr, &buffer_));
+    VkMemoryRequirements req;
+    vkGetBufferMemoryRequirements(ctx.device, buffer_, &req);
+    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    ai.allocationSize = req.size;
+    ai.memoryTypeIndex = hostVisible
+        ? ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT,
+                             VK_MEMORY_PROPERTY_HOST_CACHED_BIT)
+        : ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    VkResult r = allocateMemory(ctx, ai, &memory_);
+    if (r != VK_SUCCESS) {
+      memory_ = VK_NULL_HANDLE;
+      allocationFailed(r, "buffer", name, req.size);
+    }
+    VK_CHECK(vkBindBufferMemory(ctx.device, buffer_, memory_, 0));
+    if (hostVisible) VK_CHECK(vkMapMemory(ctx.device, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_));
+  } catch (...) {
+    reset();
+    throw;
   }
-  VK_CHECK(vkBindBufferMemory(ctx.device, buffer_, memory_, 0));
-  if (hostVisible) VK_CHECK(vkMapMemory(ctx.device, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_));
 }
 
 Buffer& Buffer::operator=(Buffer&& o) noexcept {
@@ -52,37 +86,41 @@ void Buffer::reset() {
 }
 
 Image::Image(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, VkImageUsageFlags usage,
-             VkImageAspectFlags aspect, const char*)
+             VkImageAspectFlags aspect, const char* name)
     : ctx_(&ctx), format_(format), extent_(extent), aspect_(aspect) {
-  VkImageCreateInfo ci{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
-  ci.imageType = type;
-  ci.format = format;
-  ci.extent = extent;
-  ci.mipLevels = 1;
-  ci.arrayLayers = 1;
-  ci.samples = VK_SAMPLE_COUNT_1_BIT;
-  ci.tiling = VK_IMAGE_TILING_OPTIMAL;
-  ci.usage = usage;
-  ci.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-  VK_CHECK(vkCreateImage(ctx.device, &ci, nullptr, &image_));
-  VkMemoryRequirements req;
-  vkGetImageMemoryRequirements(ctx.device, image_, &req);
-  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-  ai.allocationSize = req.size;
-  ai.memoryTypeIndex = ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-  VkResult r = vkAllocateMemory(ctx.device, &ai, nullptr, &memory_);
-  if (r != VK_SUCCESS) {
-    vkDestroyImage(ctx.device, image_, nullptr);
-    image_ = VK_NULL_HANDLE;
-    VK_CHECK(r);
+  try {  // on any failure, release what was created (the destructor does not run for a throwing constructor)
+    VkImageCreateInfo ci{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+    ci.imageType = type;
+    ci.format = format;
+    ci.extent = extent;
+    ci.mipLevels = 1;
+    ci.arrayLayers = 1;
+    ci.samples = VK_SAMPLE_COUNT_1_BIT;
+    ci.tiling = VK_IMAGE_TILING_OPTIMAL;
+    ci.usage = usage;
+    ci.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+    VK_CHECK(vkCreateImage(ctx.device, &ci, nullptr, &image_));
+    VkMemoryRequirements req;
+    vkGetImageMemoryRequirements(ctx.device, image_, &req);
+    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    ai.allocationSize = req.size;
+    ai.memoryTypeIndex = ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    VkResult r = allocateMemory(ctx, ai, &memory_);
+    if (r != VK_SUCCESS) {
+      memory_ = VK_NULL_HANDLE;
+      allocationFailed(r, "image", name, req.size);
+    }
+    VK_CHECK(vkBindImageMemory(ctx.device, image_, memory_, 0));
+    VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+    vi.image = image_;
+    vi.viewType = type == VK_IMAGE_TYPE_3D ? VK_IMAGE_VIEW_TYPE_3D : VK_IMAGE_VIEW_TYPE_2D;
+    vi.format = format;
+    vi.subresourceRange = {aspect, 0, 1, 0, 1};
+    VK_CHECK(vkCreateImageView(ctx.device, &vi, nullptr, &view_));
+  } catch (...) {
+    reset();
+    throw;
   }
-  VK_CHECK(vkBindImageMemory(ctx.device, image_, memory_, 0));
-  VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
-  vi.image = image_;
-  vi.viewType = type == VK_IMAGE_TYPE_3D ? VK_IMAGE_VIEW_TYPE_3D : VK_IMAGE_VIEW_TYPE_2D;
-  vi.format = format;
-  vi.subresourceRange = {aspect, 0, 1, 0, 1};
-  VK_CHECK(vkCreateImageView(ctx.device, &vi, nullptr, &view_));
 }
 
 Image& Image::operator=(Image&& o) noexcept {

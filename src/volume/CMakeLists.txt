@@ -9,4 +9,5 @@ add_library(nebel_volume STATIC
   vdb_write.cpp
   tet_hierarchy.cpp
 )
-target_link_libraries(nebel_volume PUBLIC nebel_core PRIVATE OpenVDB::openvdb TBB::tbb)
+# blosc and zlib: vdb_volume.cpp decompresses every chunk of a grid before OpenVDB reads it.
+target_link_libraries(nebel_volume PUBLIC nebel_core PRIVATE OpenVDB::openvdb TBB::tbb blosc z)

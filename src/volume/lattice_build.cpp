@@ -308,7 +308,14 @@ glm::dmat4 worldFromIndexOf(const openvdb::math::Transform& transform, const std
   if (!transform.isLinear())
     fail("{}: the grid's transform is a {} (non-linear, e.g. a frustum); only linear (affine) transforms are supported",
          what, transform.mapType());
-  const openvdb::math::Mat4d m = transform.baseMap()->getAffineMap()->getMat4();
+  openvdb::math::Mat4d m;
+  try {
+    // OpenVDB builds the affine map on demand and throws for a singular one (found by tests/fuzz: a
+    // file whose scale map has a zero scale).
+    m = transform.baseMap()->getAffineMap()->getMat4();
+  } catch (const std::exception& e) {
+    fail("{}: the grid's transform ({}) is not invertible: {}", what, transform.mapType(), e.what());
+  }
   glm::dmat4 g(1.0);
   for (int i = 0; i < 4; ++i)
     for (int j = 0; j < 4; ++j) g[i][j] = m(i, j);  // row-vector M(i,j) = column-vector G(j,i) = glm g[i][j]

@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sys/wait.h>
@@ -20,8 +22,8 @@ struct Result {
   std::string output;  // stdout and stderr
 };
 
-Result run(const std::string& args) {
-  std::string cmd = std::string("XDG_RUNTIME_DIR=/tmp NEBEL_VALIDATION=1 ") + NEBEL_BINARY + " " + args + " 2>&1";
+Result run(const std::string& args, const std::string& env = "") {
+  std::string cmd = std::string("XDG_RUNTIME_DIR=/tmp NEBEL_VALIDATION=1 ") + env + " " + NEBEL_BINARY + " " + args + " 2>&1";
   Result r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -275,5 +277,214 @@ TEST_F(Cli, ShippedCloudScenesRender) {
     EXPECT_TRUE(st["passes"].contains("radiance")) << name;
     EXPECT_GT(st["tets"].get<int>(), 0) << name;
     EXPECT_EQ(st["passes"].contains("fog"), std::string(name) == "default.json") << name;
+  }
+}
+
+namespace {
+
+// The default scene (procedural terrain, valley fog, a lit cumulus) made small: 32x24, a 16-voxel cloud,
+// a 33x33 terrain.
+const char* kSmallDefault =
+    " --width 32 --height 24 --set volumes.0.procedural.size=16 --set terrain.procedural.resolution=33";
+
+std::string readBytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+uint32_t crc32(const std::string& bytes) {
+  uint32_t c = 0xffffffffu;
+  for (unsigned char b : bytes) {
+    c ^= b;
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+  }
+  return ~c;
+}
+
+// A copy of a PNG whose IHDR claims width x height (the chunk's CRC fixed, so libpng reads the header).
+std::string pngClaiming(std::string png, uint32_t width, uint32_t height) {
+  auto be = [](uint32_t v) { return std::string{char(v >> 24), char(v >> 16), char(v >> 8), char(v)}; };
+  const size_t ihdr = png.find("IHDR");
+  png.replace(ihdr + 4, 8, be(width) + be(height));
+  png.replace(ihdr + 17, 4, be(crc32(png.substr(ihdr, 17))));
+  return png;
+}
+
+// A copy of an EXR whose dataWindow is (0, 0) - (xmax, ymax).
+std::string exrClaiming(std::string exr, int32_t xmax, int32_t ymax) {
+  const std::string key("dataWindow\0box2i\0", 17);
+  const size_t at = exr.find(key);
+  if (at == std::string::npos) return exr;
+  const size_t box = at + key.size() + 4;  // after the attribute's size
+  std::memcpy(exr.data() + box + 8, &xmax, 4);
+  std::memcpy(exr.data() + box + 12, &ymax, 4);
+  return exr;
+}
+
+}  // namespace
+
+// Step 7: NEBEL_FAIL_ALLOCATION_AT=k fails the k-th device allocation. For every k until the render
+// succeeds: exit 1, "out of device memory allocating <what> (<n> bytes)", no signal, no output file, and no
+// validation message (the layer reports every Vulkan object still alive at vkDestroyDevice).
+TEST_F(Cli, AllocationFailureAtEveryStepIsACleanError) {
+  const fs::path scene = fs::path(NEBEL_SOURCE_DIR) / "scenes" / "default.json";
+  const fs::path out = dir / "o.exr";
+  int k = 1;
+  for (; k < 400; ++k) {
+    Result r = run("render " + scene.string() + " -o " + out.string() + kSmallDefault + " --quiet",
+                   "NEBEL_FAIL_ALLOCATION_AT=" + std::to_string(k));
+    if (r.exitCode == 0) break;
+    EXPECT_EQ(r.exitCode, 1) << "k=" << k << "\n" << r.output;
+    EXPECT_NE(r.output.find("out of device memory allocating "), std::string::npos) << "k=" << k << "\n" << r.output;
+    EXPECT_NE(r.output.find(" bytes)"), std::string::npos) << "k=" << k << "\n" << r.output;
+    EXPECT_EQ(r.output.find("validation"), std::string::npos) << "k=" << k << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(out)) << "k=" << k;
+    EXPECT_TRUE(folderHoldsOnly({})) << "k=" << k;
+    if (HasFailure()) break;
+  }
+  EXPECT_GT(k, 5);     // the scene makes a few dozen allocations: all of them were tried
+  EXPECT_LT(k, 400);   // and the render succeeded once the failure came after the last one
+  EXPECT_TRUE(fs::exists(out));
+  std::fprintf(stderr, "allocation failure injected at k = 1..%d\n", k - 1);
+}
+
+// Step 7: the same scene (cloud, terrain, fog) rendered in two processes gives byte-identical EXR files.
+TEST_F(Cli, RenderingTwiceGivesByteIdenticalExr) {
+  const fs::path scene = fs::path(NEBEL_SOURCE_DIR) / "scenes" / "default.json";
+  const std::string args = std::string(kSmallDefault) + " --width 64 --height 48 --quiet";
+  Result a = run("render " + scene.string() + " -o " + (dir / "a.exr").string() + args);
+  ASSERT_EQ(a.exitCode, 0) << a.output;
+  Result b = run("render " + scene.string() + " -o " + (dir / "b.exr").string() + args);
+  ASSERT_EQ(b.exitCode, 0) << b.output;
+  const std::string fa = readBytes(dir / "a.exr"), fb = readBytes(dir / "b.exr");
+  EXPECT_GT(fa.size(), 1000u);
+  EXPECT_TRUE(fa == fb) << "the two EXR files differ";
+  // The image holds all three: not just a background.
+  nebel::ImageRGBA img = nebel::readExr(dir / "a.exr");
+  double alpha = 0.0;
+  for (size_t i = 3; i < img.pixels.size(); i += 4) alpha += img.pixels[i];
+  EXPECT_GT(alpha, 1.0);
+}
+
+// Step 7: bad input, end to end. Each case: exit 1, a message naming the file or key, no signal, no
+// output file and nothing else left in the folder.
+TEST_F(Cli, BadInputChecklist) {
+  // Inputs made here: a VDB from mkcloud, an EXR and a PNG from nebel's writers.
+  ASSERT_EQ(run("mkcloud --type cumulus --seed 1 --size 8 --quiet -o " + (dir / "cloud.vdb").string()).exitCode, 0);
+  nebel::ImageRGBA small;
+  small.width = 4;
+  small.height = 3;
+  small.pixels.assign(4 * 3 * 4, 0.5f);
+  nebel::writeExr(dir / "small.exr", small);
+  nebel::writePng8(dir / "small.png", 4, 3, std::vector<uint8_t>(4 * 3, 100), 1);
+  const std::string vdb = readBytes(dir / "cloud.vdb"), exr = readBytes(dir / "small.exr"), png = readBytes(dir / "small.png");
+  fs::remove(dir / "cloud.vdb");
+  fs::remove(dir / "small.exr");
+  fs::remove(dir / "small.png");
+  const fs::path vec3 = fs::path(NEBEL_SOURCE_DIR) / "tests/fuzz/corpus/fuzz_vdb/valid-double-and-vec3.vdb";
+
+  struct Input {
+    std::string name, bytes;
+  } inputs[] = {
+      {"empty.vdb", ""},
+      {"garbage.vdb", std::string(3000, 'x')},
+      {"cut.vdb", vdb.substr(0, vdb.size() / 2)},
+      {"cloud.vdb", vdb},
+      {"zero.pgm", "P5\n0 0\n255\n"},
+      {"billions.pgm", "P5\n100000 100000\n255\nxx"},
+      {"body.pgm", "P5\n4 4\n255\nabc"},
+      {"max0.pgm", "P5\n1 1\n0\n\x01"},
+      {"max70k.pgm", "P5\n1 1\n70000\n\x01\x02"},
+      {"zero.png", pngClaiming(png, 0, 0)},
+      {"billions.png", pngClaiming(png, 100000, 100000)},
+      {"body.png", png.substr(0, png.size() / 2)},
+      {"billions.exr", exrClaiming(exr, 99999, 99999)},
+      {"zero.exr", exrClaiming(exr, -1, -1)},
+      {"body.exr", exr.substr(0, exr.size() * 2 / 3)},
+      {"dims.pvm", "PVM\n3 0 2\n1\n"},
+      {"header.pvm", "PVM\n3 x 2\n1\n"},
+      {"absurd.pvm", "PVM\n100000 100000 100000\n1\n"},
+      {"short.pvm", "PVM\n3 2 2\n1\n\x01\x02\x03"},
+  };
+  std::vector<std::string> keep;
+  for (const Input& in : inputs) {
+    std::ofstream(dir / in.name, std::ios::binary).write(in.bytes.data(), std::streamsize(in.bytes.size()));
+    keep.push_back(in.name);
+  }
+  const std::string volume = R"({"image": {"width": 8, "height": 8}, "camera": {"position": [0, 0, 30], "look_at": [0, 0, 0]},
+                                 "volumes": [{"file": "FILE", "grid": "GRID"}]})";
+  auto volumeScene = [&](const std::string& file, const std::string& grid = "density") {
+    std::string s = volume;
+    s.replace(s.find("FILE"), 4, file);
+    s.replace(s.find("GRID"), 4, grid);
+    return s;
+  };
+  auto terrainScene = [](const std::string& map) {
+    return R"({"image": {"width": 8, "height": 8}, "terrain": {"height_map": ")" + map + R"("}})";
+  };
+  auto fogScene = [](const std::string& map) {
+    return R"({"image": {"width": 8, "height": 8}, "terrain": {"procedural": {"resolution": 17}},
+               "fog": {"thickness_map": ")" + map + R"("}})";
+  };
+  struct Case {
+    std::string scene, extraArgs, mustContain;
+  } cases[] = {
+      // OpenVDB files
+      {volumeScene("empty.vdb"), "", "empty.vdb"},
+      {volumeScene("garbage.vdb"), "", "garbage.vdb: not an OpenVDB file"},
+      {volumeScene("cut.vdb"), "", "cut.vdb: truncated"},
+      {volumeScene("missing.vdb"), "", "missing.vdb: no such file"},
+      {volumeScene("cloud.vdb", "densty"), "", "no grid named 'densty'; grids are: density"},
+      {volumeScene(vec3.string(), "velocity"), "", "only scalar float or double grids"},
+      // height and fog maps
+      {terrainScene("zero.pgm"), "", "zero.pgm"},
+      {terrainScene("billions.pgm"), "", "billions.pgm"},
+      {terrainScene("body.pgm"), "", "body.pgm"},
+      {terrainScene("max0.pgm"), "", "max0.pgm"},
+      {terrainScene("max70k.pgm"), "", "max70k.pgm"},
+      {terrainScene("zero.png"), "", "zero.png"},
+      {terrainScene("billions.png"), "", "billions.png"},
+      {terrainScene("body.png"), "", "body.png"},
+      {terrainScene("billions.exr"), "", "billions.exr"},
+      {terrainScene("zero.exr"), "", "zero.exr"},
+      {terrainScene("body.exr"), "", "body.exr"},
+      {fogScene("billions.png"), "", "billions.png"},
+      {fogScene("body.pgm"), "", "body.pgm"},
+      // PVM volumes
+      {volumeScene("dims.pvm"), "", "dims.pvm"},
+      {volumeScene("header.pvm"), "", "header.pvm"},
+      {volumeScene("absurd.pvm"), "", "absurd.pvm"},
+      {volumeScene("short.pvm"), "", "short.pvm"},
+      // scene JSON
+      {"{\"comment\": " + std::string(100000, '['), "", "nesting deeper"},
+      {R"({"image": {"width": 8, "width": 9}})", "", "duplicate key 'width'"},
+      {R"({"image": {"width": 1e400}})", "", "image.width"},
+      {R"({"image": {"width": 99999999999}})", "", "image.width"},
+      {R"({"camera": {"fov_y_deg": 1e308}})", "", "camera.fov_y_deg"},
+      {R"({"image": {"height": -8}})", "", "image.height"},
+      {R"({"terrain": {"procedural": {}, "size": [-10, 10]}})", "", "terrain.size"},
+      {R"({"camera": {"fov_y_deg": 0}})", "", "camera.fov_y_deg"},
+      {R"({"camera": {"position": [0, 10, 0], "look_at": [0, 0, 0], "up": [0, 1, 0]}})", "", "camera.up"},
+      {R"({"volumes": [{"procedural": {"size": -4}}]})", "", "volumes.0.procedural.size"},
+      // the output
+      {"{}", "-o /proc/nebel-unwritable.exr", "/proc/nebel-unwritable.exr"},
+      {"{}", "-o " + (dir / "nofolder" / "o.exr").string(), "nofolder"},
+  };
+  keep.push_back("s.json");
+  for (const Case& c : cases) {
+    const fs::path s = dir / "s.json";
+    std::ofstream(s) << c.scene;
+    const std::string output = c.extraArgs.empty() ? "-o " + (dir / "o.exr").string() : c.extraArgs;
+    Result r = run("render " + s.string() + " " + output + " --quiet");
+    const std::string label = c.scene.substr(0, 160) + " " + output;
+    EXPECT_EQ(r.exitCode, 1) << label << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.mustContain), std::string::npos) << label << "\n" << r.output;
+    EXPECT_LT(r.output.size(), 2000u) << label << "\n" << r.output.substr(0, 2000);
+    EXPECT_EQ(r.output.find("validation"), std::string::npos) << label << "\n" << r.output;
+    bool onlyInputs = true;
+    for (auto& e : fs::directory_iterator(dir))
+      onlyInputs = onlyInputs && std::find(keep.begin(), keep.end(), e.path().filename().string()) != keep.end();
+    EXPECT_TRUE(onlyInputs) << label << ": a file was left behind";
+    EXPECT_FALSE(fs::exists("/proc/nebel-unwritable.exr"));
   }
 }

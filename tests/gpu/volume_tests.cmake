@@ -2,4 +2,5 @@
 # determinism); included by tests/gpu/CMakeLists.txt.
 nebel_add_test(NAME test_gpu_volume LABEL gpu SOURCES test_gpu_volume.cpp LIBS nebel_gputest nebel_optics)
 nebel_add_test(NAME test_cloud LABEL pixel SOURCES test_cloud.cpp LIBS nebel_gputest nebel_optics)
+nebel_add_test(NAME test_determinism LABEL pixel SOURCES test_determinism.cpp LIBS nebel_gputest)
 nebel_add_test(NAME test_lod LABEL pixel SOURCES test_lod.cpp LIBS nebel_gputest nebel_optics)

@@ -10,6 +10,7 @@
 #include <openvdb/tools/LevelSetSphere.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -265,6 +266,95 @@ TEST_F(VdbTest, DescribeSummaries) {
   EXPECT_EQ(s[1].activeVoxels, 1u);
 }
 
+// The structure check walks every tree OpenVDB reads (metadata, transform, topology, buffers) and must
+// end exactly at each grid's offsets: every grid kind, half floats, every compression, instances.
+TEST_F(VdbTest, StructureCheckAcceptsEveryGridKindAndCompression) {
+  auto fill = [](auto grid, auto value) {
+    grid->tree().setValue({1, 2, 3}, value);
+    grid->tree().setValue({40, -7, 9}, value);
+    grid->tree().setValueOff({41, -7, 9}, value);
+    grid->fill(openvdb::CoordBBox({-300, 0, 0}, {-150, 20, 20}), value, true);  // tiles and leaves
+    return grid;
+  };
+  auto half = blob("half");
+  half->setSaveFloatAsHalf(true);
+  auto instance = openvdb::FloatGrid::create();
+  instance->setTree(half->treePtr());
+  instance->setName("instance");
+  instance->setSaveFloatAsHalf(true);
+  auto halfVec = fill(openvdb::Vec3DGrid::create(), openvdb::Vec3d(1, 2, 3));
+  halfVec->setName("halfvec");
+  halfVec->setSaveFloatAsHalf(true);
+  auto frustum = blob("frustum");
+  frustum->setTransform(openvdb::math::Transform::createFrustumTransform(openvdb::BBoxd({0, 0, 0}, {20, 20, 20}), 0.5, 10.0, 1.0));
+  auto emptyGrid = openvdb::FloatGrid::create(2.0f);
+  emptyGrid->setName("empty");
+  openvdb::GridPtrVec grids = {blob(), half, instance, halfVec, frustum, emptyGrid,
+                               fill(openvdb::DoubleGrid::create(), 2.0), fill(openvdb::Int32Grid::create(), 3),
+                               fill(openvdb::Int64Grid::create(), int64_t(4)), fill(openvdb::Vec3SGrid::create(), openvdb::Vec3s(1)),
+                               fill(openvdb::Vec3IGrid::create(), openvdb::Vec3i(1)), fill(openvdb::BoolGrid::create(), true),
+                               fill(openvdb::MaskGrid::create(), true)};
+  for (size_t i = 6; i < grids.size(); ++i) grids[i]->setName("g" + std::to_string(i));
+  for (uint32_t compression : std::initializer_list<uint32_t>{openvdb::io::COMPRESS_NONE, openvdb::io::COMPRESS_ZIP, openvdb::io::COMPRESS_ACTIVE_MASK,
+        openvdb::io::COMPRESS_BLOSC, openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK,
+        openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK}) {
+    const fs::path p = dir_ / ("kinds-" + std::to_string(compression) + ".vdb");
+    openvdb::io::File f(p.string());
+    f.setCompression(compression);
+    f.write(grids);
+    f.close();
+    std::vector<GridSummary> s;
+    ASSERT_NO_THROW(s = describeVdbFile(p)) << messageOf([&] { describeVdbFile(p); });
+    ASSERT_EQ(s.size(), grids.size());
+    std::map<std::string, GridSummary> byName;  // OpenVDB lists grids by name, not in file order
+    for (const GridSummary& g : s) byName[g.name] = g;
+    for (const auto& g : grids) EXPECT_EQ(byName[g->getName()].activeVoxels, g->activeVoxelCount()) << g->getName();
+    EXPECT_EQ(byName["half"].activeVoxels, 11u * 10u * 8u);
+    EXPECT_EQ(byName["instance"].activeVoxels, 11u * 10u * 8u);
+    EXPECT_EQ(loadVolumeMesh(desc(p, "half")).cells.size(), loadVolumeMesh(desc(p)).cells.size());
+    EXPECT_EQ(loadVolumeMesh(desc(p, "instance")).cells.size(), loadVolumeMesh(desc(p)).cells.size());
+    EXPECT_GT(loadVolumeMesh(desc(p, "g6")).cells.size(), 0u);
+  }
+}
+
+// Every compressed chunk's size is bounded by the bytes left in its grid: a blosc chunk of a valid file
+// made to claim 128 TB (the size field in front of each blosc header) is a clean error, as is one
+// claiming a few bytes more than the grid holds, and an uncompressed chunk of the wrong size.
+TEST_F(VdbTest, LyingChunkSizesAreErrors) {
+  const fs::path good = dir_ / "blosc.vdb";
+  {
+    openvdb::io::File f(good.string());
+    f.setCompression(openvdb::io::COMPRESS_BLOSC);
+    f.write({blob()});
+    f.close();
+  }
+  std::string bytes;
+  {
+    std::ifstream in(good, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  std::vector<size_t> sizeFields;  // int64 n followed by a blosc header whose compressed size is n
+  for (size_t p = 0; p + 8 + 16 <= bytes.size(); ++p) {
+    int64_t n;
+    uint32_t cbytes;
+    std::memcpy(&n, bytes.data() + p, 8);
+    std::memcpy(&cbytes, bytes.data() + p + 8 + 12, 4);
+    if (n > 16 && bytes[p + 8] == 2 && int64_t(cbytes) == n) sizeFields.push_back(p);
+  }
+  ASSERT_GE(sizeFields.size(), 2u);
+  const size_t last = sizeFields.back();
+  for (int64_t lie : {int64_t(1) << 47, int64_t(bytes.size() - last - 8 + 1), int64_t(-3)}) {
+    std::string bad = bytes;
+    std::memcpy(bad.data() + last, &lie, 8);
+    const fs::path p = writeBytes("lie" + std::to_string(lie) + ".vdb", bad);
+    const std::string m = messageOf([&] { describeVdbFile(p); });
+    EXPECT_NE(m.find(p.string()), std::string::npos) << m;
+    EXPECT_NE(m.find("grid 'density': bad " + std::string(lie > 0 ? "compressed" : "uncompressed") + " chunk size"),
+              std::string::npos) << m;
+  }
+  EXPECT_NO_THROW(describeVdbFile(good));
+}
+
 TEST(VdbShared, BlenderFluidFile) {
   const fs::path p = fs::path(NEBEL_SHARED_DATA) / "vdb" / "fluid_data_0190.vdb";
   if (!fs::exists(p)) GTEST_SKIP() << p << " not present";
@@ -298,4 +388,70 @@ TEST(VdbRegression, UnknownFormatVersionIsAnError) {
     EXPECT_NE(std::string(e.what()).find("version 0"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
   }
+}
+
+// Found by tests/fuzz (fuzz_vdb): one byte of a node mask flipped (8 more children), so OpenVDB read a
+// blosc chunk size from the wrong place, claiming 128 TB, and allocated it before reading. The walk reads
+// the tree as OpenVDB does, with every size bounded by the bytes left in the grid: here the extra
+// children run past the grid's end.
+TEST(VdbRegression, LyingCompressedChunkSizeIsAnError) {
+  std::filesystem::path file =
+      std::filesystem::path(NEBEL_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_vdb/huge-alloc-blosc-size";
+  for (int pass = 0; pass < 2; ++pass) {
+    try {
+      if (pass == 0) {
+        nebel::describeVdbFile(file);
+      } else {
+        nebel::VolumeDesc d;
+        d.file = file;
+        (void)nebel::loadVolumeMesh(d);
+      }
+      FAIL() << "no error";
+    } catch (const nebel::UserError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(file.string()), std::string::npos) << m;
+      EXPECT_NE(m.find("corrupt OpenVDB file: grid 'density' runs past its end"), std::string::npos) << m;
+    }
+  }
+}
+
+// Found by tests/fuzz (fuzz_vdb) after the walk above: one flipped bit in a blosc chunk's header flags;
+// OpenVDB's decompression failed and it leaked the tree nodes read so far. The walk now decompresses
+// every chunk itself, so OpenVDB only ever sees chunks that decompress to their size.
+TEST(VdbRegression, UndecompressibleChunkIsAnError) {
+  std::filesystem::path file =
+      std::filesystem::path(NEBEL_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_vdb/leak-undecompressible-blosc-chunk";
+  try {
+    nebel::describeVdbFile(file);
+    FAIL() << "no error";
+  } catch (const nebel::UserError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(file.string()), std::string::npos) << m;
+    EXPECT_NE(m.find("blosc chunk"), std::string::npos) << m;
+  }
+}
+
+// Found by tests/fuzz (fuzz_vdb): a grid whose scale map is singular; OpenVDB's affine map threw
+// openvdb::ArithmeticError (not a UserError) from loadVolumeMesh.
+TEST(VdbRegression, SingularTransformIsAnError) {
+  std::filesystem::path file = std::filesystem::path(NEBEL_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_vdb/singular-transform";
+  std::vector<std::string> grids{"density"};
+  try {
+    for (const auto& g : nebel::describeVdbFile(file)) grids.push_back(g.name);
+  } catch (const nebel::UserError&) {
+  }
+  bool sawTransformError = false;
+  for (const std::string& grid : grids) {
+    nebel::VolumeDesc d;
+    d.file = file;
+    d.grid = grid;
+    try {
+      (void)nebel::loadVolumeMesh(d);
+    } catch (const nebel::UserError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(file.string()), std::string::npos) << m;
+      sawTransformError = sawTransformError || m.find("not invertible") != std::string::npos;
+    }
+  }
+  EXPECT_TRUE(sawTransformError);
 }
