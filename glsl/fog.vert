@@ -1,5 +1,6 @@
 #version 460
 // PCP fog prisms: 8 triangles (24 vertices) a prism, camera-relative; w = the column's fog thickness.
+// Also method pcp's boundary surfaces (triangles, w = 0; outPrism unused).
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 

@@ -1,8 +1,11 @@
 #version 460
-// Fog method `pcp_multipass`, pass 1 (Röttger's scheme, in float): every prism face adds its signed
+// Fog methods `pcp` and `pcp_multipass`, pass 1 (Röttger's scheme, in float): every face of a closed
+// solid (pcp: the boundary of the union of a layer's prisms; pcp_multipass: each prism) adds its signed
 // planar depth, clamped to the opaque surface: + for back faces (exits), - for front faces (entries),
-// and the sign itself. Summed over a pixel's ray this is the path length in fog, minus `near` for each
-// prism whose entry the near plane clipped away (their count is the second channel).
+// and the sign itself. Summed over a pixel's ray this is the path length in fog between `near` and the
+// opaque depth, plus `near` if the eye lies inside (one exit more than entries: the second channel).
+// Without depth clamping (a device feature), entries before `near` are clipped away and counted in the
+// second channel instead: the same result.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 
@@ -16,5 +19,7 @@ layout(location = 0) out vec2 outDepth;
 void main() {
   float tOpaque = min(planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r), frame.depthRange.y);
   float sign = gl_FrontFacing ? -1.0 : 1.0;  // front faces (outward, counter-clockwise) are entries
-  outDepth = vec2(sign * min(1.0 / gl_FragCoord.w, tOpaque), sign);
+  // With depth clamping faces before the near plane and beyond the far plane are drawn too: clamped to
+  // [near, opaque] they add what lies in between (an entry before `near` counts as one at `near`).
+  outDepth = vec2(sign * clamp(1.0 / gl_FragCoord.w, frame.depthRange.x, tOpaque), sign);
 }

@@ -1,5 +1,5 @@
 #version 460
-// Fog method `pcp_multipass`, pass 2: colour += emission x the path length accumulated in pass 1.
+// Fog methods `pcp` and `pcp_multipass`, pass 2: colour += emission x the path length accumulated in pass 1.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 

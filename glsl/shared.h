@@ -47,7 +47,7 @@ struct OpaqueVertex {
 struct VolumeUniforms {
   mat4 relFromLattice;  // camera-relative world from lattice coordinates (affine)
   mat4 latticeFromRel;  // its inverse: camera-relative world to lattice coordinates
-  vec4 eyeLattice;      // xyz: the eye in lattice coordinates
+  vec4 eyeLattice;      // xyz: the eye in lattice coordinates; w: sort_key centroid: key steps per metre
   ivec4 vertexDims;     // xyz: lattice bbox in vertices
   uvec4 counts;         // x: cells, y: max visibility key, z: flags (kVolumeZeroIsEmpty, ...), w: method
   vec4 tableRange;      // pre-integration table: sMin, sMax, lMax, lScale (optics/preint.h)
@@ -73,6 +73,8 @@ struct VolumeUniforms {
 #define NEBEL_CLOUD 4u          // optics cloud: emission albedo x g x rho(f) from the radiance buffer
 #define NEBEL_LOD 8u            // quality.lod_error > 0: tets come from the hierarchy's per-frame list
                                 // (binding "cells": LOD_STRIDE uints a tet), already in drawing order
+#define NEBEL_EXPLICIT 16u      // with NEBEL_LOD: the per-frame list holds explicit tets (EXPLICIT_STRIDE uints
+                                // a tet: camera-relative vertices and their keys), e.g. preintegrated fog prisms
 
 // counts.w methods.
 #define NEBEL_METHOD_PREINTEGRATED 0u

@@ -13,8 +13,9 @@
 // gl_FragCoord.w (= the screen-linear 1 / w_front) is exactly that. (Not `noperspective`: clipped
 // triangles would interpolate it in clip space.) So (Sf, Sb, l) are exact per fragment, not the
 // linear-in-screen approximation of the thick vertex's l that the classic method draws.
-// Tets that cross the near plane get a screen-space box at the near plane instead, and their fragments
-// compute the segment from the tet's planes.
+// Tets that cross the near plane, or have a face seen edge-on (its plane through the eye), get a
+// screen-space box at the near plane instead (one pixel wider than their part beyond it), and their
+// fragments compute the segment from the tet's planes.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 #include "volume_common.glsl"
@@ -59,7 +60,13 @@ void main() {
   uint tet = lod ? index : ids[index];  // the hierarchy's list is already in drawing order
   vec3 v[4];
   float s[4];
-  if (lod) {
+  if ((volume.counts.z & NEBEL_EXPLICIT) != 0u) {
+    for (uint j = 0u; j < 4u; ++j) {
+      uint at = tet * EXPLICIT_STRIDE + 4u * j;
+      v[j] = vec3(uintBitsToFloat(cells[at]), uintBitsToFloat(cells[at + 1u]), uintBitsToFloat(cells[at + 2u]));
+      s[j] = uintBitsToFloat(cells[at + 3u]);
+    }
+  } else if (lod) {
     for (uint j = 0u; j < 4u; ++j) {
       v[j] = (volume.relFromLattice * vec4(vec3(unpackCell(cells[tet * LOD_STRIDE + j])), 1.0)).xyz;
       s[j] = uintBitsToFloat(cells[tet * LOD_STRIDE + 4u + j]);
@@ -84,9 +91,19 @@ void main() {
     depth[j] = dot(v[j], forward);
     crossesNear = crossesNear || depth[j] < near;
   }
+  // A face whose plane passes through the eye is seen edge-on: the fans of its two tets would not share
+  // bitwise the same silhouette vertices along its image (each computes its own thick vertex), so pixels
+  // there would be covered twice or not at all. Such tets are drawn as boxes too; their fragments decide
+  // from the planes which of the two takes a ray in the face (volume_raster.glsl takesEdgeOnRay).
+  bool edgeOn = false;
+  for (int i = 0; i < 4; ++i) {
+    vec3 a = v[(i + 1) & 3], n = cross(v[(i + 2) & 3] - a, v[(i + 3) & 3] - a);
+    edgeOn = edgeOn || (dot(n, n) > 0.0 && abs(dot(n, a)) <= kEdgeOnPlane * length(n) * length(a));
+  }
 
-  if (crossesNear) {
+  if (crossesNear || edgeOn) {
     // Screen box of the part beyond the near plane: its vertices there and its edges' crossings.
+    // (An edge-on tet lies beyond it: its box bounds its 4 vertices.)
     vec2 lo = vec2(1e30), hi = vec2(-1e30);
     for (uint j = 0u; j < 4u; ++j) {
       if (depth[j] >= near) {
@@ -102,8 +119,11 @@ void main() {
         hi = max(hi, c.xy / c.w);
       }
     }
-    lo = max(lo, vec2(-1.0));
-    hi = min(hi, vec2(1.0));
+    // One pixel wider: the box only bounds where its fragments look (their planes decide), and a box
+    // edge exactly on the image of a face through the eye (an eye on a lattice plane) must not leave
+    // that row of pixels to the neighbour's box alone, whose planes reject it (a crack).
+    lo = max(lo - 2.0 * frame.viewport.zw, vec2(-1.0));
+    hi = min(hi + 2.0 * frame.viewport.zw, vec2(1.0));
     if (!(lo.x < hi.x && lo.y < hi.y)) {
       emitNothing(base);
       return;

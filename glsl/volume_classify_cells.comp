@@ -69,8 +69,11 @@ void main() {
         hi = max(hi, c.xy / c.w);
       }
     }
-    lo = max(lo, vec2(-1.0));
-    hi = min(hi, vec2(1.0));
+    // One pixel wider: the box only bounds where its fragments look (their planes decide), and a box
+    // edge exactly on the image of a face through the eye (an eye on a lattice plane) must not leave
+    // that row of pixels to the neighbour's box alone, whose planes reject it (a crack).
+    lo = max(lo - 2.0 * frame.viewport.zw, vec2(-1.0));
+    hi = min(hi + 2.0 * frame.viewport.zw, vec2(1.0));
     if (lo.x < hi.x && lo.y < hi.y) {
       q[0] = lo;
       q[1] = vec2(hi.x, lo.y);

@@ -3,7 +3,11 @@
 // remaining Kuhn tet (skipping all-zero ones when zero is empty) appends (sort key, tet id). Key =
 // maxKey - (4 x L1 cell distance from the eye's cell + inversions): ascending is back to front
 // (src/volume/kuhn.h proves the order). Append order varies, the image does not: equal keys never
-// meet on one ray.
+// meet on one ray. Specialization constant 0 = 1 (quality.sort_key "centroid") keys each tet (cell)
+// by its centroid's eye distance instead, as VTK's projected tetrahedra do: maxKey - distance x
+// eyeLattice.w, quantised to maxKey + 1 steps over the volume's farthest distance. Approximate (wrong
+// wherever a larger tet's centroid is nearer than a smaller neighbour's), and ties meet in append order.
+// A constant, not a branch: on lavapipe an untaken branch still costs.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
 #extension GL_KHR_shader_subgroup_ballot : require
@@ -11,6 +15,7 @@
 #include "volume_common.glsl"
 
 layout(local_size_x = 64) in;
+layout(constant_id = 0) const uint kCentroidKey = 0u;
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
 layout(set = 0, binding = 1) uniform Volume { VolumeUniforms volume; };
 layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
@@ -18,6 +23,12 @@ layout(std430, set = 0, binding = 3) readonly buffer Cells { uint cells[]; };
 layout(std430, set = 0, binding = 4) writeonly buffer Keys { uint keys[]; };
 layout(std430, set = 0, binding = 5) writeonly buffer Ids { uint ids[]; };
 layout(std430, set = 0, binding = 6) buffer Count { uint visibleTets; };
+
+// Centroid order: farther is a smaller key (ascending = back to front).
+uint centroidKey(vec3 lattice) {
+  float d = length((volume.relFromLattice * vec4(lattice, 1.0)).xyz);
+  return volume.counts.y - min(uint(d * volume.eyeLattice.w), volume.counts.y);
+}
 
 void main() {
   uint cell = gl_GlobalInvocationID.x;
@@ -45,7 +56,7 @@ void main() {
       bool skipZero = (volume.counts.z & NEBEL_ZERO_IS_EMPTY) != 0u;
       bool cellsMode = (volume.counts.z & NEBEL_CELLS) != 0u;
       if (cellsMode) {  // one primitive per cell: its fragments integrate all 6 tets
-        tetKeys[0] = volume.counts.y - base;
+        tetKeys[0] = kCentroidKey != 0u ? centroidKey(vec3(c) + 0.5) : volume.counts.y - base;
         mask = 1u;
       }
       for (uint p = 0u; p < 6u && !cellsMode; ++p) {
@@ -54,7 +65,16 @@ void main() {
           continue;
         ivec3 a = kKuhnAxes[p];
         uint inversions = uint(u[a.x] < u[a.y]) + uint(u[a.x] < u[a.z]) + uint(u[a.y] < u[a.z]);
-        tetKeys[p] = volume.counts.y - (base + inversions);
+        if (kCentroidKey != 0u) {
+          vec3 mid = vec3(c);
+          for (uint j = 0u; j < 4u; ++j) {
+            uint k = kKuhnCorners[4u * p + j];
+            mid += 0.25 * vec3(float(k & 1u), float((k >> 1) & 1u), float(k >> 2));
+          }
+          tetKeys[p] = centroidKey(mid);  // the tet's centroid
+        } else {
+          tetKeys[p] = volume.counts.y - (base + inversions);
+        }
         mask |= 1u << p;
       }
     }

@@ -44,16 +44,50 @@ layout(location = 2) flat in uint inId;
 layout(location = 0) out vec4 outColor;
 
 
+// Orders a face's vertices by their keys, so that both tets sharing the face compute its plane from
+// the same numbers in the same order: bitwise the same normal (up to the exact negation that orients
+// it), offset and crossing with a ray, so a ray leaves one tet exactly where it enters the next (each
+// tet's own vertex order would round differently, an error that grows as 1 / the grazing angle), and
+// takesEdgeOnRay decides alike in both.
+void sortByKey(inout vec3 pa, inout uint ka, inout vec3 pb, inout uint kb, inout vec3 pc, inout uint kc) {
+  if (ka > kb) { vec3 t = pa; pa = pb; pb = t; uint k = ka; ka = kb; kb = k; }
+  if (kb > kc) { vec3 t = pb; pb = pc; pc = t; uint k = kb; kb = kc; kc = k; }
+  if (ka > kb) { vec3 t = pa; pa = pb; pb = t; uint k = ka; ka = kb; kb = k; }
+}
+
+// Whether this tet takes a pixel ray lying (to rounding) in a face whose plane passes through the
+// eye, from the face's normal in key order `nc` (bitwise the same in both its tets) and the side of it
+// the tet lies on: exactly one of the two takes the ray, the one on the side it leans to. A ray inside
+// the plane (its lean is rounding noise) is tilted by a fixed generic direction instead (a symbolic
+// perturbation, the same for every face): then a ray along an edge that several tets share, e.g. the
+// main diagonal of the Kuhn cells, goes to exactly one of them.
+const vec3 kGenericTilt = vec3(0.5773503, 0.3141593, 0.7536199);
+bool takesEdgeOnRay(vec3 nc, bool tetOnPositiveSide, vec3 dir) {
+  float lean = dot(nc, dir);
+  if (abs(lean) <= kEdgeOnPlane * length(nc) * length(dir)) lean = dot(nc, kGenericTilt);
+  return lean == 0.0 ? tetOnPositiveSide : (lean > 0.0) == tetOnPositiveSide;
+}
+
 // The ray eye + t dir (t = planar depth) through tet `tet`: entry and exit depths, the barycentric
 // weights of its 4 vertices there, their values and their indices into the radiance buffer (mesh
 // vertices; with NEBEL_LOD lattice points, x fastest, clamped to the grid).
 bool tetSegmentWeights(uint tet, vec3 dir, out float tIn, out float tOut, out vec4 wIn, out vec4 wOut,
                        out uvec4 index, out vec4 sv) {
   vec3 v[4];
-  if ((volume.counts.z & NEBEL_LOD) != 0u) {
+  uint key[4];  // a unique key per vertex: its mesh index, or with LOD its packed lattice point
+  if ((volume.counts.z & NEBEL_EXPLICIT) != 0u) {
+    for (uint j = 0u; j < 4u; ++j) {
+      uint at = tet * EXPLICIT_STRIDE + 4u * j;
+      v[j] = vec3(uintBitsToFloat(cells[at]), uintBitsToFloat(cells[at + 1u]), uintBitsToFloat(cells[at + 2u]));
+      sv[j] = uintBitsToFloat(cells[at + 3u]);
+      key[j] = cells[tet * EXPLICIT_STRIDE + 16u + j];
+      index[j] = 0u;  // no radiance buffer: explicit tets are emissive-absorbing, never a lit cloud
+    }
+  } else if ((volume.counts.z & NEBEL_LOD) != 0u) {
     ivec3 hi = volume.vertexDims.xyz - 1;
     for (uint j = 0u; j < 4u; ++j) {
-      ivec3 c = unpackCell(cells[tet * LOD_STRIDE + j]);
+      key[j] = cells[tet * LOD_STRIDE + j];
+      ivec3 c = unpackCell(key[j]);
       v[j] = (volume.relFromLattice * vec4(vec3(c), 1.0)).xyz;
       sv[j] = uintBitsToFloat(cells[tet * LOD_STRIDE + 4u + j]);
       c = min(c, hi);
@@ -64,6 +98,7 @@ bool tetSegmentWeights(uint tet, vec3 dir, out float tIn, out float tOut, out ve
     vec3 origin = volume.relFromLattice[3].xyz;
     for (uint j = 0u; j < 4u; ++j) {
       index[j] = cells[cell * CELL_STRIDE + kKuhnCorners[4u * p + j]];
+      key[j] = index[j];
       vec4 pv = vertices[index[j]].positionValue;
       v[j] = pv.xyz + origin;
       sv[j] = pv.w;
@@ -71,14 +106,26 @@ bool tetSegmentWeights(uint tet, vec3 dir, out float tIn, out float tOut, out ve
   }
   tIn = -1e30;
   tOut = 1e30;
+  // A face whose plane passes through the eye is seen edge-on: a ray inside it runs along the boundary
+  // of this tet and its neighbour, and there c and dot(n, dir) are rounding noise, so the plane test
+  // would cut the segment at t = 0 (a crack) or keep it in both tets, at random. Such tets are drawn
+  // as boxes (volume_classify.comp), so both see the pixel, and takesEdgeOnRay decides for one of them.
+  // Tets crossing the near plane keep the plain test (measured exact with the eye inside the volume on
+  // lattice planes, where the tie-break was not: rays there leave the eye on the face, not along it).
+  bool crossesNear = false;
+  for (int j = 0; j < 4; ++j) crossesNear = crossesNear || dot(v[j], frame.cameraForward.xyz) < frame.depthRange.x;
   vec3 n[4];
   float h[4];  // signed distance scale of each face plane (dot(n, v_i) - dot(n, face))
   float c[4];  // dot(n, point on the face)
   for (int i = 0; i < 4; ++i) {
     vec3 a = v[(i + 1) & 3], b = v[(i + 2) & 3], d = v[(i + 3) & 3];
+    uint ka = key[(i + 1) & 3], kb = key[(i + 2) & 3], kd = key[(i + 3) & 3];
+    sortByKey(a, ka, b, kb, d, kd);
     vec3 ni = cross(b - a, d - a);
     float hi = dot(ni, v[i] - a);
-    if (hi > 0.0) {  // orient outward: away from the opposite vertex
+    bool positiveSide = hi > 0.0;
+    vec3 nc = ni;
+    if (positiveSide) {  // orient outward: away from the opposite vertex
       ni = -ni;
       hi = -hi;
     }
@@ -86,6 +133,10 @@ bool tetSegmentWeights(uint tet, vec3 dir, out float tIn, out float tOut, out ve
     n[i] = ni;
     h[i] = hi;
     c[i] = dot(ni, a);
+    if (!crossesNear && abs(c[i]) <= kEdgeOnPlane * length(ni) * length(a)) {
+      if (!takesEdgeOnRay(nc, positiveSide, dir)) return false;
+      continue;
+    }
     float den = dot(ni, dir);
     if (den < 0.0) tIn = max(tIn, c[i] / den);
     else if (den > 0.0) tOut = min(tOut, c[i] / den);
@@ -223,7 +274,19 @@ void main() {
   vec3 o = volume.eyeLattice.xyz - vec3(unpackCell(inCell));
   vec3 d = mat3(volume.latticeFromRel) * dir;
   vec3 safe = mix(d, vec3(1e-30), equal(d, vec3(0.0)));
-  vec3 t0 = -o / safe, t1 = (1.0 - o) / safe;
+  vec3 t0 = -o / safe, t1 = (1.0 - o) / safe;  // crossings of the faces u_i = 0 and u_i = 1
+  // A face whose plane passes through the eye (o_i = 0 or 1) is seen edge-on, and its crossing is
+  // rounding noise. A cell's fan is the hull of its true corners, bitwise the same as its neighbour's
+  // along their shared face, so the rasteriser gives a pixel on the face's image to exactly one of the
+  // two: that coverage decides and the face bounds nothing (its crossing becomes -inf where it would be
+  // the entry, +inf for the exit). Near-plane boxes (depth 1) cover more than their cell: there the
+  // crossings decide, alike in both cells (o and d are the same numbers).
+  if (gl_FragCoord.z < 1.0) {
+    float eps = kEdgeOnPlane * max(length(o), 1.0);
+    bvec3 rising = greaterThan(safe, vec3(0.0));
+    t0 = mix(t0, mix(vec3(1e30), vec3(-1e30), rising), lessThanEqual(abs(o), vec3(eps)));
+    t1 = mix(t1, mix(vec3(-1e30), vec3(1e30), rising), lessThanEqual(abs(1.0 - o), vec3(eps)));
+  }
   vec3 lo3 = min(t0, t1), hi3 = max(t0, t1);
   float tFar = min(planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r), frame.depthRange.y);
   float a = max(max(max(lo3.x, lo3.y), lo3.z), frame.depthRange.x);

@@ -8,14 +8,18 @@
 #include "core/tonemap.h"
 #include "optics/reference.h"
 #include "render/renderer.h"
+#include "render/volume_renderer.h"
 #include "vk/context.h"
 #include "volume/procedural_volume.h"
 #include "volume/vdb_volume.h"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -103,6 +107,46 @@ void checkOutputName(const std::string& output) {
   if (ext != ".exr" && ext != ".png") fail("{}: unknown image format '{}' (use .exr or .png)", output, ext);
 }
 
+// The frame loop shared by render and bench: `frames` frames from `start`, turning orbitDeg a frame.
+struct FrameRun {
+  FrameStats stats;  // the last frame's
+  std::vector<std::pair<std::string, double>> passMs;  // mean GPU ms a frame per pass, in frame order
+  double frameMs = 0.0;                                // mean wall time a frame
+};
+
+FrameRun renderFrames(Renderer& renderer, const CameraDesc& start, int frames, double orbitDeg, bool measureLodError,
+                      Progress* progress) {
+  FrameRun run;
+  std::map<std::string, double> passTotals;
+  std::vector<std::string> passOrder;
+  double totalMs = 0.0;
+  CameraDesc camera = start;
+  for (int frame = 0; frame < frames; ++frame) {
+    if (frame > 0 && orbitDeg != 0.0) camera = Camera::orbit(camera, orbitDeg);
+    Clock::time_point t0 = Clock::now();
+    bool last = frame + 1 == frames;
+    CameraDesc next = orbitDeg != 0.0 ? Camera::orbit(camera, orbitDeg) : camera;
+    renderer.renderFrame(camera, run.stats, measureLodError && last, last ? nullptr : &next);
+    totalMs += msSince(t0);
+    for (auto& [name, ms] : run.stats.passMs) {
+      if (!passTotals.count(name)) passOrder.push_back(name);
+      passTotals[name] += ms;
+    }
+    if (progress) progress->update("frame", frame + 1, frames);
+  }
+  run.frameMs = totalMs / frames;
+  for (const auto& name : passOrder) run.passMs.push_back({name, passTotals[name] / frames});
+  return run;
+}
+
+// The last frame's colour target, with a last guard that no NaN is written (never reached by design).
+ImageRGBA readFinite(Renderer& renderer) {
+  ImageRGBA image = renderer.readback();
+  for (float& v : image.pixels)
+    if (!std::isfinite(v)) v = 0.0f;
+  return image;
+}
+
 }  // namespace
 
 namespace {
@@ -124,29 +168,13 @@ void renderScene(const RenderOptions& o, const SceneDesc& scene, const std::stri
   Renderer renderer(ctx, scene, scene.image.width, scene.image.height, meshes);
   meshes.clear();  // uploaded
   double setupMs = msSince(setupStart);
+  if (!o.common.quiet)
+    for (const std::string& notice : renderer.notices()) std::fprintf(stderr, "nebel: %s\n", notice.c_str());
 
   Progress progress(!o.common.quiet);
-  FrameStats stats;
-  std::map<std::string, double> passTotals;
-  std::vector<std::string> passOrder;
-  double frameTotalMs = 0.0;
-  CameraDesc camera = scene.camera;
-  for (int frame = 0; frame < o.frames; ++frame) {
-    if (frame > 0 && o.orbitDeg != 0.0) camera = Camera::orbit(camera, o.orbitDeg);
-    Clock::time_point t0 = Clock::now();
-    bool last = frame + 1 == o.frames;
-    CameraDesc next = o.orbitDeg != 0.0 ? Camera::orbit(camera, o.orbitDeg) : camera;
-    renderer.renderFrame(camera, stats, /*measureLodError=*/!statsFile.empty() && last, last ? nullptr : &next);
-    frameTotalMs += msSince(t0);
-    for (auto& [name, ms] : stats.passMs) {
-      if (!passTotals.count(name)) passOrder.push_back(name);
-      passTotals[name] += ms;
-    }
-    progress.update("frame", frame + 1, o.frames);
-  }
-  ImageRGBA image = renderer.readback();
-  for (float& v : image.pixels)
-    if (!std::isfinite(v)) v = 0.0f;  // never reached by design; a last guard that no NaN is written
+  FrameRun run = renderFrames(renderer, scene.camera, o.frames, o.orbitDeg, /*measureLodError=*/!statsFile.empty(), &progress);
+  const FrameStats& stats = run.stats;
+  ImageRGBA image = readFinite(renderer);
 
   if (ctx.validationMessageCount() > 0)
     fail("{} Vulkan validation message(s) while rendering {}", ctx.validationMessageCount(), o.scene);
@@ -162,31 +190,41 @@ void renderScene(const RenderOptions& o, const SceneDesc& scene, const std::stri
     j["width"] = scene.image.width;
     j["height"] = scene.image.height;
     j["frames"] = o.frames;
-    j["frame_ms"] = frameTotalMs / o.frames;
+    j["frame_ms"] = run.frameMs;
     j["setup_ms"] = setupMs;
     nlohmann::ordered_json passes = nlohmann::ordered_json::object();
-    for (const auto& name : passOrder) passes[name] = passTotals[name] / o.frames;
+    for (const auto& [name, ms] : run.passMs) passes[name] = ms;
     j["passes"] = passes;
     j["tets"] = stats.tets;
     j["prisms"] = stats.prisms;
     nlohmann::ordered_json layers = nlohmann::ordered_json::array();
     for (const auto& [name, count] : stats.fogLayerPrisms) layers.push_back({{"name", name}, {"prisms", count}});
     j["fog_layers"] = layers;
+    j["notices"] = renderer.notices();
     j["lod_error_px"] = scene.quality.lodErrorPixels;
     j["triangles"] = stats.triangles;
-    j["tets_per_s"] = frameTotalMs > 0 ? double(stats.tets) / (frameTotalMs / o.frames) * 1e3 : 0.0;
+    j["tets_per_s"] = run.frameMs > 0 ? double(stats.tets) / run.frameMs * 1e3 : 0.0;
     if (stats.lodErrorMeasured)  // the last frame's terrain LOD against the full-resolution map
       j["terrain_error_px"] = {{"max", stats.lodErrorMaxPixels}, {"mean", stats.lodErrorMeanPixels}};
     j["mesh_tets"] = meshTets;
     j["bytes_per_tet"] = meshTets ? double(renderer.volumeGpuBytes()) / double(meshTets) : 0.0;
     j["cpu_mesh_bytes_per_tet"] = meshTets ? double(meshBytes) / double(meshTets) : 0.0;
     j["volume_gpu_bytes"] = renderer.volumeGpuBytes();
+    // What the scene made on the device: pre-integration tables, and the device memory held after the
+    // frames (Buffer and Image allocations, total and by allocation name).
+    size_t tables = 0;
+    for (size_t i = 0; i < renderer.volumeCount(); ++i) tables += renderer.volume(i).preintTable().handle() != VK_NULL_HANDLE;
+    j["tables"] = tables;
+    j["device_bytes"] = ctx.liveDeviceBytes();
+    nlohmann::ordered_json byName = nlohmann::ordered_json::object();
+    for (const auto& [name, bytes] : ctx.liveDeviceBytesByName()) byName[name] = bytes;
+    j["device_bytes_by_name"] = byName;
     j["validation"] = ctx.validationEnabled();
     writeTextAtomic(statsFile, j.dump(2) + "\n");
   }
   if (o.common.verbose) {
-    std::fprintf(stderr, "nebel: set-up %.1f ms, %.2f ms a frame over %d frame(s)\n", setupMs, frameTotalMs / o.frames, o.frames);
-    for (const auto& name : passOrder) std::fprintf(stderr, "nebel:   %-16s %8.3f ms GPU\n", name.c_str(), passTotals[name] / o.frames);
+    std::fprintf(stderr, "nebel: set-up %.1f ms, %.2f ms a frame over %d frame(s)\n", setupMs, run.frameMs, o.frames);
+    for (const auto& [name, ms] : run.passMs) std::fprintf(stderr, "nebel:   %-16s %8.3f ms GPU\n", name.c_str(), ms);
   }
 }
 
@@ -225,6 +263,207 @@ int runReference(const ReferenceOptions& o) {
   ImageRGBA image = renderReference(scene, meshes);
   if (o.common.verbose) std::fprintf(stderr, "nebel: reference in %.0f ms\n", msSince(t0));
   writeImage(o.output, image, DisplaySettings{scene.image.exposureEv, scene.image.tonemap});
+  return 0;
+}
+
+namespace {
+
+// One setting of `nebel bench`: a readable name, the --set overrides that make it, and those of its
+// reference's field (empty: the scene's own; a terrain `res` row is judged against a finer terrain).
+struct BenchSetting {
+  std::string name;
+  std::vector<std::string> overrides;
+  std::vector<std::string> field;
+};
+
+std::vector<std::string> eachVolume(const SceneDesc& scene, const std::string& keyValue) {
+  std::vector<std::string> out;
+  for (size_t i = 0; i < scene.volumes.size(); ++i) out.push_back(fmt::format("volumes.{}.{}", i, keyValue));
+  return out;
+}
+
+std::vector<std::string> joined(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+const char* methodName(VolumeMethod m) {
+  switch (m) {
+    case VolumeMethod::Exact: return "exact";
+    case VolumeMethod::Pcp: return "pcp";
+    default: return "preintegrated";
+  }
+}
+
+// Terrain `res` factors of the sweep, and the reference's (finer than every row).
+constexpr double kTerrainResFactors[] = {1.0 / 16.0, 1.0 / 4.0, 1.0, 4.0};
+constexpr double kTerrainReferenceResFactor = 16.0;
+
+// The sweep: one knob at a time away from the scene's own settings, and only knobs the scene uses
+// (no volumes: no method, table, LOD or sort rows; no terrain: no `res` rows).
+std::vector<BenchSetting> benchSettings(const SceneDesc& scene) {
+  std::vector<BenchSetting> out = {{"default", {}}};
+  if (!scene.volumes.empty()) {
+    auto allMethod = [&](VolumeMethod m) {
+      return std::all_of(scene.volumes.begin(), scene.volumes.end(), [&](const VolumeDesc& v) { return v.method == m; });
+    };
+    for (VolumeMethod m : {VolumeMethod::Pcp, VolumeMethod::Preintegrated, VolumeMethod::Exact})
+      if (!allMethod(m))
+        out.push_back({std::string("method=") + methodName(m), eachVolume(scene, std::string("method=") + methodName(m))});
+    // The table's knobs, with every volume pre-integrated.
+    std::vector<std::string> preint = eachVolume(scene, "method=preintegrated");
+    for (int n : {16, 32, 64, 128, 256}) {
+      glm::ivec3 t(n, n, n / 2);
+      if (t == scene.quality.preintTable) continue;  // the scene's own: the default or method=preintegrated row
+      out.push_back({fmt::format("table={}x{}x{}", t.x, t.y, t.z),
+                     joined(preint, {fmt::format("quality.preint_table=[{},{},{}]", t.x, t.y, t.z)})});
+    }
+    if (scene.quality.preintPrecision == PreintPrecision::Float)
+      out.push_back({"precision=half", joined(preint, {"quality.preint_precision=half"})});
+    if (scene.quality.preintLAxis == PreintLAxis::Log1p)
+      out.push_back({"l_axis=linear", joined(preint, {"quality.preint_l_axis=linear"})});
+    for (double px : {0.5, 1.0, 2.0, 4.0, 8.0})
+      if (px != scene.quality.lodErrorPixels) out.push_back({fmt::format("lod_error={}", px), {fmt::format("quality.lod_error={}", px)}});
+    // The order matters only where the volumes sort (PCP adds in any order): centroid with pre-integration then.
+    std::vector<std::string> sorted = allMethod(VolumeMethod::Pcp) ? preint : std::vector<std::string>{};
+    if (scene.quality.sortKey == SortKey::Exact) {
+      out.push_back({"sort_key=centroid", joined(sorted, {"quality.sort_key=centroid", "quality.lod_error=0"})});
+      // Equal cells' centre distances are an exact order (equal circumspheres: the power distance),
+      // so with cells the centroid key only shows with tets.
+      if (scene.quality.primitive == VolumePrimitive::Cells)
+        out.push_back({"sort_key=centroid+tets",
+                       joined(sorted, {"quality.sort_key=centroid", "quality.lod_error=0", "quality.primitive=tets"})});
+    }
+    out.push_back({scene.quality.primitive == VolumePrimitive::Tets ? "primitive=cells" : "primitive=tets",
+                   {scene.quality.primitive == VolumePrimitive::Tets ? "quality.primitive=cells" : "quality.primitive=tets"}});
+  }
+  if (scene.terrain.enabled) {
+    std::vector<std::string> finer = {
+        fmt::format("terrain.lod.res={:.17g}", scene.terrain.lodRes * kTerrainReferenceResFactor)};
+    for (double f : kTerrainResFactors) {
+      double res = scene.terrain.lodRes * f;
+      out.push_back({fmt::format("terrain_res={:g}", res), {fmt::format("terrain.lod.res={:.17g}", res)}, finer});
+    }
+  }
+  return out;
+}
+
+// Errors of an image against the reference, linear radiance (rgb): per pixel the largest channel
+// difference (max and 99th percentile over pixels), and the rms over all channels.
+struct ImageError {
+  double maxErr = 0.0, rmse = 0.0, p99 = 0.0;
+};
+
+ImageError compareImages(const ImageRGBA& image, const ImageRGBA& reference) {
+  NEBEL_CHECK(image.width == reference.width && image.height == reference.height, "{}x{} against {}x{}", image.width,
+              image.height, reference.width, reference.height);
+  size_t pixels = size_t(image.width) * size_t(image.height);
+  std::vector<double> perPixel(pixels);
+  double sumSq = 0.0;
+  for (size_t p = 0; p < pixels; ++p) {
+    double e = 0.0;
+    for (int c = 0; c < 3; ++c) {
+      double d = double(image.pixels[p * 4 + size_t(c)]) - double(reference.pixels[p * 4 + size_t(c)]);
+      e = std::max(e, std::abs(d));
+      sumSq += d * d;
+    }
+    perPixel[p] = e;
+  }
+  ImageError r;
+  if (pixels == 0) return r;
+  r.rmse = std::sqrt(sumSq / double(3 * pixels));
+  r.maxErr = *std::max_element(perPixel.begin(), perPixel.end());
+  size_t k = std::min(pixels - 1, size_t(std::ceil(0.99 * double(pixels))) - 1);
+  std::nth_element(perPixel.begin(), perPixel.begin() + std::ptrdiff_t(k), perPixel.end());
+  r.p99 = perPixel[k];
+  return r;
+}
+
+// A CSV field: quoted (quotes doubled) when it holds a comma, quote or newline.
+std::string csvField(const std::string& v) {
+  if (v.find_first_of(",\"\n") == std::string::npos) return v;
+  std::string q = "\"";
+  for (char c : v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+}  // namespace
+
+int runBench(const BenchOptions& o) {
+  if (lowerExtension(o.csv) != ".csv") fail("--csv {}: the output must be a .csv file", o.csv);
+  // The scene at a setting: the user's overrides, then the setting's; a series at its first step.
+  auto sceneWith = [&](const std::vector<std::string>& extra) {
+    SceneDesc s = loadSceneFor(o.scene, joined(o.overrides, extra), o.width, o.height);
+    return seriesSteps(s) > 0 ? sceneAtStep(s, 0) : s;
+  };
+  SceneDesc base = sceneWith({});
+  std::vector<BenchSetting> settings = benchSettings(base);
+  // No setting changes the volumes' data, so the meshes are loaded once.
+  std::vector<LatticeMesh> meshes = loadMeshes(base, o.common.verbose);
+
+  vk::ContextOptions co;
+  co.device = o.common.device;
+  co.verbose = o.common.verbose;
+  vk::Context ctx(co);
+  struct Rendered {
+    ImageRGBA image;
+    FrameRun run;
+    double setupMs = 0.0;
+  };
+  // One untimed frame first (pipelines warm, a cloud's radiance pass done), then `frames` timed ones.
+  auto renderSetting = [&](const SceneDesc& scene) {
+    Clock::time_point t0 = Clock::now();
+    Renderer renderer(ctx, scene, scene.image.width, scene.image.height, meshes);
+    Rendered r;
+    r.setupMs = msSince(t0);
+    renderFrames(renderer, scene.camera, 1, 0.0, false, nullptr);
+    r.run = renderFrames(renderer, scene.camera, o.frames, 0.0, false, nullptr);
+    r.image = readFinite(renderer);
+    return r;
+  };
+
+  // The reference, once per field (the scene's, or a finer terrain's): every volume exact at full
+  // resolution in the exact order. The CPU oracle (`nebel reference`) where it models the whole scene;
+  // it draws no terrain or fog, so with those the GPU image at those settings stands in.
+  const bool cpuReference = !base.terrain.enabled && !base.fog.enabled;
+  std::vector<std::string> exactOverrides =
+      joined(eachVolume(base, "method=exact"), {"quality.lod_error=0", "quality.sort_key=exact"});
+  std::map<std::vector<std::string>, std::pair<ImageRGBA, double>> references;  // field -> (image, max radiance)
+  auto referenceFor = [&](const std::vector<std::string>& field) -> const std::pair<ImageRGBA, double>& {
+    auto it = references.find(field);
+    if (it != references.end()) return it->second;
+    SceneDesc refScene = sceneWith(joined(field, exactOverrides));
+    Clock::time_point t0 = Clock::now();
+    ImageRGBA image = cpuReference ? renderReference(refScene, meshes) : renderSetting(refScene).image;
+    double maxRadiance = 0.0;
+    for (size_t p = 0; p < image.pixels.size(); ++p)
+      if (p % 4 != 3) maxRadiance = std::max(maxRadiance, double(image.pixels[p]));
+    if (!o.common.quiet)
+      std::fprintf(stderr, "nebel bench: reference (%s%s%s) in %.0f ms\n", cpuReference ? "cpu" : "gpu, exact",
+                   field.empty() ? "" : ", ", fmt::format("{}", fmt::join(field, ", ")).c_str(), msSince(t0));
+    return references.emplace(field, std::make_pair(std::move(image), maxRadiance)).first->second;
+  };
+
+  std::string csv = "setting,overrides,frame_ms,setup_ms,tets,prisms,triangles,max_err,rmse,p99_err,ref_max,reference\n";
+  for (size_t i = 0; i < settings.size(); ++i) {
+    const BenchSetting& b = settings[i];
+    const auto& [reference, refMax] = referenceFor(b.field);
+    Rendered r = renderSetting(sceneWith(b.overrides));
+    ImageError e = compareImages(r.image, reference);
+    std::string referenceName = std::string(cpuReference ? "cpu" : "gpu-exact") + (b.field.empty() ? "" : ";") +
+                                fmt::format("{}", fmt::join(b.field, ";"));
+    csv += fmt::format("{},{},{:.4f},{:.1f},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{}\n", csvField(b.name),
+                       csvField(fmt::format("{}", fmt::join(b.overrides, ";"))), r.run.frameMs, r.setupMs,
+                       r.run.stats.tets, r.run.stats.prisms, r.run.stats.triangles, e.maxErr, e.rmse, e.p99, refMax,
+                       csvField(referenceName));
+    if (!o.common.quiet)
+      std::fprintf(stderr, "nebel bench: [%zu/%zu] %-22s %9.2f ms  %9llu tets  %7llu prisms  max %.3g  rms %.3g  p99 %.3g\n",
+                   i + 1, settings.size(), b.name.c_str(), r.run.frameMs, (unsigned long long)r.run.stats.tets,
+                   (unsigned long long)r.run.stats.prisms, e.maxErr, e.rmse, e.p99);
+  }
+  if (ctx.validationMessageCount() > 0)
+    fail("{} Vulkan validation message(s) while benchmarking {}", ctx.validationMessageCount(), o.scene);
+  writeTextAtomic(o.csv, csv);
   return 0;
 }
 

@@ -34,6 +34,18 @@ struct ReferenceOptions {
   std::vector<std::string> overrides;
 };
 
+// `nebel bench`: the scene at a sweep of quality settings, each timed and compared with the reference;
+// one CSV row per setting (docs/accuracy.md).
+struct BenchOptions {
+  CommonOptions common;
+  std::string scene;
+  std::string csv;
+  int width = 0;
+  int height = 0;
+  int frames = 3;  // timed frames per setting (after one untimed frame)
+  std::vector<std::string> overrides;
+};
+
 // Shared by the subcommands and the viewer: a path's extension in lower case (".exr"), and a text
 // file written whole or not at all (a temporary file renamed over it; UserError naming the path).
 std::string lowerExtension(const std::filesystem::path& p);
@@ -41,6 +53,7 @@ void writeTextAtomic(const std::filesystem::path& path, const std::string& text)
 
 int runRender(const RenderOptions& options);
 int runReference(const ReferenceOptions& options);
+int runBench(const BenchOptions& options);
 int runInfo(const std::string& file);
 int runDevices();
 

@@ -61,6 +61,19 @@ int main(int argc, char** argv) {
   refCmd->add_option("--set", ref.overrides, "Override a scene key: key.path=value (JSON value)");
   refCmd->add_flag("-v,--verbose", ref.common.verbose, "Print timings");
 
+  nebel::BenchOptions bench;
+  CLI::App* benchCmd = app.add_subcommand("bench", "Render a scene at a sweep of quality settings; time and error against the reference per setting, as CSV");
+  benchCmd->add_option("scene", bench.scene, "Scene file (JSON)")->required();
+  benchCmd->add_option("--csv", bench.csv, "Output CSV, one row per setting")->required();
+  benchCmd->add_option("--width", bench.width, "Override image.width")->check(CLI::Range(1, 16384));
+  benchCmd->add_option("--height", bench.height, "Override image.height")->check(CLI::Range(1, 16384));
+  benchCmd->add_option("--frames", bench.frames, "Timed frames per setting (after one untimed)")->check(CLI::Range(1, 1000000))->capture_default_str();
+  benchCmd->add_option("--set", bench.overrides, "Override a scene key: key.path=value (JSON value)");
+  benchCmd->add_option("--device", bench.common.device, "Vulkan device: index or name substring (see `nebel devices`)");
+  benchCmd->add_flag("-v,--verbose", bench.common.verbose, "Print the device and timings");
+  benchCmd->add_flag("-q,--quiet", bench.common.quiet, "No progress lines");
+  benchCmd->footer("Example: nebel bench scenes/default.json --csv default.csv --width 128 --height 96 --frames 2");
+
   std::string infoFile;
   CLI::App* infoCmd = app.add_subcommand("info", "Describe what a file holds (scene, image, OpenVDB)");
   infoCmd->add_option("file", infoFile, "File to describe")->required();
@@ -96,6 +109,7 @@ int main(int argc, char** argv) {
     if (*renderCmd) return nebel::runRender(render);
     if (*viewCmd) return nebel::runView(view);
     if (*refCmd) return nebel::runReference(ref);
+    if (*benchCmd) return nebel::runBench(bench);
     if (*infoCmd) return nebel::runInfo(infoFile);
     if (*importCmd) return nebel::runImport(import);
     if (*mkcloudCmd) return nebel::runMkcloud(mkcloud);

@@ -318,11 +318,14 @@ void readFogLayer(const Reader& r, const std::filesystem::path& baseDir, FogLaye
   f.absorption = float(r.numberIn("absorption", f.absorption, 0.0, 1e9, false, false));
   std::string m = r.string("method", "pcp");
   if (m == "pcp") f.method = FogMethod::Pcp;
+  else if (m == "pcp_prisms") f.method = FogMethod::PcpPrisms;
   else if (m == "pcp_multipass") f.method = FogMethod::PcpMultipass;
   else if (m == "mip") f.method = FogMethod::Mip;
   else if (m == "preintegrated")
-    r.invalid("method", "\"preintegrated\" fog is not implemented yet; use \"pcp\", \"pcp_multipass\" or \"mip\"");
-  else r.invalid("method", fmt::format("must be \"pcp\", \"pcp_multipass\", \"mip\" or \"preintegrated\", got \"{}\"", m));
+    r.invalid("method", "\"preintegrated\" fog is not implemented yet; use \"pcp\", \"pcp_prisms\", \"pcp_multipass\" or \"mip\"");
+  else
+    r.invalid("method",
+              fmt::format("must be \"pcp\", \"pcp_prisms\", \"pcp_multipass\", \"mip\" or \"preintegrated\", got \"{}\"", m));
 }
 
 }  // namespace
@@ -545,7 +548,8 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     h.seaLevelMetres = r.numberIn("sea_level", h.seaLevelMetres, -1e6, 1e6, false, false);
   }
   if (root.has("quality")) {
-    Reader r = child(root, "quality", {"preint_table", "primitive", "lod_error"});
+    Reader r = child(root, "quality",
+                     {"preint_table", "primitive", "lod_error", "preint_precision", "preint_l_axis", "sort_key"});
     scene.quality.lodErrorPixels = r.numberIn("lod_error", 0.0, 0.0, 1e6, false, false);
     std::string prim = r.string("primitive", "tets");
     if (prim == "tets") scene.quality.primitive = VolumePrimitive::Tets;
@@ -558,6 +562,18 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
           r.invalid("preint_table", "each resolution must be an integer in [2, 1024]");
       scene.quality.preintTable = glm::ivec3(t);
     }
+    std::string precision = r.string("preint_precision", "float");
+    if (precision == "float") scene.quality.preintPrecision = PreintPrecision::Float;
+    else if (precision == "half") scene.quality.preintPrecision = PreintPrecision::Half;
+    else r.invalid("preint_precision", fmt::format("must be \"float\" or \"half\", got \"{}\"", precision));
+    std::string axis = r.string("preint_l_axis", "log1p");
+    if (axis == "log1p") scene.quality.preintLAxis = PreintLAxis::Log1p;
+    else if (axis == "linear") scene.quality.preintLAxis = PreintLAxis::Linear;
+    else r.invalid("preint_l_axis", fmt::format("must be \"log1p\" or \"linear\", got \"{}\"", axis));
+    std::string key = r.string("sort_key", "exact");
+    if (key == "exact") scene.quality.sortKey = SortKey::Exact;
+    else if (key == "centroid") scene.quality.sortKey = SortKey::Centroid;
+    else r.invalid("sort_key", fmt::format("must be \"exact\" or \"centroid\", got \"{}\"", key));
   }
   return scene;
 }

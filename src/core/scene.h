@@ -104,7 +104,10 @@ struct TerrainDesc {
   int proceduralResolution = 513;
 };
 
-enum class FogMethod { Pcp, PcpMultipass, Mip, Preintegrated };
+// Pcp: the boundary of the layer's prisms (caps and border walls) adds signed depths, then a resolve
+// (with haze: as PcpPrisms); PcpPrisms: one pass, each prism's back face intersects the ray with its 5
+// planes; PcpMultipass: the seed's scheme in float (every face's signed depth, then a resolve).
+enum class FogMethod { Pcp, PcpPrisms, PcpMultipass, Mip, Preintegrated };
 
 // One layer of fog (PCP prisms): thickness value / maxval x thicknessScale metres above its base lifted
 // by displaceMetres. The ground fog (FogDesc itself) lies on the terrain and shares its LOD mesh; the
@@ -151,8 +154,21 @@ struct HazeDesc {
 // one silhouette per lattice cell whose fragments integrate through the cell's 6 tets.
 enum class VolumePrimitive { Tets, Cells };
 
+// The pre-integration table's texels: RGBA32F (float) or RGBA16F (half: half the memory and texture
+// bandwidth, ~1e-3 relative rounding of radiance and optical depth).
+enum class PreintPrecision { Float, Half };
+// The table's l axis (optics/preint.h): log1p (linear below 0.5 / rho_max, logarithmic above; Kraus et
+// al. 2004) or linear over [0, lMax].
+enum class PreintLAxis { Log1p, Linear };
+// The volume passes' visibility order: the lattice's exact key (glsl/volume_cull.comp, kuhn.h) or the
+// eye distance of each tet's centroid (VTK's approximate order).
+enum class SortKey { Exact, Centroid };
+
 struct QualityDesc {
   glm::ivec3 preintTable{128, 128, 64};  // (Sf, Sb, l) resolution of the pre-integration table
+  PreintPrecision preintPrecision = PreintPrecision::Float;
+  PreintLAxis preintLAxis = PreintLAxis::Log1p;
+  SortKey sortKey = SortKey::Exact;
   VolumePrimitive primitive = VolumePrimitive::Tets;
   // Volumes' level of detail: the screen-space error in pixels the tetrahedral hierarchy may make
   // (src/volume/tet_hierarchy.h); 0 = the full-resolution lattice mesh (GPU-sorted). Above 0 the

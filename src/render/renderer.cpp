@@ -103,11 +103,50 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
   if (scene_.terrain.enabled)
     terrain_ = std::make_unique<TerrainRenderer>(ctx, scene_, kColorFormat, kDepthFormat, width, height);
   bool opaqueSurfaces = scene_.ground.enabled || scene_.terrain.enabled;
+  // A table axis beyond maxImageDimension3D is clamped to it.
+  const int maxImage3D = int(std::min<uint32_t>(ctx.properties.limits.maxImageDimension3D, 1u << 30));
+  glm::ivec3& table = scene_.quality.preintTable;
+  if (!scene_.volumes.empty() && glm::any(glm::greaterThan(table, glm::ivec3(maxImage3D)))) {
+    notices_.push_back(fmt::format("quality.preint_table [{}, {}, {}] exceeds maxImageDimension3D {}: clamped", table.x,
+                                   table.y, table.z, maxImage3D));
+    table = glm::min(table, glm::ivec3(maxImage3D));
+  }
+  // A mesh beyond one storage buffer (16 B a vertex, 36 B a cell, 4 B a tet's sort key: VolumeRenderer)
+  // is drawn as slabs; with LOD the mesh is not uploaded, so it never needs them.
+  const size_t range = ctx.properties.limits.maxStorageBufferRange;
+  const size_t maxVertices = range / 16, maxCells = range / 36;
   for (size_t i = 0; i < meshes.size(); ++i) {
     const VolumeDesc& v = scene_.volumes[i];
+    const LatticeMesh& mesh = meshes[i];
     LightingParams lighting = cloudLighting(scene_, v);
-    volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, v, meshes[i], scene_.quality, opaqueSurfaces,
-                                                        v.optics == VolumeOptics::Cloud ? &lighting : nullptr));
+    const LightingParams* lit = v.optics == VolumeOptics::Cloud ? &lighting : nullptr;
+    glm::dvec3 lo, hi;
+    mesh.worldBounds(lo, hi);
+    DrawnVolume d{i, 0.5 * (lo + hi), {0, std::max(mesh.vertexDims.z - 1, 1)}, glm::inverse(mesh.worldFromLattice)};
+    std::vector<LatticeSlab> slabs{d.slab};
+    if (!(scene_.quality.lodErrorPixels > 0.0)) {
+      try {
+        slabs = planSlabs(mesh, maxVertices, maxCells);
+      } catch (const UserError& e) {
+        fail("{}: {}", v.file.empty() ? std::string("volumes.") + std::to_string(i) : v.file.string(), e.what());
+      }
+    }
+    if (slabs.size() > 1)
+      notices_.push_back(fmt::format("{}: {} vertices and {} cells exceed one storage buffer ({} bytes): drawn as {} slabs",
+                                     v.file.empty() ? "volumes." + std::to_string(i) : v.file.string(),
+                                     mesh.values.size(), mesh.cells.size(), range, slabs.size()));
+    for (const LatticeSlab& slab : slabs) {
+      d.slab = slab;
+      drawn_.push_back(d);
+      if (slabs.size() == 1) {
+        volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, v, mesh, scene_.quality, opaqueSurfaces, lit));
+      } else {
+        LatticeMesh part = slabOf(mesh, slab);
+        volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, v, part, scene_.quality, opaqueSurfaces, lit, &mesh));
+      }
+      if (&slab == &slabs.front())  // the slabs of one volume say the same
+        notices_.insert(notices_.end(), volumes_.back()->notices().begin(), volumes_.back()->notices().end());
+    }
   }
 
   VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
@@ -151,7 +190,7 @@ void Renderer::renderFrame(const CameraDesc& cameraDesc, FrameStats& stats, bool
   VK_CHECK(vkResetFences(ctx_.device, 1, &fence_));
   VK_CHECK(vkQueueSubmit2(ctx_.queue, 1, &si, fence_));
   if (terrain_ && next) terrain_->prefetch(Camera::fromDesc(*next, width_, height_));
-  VK_CHECK(vkWaitForFences(ctx_.device, 1, &fence_, VK_TRUE, UINT64_MAX));
+  VK_CHECK(ctx_.waitForFence(fence_));
   stats.passMs = timer_.read();
   for (const auto& v : volumes_) stats.tets += v->lastVisibleTets();
   colorWritten_ = true;
@@ -197,13 +236,31 @@ void Renderer::mediaBarrier(VkCommandBuffer cmd) {
 }
 
 void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera) {
-  std::vector<VolumeRenderer*> order;
-  for (const auto& v : volumes_) order.push_back(v.get());
-  std::stable_sort(order.begin(), order.end(), [&](VolumeRenderer* a, VolumeRenderer* b) {
-    return a->distanceFrom(camera.eye) > b->distanceFrom(camera.eye);
+  // Scene volumes farthest bounds centre first (overlapping volumes are not interleaved). The slabs of
+  // one volume: by the number of cell layers between them and the eye, most first. Two slabs on one
+  // side of the eye are then in visibility order, and no ray meets slabs on both sides.
+  std::vector<double> centreDistance(drawn_.size()), layersAway(drawn_.size());
+  for (size_t k = 0; k < drawn_.size(); ++k) {
+    const DrawnVolume& d = drawn_[k];
+    centreDistance[k] = glm::length(d.centre - camera.eye);
+    double ez = (d.latticeFromWorld * glm::dvec4(camera.eye, 1.0)).z;
+    layersAway[k] = std::max({double(d.slab.zBegin) - ez, ez - double(d.slab.zEnd), 0.0});
+  }
+  std::vector<size_t> order(drawn_.size());
+  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    if (drawn_[a].sceneVolume != drawn_[b].sceneVolume) {
+      if (centreDistance[a] != centreDistance[b]) return centreDistance[a] > centreDistance[b];
+      return drawn_[a].sceneVolume < drawn_[b].sceneVolume;
+    }
+    return layersAway[a] > layersAway[b];
   });
   VolumeTargets targets{color_, depth_, frameUniforms_.handle()};
-  for (VolumeRenderer* v : order) v->record(cmd, camera, targets, timer_);
+  for (size_t k : order) volumes_[k]->record(cmd, camera, targets, timer_);
+}
+
+size_t Renderer::slabCount(size_t sceneVolume) const {
+  return size_t(std::count_if(drawn_.begin(), drawn_.end(), [&](const DrawnVolume& d) { return d.sceneVolume == sceneVolume; }));
 }
 
 size_t Renderer::volumeGpuBytes() const {

@@ -54,8 +54,14 @@ class Renderer {
   ImageRGBA readback();
 
   size_t volumeGpuBytes() const;
+  // The volumes as drawn: one VolumeRenderer per scene volume, or per slab of one too large for a
+  // storage buffer (planSlabs); slabCount(i) says how many the scene's volume i became.
   size_t volumeCount() const { return volumes_.size(); }
   const VolumeRenderer& volume(size_t i) const { return *volumes_[i]; }
+  size_t slabCount(size_t sceneVolume) const;
+  // What the renderer changed to fit the device (slabs, clamped tables or images), one line each, for
+  // the user to see (nebel render prints them unless --quiet).
+  const std::vector<std::string>& notices() const { return notices_; }
   int width() const { return width_; }
   int height() const { return height_; }
   const vk::Image& colorTarget() const { return color_; }
@@ -77,6 +83,14 @@ class Renderer {
   vk::Pipeline skyPipeline_;
   vk::Pipeline opaquePipeline_;
   std::vector<std::unique_ptr<VolumeRenderer>> volumes_;
+  struct DrawnVolume {
+    size_t sceneVolume = 0;     // its index in scene.volumes
+    glm::dvec3 centre{0.0};     // the scene volume's bounds centre: volumes are drawn farthest first
+    LatticeSlab slab;           // its cell layers (all of them when the volume was not split)
+    glm::dmat4 latticeFromWorld{1.0};
+  };
+  std::vector<DrawnVolume> drawn_;  // parallel to volumes_
+  std::vector<std::string> notices_;
   std::unique_ptr<TerrainRenderer> terrain_;
   vk::PassTimer timer_;
   VkCommandBuffer cmd_ = VK_NULL_HANDLE;

@@ -1,6 +1,9 @@
 // Terrain and PCP fog: per frame the LOD meshes and one convex prism per fogged triangle of each fog
 // layer's mesh (bottom = base + displace, top = bottom + thickness; its sides are vertical, so the 5
 // faces are planar). The ground fog's base is the terrain mesh; an extra layer's is its own LOD mesh.
+// Method pcp draws only the boundary of the prisms' union: the path length in a closed solid is the
+// sum over its boundary crossings of +depth (exits) and -depth (entries), so the walls two prisms share
+// (which cancel) and every prism's own faces need not be drawn: 2 triangles a prism instead of 8.
 #include "render/terrain_renderer.h"
 
 #include "core/error.h"
@@ -30,7 +33,11 @@ glm::vec4 plane(const glm::dvec3& n, const glm::dvec3& p) { return glm::vec4(glm
 
 TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFormat colorFormat, VkFormat depthFormat,
                                  int width, int height)
-    : ctx_(ctx), terrain_(scene.terrain), linear_(ctx, VK_FILTER_LINEAR), nearest_(ctx, VK_FILTER_NEAREST) {
+    : ctx_(ctx),
+      terrain_(scene.terrain),
+      linear_(ctx, VK_FILTER_LINEAR),
+      nearest_(ctx, VK_FILTER_NEAREST),
+      haze_(scene.haze.enabled && scene.haze.density > 0.0) {
   heights_ = terrain_.procedural ? proceduralTerrain(terrain_.seed, terrain_.proceduralResolution)
                                  : readHeightMap(terrain_.heightMap);
   const HeightField& heights = heights_;
@@ -100,9 +107,11 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFor
   t.depthWrite = true;
   terrainPipeline_ = vk::makeGraphicsPipeline(ctx, t);
 
-  // The fog pipelines of the methods the layers use, one each.
+  // The fog pipelines of the methods the layers use, one each. With haze, pcp layers are drawn per
+  // prism: their segments are attenuated by the haze in front of them, which a sum of depths cannot do.
+  for (FogLayer& l : layers_) l.drawn = l.desc.method == FogMethod::Pcp && haze_ ? FogMethod::PcpPrisms : l.desc.method;
   auto uses = [&](FogMethod m) {
-    return std::any_of(layers_.begin(), layers_.end(), [&](const FogLayer& l) { return l.desc.method == m; });
+    return std::any_of(layers_.begin(), layers_.end(), [&](const FogLayer& l) { return l.drawn == m; });
   };
   vk::GraphicsPipelineDesc f;
   f.vertexShader = "fog.vert";
@@ -113,12 +122,17 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFor
   f.colorFormat = colorFormat;
   f.depthFormat = depthFormat;
   f.cullMode = VK_CULL_MODE_FRONT_BIT;  // back faces: exactly one fragment per pixel ray through a convex prism
-  if (uses(FogMethod::Pcp)) {
+  // pcp forms: faces beyond the far plane are drawn at a clamped depth (their fragments clip the
+  // segment at far), so fog straddling the far plane keeps its part before it (without the device
+  // feature that part is lost: the exit is clipped away).
+  const bool clampDepth = ctx.depthClampSupported;
+  if (uses(FogMethod::PcpPrisms)) {
     vk::GraphicsPipelineDesc p = f;
     p.bindings.push_back(VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
     p.vertexShader = "fog_pcp.vert";  // reads the planes: fragments get them flat
     p.fragmentShader = "fog_pcp.frag";
     p.blend = vk::Blend::Additive;
+    p.depthClamp = clampDepth;
     fogPcpPipeline_ = vk::makeGraphicsPipeline(ctx, p);
   }
   if (uses(FogMethod::Mip)) {
@@ -127,8 +141,9 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFor
     m.blend = vk::Blend::Max;
     fogMipPipeline_ = vk::makeGraphicsPipeline(ctx, m);
   }
-  if (uses(FogMethod::PcpMultipass)) {
-    // Pass 1 draws every face into a float target of signed depths; pass 2 turns that into colour.
+  if (uses(FogMethod::Pcp) || uses(FogMethod::PcpMultipass)) {
+    // Pass 1 draws faces (pcp: the boundary's, pcp_multipass: every prism's) into a float target of
+    // signed depths; pass 2 turns that into colour.
     fogDepth_ = vk::Image(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32_SFLOAT, {uint32_t(width), uint32_t(height), 1},
                           VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT,
                           "fog depths");
@@ -137,6 +152,7 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFor
     d.colorFormat = VK_FORMAT_R32G32_SFLOAT;
     d.cullMode = VK_CULL_MODE_NONE;
     d.blend = vk::Blend::AdditiveAll;
+    d.depthClamp = clampDepth;  // also faces nearer than `near`: fog_depth.frag clamps them to it
     fogDepthPipeline_ = vk::makeGraphicsPipeline(ctx, d);
     vk::GraphicsPipelineDesc r;
     r.vertexShader = "fullscreen.vert";
@@ -241,6 +257,57 @@ uint32_t TerrainRenderer::writePrisms(const TerrainMesh& mesh, const glm::dvec3&
   return count;
 }
 
+uint32_t TerrainRenderer::appendSurfaces(const TerrainMesh& mesh, const glm::dvec3& rel, double displace) {
+  const glm::dvec3 up(0.0, 1.0, 0.0);
+  auto fogged = [&](const uint32_t* idx) {
+    return mesh.fogThickness[idx[0]] > 0.0f || mesh.fogThickness[idx[1]] > 0.0f || mesh.fogThickness[idx[2]] > 0.0f;
+  };
+  auto edgeKey = [](uint32_t a, uint32_t b) { return uint64_t(std::min(a, b)) << 32 | std::max(a, b); };
+  // The fogged triangles' edges: one that occurs once bounds the union (the mesh is conforming: fans
+  // without T-junctions). One shared with an unfogged triangle has thickness 0 at both ends: no wall.
+  edgeScratch_.clear();
+  for (size_t t = 0; t < mesh.triangleCount(); ++t) {
+    const uint32_t* idx = &mesh.indices[3 * t];
+    if (!fogged(idx)) continue;
+    for (int k = 0; k < 3; ++k) edgeScratch_.push_back(edgeKey(idx[k], idx[(k + 1) % 3]));
+  }
+  std::sort(edgeScratch_.begin(), edgeScratch_.end());
+  auto shared = [&](uint64_t key) {
+    auto r = std::equal_range(edgeScratch_.begin(), edgeScratch_.end(), key);
+    return r.second - r.first > 1;
+  };
+  uint32_t count = 0;
+  for (size_t t = 0; t < mesh.triangleCount(); ++t) {
+    const uint32_t* idx = &mesh.indices[3 * t];
+    if (!fogged(idx)) continue;
+    glm::dvec3 lo[3], hi[3];
+    float f[3];
+    for (int k = 0; k < 3; ++k) {
+      f[k] = std::max(mesh.fogThickness[idx[k]], 0.0f);
+      lo[k] = glm::dvec3(mesh.positions[idx[k]]) + rel + up * displace;
+      hi[k] = lo[k] + up * double(f[k]);
+    }
+    // Facing outward: cross(b - a, c - a) points up on the top, down on the bottom (the rasteriser's
+    // front faces are the entries, fog_depth.frag). The triangle's plan view is not degenerate.
+    const bool ccwUp = glm::cross(lo[1] - lo[0], lo[2] - lo[0]).y > 0.0;
+    const int b = ccwUp ? 1 : 2, c = ccwUp ? 2 : 1;
+    for (const glm::dvec3* p : {&hi[0], &hi[b], &hi[c], &lo[0], &lo[c], &lo[b]})
+      surfaceScratch_.emplace_back(glm::vec3(*p), 0.0f);
+    for (int k = 0; k < 3; ++k) {
+      int i = k, j = (k + 1) % 3;
+      if (f[i] == 0.0f && f[j] == 0.0f) continue;  // no height: nothing to close
+      if (shared(edgeKey(idx[i], idx[j]))) continue;  // the neighbour's wall cancels it
+      // Outward: n = (e x up) away from the third corner; then (lo_i, lo_j, hi_j) and (lo_i, hi_j, hi_i)
+      // have normals f_j n and f_i n.
+      if (glm::dot(glm::cross(lo[j] - lo[i], up), lo[3 - i - j] - lo[i]) > 0.0) std::swap(i, j);
+      for (const glm::dvec3* p : {&lo[i], &lo[j], &hi[j], &lo[i], &hi[j], &hi[i]})
+        surfaceScratch_.emplace_back(glm::vec3(*p), 0.0f);
+    }
+    ++count;
+  }
+  return count;
+}
+
 void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool measureLodError) {
   std::array<glm::dvec4, 6> planes = planesOf(camera);
   FrameMeshes meshes;
@@ -285,21 +352,36 @@ void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool meas
   }
 
   if (layers_.empty()) return;
-  // One prism per triangle with fog at any corner, every layer's in one buffer (its back faces drawn,
-  // its planes in a second buffer), each layer a range of it.
+  // One prism per triangle with fog at any corner, every layer's in one buffer (its faces, and its
+  // planes in a second buffer), each layer a range of it; pcp layers' boundary surfaces in a third.
   size_t tris = 0;
-  for (size_t i = 0; i < layers_.size(); ++i) tris += (layers_[i].lod ? meshes.layers[i] : mesh).triangleCount();
-  ensureCapacity(prismVertices_, std::max<size_t>(tris, 1) * 24 * sizeof(glm::vec4), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, "prisms");
-  ensureCapacity(prismPlanes_, std::max<size_t>(tris, 1) * sizeof(PrismPlanes), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "prism planes");
+  for (size_t i = 0; i < layers_.size(); ++i)
+    if (layers_[i].drawn != FogMethod::Pcp) tris += (layers_[i].lod ? meshes.layers[i] : mesh).triangleCount();
+  if (tris > 0) {
+    ensureCapacity(prismVertices_, tris * 24 * sizeof(glm::vec4), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, "prisms");
+    ensureCapacity(prismPlanes_, tris * sizeof(PrismPlanes), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "prism planes");
+  }
+  surfaceScratch_.clear();
   uint32_t next = 0;
   for (size_t i = 0; i < layers_.size(); ++i) {
     FogLayer& l = layers_[i];
     const TerrainMesh& m = l.lod ? meshes.layers[i] : mesh;
-    l.firstPrism = next;
-    l.prismCount = writePrisms(m, m.origin - camera.eye, l.desc.displaceMetres, next);
-    next += l.prismCount;
+    if (l.drawn == FogMethod::Pcp) {
+      l.firstSurfaceVertex = uint32_t(surfaceScratch_.size());
+      l.prismCount = appendSurfaces(m, m.origin - camera.eye, l.desc.displaceMetres);
+      l.surfaceVertexCount = uint32_t(surfaceScratch_.size()) - l.firstSurfaceVertex;
+    } else {
+      l.firstPrism = next;
+      l.prismCount = writePrisms(m, m.origin - camera.eye, l.desc.displaceMetres, next);
+      next += l.prismCount;
+    }
     stats.prisms += l.prismCount;
     stats.fogLayerPrisms.emplace_back(l.name, l.prismCount);
+  }
+  if (!surfaceScratch_.empty()) {
+    ensureCapacity(surfaceVertices_, surfaceScratch_.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT,
+                   "fog surfaces");
+    std::memcpy(surfaceVertices_.mapped(), surfaceScratch_.data(), surfaceScratch_.size() * sizeof(glm::vec4));
   }
 }
 
@@ -314,6 +396,31 @@ void TerrainRenderer::recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuf
   vkCmdDrawIndexed(cmd, indexCount_, 1, 0, 0, 0);
 }
 
+void TerrainRenderer::recordAccumulateResolve(vk::Context& ctx, VkCommandBuffer cmd, const FogTargets& t, VkBuffer vertices,
+                                              uint32_t firstVertex, uint32_t vertexCount, const glm::vec3& emission) {
+  // Pass 1: signed depths of the faces into the float target (earlier contents discarded).
+  vk::imageBarrier(cmd, fogDepth_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                   VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, 0, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                   VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+  VkClearColorValue zero{{0.0f, 0.0f, 0.0f, 0.0f}};
+  vk::beginRendering(cmd, fogDepth_, &zero, t.depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+  vk::bindPipeline(ctx, cmd, fogDepthPipeline_, {t.frame, t.opaqueDepth});
+  VkDeviceSize offset = 0;
+  vkCmdBindVertexBuffers(cmd, 0, 1, &vertices, &offset);
+  vkCmdDraw(cmd, vertexCount, 1, firstVertex, 0);
+  vkCmdEndRendering(cmd);
+  // Pass 2 samples what pass 1 accumulated.
+  vk::imageBarrier(cmd, fogDepth_, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+                   VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                   VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+  vk::beginRendering(cmd, t.color, nullptr, t.depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+  FogPush push{glm::vec4(emission, 0.0f)};
+  vk::bindPipeline(ctx, cmd, fogResolvePipeline_, {t.frame, vk::Descriptor::sampledImage(nearest_.handle(), fogDepth_.view())},
+                   &push, sizeof push);
+  vkCmdDraw(cmd, 3, 1, 0, 0);
+  vkCmdEndRendering(cmd);
+}
+
 void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& color,
                                 const vk::Image& depth) {
   vk::Descriptor frame = vk::Descriptor::uniformBuffer(frameUniforms);
@@ -321,46 +428,37 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
       vk::Descriptor::sampledImage(nearest_.handle(), depth.view(), VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL);
   VkDeviceSize offset = 0;
   VkBuffer vb = prismVertices_.handle();
-  // pcp and mip layers draw inside one rendering of `color`; a pcp_multipass layer ends it. A later
-  // rendering's blending reads what an earlier one wrote: a barrier between them.
+  // pcp_prisms and mip layers draw inside one rendering of `color`; a pcp or pcp_multipass layer ends
+  // it. A later rendering's blending reads what an earlier one wrote: a barrier between them.
   bool open = false, written = false;
-  auto beginColor = [&] {
+  auto colorWritten = [&] {
     if (written)
       vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
                         VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
                         VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
-    vk::beginRendering(cmd, color, nullptr, depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
   };
   for (const FogLayer& l : layers_) {
     if (l.prismCount == 0) continue;  // nothing to add
-    FogPush push{glm::vec4(l.desc.emission, 0.0f)};
     const uint32_t firstVertex = l.firstPrism * 24, vertexCount = l.prismCount * 24;  // gl_VertexIndex / 24: the prism
-    if (l.desc.method == FogMethod::PcpMultipass) {
+    if (l.drawn == FogMethod::Pcp || l.drawn == FogMethod::PcpMultipass) {
       if (open) vkCmdEndRendering(cmd), open = false, written = true;
-      // Pass 1: signed depths of the layer's faces into the float target (earlier contents discarded).
-      vk::imageBarrier(cmd, fogDepth_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
-                       VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, 0, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                       VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
-      VkClearColorValue zero{{0.0f, 0.0f, 0.0f, 0.0f}};
-      vk::beginRendering(cmd, fogDepth_, &zero, depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
-      vk::bindPipeline(ctx, cmd, fogDepthPipeline_, {frame, opaqueDepth});
-      vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
-      vkCmdDraw(cmd, vertexCount, 1, firstVertex, 0);
-      vkCmdEndRendering(cmd);
-      // Pass 2 samples what pass 1 accumulated.
-      vk::imageBarrier(cmd, fogDepth_, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
-                       VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
-                       VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
-      beginColor();
-      vk::bindPipeline(ctx, cmd, fogResolvePipeline_,
-                       {frame, vk::Descriptor::sampledImage(nearest_.handle(), fogDepth_.view())}, &push, sizeof push);
-      vkCmdDraw(cmd, 3, 1, 0, 0);
-      vkCmdEndRendering(cmd);
+      colorWritten();
+      const FogTargets targets{frame, opaqueDepth, color, depth};
+      if (l.drawn == FogMethod::Pcp)
+        recordAccumulateResolve(ctx, cmd, targets, surfaceVertices_.handle(), l.firstSurfaceVertex, l.surfaceVertexCount,
+                                l.desc.emission);
+      else
+        recordAccumulateResolve(ctx, cmd, targets, vb, firstVertex, vertexCount, l.desc.emission);
       written = true;
       continue;
     }
-    if (!open) beginColor(), open = true;
-    if (l.desc.method == FogMethod::Pcp)
+    if (!open) {
+      colorWritten();
+      vk::beginRendering(cmd, color, nullptr, depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+      open = true;
+    }
+    FogPush push{glm::vec4(l.desc.emission, 0.0f)};
+    if (l.drawn == FogMethod::PcpPrisms)
       vk::bindPipeline(ctx, cmd, fogPcpPipeline_, {frame, opaqueDepth, vk::Descriptor::storageBuffer(prismPlanes_.handle())},
                        &push, sizeof push);
     else

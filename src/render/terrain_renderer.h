@@ -49,7 +49,9 @@ class TerrainRenderer {
     std::string name;
     std::unique_ptr<TerrainLod> lod;  // null: the ground fog
     double lodRes = 0.0;
-    uint32_t firstPrism = 0, prismCount = 0;  // this frame's range in the prism buffers
+    FogMethod drawn = FogMethod::Pcp;  // desc.method, except pcp with haze: pcp_prisms (it attenuates per segment)
+    uint32_t firstPrism = 0, prismCount = 0;  // this frame's range in the prism buffers (pcp: prisms counted only)
+    uint32_t firstSurfaceVertex = 0, surfaceVertexCount = 0;  // pcp: this frame's range in surfaceVertices_
   };
   struct FrameMeshes {
     TerrainMesh terrain;
@@ -58,6 +60,19 @@ class TerrainRenderer {
   FrameMeshes buildMeshes(const glm::dvec3& eye, const std::array<glm::dvec4, 6>& planes) const;
   // Prisms on every triangle of `mesh` with fog at a corner, from index `first`; returns their count.
   uint32_t writePrisms(const TerrainMesh& mesh, const glm::dvec3& rel, double displace, uint32_t first);
+  // Method pcp: the boundary of the union of those prisms (tops, bottoms, the walls no two prisms
+  // share) appended to surfaceScratch_ as triangles, each facing outward; returns the prisms' count.
+  uint32_t appendSurfaces(const TerrainMesh& mesh, const glm::dvec3& rel, double displace);
+  struct FogTargets {
+    const vk::Descriptor& frame;        // the frame's uniforms
+    const vk::Descriptor& opaqueDepth;  // the depth target, sampled
+    const vk::Image& color;
+    const vk::Image& depth;             // DEPTH_READ_ONLY_OPTIMAL
+  };
+  // Signed depths of `vertexCount` faces from `firstVertex` of `vertices` into fogDepth_, then colour +=
+  // emission x the path length (pcp and pcp_multipass).
+  void recordAccumulateResolve(vk::Context& ctx, VkCommandBuffer cmd, const FogTargets& targets, VkBuffer vertices,
+                               uint32_t firstVertex, uint32_t vertexCount, const glm::vec3& emission);
   void ensureCapacity(vk::Buffer& buffer, VkDeviceSize bytes, VkBufferUsageFlags usage, const char* name);
   std::array<glm::dvec4, 6> planesOf(const Camera& camera) const;
 
@@ -69,8 +84,11 @@ class TerrainRenderer {
   vk::Image texture_;
   vk::Sampler linear_, nearest_;
   vk::Pipeline terrainPipeline_, fogPcpPipeline_, fogMipPipeline_, fogDepthPipeline_, fogResolvePipeline_;
-  vk::Image fogDepth_;  // pcp_multipass: per pixel (sum of signed depths, sum of signs)
-  vk::Buffer vertices_, indices_, prismVertices_, prismPlanes_;
+  vk::Image fogDepth_;  // pcp, pcp_multipass: per pixel (sum of signed depths, sum of signs)
+  bool haze_ = false;
+  vk::Buffer vertices_, indices_, prismVertices_, prismPlanes_, surfaceVertices_;
+  std::vector<glm::vec4> surfaceScratch_;  // this frame's pcp surfaces (xyz camera-relative, w thickness)
+  std::vector<uint64_t> edgeScratch_;      // appendSurfaces: the fogged triangles' edges, sorted
   uint32_t indexCount_ = 0;
   // Declared after lod_ and layers_: destroyed (and so waited for) before them.
   std::future<FrameMeshes> pending_;

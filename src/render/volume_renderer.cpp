@@ -18,10 +18,35 @@
 
 namespace nebel {
 namespace {
+// Half the resolution per axis (ceil): each texel the mean of the up to 2x2x2 texels it covers.
+DensityGrid halved(const DensityGrid& g) {
+  DensityGrid h;
+  h.dims = (g.dims + 1) / 2;
+  h.worldFromLattice = g.worldFromLattice;
+  h.values.assign(size_t(h.dims.x) * size_t(h.dims.y) * size_t(h.dims.z), 0.0f);
+  for (int z = 0; z < h.dims.z; ++z)
+    for (int y = 0; y < h.dims.y; ++y)
+      for (int x = 0; x < h.dims.x; ++x) {
+        double sum = 0.0;
+        int n = 0;
+        for (int dz = 0; dz < 2; ++dz)
+          for (int dy = 0; dy < 2; ++dy)
+            for (int dx = 0; dx < 2; ++dx) {
+              glm::ivec3 p(2 * x + dx, 2 * y + dy, 2 * z + dz);
+              if (p.x >= g.dims.x || p.y >= g.dims.y || p.z >= g.dims.z) continue;
+              sum += g.at(p.x, p.y, p.z);
+              ++n;
+            }
+        h.values[size_t(x) + size_t(h.dims.x) * (size_t(y) + size_t(h.dims.y) * size_t(z))] = float(sum / n);
+      }
+  return h;
+}
+
 
 constexpr uint32_t kCellStride = 9;        // glsl/volume_common.glsl CELL_STRIDE
 constexpr uint32_t kMaxChunks = 64;        // glsl/volume_args.comp
 constexpr uint32_t kFanVertexBytes = 32;   // glsl/volume_classify.comp FanVertex
+constexpr uint32_t kLodTetBytes = 32;      // glsl/volume_common.glsl LOD_STRIDE uints: 4 lattice points, 4 values
 constexpr uint32_t kCellVertexBytes = 64;  // glsl/volume_classify_cells.comp CellVertex
 constexpr VkDeviceSize kMaxFanBytes = 80u << 20;  // one chunk's vertices: within lavapipe's 128 MiB storage range
 constexpr VkDeviceSize kDrawArgsOffset = kMaxChunks * 16;
@@ -56,8 +81,9 @@ uint32_t methodId(VolumeMethod m) {
 }  // namespace
 
 VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const LatticeMesh& mesh,
-                               const QualityDesc& quality, bool opaqueDepth, const LightingParams* lighting)
-    : ctx_(ctx), method_(desc.method) {
+                               const QualityDesc& quality, bool opaqueDepth, const LightingParams* lighting,
+                               const LatticeMesh* whole)
+    : ctx_(ctx), method_(desc.method), label_(desc.file.empty() ? std::string("a procedural volume") : desc.file.string()) {
   tetCount_ = mesh.tetCount();
   if (mesh.cells.size() > (size_t(1) << 32) / 6)
     fail("{}: {} cells are more than one volume can hold (715 M)", desc.file.string(), mesh.cells.size());
@@ -72,7 +98,10 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   glm::dvec3 lo, hi;
   mesh.worldBounds(lo, hi);
   boundsCentre_ = 0.5 * (lo + hi);
-  maxKey_ = 4u * uint32_t(vertexDims_.x + vertexDims_.y + vertexDims_.z) + 3u;
+  boundsRadius_ = 0.5 * glm::length(hi - lo);
+  // quality.sort_key centroid: 20-bit distances (5 radix passes; 1e-6 of the volume's depth a step).
+  centroidKey_ = quality.sortKey == SortKey::Centroid;
+  maxKey_ = centroidKey_ ? (1u << 20) - 1u : 4u * uint32_t(vertexDims_.x + vertexDims_.y + vertexDims_.z) + 3u;
   glm::vec3 e0 = desc.emission.eval(0.0f);
   if (e0 == glm::vec3(0.0f) && desc.absorption.eval(0.0f) == 0.0f) flags_ |= NEBEL_ZERO_IS_EMPTY;
   cells_mode_ = quality.primitive == VolumePrimitive::Cells && !(quality.lodErrorPixels > 0.0);  // LOD draws tets
@@ -82,12 +111,15 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
     indicesPerPrim_ = 18;
   }
 
-  // Mesh: vertex positions relative to the lattice origin (subtracted in double), cells as 9 uints.
-  std::vector<gpu::VolumeVertex> verts(mesh.values.size());
+  // Mesh: vertex positions relative to the lattice origin (subtracted in double), cells as 9 uints. With
+  // LOD the per-frame tet list carries its lattice points and values, so the mesh is not uploaded (a
+  // 512^3 cloud's mesh would be ~0.9 GB of device memory for nothing).
+  const bool lod = quality.lodErrorPixels > 0.0;
+  std::vector<gpu::VolumeVertex> verts(lod ? 0 : mesh.values.size());
   for (size_t v = 0; v < verts.size(); ++v)
     verts[v].positionValue = glm::vec4(glm::vec3(mesh.vertexWorld(uint32_t(v)) - originWorld_), mesh.values[v]);
-  std::vector<uint32_t> cells(size_t(cellCount_) * kCellStride);
-  for (size_t c = 0; c < mesh.cells.size(); ++c) {
+  std::vector<uint32_t> cells(lod ? 0 : size_t(cellCount_) * kCellStride);
+  for (size_t c = 0; !lod && c < mesh.cells.size(); ++c) {
     for (int k = 0; k < 8; ++k) cells[c * kCellStride + size_t(k)] = mesh.cells[c].corners[size_t(k)];
     glm::ivec3 p = mesh.cells[c].cell;
     cells[c * kCellStride + 8] = uint32_t(p.x) | uint32_t(p.y) << 11 | uint32_t(p.z) << 22;
@@ -99,13 +131,13 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   // stand-in functions of s = g at rho_max: emission kappa(g) = g x rho_max, absorption rho_max.
   TransferRGB emission = desc.emission;
   TransferScalar absorption = desc.absorption;
-  if (quality.lodErrorPixels > 0.0) {
+  if (lod) {
     setUpLod(mesh, quality);
     flags_ |= NEBEL_LOD;
   }
   if (desc.optics == VolumeOptics::Cloud) {
     NEBEL_CHECK(lighting != nullptr, "{}: a cloud volume needs its lighting", desc.file.string());
-    setUpCloud(mesh, *lighting);
+    setUpCloud(mesh, whole ? *whole : mesh, *lighting);
     flags_ |= NEBEL_CLOUD;
     emission.knots = {0.0f, float(gMax_)};
     emission.values = {glm::vec3(0.0f), glm::vec3(float(gMax_ * rhoMax_))};
@@ -147,11 +179,11 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   tableSampler_ = vk::Sampler(ctx, VK_FILTER_LINEAR);
   depthSampler_ = vk::Sampler(ctx, VK_FILTER_NEAREST);
   if (method_ == VolumeMethod::Preintegrated)
-    buildTable(emission, absorption, 0.0, cloud_ ? gMax_ : std::max<double>(mesh.maxValue(), 1e-30), mesh, quality);
+    buildTable(emission, absorption, 0.0, cloud_ ? gMax_ : std::max<double>((whole ? *whole : mesh).maxValue(), 1e-30), mesh, quality);
 
   const VkDescriptorType U = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                          T = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-  cull_ = vk::makeComputePipeline(ctx, "volume_cull.comp", {U, U, S, S, S, S, S}, 0);
+  cull_ = vk::makeComputePipeline(ctx, "volume_cull.comp", {U, U, S, S, S, S, S}, 0, {centroidKey_ ? 1u : 0u});
   argsPipeline_ = vk::makeComputePipeline(ctx, "volume_args.comp", {S, S}, sizeof(ArgsPush));
   classify_ = vk::makeComputePipeline(ctx, cells_mode_ ? "volume_classify_cells.comp" : "volume_classify.comp",
                                       {U, U, S, S, S, S, S}, sizeof(ClassifyPush));
@@ -188,43 +220,56 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
 
   gpuBytes_ = vertices_.size() + cells_.size() + transfer_.size() + keys_.size() + ids_.size() + fans_.size() +
               fanIndices_.size() + (sort_ ? sort_->scratchBytes() : 0) +
-              (method_ == VolumeMethod::Preintegrated ? preint_.texelCount() * 16 : 0) +
-              (cloud_ ? radiance_.size() + size_t(vertexDims_.x) * size_t(vertexDims_.y) * size_t(vertexDims_.z) * 4 : 0);
+              (method_ == VolumeMethod::Preintegrated ? preint_.texelCount() * tableTexelBytes_ : 0) +
+              (cloud_ ? radiance_.size() : 0) +
+              (lit_ ? size_t(vertexDims_.x) * size_t(vertexDims_.y) * size_t(vertexDims_.z) * 4 : 0);
 }
 
-void VolumeRenderer::setUpCloud(const LatticeMesh& mesh, const LightingParams& lighting) {
+void VolumeRenderer::setUpCloud(const LatticeMesh& mesh, const LatticeMesh& whole, const LightingParams& lighting) {
   cloud_ = true;
   cloudK_ = lighting.extinctionPerDensity;
   albedo_ = lighting.albedo;
   vertexCount_ = uint32_t(mesh.values.size());
   lit_ = radianceUpperBound(lighting) > 0.0;
   gMax_ = std::max(radianceUpperBound(lighting), 1e-6);
-  rhoMax_ = cloudK_ * std::max<double>(mesh.maxValue(), 1e-30);
-  DensityGrid grid = denseGridOf(mesh);
+  rhoMax_ = cloudK_ * std::max<double>(whole.maxValue(), 1e-30);
+  DensityGrid grid = denseGridOf(whole);  // the shadows of every slab
   if (lod_) {
     // The hierarchy's tets have lattice points for vertices: g at every point of the grid.
-    size_t points = grid.values.size();
-    if (points * 16 > (size_t(128) << 20))
-      fail("{}: a lit cloud with quality.lod_error needs g at all {} lattice points; at most 8 M (128 MiB)",
-           "volume", points);
-    std::vector<gpu::VolumeVertex> dense(points);
-    for (int z = 0; z < grid.dims.z; ++z)
+    size_t points = grid.values.size(), range = ctx_.properties.limits.maxStorageBufferRange;
+    if (points * sizeof(gpu::VolumeVertex) > range)
+      fail("{}: a lit cloud with quality.lod_error needs g at all {} lattice points; at most {} (maxStorageBufferRange "
+           "{} bytes)",
+           label_, points, range / sizeof(gpu::VolumeVertex), range);
+    std::vector<gpu::VolumeVertex> dense(lit_ ? points : 0);
+    for (int z = 0; lit_ && z < grid.dims.z; ++z)
       for (int y = 0; y < grid.dims.y; ++y)
         for (int x = 0; x < grid.dims.x; ++x) {
           size_t i = size_t(x) + size_t(grid.dims.x) * (size_t(y) + size_t(grid.dims.y) * size_t(z));
           glm::dvec3 w = glm::dvec3(worldFromLattice_ * glm::dvec4(x, y, z, 1.0)) - originWorld_;
           dense[i].positionValue = glm::vec4(glm::vec3(w), grid.values[i]);
         }
-    denseVertices_ = vk::uploadBuffer(ctx_, dense.data(), dense.size() * sizeof(gpu::VolumeVertex),
-                                      VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "dense vertices");
+    if (lit_)
+      denseVertices_ = vk::uploadBuffer(ctx_, dense.data(), dense.size() * sizeof(gpu::VolumeVertex),
+                                        VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "dense vertices");
     vertexCount_ = uint32_t(points);
   }
-  density_ = vk::uploadImage3D(ctx_, VK_FORMAT_R32_SFLOAT, {uint32_t(grid.dims.x), uint32_t(grid.dims.y), uint32_t(grid.dims.z)},
-                               grid.values.data(), grid.values.size() * sizeof(float), "density");
-  densitySampler_ = vk::Sampler(ctx_, VK_FILTER_LINEAR);
   radiance_ = vk::Buffer(ctx_, std::max<VkDeviceSize>(VkDeviceSize(vertexCount_) * 16, 16),
                          VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                          false, "radiance");
+  if (!lit_) return;  // g = 0 (recordRadiance clears the buffer): no density image and no lighting pass
+  // The density image: a grid beyond maxImageDimension3D is halved (2x2x2 means) until it fits; the
+  // radiance pass samples it in normalised coordinates, so it then sees a smoother cloud.
+  const int maxDim = int(std::min<uint32_t>(ctx_.properties.limits.maxImageDimension3D, 1u << 30));
+  const glm::ivec3 fullDims = grid.dims;
+  while (grid.dims.x > maxDim || grid.dims.y > maxDim || grid.dims.z > maxDim) grid = halved(grid);
+  if (grid.dims != fullDims)
+    notices_.push_back(fmt::format("{}: the {}x{}x{} density grid exceeds maxImageDimension3D {}: lit from a {}x{}x{} copy",
+                                   label_, fullDims.x, fullDims.y, fullDims.z, maxDim, grid.dims.x, grid.dims.y,
+                                   grid.dims.z));
+  density_ = vk::uploadImage3D(ctx_, VK_FORMAT_R32_SFLOAT, {uint32_t(grid.dims.x), uint32_t(grid.dims.y), uint32_t(grid.dims.z)},
+                               grid.values.data(), grid.values.size() * sizeof(float), "density");
+  densitySampler_ = vk::Sampler(ctx_, VK_FILTER_LINEAR);
   GpuLightingUniforms lu = packLightingUniforms(mesh, lighting);
   lu.vertexDims.w = int(vertexCount_);  // with LOD: every lattice point
   lightingUniforms_ = vk::uploadBuffer(ctx_, &lu, sizeof lu, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, "lighting");
@@ -267,8 +312,9 @@ void VolumeRenderer::setUpLod(const LatticeMesh& mesh, const QualityDesc& qualit
   hierarchy_ = std::make_unique<TetHierarchy>(vertexDims_, std::span<const float>(dense_));
   glm::ivec3 p = hierarchy_->paddedDims();
   size_t leaves = 6 * size_t(p.x - 1) * size_t(p.y - 1) * size_t(p.z - 1);
-  // One frame's list stays within a storage buffer's range (128 MiB on lavapipe): 4 M tets.
-  lodCapacity_ = uint32_t(std::min<size_t>(std::max<size_t>(leaves, 1), (size_t(128) << 20) / (8 * 4)));
+  // One frame's list stays within a storage buffer's range (128 MiB on lavapipe: 4 M tets).
+  lodCapacity_ = uint32_t(std::min<size_t>(std::max<size_t>(leaves, 1),
+                                           ctx_.properties.limits.maxStorageBufferRange / kLodTetBytes));
 }
 
 uint32_t VolumeRenderer::selectLod(const Camera& camera) {
@@ -281,11 +327,11 @@ uint32_t VolumeRenderer::selectLod(const Camera& camera) {
   if (lodScratch_.size() > lodCapacity_)
     fail("quality.lod_error {}: {} tets in one frame, more than {}: raise the error", lodError_, lodScratch_.size(),
          lodCapacity_);
-  VkDeviceSize need = VkDeviceSize(std::max<size_t>(lodScratch_.size(), 1)) * 32;
+  VkDeviceSize need = VkDeviceSize(std::max<size_t>(lodScratch_.size(), 1)) * kLodTetBytes;
   if (!lodTets_.handle() || lodTets_.size() < need) {
     // The previous frame has completed (one frame in flight): the old list can go.
-    VkDeviceSize bytes = std::min<VkDeviceSize>(std::max<VkDeviceSize>(need + need / 2, 4096 * 32),
-                                                VkDeviceSize(lodCapacity_) * 32);
+    VkDeviceSize bytes = std::min<VkDeviceSize>(std::max<VkDeviceSize>(need + need / 2, 4096 * kLodTetBytes),
+                                                VkDeviceSize(lodCapacity_) * kLodTetBytes);
     lodTets_ = vk::Buffer(ctx_, std::max(bytes, need), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true, "lod tets");
   }
   const bool skipEmpty = (flags_ & NEBEL_ZERO_IS_EMPTY) != 0;
@@ -323,7 +369,8 @@ void VolumeRenderer::buildTable(const TransferRGB& emission, const TransferScala
                                 const LatticeMesh& mesh, const QualityDesc& quality) {
   // The longest segment: a cell's diagonal, or with LOD a root cube's (the coarsest tets).
   double lMax = mesh.maxTetEdgeMetres() * (lod_ ? double(hierarchy_->rootSize()) : 1.0);
-  preint_ = makePreintParams(emission, absorption, sMin, sMax, std::max(lMax, 1e-30), quality.preintTable);
+  preint_ = makePreintParams(emission, absorption, sMin, sMax, std::max(lMax, 1e-30), quality.preintTable,
+                             quality.preintLAxis == PreintLAxis::Linear ? PreintAxis::Linear : PreintAxis::Log1p);
   glm::ivec3 n = preint_.resolution;
   // The largest change of extinction across one scalar texel (rho is piecewise linear: its steepest piece).
   double slope = 0.0;
@@ -331,26 +378,55 @@ void VolumeRenderer::buildTable(const TransferRGB& emission, const TransferScala
     slope = std::max(slope, std::abs(double(absorption.values[k] - absorption.values[k - 1])) /
                                 double(absorption.knots[k] - absorption.knots[k - 1]));
   rhoSlopePerTexel_ = slope * (preint_.sMax - preint_.sMin) / double(std::max(1, std::min(n.x, n.y) - 1));
-  table_ = vk::Image(ctx_, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(n.x), uint32_t(n.y), uint32_t(n.z)},
-                     VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
-                     VK_IMAGE_ASPECT_COLOR_BIT, "preint table");
+  VkExtent3D extent{uint32_t(n.x), uint32_t(n.y), uint32_t(n.z)};
+  // The compute pass writes RGBA32F (a storage image's format is fixed in the shader); a half table is
+  // that image blitted (converted texel by texel, same size: no filtering) into RGBA16F.
+  const bool half = quality.preintPrecision == PreintPrecision::Half;
+  tableTexelBytes_ = half ? 8 : 16;
+  vk::Image built(ctx_, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, extent,
+                  VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                  VK_IMAGE_ASPECT_COLOR_BIT, "preint table");
+  if (half)
+    table_ = vk::Image(ctx_, VK_IMAGE_TYPE_3D, VK_FORMAT_R16G16B16A16_SFLOAT, extent,
+                       VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                       VK_IMAGE_ASPECT_COLOR_BIT, "preint table (half)");
   vk::Pipeline build = vk::makeComputePipeline(ctx_, "preint_table.comp",
                                                {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
                                                sizeof(PreintPushConstants));
   PreintPushConstants pc = preint_.pushConstants();
   ctx_.submitOnce([&](VkCommandBuffer cmd) {
-    vk::imageBarrier(cmd, table_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_2_NONE, 0,
+    vk::imageBarrier(cmd, built, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_2_NONE, 0,
                      VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
     vk::bindPipeline(ctx_, cmd, build,
-                     {vk::Descriptor::storageImage(table_.view()), vk::Descriptor::storageBuffer(transfer_.handle())}, &pc,
+                     {vk::Descriptor::storageImage(built.view()), vk::Descriptor::storageBuffer(transfer_.handle())}, &pc,
                      sizeof pc);
     auto groups = [](int v) { return uint32_t((v + kPreintLocalSize - 1) / kPreintLocalSize); };
     vkCmdDispatch(cmd, groups(n.x), groups(n.y), groups(n.z));
-    // The table is only sampled from now on.
-    vk::imageBarrier(cmd, table_, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+    if (!half) {
+      // The table is only sampled from now on.
+      vk::imageBarrier(cmd, built, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                       VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+      return;
+    }
+    // Half: the float table is the blit's source, the half one its destination, then only sampled.
+    vk::imageBarrier(cmd, built, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                      VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                     VK_PIPELINE_STAGE_2_BLIT_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);
+    vk::imageBarrier(cmd, table_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE,
+                     0, VK_PIPELINE_STAGE_2_BLIT_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    VkImageBlit region{};
+    region.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.dstSubresource = region.srcSubresource;
+    region.srcOffsets[1] = {n.x, n.y, n.z};
+    region.dstOffsets[1] = region.srcOffsets[1];
+    vkCmdBlitImage(cmd, built.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, table_.handle(),
+                   VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region, VK_FILTER_NEAREST);
+    vk::imageBarrier(cmd, table_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+                     VK_PIPELINE_STAGE_2_BLIT_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
                      VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
   });
+  if (!half) table_ = std::move(built);  // else `built` goes now: submitOnce has waited for the blit
 }
 
 double VolumeRenderer::distanceFrom(const glm::dvec3& eye) const { return glm::length(boundsCentre_ - eye); }
@@ -376,7 +452,9 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
   relFromLattice[3] = glm::dvec4(originWorld_ - camera.eye, 1.0);  // the same translation, subtracted in double
   u.relFromLattice = glm::mat4(relFromLattice);
   u.latticeFromRel = glm::mat4(glm::inverse(relFromLattice));
-  u.eyeLattice = glm::vec4(glm::vec3(latticeFromWorld_ * glm::dvec4(camera.eye, 1.0)), 0.0f);
+  // Centroid keys: maxKey steps over the farthest distance any point of the volume can have.
+  float keyPerMetre = centroidKey_ ? float(double(maxKey_) / (distanceFrom(camera.eye) + boundsRadius_ + 1e-30)) : 0.0f;
+  u.eyeLattice = glm::vec4(glm::vec3(latticeFromWorld_ * glm::dvec4(camera.eye, 1.0)), keyPerMetre);
   u.vertexDims = glm::ivec4(vertexDims_, 0);
   u.counts = glm::uvec4(cellCount_, maxKey_, flags_, methodId(method_));
   u.tableRange = glm::vec4(float(preint_.sMin), float(preint_.sMax), float(preint_.lMax), float(preint_.lScale));

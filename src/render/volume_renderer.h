@@ -13,6 +13,7 @@
 #include "vk/resources.h"
 
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace nebel {
@@ -29,8 +30,10 @@ class VolumeRenderer {
  public:
   // `opaqueDepth`: the scene draws opaque surfaces, so fans are depth-tested for early rejection.
   // `lighting`: required for desc.optics == Cloud (the radiance pass's sun, sky, k and albedo).
+  // `whole`: when `mesh` is one slab of a volume too large for one storage buffer (planSlabs), the
+  // volume's whole mesh: a cloud is lit by all of it and every slab gets the same table.
   VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const LatticeMesh& mesh, const QualityDesc& quality,
-                 bool opaqueDepth, const LightingParams* lighting = nullptr);
+                 bool opaqueDepth, const LightingParams* lighting = nullptr, const LatticeMesh* whole = nullptr);
 
   // Records the volume's passes for this camera (uniforms are written now: one frame in flight).
   void record(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets, vk::PassTimer& timer);
@@ -52,19 +55,23 @@ class VolumeRenderer {
 
   double distanceFrom(const glm::dvec3& eye) const;  // to the bbox centre, for ordering volumes
   size_t gpuBytes() const { return gpuBytes_; }
+  // What was changed to fit the device (a density grid halved for maxImageDimension3D).
+  const std::vector<std::string>& notices() const { return notices_; }
   size_t tetCount() const { return tetCount_; }
   VolumeMethod method() const { return method_; }
 
  private:
   void buildTable(const TransferRGB& emission, const TransferScalar& absorption, double sMin, double sMax,
                   const LatticeMesh& mesh, const QualityDesc& quality);
-  void setUpCloud(const LatticeMesh& mesh, const LightingParams& lighting);
+  void setUpCloud(const LatticeMesh& mesh, const LatticeMesh& whole, const LightingParams& lighting);
   void recordRadiance(VkCommandBuffer cmd, vk::PassTimer& timer);
   void setUpLod(const LatticeMesh& mesh, const QualityDesc& quality);
   uint32_t selectLod(const Camera& camera);  // this frame's tets into lodTets_; returns their count
 
   vk::Context& ctx_;
   VolumeMethod method_;
+  std::string label_;  // the file, for messages
+  std::vector<std::string> notices_;
   size_t tetCount_ = 0;
   uint32_t cellCount_ = 0;
   bool cells_mode_ = false;     // quality.primitive = cells
@@ -79,6 +86,9 @@ class VolumeRenderer {
   glm::dvec3 originWorld_{0.0};
   glm::ivec3 vertexDims_{0};
   glm::dvec3 boundsCentre_{0.0};
+  double boundsRadius_ = 0.0;   // half the bbox diagonal
+  bool centroidKey_ = false;    // quality.sort_key centroid
+  size_t tableTexelBytes_ = 16; // RGBA32F, or 8 for quality.preint_precision half
   PreintParams preint_;
   double rhoSlopePerTexel_ = 0.0;  // see NEBEL_TABLE_MAX_TEXEL_DEPTH
   size_t gpuBytes_ = 0;

@@ -176,8 +176,9 @@ struct LodBuilder {
   const std::array<glm::dvec4, 6>& planes;
   glm::dvec3 eye;
   double c = 0, df2 = 0;
-  std::vector<float> w;          // geomorph weight per node centre, 0 = not subdivided
-  std::vector<uint32_t> vmap;    // grid point -> vertex index + 1
+  std::vector<float>& w;          // geomorph weight per node centre, 0 = not subdivided
+  std::vector<uint32_t>& vmap;    // grid point -> vertex index + 1
+  std::vector<size_t>& touched;   // grid points whose w or vmap this build set
   TerrainMesh mesh;
 
   struct Val {
@@ -199,6 +200,7 @@ struct LodBuilder {
 
   void refine(int i, int j, int s, bool root) {
     const size_t k = t.idx(i, j);
+    touched.push_back(k);
     if (root) {
       w[k] = 1.0f;
     } else {
@@ -221,6 +223,7 @@ struct LodBuilder {
       mesh.fogThickness.push_back(v.f);
       mesh.uv.emplace_back(float(double(i) / (t.S_ - 1)), float(double(j) / (t.S_ - 1)));
       slot = uint32_t(mesh.positions.size());
+      touched.push_back(t.idx(i, j));
     }
     return slot - 1;
   }
@@ -302,19 +305,21 @@ struct LodBuilder {
 };
 
 TerrainMesh TerrainLod::build(const glm::dvec3& eye, const std::array<glm::dvec4, 6>& planes, double res) const {
-  LodBuilder b{*this, planes, eye};
+  std::lock_guard<std::mutex> lock(scratchMutex_);
+  const size_t n = size_t(S_) * size_t(S_);
+  if (scratchW_.size() != n) scratchW_.assign(n, 0.0f), scratchVmap_.assign(n, 0u);  // zero from here on
+  LodBuilder b{*this, planes, eye, 0.0, 0.0, scratchW_, scratchVmap_, scratchTouched_, {}};
   b.c = std::sqrt(std::max(res, 0.0));
   double off = std::abs(eye.y - heightAt(eye.x, eye.z));
   if (opt_.minOffset > 0) off = std::max(off - opt_.minOffset * minres_ * D_, 0.0);
   b.df2 = off * off;
-  const size_t n = size_t(S_) * size_t(S_);
-  b.w.assign(n, 0.0f);
-  b.vmap.assign(n, 0u);
   const int r = S_ / 2;
   b.refine(r, r, S_ - 1, true);
   LodBuilder::Val e[4];
   for (int k = 0; k < 4; ++k) e[k] = b.truth(r + kCornerDi[k] * r, r + kCornerDj[k] * r);
   b.draw(r, r, S_ - 1, e, -1);
+  for (size_t k : scratchTouched_) scratchW_[k] = 0.0f, scratchVmap_[k] = 0u;  // zero again for the next build
+  scratchTouched_.clear();
   b.mesh.origin = glm::dvec3(0.0);
   return std::move(b.mesh);
 }

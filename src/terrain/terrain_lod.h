@@ -26,6 +26,7 @@
 
 #include <array>
 #include <cstdint>
+#include <mutex>
 #include <vector>
 
 namespace nebel {
@@ -85,6 +86,13 @@ class TerrainLod {
   std::vector<float> fog_;        // metres (empty without fog)
   std::vector<float> d2_;         // per node centre: d2 normalised by the node's edge length (d2 units)
   std::vector<float> boxMin_, boxMax_;  // per node centre: height range (terrain and fog bottom .. fog top)
+  // build()'s per-grid-point scratch (geomorph weights, vertex slots), kept zeroed between builds by
+  // resetting only what a build touched: allocating and zeroing 8 bytes x S^2 afresh each frame (8 MiB
+  // at S = 1025, Yukon) cost more than the LOD itself, mostly in page faults. Builds take turns.
+  mutable std::mutex scratchMutex_;
+  mutable std::vector<float> scratchW_;
+  mutable std::vector<uint32_t> scratchVmap_;
+  mutable std::vector<size_t> scratchTouched_;
 
   friend struct LodBuilder;
 };

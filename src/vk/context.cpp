@@ -50,6 +50,22 @@ const char* typeName(VkPhysicalDeviceType t) {
   }
 }
 
+// Test hooks: NEBEL_LIMIT_STORAGE_BUFFER_RANGE=bytes and NEBEL_LIMIT_IMAGE_DIMENSION_3D=texels lower the
+// device's maxStorageBufferRange and maxImageDimension3D (never raise them), so tests on lavapipe can
+// reach the code paths of devices with small limits (mesh slabs, clamped tables and density images).
+void lowerLimitsForTests(VkPhysicalDeviceLimits& limits) {
+  auto lower = [](const char* name, uint32_t& limit) {
+    const char* env = std::getenv(name);
+    if (!env || !*env) return;
+    char* end = nullptr;
+    unsigned long long v = std::strtoull(env, &end, 10);
+    if (*end != '\0' || v == 0) fail("{}={}: expected a positive integer", name, env);
+    limit = uint32_t(std::min<unsigned long long>(v, limit));
+  };
+  lower("NEBEL_LIMIT_STORAGE_BUFFER_RANGE", limits.maxStorageBufferRange);
+  lower("NEBEL_LIMIT_IMAGE_DIMENSION_3D", limits.maxImageDimension3D);
+}
+
 int typeScore(VkPhysicalDeviceType t) {
   switch (t) {
     case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return 4;
@@ -223,6 +239,7 @@ Context::Context(const ContextOptions& options) {
   physicalDevice = devs[size_t(chosen)];
   summary = sums[size_t(chosen)];
   vkGetPhysicalDeviceProperties(physicalDevice, &properties);
+  lowerLimitsForTests(properties.limits);
   vkGetPhysicalDeviceMemoryProperties(physicalDevice, &memoryProperties);
   timestampPeriodNs = properties.limits.timestampPeriod;
 
@@ -264,6 +281,8 @@ Context::Context(const ContextOptions& options) {
   e2.features.fragmentStoresAndAtomics = f2.features.fragmentStoresAndAtomics;
   e2.features.shaderInt64 = f2.features.shaderInt64;
   e2.features.shaderFloat64 = f2.features.shaderFloat64;
+  e2.features.depthClamp = f2.features.depthClamp;
+  depthClampSupported = f2.features.depthClamp == VK_TRUE;
 
   std::vector<const char*> devExt = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
   if (options.needSwapchain) devExt.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
@@ -330,9 +349,22 @@ void Context::submitOnce(const std::function<void(VkCommandBuffer)>& record) {
   VkFence fence;
   VK_CHECK(vkCreateFence(device, &fci, nullptr, &fence));
   VkResult r = vkQueueSubmit2(queue, 1, &si, fence);
-  if (r == VK_SUCCESS) r = vkWaitForFences(device, 1, &fence, VK_TRUE, UINT64_MAX);
+  if (r == VK_SUCCESS) r = waitForFence(fence);
   vkDestroyFence(device, fence, nullptr);
   VK_CHECK(r);
+}
+
+VkResult Context::waitForFence(VkFence fence) {
+  // Test hook: NEBEL_INJECT_DEVICE_LOST=k reports the k-th wait of the process (counted from 1) as a
+  // lost device, after the work really completed (so the objects can still be destroyed cleanly).
+  static const long lostAt = [] {
+    const char* env = std::getenv("NEBEL_INJECT_DEVICE_LOST");
+    return env ? std::strtol(env, nullptr, 10) : 0L;
+  }();
+  static std::atomic<long> waits{0};
+  VkResult r = vkWaitForFences(device, 1, &fence, VK_TRUE, UINT64_MAX);
+  if (r == VK_SUCCESS && lostAt > 0 && waits.fetch_add(1) + 1 == lostAt) r = VK_ERROR_DEVICE_LOST;
+  return r;
 }
 
 uint32_t Context::findMemoryType(uint32_t typeBits, VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred) const {
@@ -342,6 +374,30 @@ uint32_t Context::findMemoryType(uint32_t typeBits, VkMemoryPropertyFlags requir
       if ((typeBits & (1u << i)) && (memoryProperties.memoryTypes[i].propertyFlags & want) == want) return i;
   }
   throw VulkanError(fmt::format("no Vulkan memory type with flags {:#x}", required), VK_ERROR_OUT_OF_DEVICE_MEMORY);
+}
+
+void Context::trackAllocation(VkDeviceMemory memory, const char* name, VkDeviceSize bytes) {
+  std::lock_guard lock(allocationsMutex_);
+  allocations_[memory] = {name && *name ? name : "unnamed", bytes};
+}
+
+void Context::untrackAllocation(VkDeviceMemory memory) {
+  std::lock_guard lock(allocationsMutex_);
+  allocations_.erase(memory);
+}
+
+VkDeviceSize Context::liveDeviceBytes() const {
+  std::lock_guard lock(allocationsMutex_);
+  VkDeviceSize total = 0;
+  for (const auto& [memory, allocation] : allocations_) total += allocation.second;
+  return total;
+}
+
+std::map<std::string, VkDeviceSize> Context::liveDeviceBytesByName() const {
+  std::lock_guard lock(allocationsMutex_);
+  std::map<std::string, VkDeviceSize> byName;
+  for (const auto& [memory, allocation] : allocations_) byName[allocation.first] += allocation.second;
+  return byName;
 }
 
 }  // namespace nebel::vk

@@ -7,7 +7,10 @@
 
 #include <atomic>
 #include <functional>
+#include <map>
+#include <mutex>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace nebel::vk {
@@ -49,6 +52,7 @@ class Context {
   DeviceSummary summary;
   double timestampPeriodNs = 1.0;
   bool timestampsSupported = false;
+  bool depthClampSupported = false;  // enabled when the device has it (the fog passes use it)
 
   // Validation messages (warnings and errors) seen so far; tests fail when it is non-zero.
   uint32_t validationMessageCount() const { return validationMessages_.load(); }
@@ -56,10 +60,19 @@ class Context {
 
   // Records with `record`, submits, waits. For set-up work and readbacks.
   void submitOnce(const std::function<void(VkCommandBuffer)>& record);
+  // vkWaitForFences without a timeout; every wait for submitted work goes through it.
+  VkResult waitForFence(VkFence fence);
 
   uint32_t findMemoryType(uint32_t typeBits, VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred = 0) const;
 
   static std::vector<DeviceSummary> listDevices();
+
+  // Device memory held now by Buffer and Image allocations, by their names (nebel render --stats
+  // device_bytes): what a scene costs. Buffer and Image record and release their allocations.
+  void trackAllocation(VkDeviceMemory memory, const char* name, VkDeviceSize bytes);
+  void untrackAllocation(VkDeviceMemory memory);
+  VkDeviceSize liveDeviceBytes() const;
+  std::map<std::string, VkDeviceSize> liveDeviceBytesByName() const;
 
   PFN_vkCmdPushDescriptorSetKHR cmdPushDescriptorSet = nullptr;
 
@@ -70,6 +83,8 @@ class Context {
   VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
   std::atomic<uint32_t> validationMessages_{0};
   bool validation_ = false;
+  mutable std::mutex allocationsMutex_;  // the viewer builds renderers on a worker thread
+  std::unordered_map<VkDeviceMemory, std::pair<std::string, VkDeviceSize>> allocations_;
 };
 
 }  // namespace nebel::vk

@@ -65,13 +65,18 @@ void Pipeline::reset() {
   ctx_ = nullptr;
 }
 
-Pipeline makeComputePipeline(Context& ctx, const std::string& shader, const BindingTypes& bindings, uint32_t pushBytes) {
+Pipeline makeComputePipeline(Context& ctx, const std::string& shader, const BindingTypes& bindings, uint32_t pushBytes,
+                             const std::vector<uint32_t>& constants) {
   VkDescriptorSetLayout setLayout;
   VkPipelineLayout layout;
   makeLayout(ctx, bindings, pushBytes, VK_SHADER_STAGE_COMPUTE_BIT, setLayout, layout);
   VkShaderModule module = makeModule(ctx, shader);
+  std::vector<VkSpecializationMapEntry> entries;
+  for (uint32_t i = 0; i < constants.size(); ++i) entries.push_back({i, i * 4, 4});
+  VkSpecializationInfo spec{uint32_t(entries.size()), entries.data(), constants.size() * 4, constants.data()};
   VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-  ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main", nullptr};
+  ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main",
+              entries.empty() ? nullptr : &spec};
   ci.layout = layout;
   VkPipeline pipeline;
   VkResult r = vkCreateComputePipelines(ctx.device, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline);
@@ -105,6 +110,7 @@ Pipeline makeGraphicsPipeline(Context& ctx, const GraphicsPipelineDesc& d) {
   vp.scissorCount = 1;
   VkPipelineRasterizationStateCreateInfo rs{VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO};
   rs.polygonMode = VK_POLYGON_MODE_FILL;
+  rs.depthClampEnable = d.depthClamp;
   rs.cullMode = d.cullMode;
   rs.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;
   rs.lineWidth = 1.0f;

@@ -35,7 +35,9 @@ class Pipeline {
 // Descriptor types of bindings 0, 1, ... of the pipeline's single push-descriptor set.
 using BindingTypes = std::vector<VkDescriptorType>;
 
-Pipeline makeComputePipeline(Context& ctx, const std::string& shader, const BindingTypes& bindings, uint32_t pushConstantBytes);
+// `constants`: specialization constants 0, 1, ... of the shader (uint32 each).
+Pipeline makeComputePipeline(Context& ctx, const std::string& shader, const BindingTypes& bindings, uint32_t pushConstantBytes,
+                             const std::vector<uint32_t>& constants = {});
 
 enum class Blend {
   None,           // opaque
@@ -58,6 +60,7 @@ struct GraphicsPipelineDesc {
   VkFormat depthFormat = VK_FORMAT_UNDEFINED;
   bool depthTest = false;
   bool depthWrite = false;
+  bool depthClamp = false;  // primitives are not clipped at near and far, their depth clamped (needs the feature)
   VkCompareOp depthCompare = VK_COMPARE_OP_GREATER_OR_EQUAL;  // reversed Z
   Blend blend = Blend::None;
   std::vector<uint32_t> fragmentConstants;  // specialization constants 0, 1, ... of the fragment shader

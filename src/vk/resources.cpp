@@ -54,6 +54,7 @@ Buffer::Buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool h
       memory_ = VK_NULL_HANDLE;
       allocationFailed(r, "buffer", name, req.size);
     }
+    ctx.trackAllocation(memory_, name, req.size);
     VK_CHECK(vkBindBufferMemory(ctx.device, buffer_, memory_, 0));
     if (hostVisible) VK_CHECK(vkMapMemory(ctx.device, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_));
   } catch (...) {
@@ -77,7 +78,10 @@ Buffer& Buffer::operator=(Buffer&& o) noexcept {
 void Buffer::reset() {
   if (!ctx_) return;
   if (buffer_) vkDestroyBuffer(ctx_->device, buffer_, nullptr);
-  if (memory_) vkFreeMemory(ctx_->device, memory_, nullptr);
+  if (memory_) {
+    ctx_->untrackAllocation(memory_);
+    vkFreeMemory(ctx_->device, memory_, nullptr);
+  }
   buffer_ = VK_NULL_HANDLE;
   memory_ = VK_NULL_HANDLE;
   mapped_ = nullptr;
@@ -110,6 +114,7 @@ Image::Image(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent,
       memory_ = VK_NULL_HANDLE;
       allocationFailed(r, "image", name, req.size);
     }
+    ctx.trackAllocation(memory_, name, req.size);
     VK_CHECK(vkBindImageMemory(ctx.device, image_, memory_, 0));
     VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
     vi.image = image_;
@@ -141,7 +146,10 @@ void Image::reset() {
   if (!ctx_) return;
   if (view_) vkDestroyImageView(ctx_->device, view_, nullptr);
   if (image_) vkDestroyImage(ctx_->device, image_, nullptr);
-  if (memory_) vkFreeMemory(ctx_->device, memory_, nullptr);
+  if (memory_) {
+    ctx_->untrackAllocation(memory_);
+    vkFreeMemory(ctx_->device, memory_, nullptr);
+  }
   view_ = VK_NULL_HANDLE;
   image_ = VK_NULL_HANDLE;
   memory_ = VK_NULL_HANDLE;
@@ -260,6 +268,12 @@ Sampler& Sampler::operator=(Sampler&& o) noexcept {
 void imageBarrier(VkCommandBuffer cmd, const Image& image, VkImageLayout from, VkImageLayout to,
                   VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage,
                   VkAccessFlags2 dstAccess) {
+  imageBarrier(cmd, image.handle(), image.aspect(), from, to, srcStage, srcAccess, dstStage, dstAccess);
+}
+
+void imageBarrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect, VkImageLayout from, VkImageLayout to,
+                  VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage,
+                  VkAccessFlags2 dstAccess) {
   VkImageMemoryBarrier2 b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
   b.srcStageMask = srcStage;
   b.srcAccessMask = srcAccess;
@@ -269,8 +283,8 @@ void imageBarrier(VkCommandBuffer cmd, const Image& image, VkImageLayout from, V
   b.newLayout = to;
   b.srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
   b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-  b.image = image.handle();
-  b.subresourceRange = {image.aspect(), 0, 1, 0, 1};
+  b.image = image;
+  b.subresourceRange = {aspect, 0, 1, 0, 1};
   VkDependencyInfo di{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
   di.imageMemoryBarrierCount = 1;
   di.pImageMemoryBarriers = &b;

@@ -1,6 +1,7 @@
 // LatticeMesh queries (the mesh itself is built in lattice_build.cpp).
 #include "volume/lattice_mesh.h"
 
+#include "core/error.h"
 #include "volume/kuhn.h"
 
 #include <tbb/blocked_range.h>
@@ -57,6 +58,61 @@ void LatticeMesh::worldBounds(glm::dvec3& lo, glm::dvec3& hi) const {
       [](const Box& a, const Box& b) { return Box{glm::min(a.lo, b.lo), glm::max(a.hi, b.hi)}; });
   lo = box.lo;
   hi = box.hi;
+}
+
+std::vector<LatticeSlab> planSlabs(const LatticeMesh& mesh, size_t maxVertices, size_t maxCells) {
+  const int layers = std::max(mesh.vertexDims.z - 1, 1);
+  if (mesh.values.size() <= maxVertices && mesh.cells.size() <= maxCells) return {{0, layers}};
+  // Per layer: its cells, and the vertices on its lower plane (a slab [a, b) uses at most the vertices
+  // on planes a..b).
+  std::vector<size_t> cellsAt(size_t(layers), 0), vertsAt(size_t(layers) + 1, 0);
+  for (const LatticeCell& c : mesh.cells) ++cellsAt[size_t(c.cell.z)];
+  for (const glm::ivec3& p : mesh.vertexLattice) ++vertsAt[size_t(std::clamp(p.z, 0, layers))];
+  std::vector<LatticeSlab> slabs;
+  int begin = 0;
+  size_t cells = 0, verts = vertsAt[0];
+  for (int z = 0; z < layers; ++z) {
+    const size_t c = cellsAt[size_t(z)], v = vertsAt[size_t(z) + 1];
+    if (c > maxCells || vertsAt[size_t(z)] + v > maxVertices)
+      fail("cell layer z = {} alone has {} cells and up to {} vertices, more than one storage buffer holds ({} cells, "
+           "{} vertices): use quality.lod_error > 0 for this volume",
+           z, c, vertsAt[size_t(z)] + v, maxCells, maxVertices);
+    if (z > begin && (cells + c > maxCells || verts + v > maxVertices)) {
+      slabs.push_back({begin, z});
+      begin = z;
+      cells = 0;
+      verts = vertsAt[size_t(z)];
+    }
+    cells += c;
+    verts += v;
+  }
+  slabs.push_back({begin, layers});
+  return slabs;
+}
+
+LatticeMesh slabOf(const LatticeMesh& mesh, const LatticeSlab& slab) {
+  LatticeMesh out;
+  out.worldFromLattice = mesh.worldFromLattice;
+  out.indexMin = mesh.indexMin;
+  out.vertexDims = mesh.vertexDims;
+  constexpr uint32_t kUnused = std::numeric_limits<uint32_t>::max();
+  std::vector<uint32_t> remap(mesh.values.size(), kUnused);
+  for (const LatticeCell& c : mesh.cells)
+    if (c.cell.z >= slab.zBegin && c.cell.z < slab.zEnd)
+      for (uint32_t v : c.corners) remap[v] = 0;
+  for (size_t v = 0; v < remap.size(); ++v) {
+    if (remap[v] == kUnused) continue;
+    remap[v] = uint32_t(out.values.size());
+    out.values.push_back(mesh.values[v]);
+    out.vertexLattice.push_back(mesh.vertexLattice[v]);
+  }
+  for (const LatticeCell& c : mesh.cells) {
+    if (c.cell.z < slab.zBegin || c.cell.z >= slab.zEnd) continue;
+    LatticeCell d = c;
+    for (uint32_t& v : d.corners) v = remap[v];
+    out.cells.push_back(d);
+  }
+  return out;
 }
 
 }  // namespace nebel

@@ -36,4 +36,21 @@ struct LatticeMesh {
   void worldBounds(glm::dvec3& lo, glm::dvec3& hi) const;
 };
 
+// Device limits: one volume's buffers must each fit a storage buffer's range (maxStorageBufferRange,
+// 128 MiB on lavapipe). A mesh with more vertices or cells than one buffer holds is drawn as slabs of
+// whole cell layers along lattice z, each a LatticeMesh in the same lattice frame (worldFromLattice,
+// indexMin and vertexDims unchanged) holding the cells of its layers and the vertices they use, in the
+// same relative order. Slabs are convex-separable (the planes z = const): drawn farthest first from the
+// eye's side of each plane they are in visibility order, and a ray's fragments meet the blending in the
+// same order as the whole mesh's.
+struct LatticeSlab {
+  int zBegin = 0, zEnd = 0;  // cell layers [zBegin, zEnd)
+};
+// The fewest contiguous slabs (covering every cell layer of the mesh) with at most maxVertices vertices
+// and maxCells cells each; one slab when the whole mesh fits. UserError when one cell layer alone does
+// not fit.
+std::vector<LatticeSlab> planSlabs(const LatticeMesh& mesh, size_t maxVertices, size_t maxCells);
+// The cells of layers [slab.zBegin, slab.zEnd) and their vertices.
+LatticeMesh slabOf(const LatticeMesh& mesh, const LatticeSlab& slab);
+
 }  // namespace nebel

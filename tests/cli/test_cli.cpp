@@ -1,38 +1,27 @@
 // The nebel command line as a user runs it: exit codes, messages that name the file and the problem,
 // no output left behind on failure, EXR/PNG output, --stats, --frames/--orbit, info and reference.
 #include "core/image_io.h"
+#include "run_nebel.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <sys/wait.h>
+#include <map>
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int exitCode = -1;
-  std::string output;  // stdout and stderr
-};
+using nebel::test::Result;
 
 Result run(const std::string& args, const std::string& env = "") {
-  std::string cmd = std::string("XDG_RUNTIME_DIR=/tmp NEBEL_VALIDATION=1 ") + env + " " + NEBEL_BINARY + " " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  int status = pclose(p);
-  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
+  return nebel::test::runShell(nebel::test::nebelEnvironment() + env + " " + NEBEL_BINARY + " " + args);
 }
 
 class Cli : public ::testing::Test {
@@ -487,4 +476,95 @@ TEST_F(Cli, BadInputChecklist) {
     EXPECT_TRUE(onlyInputs) << label << ": a file was left behind";
     EXPECT_FALSE(fs::exists("/proc/nebel-unwritable.exr"));
   }
+}
+
+namespace {
+
+// A CSV of `nebel bench` (no quoted field holds a newline): the header's columns and each row's fields.
+struct Csv {
+  std::vector<std::string> columns;
+  std::vector<std::map<std::string, std::string>> rows;
+};
+
+std::vector<std::string> csvFields(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    char c = line[i];
+    if (quoted && c == '"' && i + 1 < line.size() && line[i + 1] == '"') out.back() += line[++i];
+    else if (c == '"') quoted = !quoted;
+    else if (c == ',' && !quoted) out.emplace_back();
+    else out.back() += c;
+  }
+  return out;
+}
+
+Csv readCsv(const fs::path& p) {
+  Csv csv;
+  std::ifstream in(p);
+  std::string line;
+  if (std::getline(in, line)) csv.columns = csvFields(line);
+  while (std::getline(in, line)) {
+    std::vector<std::string> f = csvFields(line);
+    std::map<std::string, std::string> row;
+    for (size_t i = 0; i < f.size() && i < csv.columns.size(); ++i) row[csv.columns[i]] = f[i];
+    row["#fields"] = std::to_string(f.size());
+    csv.rows.push_back(row);
+  }
+  return csv;
+}
+
+}  // namespace
+
+// `nebel bench` on a small emissive cloud with absorption (a 16-voxel cumulus scaled to 3 m, optical
+// depth up to ~3 through it) at 64x48, one frame a setting: the columns, one row and one progress line
+// per setting of the sweep, finite numbers, and errors that behave: the 16^2 x 8 table is worse than
+// the 256^2 x 128 one (its trilinear error on the scalar axes is ~16^2 times larger), and exact beats
+// pcp, which drops the absorption (an error of the order of the radiance itself here, against
+// exact's float rounding).
+TEST_F(Cli, BenchSweepsTheKnobsAndErrorsBehave) {
+  fs::path scene = write("b.json", R"({"image": {"width": 64, "height": 48},
+    "camera": {"position": [0, 1, 6], "look_at": [0, 0.8, 0], "fov_y_deg": 45},
+    "volumes": [{"procedural": {"type": "cumulus", "seed": 3, "size": 16},
+                 "transform": {"scale": 0.002},
+                 "emission": [[0, [0, 0, 0]], [1, [0.8, 0.6, 0.4]]], "absorption": [[0, 0], [1, 3]]}]})");
+  fs::path csvPath = dir / "b.csv";
+  Result r = run("bench " + scene.string() + " --csv " + csvPath.string() + " --frames 1");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  Csv csv = readCsv(csvPath);
+  for (const char* c : {"setting", "frame_ms", "tets", "prisms", "max_err", "rmse", "p99_err"})
+    EXPECT_NE(std::find(csv.columns.begin(), csv.columns.end(), c), csv.columns.end()) << c;
+  std::map<std::string, std::map<std::string, std::string>> bySetting;
+  for (const auto& row : csv.rows) {
+    EXPECT_EQ(row.at("#fields"), std::to_string(csv.columns.size())) << row.at("setting");
+    EXPECT_TRUE(bySetting.emplace(row.at("setting"), row).second) << "two rows for " << row.at("setting");
+    for (const char* c : {"frame_ms", "max_err", "rmse", "p99_err"}) {
+      double v = std::stod(row.at(c));
+      EXPECT_TRUE(std::isfinite(v) && v >= 0.0) << row.at("setting") << " " << c << " = " << row.at(c);
+    }
+    EXPECT_GT(std::stod(row.at("frame_ms")), 0.0) << row.at("setting");
+    EXPECT_GT(std::stoll(row.at("tets")), 0) << row.at("setting");
+    EXPECT_EQ(std::stoll(row.at("prisms")), 0) << row.at("setting");
+    EXPECT_LE(std::stod(row.at("p99_err")), std::stod(row.at("max_err"))) << row.at("setting");
+  }
+  // The sweep of this scene (pre-integrated, default table, no terrain): every knob it uses, once.
+  const std::vector<std::string> expected = {
+      "default",          "method=pcp",      "method=exact",      "table=16x16x8",   "table=32x32x16",
+      "table=64x64x32",   "table=256x256x128", "precision=half",  "l_axis=linear",   "lod_error=0.5",
+      "lod_error=1",      "lod_error=2",     "lod_error=4",       "lod_error=8",     "sort_key=centroid",
+      "primitive=cells"};
+  EXPECT_EQ(csv.rows.size(), expected.size());
+  for (const std::string& name : expected) EXPECT_TRUE(bySetting.count(name)) << "no row for " << name;
+  size_t progressLines = 0;
+  for (size_t at = r.output.find("nebel bench: ["); at != std::string::npos; at = r.output.find("nebel bench: [", at + 1))
+    ++progressLines;
+  EXPECT_EQ(progressLines, csv.rows.size());
+  auto err = [&](const std::string& setting, const char* column) {
+    return bySetting.count(setting) ? std::stod(bySetting[setting].at(column)) : -1.0;
+  };
+  EXPECT_GT(err("table=16x16x8", "rmse"), err("table=256x256x128", "rmse"));
+  EXPECT_GT(err("table=16x16x8", "max_err"), err("table=256x256x128", "max_err"));
+  EXPECT_LT(err("method=exact", "max_err"), err("method=pcp", "max_err"));
+  EXPECT_LT(err("method=exact", "rmse"), err("method=pcp", "rmse"));
+  EXPECT_TRUE(folderHoldsOnly({"b.json", "b.csv"}));
 }

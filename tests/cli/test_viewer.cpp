@@ -3,27 +3,23 @@
 // the last frame must be exactly `nebel render` of the camera the viewer reports (--camera-out), the
 // swapchain image the present pass made within one 8-bit step of it, and no validation message may appear.
 #include "core/image_io.h"
+#include "run_nebel.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sys/wait.h>
 #include <unistd.h>
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int exitCode = -1;
-  std::string output;  // stdout and stderr
-};
+using nebel::test::Result;
 
 // The window needs an X server: a private Xvfb from xvfb-run (so no window opens on a desktop), else
 // the current DISPLAY; neither: skip. Parallel tests start their search for a free server number at
@@ -35,22 +31,10 @@ bool haveXvfbRun() {
 }
 
 Result run(const fs::path& cwd, const std::string& args, bool window) {
-  // Validation always; synchronization validation too under `tools/test --sync`.
-  const char* env = std::getenv("NEBEL_VALIDATION");
-  std::string validation = env && std::string(env) == "sync" ? "sync" : "1";
-  std::string prefix = "cd '" + cwd.string() + "' && XDG_RUNTIME_DIR=/tmp NEBEL_VALIDATION=" + validation + " ";
+  std::string prefix = "cd '" + cwd.string() + "' && " + nebel::test::nebelEnvironment();
   if (window && haveXvfbRun())
     prefix += "xvfb-run -a -n " + std::to_string(100 + ::getpid() % 800) + " -s '-screen 0 640x480x24' ";
-  std::string cmd = prefix + NEBEL_BINARY + " " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  int status = pclose(p);
-  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
+  return nebel::test::runShell(prefix + NEBEL_BINARY + " " + args);
 }
 
 struct Png {

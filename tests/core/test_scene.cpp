@@ -203,6 +203,8 @@ TEST(Scene, FogLayersReadEveryKeyAndNameTheirErrors) {
   EXPECT_DOUBLE_EQ(d.lodResFactor, 1.0);
   EXPECT_TRUE(parse("{" + terrain + R"(, "fog": {"thickness_map": "g.pgm", "layers": [{"base": "terrain", "thickness_map": "t.pgm"}]}})")
                   .fog.layers[0].baseIsTerrain);
+  for (auto [name, method] : {std::pair{"pcp_prisms", FogMethod::PcpPrisms}, std::pair{"pcp_multipass", FogMethod::PcpMultipass}})
+    EXPECT_EQ(parse("{" + terrain + R"(, "fog": {"thickness_map": "g.pgm", "method": ")" + name + R"("}})").fog.method, method);
   // A fog of layers only has no ground fog; --set drops the layers.
   SceneDesc only = parse("{" + terrain + R"(, "fog": {"layers": [{"thickness_map": "t.pgm"}]}})");
   EXPECT_TRUE(only.fog.enabled);
@@ -271,4 +273,21 @@ TEST(Scene, HazeKeysDefaultsAndErrors) {
   EXPECT_NE(hazeError(R"({"sea_level": "low"})").find("haze.sea_level: must be a number"), std::string::npos);
   EXPECT_NE(hazeError(R"({"scale_hieght": 10})").find("did you mean 'scale_height'"), std::string::npos);
   EXPECT_NE(errorOf(R"({"haze": {}})").find("needs a \"terrain\""), std::string::npos);
+}
+
+TEST(Scene, QualitySpeedAccuracyKeys) {
+  SceneDesc d = parse("{}");
+  EXPECT_EQ(d.quality.preintPrecision, PreintPrecision::Float);
+  EXPECT_EQ(d.quality.preintLAxis, PreintLAxis::Log1p);
+  EXPECT_EQ(d.quality.sortKey, SortKey::Exact);
+  SceneDesc s = parse(R"({"quality": {"preint_precision": "half", "preint_l_axis": "linear", "sort_key": "centroid"}})");
+  EXPECT_EQ(s.quality.preintPrecision, PreintPrecision::Half);
+  EXPECT_EQ(s.quality.preintLAxis, PreintLAxis::Linear);
+  EXPECT_EQ(s.quality.sortKey, SortKey::Centroid);
+  EXPECT_EQ(parse("{}", {"quality.sort_key=centroid"}).quality.sortKey, SortKey::Centroid);
+  EXPECT_NE(errorOf(R"({"quality": {"preint_precision": "double"}})").find("quality.preint_precision: must be \"float\" or \"half\""),
+            std::string::npos);
+  EXPECT_NE(errorOf(R"({"quality": {"preint_l_axis": "log"}})").find("quality.preint_l_axis"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"quality": {"sort_key": 1}})").find("quality.sort_key"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"quality": {"sort_kee": "exact"}})").find("did you mean 'sort_key'"), std::string::npos);
 }

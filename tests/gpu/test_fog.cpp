@@ -1,6 +1,7 @@
 // PCP ground fog against its closed form: a uniform layer over flat ground adds emission x (the path
-// length inside the layer) to every pixel, seen from above the layer and from inside it, and fog
-// behind an opaque hill is hidden. Extra fog layers (fog.layers: a base of their own, never drawn, and
+// length inside the layer) to every pixel, seen from above the layer and from inside it, and from
+// beside the map (through its border walls), and fog behind an opaque hill is hidden; every pcp
+// method the same. Extra fog layers (fog.layers: a base of their own, never drawn, and
 // their own LOD) against the same closed form, seen from below, from inside and from above.
 #include "gpu_test.h"
 
@@ -59,9 +60,11 @@ class Fog : public test::GpuTest {
     return s;
   }
 
-  // Renders with and without fog; checks that the difference is emission x path length in the layer.
-  void expectClosedForm(double eyeHeight, FogMethod method = FogMethod::Pcp) {
+  // Renders with and without fog; checks that the difference is emission x path length in the layer
+  // (between the near and the far plane: farMetres > 0 moves the far plane into the layer).
+  void expectClosedForm(double eyeHeight, FogMethod method = FogMethod::Pcp, double farMetres = 0.0) {
     SceneDesc with = scene(eyeHeight, true, method), without = scene(eyeHeight, false);
+    if (farMetres > 0.0) with.camera.farMetres = without.camera.farMetres = farMetres;
     FrameStats stats;
     ImageRGBA a = test::renderGpu(*ctx, with, &stats);
     ImageRGBA b = test::renderGpu(*ctx, without);
@@ -75,18 +78,22 @@ class Fog : public test::GpuTest {
         ASSERT_LT(d.y, 0.0);
         // The layer lies between y = 0 and y = 10; rays start at the near plane (planar depth `near`,
         // at distance near x |ray| along the ray), which matters only with the eye inside the layer.
-        double length = std::min(eyeHeight, 10.0) / -d.y;
-        if (eyeHeight < 10.0) length -= with.camera.nearMetres * glm::length(ray);
+        double t0 = std::max(eyeHeight - 10.0, 0.0) / -d.y, t1 = eyeHeight / -d.y;  // distances along the ray
+        t0 = std::max(t0, with.camera.nearMetres * glm::length(ray));
+        t1 = std::min(t1, with.camera.farMetres * glm::length(ray));
+        double length = std::max(t1 - t0, 0.0);  // 0: the fog lies beyond the far plane
         for (int c = 0; c < 3; ++c) {
           double want = with.fog.emission[c] * length;
           double got = double(a.at(x, y)[c]) - double(b.at(x, y)[c]);
           ASSERT_TRUE(std::isfinite(got));
-          maxRel = std::max(maxRel, std::abs(got - want) / want);
+          // Relative to the path, at least 1 m of it.
+          maxRel = std::max(maxRel, std::abs(got - want) / (with.fog.emission[c] * std::max(length, 1.0)));
         }
       }
     // Float: the plane intersections and the subtraction of two radiances of ~1 lose ~1e-6 relative.
-    EXPECT_LT(maxRel, 1e-3) << "eye height " << eyeHeight;
-    std::printf("fog eye %.1f m: max relative error %.2e, %llu prisms\n", eyeHeight, maxRel, (unsigned long long)stats.prisms);
+    EXPECT_LT(maxRel, 1e-3) << "eye height " << eyeHeight << ", method " << int(method);
+    std::printf("fog eye %.1f m, method %d, far %.0f m: max relative error %.2e, %llu prisms\n", eyeHeight, int(method),
+                with.camera.farMetres, maxRel, (unsigned long long)stats.prisms);
   }
   fs::path dir;
 };
@@ -96,6 +103,18 @@ class Fog : public test::GpuTest {
 TEST_F(Fog, UniformLayerSeenFromAbove) { expectClosedForm(50.0); }
 
 TEST_F(Fog, UniformLayerSeenFromInside) { expectClosedForm(4.0); }
+
+// The far plane (planar depth 75 m) cuts the layer: rays that leave the fog beyond it add the part
+// before it, and what they crossed nearer is kept (pcp's exits beyond the far plane are drawn with a
+// clamped depth, so the sum of signed depths still closes).
+TEST_F(Fog, FarPlaneInsideTheLayer) {
+  for (FogMethod method : {FogMethod::Pcp, FogMethod::PcpPrisms, FogMethod::PcpMultipass}) expectClosedForm(50.0, method, 75.0);
+}
+
+// The per-prism one-pass form (what pcp is with haze).
+TEST_F(Fog, PrismsSeenFromAbove) { expectClosedForm(50.0, FogMethod::PcpPrisms); }
+
+TEST_F(Fog, PrismsSeenFromInside) { expectClosedForm(4.0, FogMethod::PcpPrisms); }
 
 // The seed's multipass scheme in float (signed depths, then colour) gives the same closed form;
 // from inside the layer the near plane clips the entries, which the count of signs corrects.
@@ -112,6 +131,54 @@ TEST_F(Fog, MaximumIntensityOfAUniformLayer) {
     for (int x = 0; x < a.width; ++x)
       for (int c = 0; c < 3; ++c)
         ASSERT_NEAR(a.at(x, y)[c], std::max(b.at(x, y)[c], s.fog.emission[c] * 10.0f), 1e-5) << x << "," << y;
+}
+
+// From beside the map, 30 m beyond its +x edge, looking back at it 10 degrees down: the ground fog,
+// displaced 2 m (the slab 2 <= y <= 12 over the 20 km map), is entered through the wall on the map's
+// border, left through its bottom (the terrain y = 0 lies 2 m lower) or its top; rays above it miss.
+TEST_F(Fog, UniformLayerSeenThroughTheMapBorder) {
+  for (FogMethod method : {FogMethod::Pcp, FogMethod::PcpPrisms, FogMethod::PcpMultipass}) {
+    SceneDesc with = scene(8.0, true, method);
+    with.camera.position = {10030.0, 8.0, 0.0};
+    with.camera.lookAt = {0.0, 8.0 - 10030.0 * std::tan(10.0 * M_PI / 180.0), 0.0};
+    with.fog.displaceMetres = 2.0;
+    SceneDesc without = with;
+    without.fog.enabled = false;
+    FrameStats stats;
+    ImageRGBA a = test::renderGpu(*ctx, with, &stats);
+    ImageRGBA b = test::renderGpu(*ctx, without);
+    Camera cam = Camera::fromDesc(with.camera, with.image.width, with.image.height);
+    const glm::dvec3 lo(-10000.0, 2.0, -10000.0), hi(10000.0, 12.0, 10000.0);
+    double maxErr = 0.0;
+    int crossing = 0;
+    for (int y = 0; y < a.height; ++y)
+      for (int x = 0; x < a.width; ++x) {
+        glm::dvec3 ray = cam.rayDirection(x + 0.5, y + 0.5);
+        glm::dvec3 d = glm::normalize(ray);
+        // The ray's length in the box, from the near plane on (the terrain lies below the box).
+        double t0 = with.camera.nearMetres * glm::length(ray), t1 = 1e30;
+        for (int k = 0; k < 3; ++k) {
+          if (d[k] == 0.0) continue;  // never: the camera's rays are oblique to every axis here
+          double ta = (lo[k] - cam.eye[k]) / d[k], tb = (hi[k] - cam.eye[k]) / d[k];
+          t0 = std::max(t0, std::min(ta, tb));
+          t1 = std::min(t1, std::max(ta, tb));
+        }
+        double length = std::max(t1 - t0, 0.0);
+        crossing += length > 1.0;
+        for (int c = 0; c < 3; ++c) {
+          double got = double(a.at(x, y)[c]) - double(b.at(x, y)[c]);
+          ASSERT_TRUE(std::isfinite(got));
+          // Relative to the path, at least 1 m of it (rays that miss the box get nothing).
+          maxErr = std::max(maxErr, std::abs(got - with.fog.emission[c] * length) / (with.fog.emission[c] * std::max(length, 1.0)));
+        }
+      }
+    EXPECT_GT(crossing, a.width * a.height / 4) << "the view crosses the border wall";
+    EXPECT_LT(crossing, a.width * a.height) << "and rays above the layer miss it";
+    // As the closed forms above: float plane intersections at depths of ~50 m, ~1e-6 relative.
+    EXPECT_LT(maxErr, 1e-3) << "method " << int(method);
+    std::printf("fog through the map border, method %d: max relative error %.2e, %d of %d pixels cross it\n", int(method),
+                maxErr, crossing, a.width * a.height);
+  }
 }
 
 TEST_F(Fog, FogBehindAGroundPlaneAboveItIsHidden) {
@@ -214,6 +281,11 @@ TEST_F(FogLayers, UniformLayerSeenFromInsideLookingDown) { expectLayerClosedForm
 TEST_F(FogLayers, UniformLayerSeenFromInsideLookingUp) { expectLayerClosedForm(40.0, 35.0); }
 
 TEST_F(FogLayers, UniformLayerSeenFromAbove) { expectLayerClosedForm(80.0, -35.0); }
+
+TEST_F(FogLayers, PrismsSeenFromInside) {
+  expectLayerClosedForm(40.0, -35.0, false, FogMethod::PcpPrisms);
+  expectLayerClosedForm(40.0, 35.0, false, FogMethod::PcpPrisms);
+}
 
 // The ground fog and the layer add (the terrain seen through both); the layer by the multipass method
 // takes renderings of its own between the ground fog's and the colour target's.
@@ -335,4 +407,34 @@ TEST_F(Haze, AttenuatesTheFogInFrontOfTheTerrain) {
   // change of the optical depth across the 10 m layer (measured 4e-5).
   EXPECT_LT(maxRel, 3e-4);
   std::printf("fog through haze: max relative error %.2e\n", maxRel);
+}
+
+// The Yukon demo (64 x 64, ground fog and sky layer, the eye inside the sky layer, fog behind hills):
+// the three exact pcp forms agree. They compute the same path lengths with different float sums (pcp:
+// its boundary crossings; pcp_prisms: each prism's entry and exit; pcp_multipass: every face), each
+// term rounded to ~1e-7 relative of depths up to ~1 km, so 1/255 (one display step) is far more than
+// enough; the measured difference is printed.
+TEST_F(Fog, YukonPcpFormsAgree) {
+  const fs::path file = fs::path(NEBEL_SOURCE_DIR) / "scenes" / "yukon.json";
+  if (!fs::exists(fs::path(NEBEL_SHARED_DATA) / "yukon" / "Yukon.map.pgm")) GTEST_SKIP() << "../shared/data is absent";
+  auto render = [&](const std::string& method) {
+    SceneDesc s = loadScene(file, {"image.width=64", "image.height=64", "fog.method=\"" + method + "\"",
+                                   "fog.layers.0.method=\"" + method + "\""});
+    FrameStats stats;
+    ImageRGBA img = test::renderGpu(*ctx, s, &stats);
+    EXPECT_GT(stats.prisms, 3000u) << method;
+    return img;
+  };
+  const ImageRGBA pcp = render("pcp"), prisms = render("pcp_prisms"), multipass = render("pcp_multipass");
+  double fog = 0.0;
+  for (size_t i = 0; i < pcp.pixels.size(); i += 4) fog = std::max(fog, double(pcp.pixels[i + 2]));
+  EXPECT_GT(fog, 0.1) << "fog in view";
+  for (const ImageRGBA* other : {&prisms, &multipass}) {
+    test::ImageDiff d = test::compareImages(pcp, *other, 1.0 / 255.0);
+    if (d.maxAbs > 1.0 / 255.0) test::writeDiff(other == &prisms ? "yukon-pcp-prisms" : "yukon-pcp-multipass", pcp, *other);
+    EXPECT_LE(d.maxAbs, 1.0 / 255.0);
+    EXPECT_EQ(d.nonFinite, 0u);
+    std::printf("yukon: pcp against %s: max |difference| %.2e, rms %.2e\n", other == &prisms ? "pcp_prisms" : "pcp_multipass",
+                d.maxAbs, d.rms);
+  }
 }

@@ -458,3 +458,49 @@ TEST_F(GpuVolume, FramesAreDeterministic) {
   }
   std::printf("determinism test: %.2f s\n", secondsSince(t0));
 }
+
+// quality.sort_key centroid: the cull keys each tet by its centroid's eye distance (VTK's approximate
+// order). The Kuhn tets of a cell differ in shape, so that order must misorder adjacent pairs from
+// most eyes; the exact key of the same frames misorders none. The GPU's centroid order and the CPU's
+// (double, ties by id) agree up to the pairs whose two centroid distances lie within two key steps
+// (the 20-bit quantisation, 1e-6 of the farthest distance, plus float rounding of the distance far
+// below one step): those pairs may go either way, so the counts may differ by at most their number.
+TEST_F(GpuVolume, CentroidSortKeyMisordersWhereTheExactKeyDoesNot) {
+  LatticeMesh mesh = boxMesh({6, 5, 4}, 0.25, [](int x, int y, int z) { return 0.2f + 0.1f * float((x + y + z) % 4); });
+  std::vector<TetPair> pairs = adjacentPairs(mesh);
+  glm::dvec3 centre = latticeCentre(mesh);
+  SceneDesc s = test::volumeScene({0.0, 0.0, 10.0}, centre, test::rampEmission({0.8f, 0.6f, 0.4f}),
+                                  test::rampAbsorption(1.0f), VolumeMethod::Exact);
+  Renderer exactRenderer(*ctx, s, 32, 24, {mesh});
+  s.quality.sortKey = SortKey::Centroid;
+  Renderer centroidRenderer(*ctx, s, 32, 24, {mesh});
+  glm::dvec3 lo, hi;
+  mesh.worldBounds(lo, hi);
+  OrderCheck exact, gpuCentroid, cpuCentroid;
+  size_t nearTies = 0;
+  for (const glm::dvec3& eyeLattice : latticeEyes(mesh.vertexDims, 24, 11)) {
+    glm::dvec3 eye = glm::dvec3(mesh.worldFromLattice * glm::dvec4(eyeLattice, 1.0));
+    if (glm::length(eye - centre) < 1e-2) continue;
+    FrameStats stats;
+    exactRenderer.renderFrame(lookAtCamera(eye, centre), stats);
+    centroidRenderer.renderFrame(lookAtCamera(eye, centre), stats);
+    std::vector<uint32_t> order = centroidRenderer.volume(0).readDrawOrder();
+    OrderCheck e = checkOrder(mesh, pairs, exactRenderer.volume(0).readDrawOrder(), eye);
+    OrderCheck g = checkOrder(mesh, pairs, order, eye);
+    OrderCheck c = checkOrder(mesh, pairs, centroidOrder(mesh, order, eye), eye);
+    exact.violations += e.violations;
+    exact.pairsChecked += e.pairsChecked;
+    gpuCentroid.violations += g.violations;
+    cpuCentroid.violations += c.violations;
+    double keyStep = (glm::length(eye - 0.5 * (lo + hi)) + 0.5 * glm::length(hi - lo)) / double((1u << 20) - 1u);
+    for (const TetPair& p : pairs)
+      if (std::abs(glm::length(tetCentroid(mesh, p.tetA) - eye) - glm::length(tetCentroid(mesh, p.tetB) - eye)) <= 2.0 * keyStep)
+        ++nearTies;
+  }
+  std::printf("centroid sort key: %zu pair checks, violations exact %zu, centroid GPU %zu, CPU %zu (%zu near-tie pairs)\n",
+              exact.pairsChecked, exact.violations, gpuCentroid.violations, cpuCentroid.violations, nearTies);
+  EXPECT_GT(exact.pairsChecked, 0u);
+  EXPECT_EQ(exact.violations, 0u);
+  EXPECT_GT(gpuCentroid.violations, 0u) << "the centroid order should misorder some adjacent tets";
+  EXPECT_LE(std::abs(double(gpuCentroid.violations) - double(cpuCentroid.violations)), double(nearTies));
+}

@@ -16,35 +16,12 @@
 #include "gpu_test.h"
 #include "volume_scenes.h"
 
-#include "optics/reference.h"
-
 #include <cmath>
 
 using namespace nebel;
 using test::boxMesh;
-
-namespace {
-
-struct Budget {
-  double maxAbs;
-  double rms;
-};
-
-Budget budgetFor(VolumeMethod m) {
-  if (m == VolumeMethod::Exact) return {1e-3, 1e-3};
-  return {2.0 / 255.0, 1.0 / 255.0};
-}
-
-const char* name(VolumeMethod m) {
-  return m == VolumeMethod::Preintegrated ? "preintegrated" : m == VolumeMethod::Exact ? "exact" : "pcp";
-}
-
-}  // namespace
-
-struct Variant {
-  VolumeMethod method;
-  VolumePrimitive primitive;
-};
+using test::methodName;
+using test::Variant;
 
 class VolumePixels : public test::GpuTest, public ::testing::WithParamInterface<Variant> {
  protected:
@@ -55,19 +32,17 @@ class VolumePixels : public test::GpuTest, public ::testing::WithParamInterface<
     SceneDesc scene = sceneIn;
     scene.quality.primitive = GetParam().primitive;
     std::string label = labelIn + (GetParam().primitive == VolumePrimitive::Cells ? "-cells" : "");
-    FrameStats stats;
-    ImageRGBA gpu = test::renderGpu(*ctx, scene, &stats, meshes);
-    ImageRGBA ref = renderReference(scene, meshes);
-    Budget b = budgetFor(scene.volumes[0].method);
+    test::PixelBudget b = test::pixelBudget(scene.volumes[0].method);
     if (maxOverride > 0.0) b.maxAbs = maxOverride;
-    test::ImageDiff d = test::compareImages(gpu, ref, b.maxAbs, /*withAlpha=*/true, /*relative=*/true);
+    test::ReferenceComparison c = test::renderAgainstReference(*ctx, scene, meshes, b.maxAbs);
+    const test::ImageDiff& d = c.diff;
     EXPECT_EQ(d.nonFinite, 0u) << label;
     EXPECT_LE(d.maxAbs, b.maxAbs) << label << ": " << d.pixelsOver << " pixels over";
     EXPECT_LE(d.rms, b.rms) << label;
-    EXPECT_GT(stats.tets, 0u) << label;
-    std::printf("%-28s %-14s max %.2e rms %.2e tets %llu\n", label.c_str(), name(scene.volumes[0].method), d.maxAbs,
-                d.rms, (unsigned long long)stats.tets);
-    if (HasFailure()) test::writeDiff(label + "-" + name(scene.volumes[0].method), gpu, ref);
+    EXPECT_GT(c.tets, 0u) << label;
+    std::printf("%-28s %-14s max %.2e rms %.2e tets %llu\n", label.c_str(), methodName(scene.volumes[0].method), d.maxAbs,
+                d.rms, (unsigned long long)c.tets);
+    if (HasFailure()) test::writeDiff(label + "-" + methodName(scene.volumes[0].method), c.gpu, c.ref);
   }
 };
 
@@ -121,11 +96,5 @@ TEST_P(VolumePixels, ThinAndOpaqueExtremes) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Methods, VolumePixels,
-    ::testing::Values(Variant{VolumeMethod::Preintegrated, VolumePrimitive::Tets}, Variant{VolumeMethod::Exact, VolumePrimitive::Tets},
-                      Variant{VolumeMethod::Pcp, VolumePrimitive::Tets}, Variant{VolumeMethod::Preintegrated, VolumePrimitive::Cells},
-                      Variant{VolumeMethod::Exact, VolumePrimitive::Cells}, Variant{VolumeMethod::Pcp, VolumePrimitive::Cells}),
-    [](const ::testing::TestParamInfo<Variant>& i) {
-      return std::string(name(i.param.method)) + (i.param.primitive == VolumePrimitive::Cells ? "_cells" : "_tets");
-    });
+INSTANTIATE_TEST_SUITE_P(Methods, VolumePixels, ::testing::ValuesIn(test::allVariants()),
+                         [](const ::testing::TestParamInfo<Variant>& i) { return test::variantName(i.param); });

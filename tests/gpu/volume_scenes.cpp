@@ -1,6 +1,7 @@
 // Small in-memory volume scenes for the GPU tests.
 #include "volume_scenes.h"
 
+#include "optics/reference.h"
 #include "volume/vdb_volume.h"
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -63,6 +64,37 @@ void noiseBlobTransfer(TransferRGB& e, TransferScalar& rho) {
   e.values = {glm::vec3(0.0f), glm::vec3(1.2f, 0.3f, 0.1f), glm::vec3(0.4f, 0.8f, 1.5f), glm::vec3(2.0f)};
   rho.knots = {0.0f, 0.5f, 1.0f};
   rho.values = {0.0f, 2.0f, 8.0f};
+}
+
+PixelBudget pixelBudget(VolumeMethod m) {
+  if (m == VolumeMethod::Exact) return {1e-3, 1e-3};
+  return {2.0 / 255.0, 1.0 / 255.0};
+}
+
+const char* methodName(VolumeMethod m) {
+  return m == VolumeMethod::Preintegrated ? "preintegrated" : m == VolumeMethod::Exact ? "exact" : "pcp";
+}
+
+std::vector<Variant> allVariants() {
+  std::vector<Variant> v;
+  for (VolumePrimitive p : {VolumePrimitive::Tets, VolumePrimitive::Cells})
+    for (VolumeMethod m : {VolumeMethod::Preintegrated, VolumeMethod::Exact, VolumeMethod::Pcp}) v.push_back({m, p});
+  return v;
+}
+
+std::string variantName(const Variant& v) {
+  return std::string(methodName(v.method)) + (v.primitive == VolumePrimitive::Cells ? "_cells" : "_tets");
+}
+
+ReferenceComparison renderAgainstReference(vk::Context& ctx, const SceneDesc& scene, const std::vector<LatticeMesh>& meshes,
+                                           double threshold) {
+  ReferenceComparison c;
+  FrameStats stats;
+  c.gpu = renderGpu(ctx, scene, &stats, meshes);
+  c.ref = renderReference(scene, meshes);
+  c.diff = compareImages(c.gpu, c.ref, threshold, /*withAlpha=*/true, /*relative=*/true);
+  c.tets = stats.tets;
+  return c;
 }
 
 float hashNoise(int x, int y, int z, uint32_t seed) {

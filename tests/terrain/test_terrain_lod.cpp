@@ -189,6 +189,27 @@ TEST(TerrainLod, CrackFreeWithFog) {
   EXPECT_TRUE(anyFog);
 }
 
+// Builds reuse the LOD's scratch grids and reset only what they touched: a build after builds from
+// other eyes (a finer one, a coarser one, one with nothing in view) equals a first build from the
+// same eye, vertex for vertex (a stale geomorph weight or vertex slot would change it).
+TEST(TerrainLod, BuildsDoNotDependOnEarlierBuilds) {
+  HeightField map = proceduralTerrain(11, 257);
+  HeightField fog = proceduralFogMap(map, 11, 129);
+  TerrainDesc td = yukonTerrain();
+  FogDesc fd = yukonFog();
+  const glm::dvec3 eye(300, 150, -200);
+  TerrainLod fresh(map, &fog, td, &fd), reused(map, &fog, td, &fd);
+  const TerrainMesh want = fresh.build(eye, TerrainLod::allInside(), 1e4);
+  reused.build(glm::dvec3(-100, 60, 50), TerrainLod::allInside(), 1e6);
+  reused.build(glm::dvec3(0, 900, 0), TerrainLod::allInside(), 1e2);
+  reused.build(eye, frustumPlanes(eye, glm::dvec3(0, 1, 0), glm::dvec3(1, 0, 0), 60, 1, 1, 10), 1e4);  // looking up
+  const TerrainMesh got = reused.build(eye, TerrainLod::allInside(), 1e4);
+  ASSERT_GT(want.triangleCount(), 100u);
+  EXPECT_EQ(got.indices, want.indices);
+  EXPECT_EQ(got.positions, want.positions);
+  EXPECT_EQ(got.fogThickness, want.fogThickness);
+}
+
 TEST(TerrainLod, FullResolutionIsExact) {
   HeightField map = proceduralTerrain(2, 65);
   TerrainDesc td = yukonTerrain();

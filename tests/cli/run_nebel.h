@@ -1,0 +1,37 @@
+// Running the nebel binary from a test as a user would: through the shell, stdout and stderr together,
+// the exit code (128 + signal when it died of one), with the validation layer on (synchronization
+// validation too under `tools/test --sync`).
+#pragma once
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <sys/wait.h>
+
+namespace nebel::test {
+
+struct Result {
+  int exitCode = -1;
+  std::string output;  // stdout and stderr
+};
+
+inline Result runShell(const std::string& command) {
+  Result r;
+  FILE* p = popen((command + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  int status = pclose(p);
+  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return r;
+}
+
+// "XDG_RUNTIME_DIR=/tmp NEBEL_VALIDATION=1|sync ": the environment every nebel run of the tests gets.
+inline std::string nebelEnvironment() {
+  const char* env = std::getenv("NEBEL_VALIDATION");
+  return std::string("XDG_RUNTIME_DIR=/tmp NEBEL_VALIDATION=") + (env && std::string(env) == "sync" ? "sync" : "1") + " ";
+}
+
+}  // namespace nebel::test

@@ -1,0 +1,125 @@
+// A scene models only what it names (docs/scene-format.md): `nebel render --stats` shows no pass,
+// table or buffer that the scene does not need, and device memory grows with what the scene holds.
+#include "run_nebel.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+class Stats : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = fs::temp_directory_path() / ("nebel-stats-" + std::to_string(::getpid()) + "-" +
+                                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir);
+  }
+  void TearDown() override { fs::remove_all(dir); }
+
+  // Renders one 32x24 frame of the scene whose top-level keys are `keys` (JSON members, without
+  // braces) and returns its --stats.
+  nlohmann::json statsOf(const std::string& name, const std::string& keys) {
+    fs::path scene = dir / (name + ".json"), stats = dir / (name + ".stats.json");
+    std::ofstream(scene) << R"({"image": {"width": 32, "height": 24}, "camera": {"position": [0, 40, 120], "look_at": [0, 10, 0]}, )"
+                         << keys << "}";
+    nebel::test::Result r = nebel::test::runShell(nebel::test::nebelEnvironment() + NEBEL_BINARY + " render " + scene.string() +
+                                                  " -o " + (dir / (name + ".exr")).string() + " --stats " + stats.string() + " --quiet");
+    EXPECT_EQ(r.exitCode, 0) << name << ": " << r.output;
+    if (r.exitCode != 0) return nlohmann::json::object();
+    return nlohmann::json::parse(std::ifstream(stats));
+  }
+  fs::path dir;
+};
+
+const char* kGround = R"("ground": {}, "sky": {})";
+// A small emissive cloud (procedural, 16 voxels), no sun.
+const std::string kVolume = R"("volumes": [{"procedural": {"type": "cumulus", "size": 16}, "transform": {"scale": 4},
+  "emission": [[0, [0, 0, 0]], [1, [0.5, 0.5, 0.5]]], "absorption": [[0, 0], [1, 0.5]], "method": "METHOD"}])";
+const char* kTerrain = R"("terrain": {"procedural": {"resolution": 33}, "size": [200, 200], "height_scale": 20})";
+const char* kFog = R"("fog": {"procedural": {}, "thickness_scale": 10})";
+
+std::string volume(const std::string& method) {
+  std::string v = kVolume;
+  return v.replace(v.find("METHOD"), 6, method);
+}
+
+bool hasPass(const nlohmann::json& st, const char* pass) { return st["passes"].contains(pass); }
+bool holds(const nlohmann::json& st, const char* allocation) { return st["device_bytes_by_name"].contains(allocation); }
+
+}  // namespace
+
+// No volumes: no table, no cull/sort/classify/raster pass and none of their buffers; no fog: no fog
+// pass, no prisms; no terrain: no terrain buffers.
+TEST_F(Stats, AGroundAloneMakesNoVolumeFogOrTerrainWork) {
+  nlohmann::json st = statsOf("ground", kGround);
+  ASSERT_TRUE(st.contains("device_bytes"));
+  EXPECT_TRUE(hasPass(st, "opaque"));
+  for (const char* pass : {"fog", "cull", "sort", "classify", "raster", "radiance", "args"}) EXPECT_FALSE(hasPass(st, pass)) << pass;
+  EXPECT_EQ(st["tables"], 0);
+  EXPECT_EQ(st["prisms"], 0);
+  EXPECT_EQ(st["tets"], 0);
+  for (const char* allocation : {"preint table", "keys", "ids", "fans", "vertices", "cells", "radix keys scratch"})
+    EXPECT_FALSE(holds(st, allocation)) << allocation;
+  EXPECT_GT(st["device_bytes"].get<double>(), 0.0);  // the colour and depth targets at least
+}
+
+// A preintegrated volume makes one table and sorts; pcp (emission adds in any order) neither; no sun
+// and an emissive volume: no radiance pass.
+TEST_F(Stats, AVolumeMakesItsTableAndSortOnlyWhereItsMethodNeedsThem) {
+  nlohmann::json pre = statsOf("pre", std::string(kGround) + ", " + volume("preintegrated"));
+  nlohmann::json pcp = statsOf("pcp", std::string(kGround) + ", " + volume("pcp"));
+  nlohmann::json exact = statsOf("exact", std::string(kGround) + ", " + volume("exact"));
+  EXPECT_EQ(pre["tables"], 1);
+  EXPECT_TRUE(holds(pre, "preint table"));
+  for (const char* pass : {"cull", "sort", "classify", "raster"}) EXPECT_TRUE(hasPass(pre, pass)) << pass;
+  for (const nlohmann::json* st : {&pcp, &exact}) {
+    EXPECT_EQ((*st)["tables"], 0);
+    EXPECT_FALSE(holds(*st, "preint table"));
+    EXPECT_FALSE(hasPass(*st, "radiance"));
+  }
+  EXPECT_FALSE(hasPass(pcp, "sort"));
+  EXPECT_FALSE(holds(pcp, "radix keys scratch"));
+  EXPECT_TRUE(hasPass(exact, "sort"));
+  EXPECT_FALSE(hasPass(pre, "radiance"));
+  EXPECT_GT(pre["tets"].get<double>(), 0.0);
+}
+
+// A cloud is lit (the radiance pass, its density image and uniforms) only when a sun or the sky lights
+// it; unlit, g = 0 and the cloud only absorbs.
+TEST_F(Stats, ACloudGetsTheLightingPassOnlyUnderASunOrSky) {
+  const std::string cloud = R"("volumes": [{"procedural": {"type": "cumulus", "size": 16}, "transform": {"scale": 4},
+    "optics": "cloud", "method": "exact"}])";
+  nlohmann::json dark = statsOf("dark", R"("ambient": [0, 0, 0], )" + cloud);
+  nlohmann::json sunlit = statsOf("sunlit", R"("sun": {}, )" + cloud);
+  EXPECT_FALSE(hasPass(dark, "radiance"));
+  EXPECT_TRUE(hasPass(sunlit, "radiance"));
+  for (const char* allocation : {"density", "lighting"}) {  // the lighting pass's inputs
+    EXPECT_FALSE(holds(dark, allocation)) << allocation;
+    EXPECT_TRUE(holds(sunlit, allocation)) << allocation;
+  }
+}
+
+// Terrain without fog: no fog pass and no prisms; with fog: both. Device memory grows with what the
+// scene holds: ground < + volume < + terrain < + fog.
+TEST_F(Stats, FogWorkOnlyWithFogAndMemoryGrowsWithTheScene) {
+  nlohmann::json ground = statsOf("ground", kGround);
+  nlohmann::json withVolume = statsOf("volume", std::string(kGround) + ", " + volume("preintegrated"));
+  nlohmann::json withTerrain = statsOf("terrain", std::string(kGround) + ", " + volume("preintegrated") + ", " + kTerrain);
+  nlohmann::json withFog =
+      statsOf("fog", std::string(kGround) + ", " + volume("preintegrated") + ", " + kTerrain + ", " + kFog);
+  EXPECT_FALSE(hasPass(withTerrain, "fog"));
+  EXPECT_EQ(withTerrain["prisms"], 0);
+  EXPECT_TRUE(hasPass(withFog, "fog"));
+  EXPECT_GT(withFog["prisms"].get<double>(), 0.0);
+  double bytes[] = {ground["device_bytes"].get<double>(), withVolume["device_bytes"].get<double>(),
+                    withTerrain["device_bytes"].get<double>(), withFog["device_bytes"].get<double>()};
+  for (int i = 1; i < 4; ++i) EXPECT_GT(bytes[i], bytes[i - 1]) << i;
+  std::printf("device bytes: ground %.0f, + volume %.0f, + terrain %.0f, + fog %.0f\n", bytes[0], bytes[1], bytes[2], bytes[3]);
+}
