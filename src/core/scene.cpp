@@ -321,8 +321,7 @@ void readFogLayer(const Reader& r, const std::filesystem::path& baseDir, FogLaye
   else if (m == "pcp_prisms") f.method = FogMethod::PcpPrisms;
   else if (m == "pcp_multipass") f.method = FogMethod::PcpMultipass;
   else if (m == "mip") f.method = FogMethod::Mip;
-  else if (m == "preintegrated")
-    r.invalid("method", "\"preintegrated\" fog is not implemented yet; use \"pcp\", \"pcp_prisms\", \"pcp_multipass\" or \"mip\"");
+  else if (m == "preintegrated") f.method = FogMethod::Preintegrated;
   else
     r.invalid("method",
               fmt::format("must be \"pcp\", \"pcp_prisms\", \"pcp_multipass\", \"mip\" or \"preintegrated\", got \"{}\"", m));

@@ -206,20 +206,30 @@ void Renderer::recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats
   opaquePass(cmd, camera, stats);
   bool fog = terrain_ && terrain_->hasFog();
   if (fog || !volumes_.empty()) mediaBarrier(cmd);
-  // 2. ground fog (PCP): emission added along each pixel's path through the prisms.
-  if (fog) fogPass(cmd);
+  // 2. ground fog and fog layers: PCP adds emission along each pixel's path through the prisms;
+  // preintegrated layers composite their prisms' tets back to front (the volume engine's passes).
+  if (fog) fogPass(cmd, camera);
   // 3. volumes, farthest first: cull, sort, classify, rasterise, composited over the image so far.
   if (!volumes_.empty()) volumePasses(cmd, camera);
 }
 
-void Renderer::fogPass(VkCommandBuffer cmd) {
-  timer_.begin(cmd, "fog");
-  terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), color_, depth_);
-  timer_.end(cmd);
-  // The volumes' blending reads what the fog added.
-  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
-                    VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                    VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+void Renderer::fogPass(VkCommandBuffer cmd, const Camera& camera) {
+  // The volumes' blending (and the preintegrated fog's) reads what the fog added.
+  auto colorWritten = [&] {
+    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                      VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                      VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+  };
+  if (terrain_->hasFogPassLayers()) {
+    timer_.begin(cmd, "fog");
+    terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), color_, depth_);
+    timer_.end(cmd);
+    colorWritten();
+  }
+  // Preintegrated layers after the additive ones: they attenuate all of those, in front of them too
+  // (docs/scene-format.md `fog.method`).
+  VolumeTargets targets{color_, depth_, frameUniforms_.handle()};
+  if (terrain_->recordPreintegratedFog(cmd, camera, targets, timer_)) colorWritten();
 }
 
 void Renderer::mediaBarrier(VkCommandBuffer cmd) {

@@ -70,7 +70,7 @@ class Renderer {
   void recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats& stats);
   void opaquePass(VkCommandBuffer cmd, const Camera& camera, FrameStats& stats);
   void mediaBarrier(VkCommandBuffer cmd);
-  void fogPass(VkCommandBuffer cmd);
+  void fogPass(VkCommandBuffer cmd, const Camera& camera);
   void volumePasses(VkCommandBuffer cmd, const Camera& camera);
 
   vk::Context& ctx_;

@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "render/gpu_types.h"
 #include "render/renderer.h"
+#include "terrain/fog_tets.h"
 #include "terrain/heightmap.h"
 
 #include <algorithm>
@@ -25,6 +26,17 @@ struct FogPush {
 struct PrismPlanes {
   glm::vec4 planes[5];
 };
+
+// Method preintegrated: the l axis of the fog's table, and the most prisms a frame (x 3 tets, 80
+// bytes each: 16 MiB of tet list and 31 MiB of fans at most; Yukon's view has ~3,500).
+constexpr int kFogTableLTexels = 1024;
+constexpr size_t kMaxPreintegratedPrisms = size_t(1) << 16;
+
+double maxThickness(const HeightField& map, const FogLayerDesc& d) {
+  float m = 0.0f;
+  for (float v : map.values) m = std::max(m, v);
+  return double(m) * d.thicknessScale;
+}
 
 // Plane through p with unit normal n: (n, -n.p), inside where n.x + w <= 0.
 glm::vec4 plane(const glm::dvec3& n, const glm::dvec3& p) { return glm::vec4(glm::vec3(n), float(-glm::dot(n, p))); }
@@ -50,6 +62,7 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFor
   if (ground) {
     fogMap = thicknessOf(scene.fog, heights);
     FogLayer g;
+    g.thicknessMaxMetres = maxThickness(fogMap, scene.fog);
     g.desc = scene.fog;
     g.name = "ground";
     g.lodRes = terrain_.lodRes;
@@ -73,6 +86,7 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFor
       }
       const HeightField& baseHeights = d.baseIsTerrain ? heights : own;
       HeightField thickness = thicknessOf(d, baseHeights);
+      l.thicknessMaxMetres = maxThickness(thickness, d);
       l.lod = std::make_unique<TerrainLod>(baseHeights, &thickness, base, &d);
       layers_.push_back(std::move(l));
     }
@@ -113,6 +127,24 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFor
   auto uses = [&](FogMethod m) {
     return std::any_of(layers_.begin(), layers_.end(), [&](const FogLayer& l) { return l.drawn == m; });
   };
+  // Preintegrated layers: a homogeneous medium in the volume engine. A segment in one tet is at most the
+  // diameter of its prism: within the map's diagonal and the thickest fog. The table's s axes are
+  // constant (every vertex has s = 1): 2 texels each; the l axis gets 1024 (the closed form's error
+  // from its interpolation is stated in tests/gpu/test_fog.cpp).
+  QualityDesc fogQuality = scene.quality;
+  fogQuality.preintTable = {2, 2, kFogTableLTexels};  // precision and l axis as the scene asks
+  for (FogLayer& l : layers_) {
+    if (l.drawn != FogMethod::Preintegrated) continue;
+    HomogeneousMedium medium;
+    medium.emission = l.desc.emission;
+    medium.absorption = l.desc.absorption;
+    medium.longestSegmentMetres =
+        std::hypot(terrain_.sizeMetres.x, terrain_.sizeMetres.y, std::max(l.thicknessMaxMetres, 1e-3));
+    size_t fullTriangles = (l.lod ? *l.lod : *lod_).fullResolutionTriangles();
+    medium.maxTets = uint32_t(3 * std::min<size_t>(fullTriangles, kMaxPreintegratedPrisms));
+    medium.label = "fog layer " + l.name;
+    l.volume = std::make_unique<VolumeRenderer>(ctx, medium, fogQuality, true, "fog ");
+  }
   vk::GraphicsPipelineDesc f;
   f.vertexShader = "fog.vert";
   f.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
@@ -339,7 +371,8 @@ void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool meas
     out[v].albedo = glm::vec4(mesh.uv[v], 0.0f, 0.0f);
   }
   ensureCapacity(indices_, std::max<size_t>(mesh.indices.size(), 1) * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT, "terrain indices");
-  std::memcpy(indices_.mapped(), mesh.indices.data(), mesh.indices.size() * 4);
+  if (!mesh.indices.empty())  // all culled: nothing to copy (memcpy from an empty vector's null data is UB)
+    std::memcpy(indices_.mapped(), mesh.indices.data(), mesh.indices.size() * 4);
   indexCount_ = uint32_t(mesh.indices.size());
   stats.triangles += mesh.triangleCount();  // the layers' base meshes are not drawn: not counted
   if (measureLodError) {
@@ -356,7 +389,7 @@ void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool meas
   // planes in a second buffer), each layer a range of it; pcp layers' boundary surfaces in a third.
   size_t tris = 0;
   for (size_t i = 0; i < layers_.size(); ++i)
-    if (layers_[i].drawn != FogMethod::Pcp) tris += (layers_[i].lod ? meshes.layers[i] : mesh).triangleCount();
+    if (layers_[i].drawn != FogMethod::Pcp && layers_[i].drawn != FogMethod::Preintegrated) tris += (layers_[i].lod ? meshes.layers[i] : mesh).triangleCount();
   if (tris > 0) {
     ensureCapacity(prismVertices_, tris * 24 * sizeof(glm::vec4), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, "prisms");
     ensureCapacity(prismPlanes_, tris * sizeof(PrismPlanes), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "prism planes");
@@ -370,6 +403,10 @@ void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool meas
       l.firstSurfaceVertex = uint32_t(surfaceScratch_.size());
       l.prismCount = appendSurfaces(m, m.origin - camera.eye, l.desc.displaceMetres);
       l.surfaceVertexCount = uint32_t(surfaceScratch_.size()) - l.firstSurfaceVertex;
+    } else if (l.drawn == FogMethod::Preintegrated) {
+      l.prismCount = fogTetsBackToFront(m, m.origin - camera.eye, l.desc.displaceMetres, tetScratch_);
+      l.volume->setExplicitTets(tetScratch_);
+      stats.tets += tetScratch_.size();
     } else {
       l.firstPrism = next;
       l.prismCount = writePrisms(m, m.origin - camera.eye, l.desc.displaceMetres, next);
@@ -438,7 +475,7 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
                         VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
   };
   for (const FogLayer& l : layers_) {
-    if (l.prismCount == 0) continue;  // nothing to add
+    if (l.prismCount == 0 || l.drawn == FogMethod::Preintegrated) continue;  // nothing to add, or not here
     const uint32_t firstVertex = l.firstPrism * 24, vertexCount = l.prismCount * 24;  // gl_VertexIndex / 24: the prism
     if (l.drawn == FogMethod::Pcp || l.drawn == FogMethod::PcpMultipass) {
       if (open) vkCmdEndRendering(cmd), open = false, written = true;
@@ -467,6 +504,25 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
     vkCmdDraw(cmd, vertexCount, 1, firstVertex, 0);
   }
   if (open) vkCmdEndRendering(cmd);
+}
+
+bool TerrainRenderer::hasFogPassLayers() const {
+  return std::any_of(layers_.begin(), layers_.end(), [](const FogLayer& l) { return l.drawn != FogMethod::Preintegrated; });
+}
+
+bool TerrainRenderer::recordPreintegratedFog(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
+                                             vk::PassTimer& timer) {
+  bool drawn = false;
+  for (const FogLayer& l : layers_) {
+    if (l.drawn != FogMethod::Preintegrated || l.prismCount == 0) continue;
+    if (drawn)  // this layer's blending reads what the previous one wrote
+      vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                        VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                        VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    l.volume->record(cmd, camera, targets, timer);
+    drawn = true;
+  }
+  return drawn;
 }
 
 }  // namespace nebel

@@ -2,13 +2,15 @@
 // once; every frame the CPU builds the view-dependent meshes and the fog prisms (Röttger's PCP: a prism
 // on every LOD triangle with fog), uploads them, and the passes draw the terrain (opaque) and the fog.
 // The ground fog stands on the terrain's own mesh; each extra layer (fog.layers, e.g. libMini's sky
-// layer) has its own LOD over its own base height field, whose surface is never drawn.
+// layer) has its own LOD over its own base height field, whose surface is never drawn. A preintegrated
+// layer's prisms go to its own VolumeRenderer as tets (src/terrain/fog_tets.h).
 #pragma once
 
 #include "core/camera.h"
 #include "core/scene.h"
 #include "terrain/heightmap.h"
 #include "terrain/terrain_lod.h"
+#include "render/volume_renderer.h"
 #include "vk/pipeline.h"
 #include "vk/resources.h"
 
@@ -29,16 +31,22 @@ class TerrainRenderer {
   void prepare(const Camera& camera, FrameStats& stats, bool measureLodError = false);
   // Inside the opaque pass's rendering: the terrain mesh, writing depth.
   void recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms);
-  // Every fog layer, in scene order, each by its own method into `color` (depth read-only and
+  // Every fog layer but the preintegrated ones, in scene order, each by its own method into `color` (depth read-only and
   // sampled); begins and ends its own renderings: pcp and mip layers share one, each pcp_multipass
   // layer takes two (signed depths into a float target, then colour).
   void recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& color, const vk::Image& depth);
+  // The preintegrated layers (skipped by recordFog), in scene order, through step 2's volume engine:
+  // each prism as 3 tets, back to front; timed as passes "fog args", "fog classify", "fog raster".
+  // Returns whether anything was drawn.
+  bool recordPreintegratedFog(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
+                              vk::PassTimer& timer);
 
   // Starts building the LOD meshes for the next frame's camera on a worker thread, so it overlaps the
   // GPU's work on this frame; prepare() uses them when the camera matches.
   void prefetch(const Camera& next);
 
   bool hasFog() const { return !layers_.empty(); }
+  bool hasFogPassLayers() const;  // a layer that recordFog draws in the `fog` pass (any method but preintegrated)
   uint32_t prismCount() const;  // all layers, last frame
 
  private:
@@ -52,6 +60,8 @@ class TerrainRenderer {
     FogMethod drawn = FogMethod::Pcp;  // desc.method, except pcp with haze: pcp_prisms (it attenuates per segment)
     uint32_t firstPrism = 0, prismCount = 0;  // this frame's range in the prism buffers (pcp: prisms counted only)
     uint32_t firstSurfaceVertex = 0, surfaceVertexCount = 0;  // pcp: this frame's range in surfaceVertices_
+    std::unique_ptr<VolumeRenderer> volume;  // preintegrated: its prisms' tets, drawn by the volume engine
+    double thicknessMaxMetres = 0.0;         // the fog map's largest thickness
   };
   struct FrameMeshes {
     TerrainMesh terrain;
@@ -89,6 +99,7 @@ class TerrainRenderer {
   vk::Buffer vertices_, indices_, prismVertices_, prismPlanes_, surfaceVertices_;
   std::vector<glm::vec4> surfaceScratch_;  // this frame's pcp surfaces (xyz camera-relative, w thickness)
   std::vector<uint64_t> edgeScratch_;      // appendSurfaces: the fogged triangles' edges, sorted
+  std::vector<ExplicitTet> tetScratch_;    // preintegrated: this frame's tets of one layer (fogTetsBackToFront)
   uint32_t indexCount_ = 0;
   // Declared after lod_ and layers_: destroyed (and so waited for) before them.
   std::future<FrameMeshes> pending_;

@@ -151,9 +151,45 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   std::vector<std::byte> tb = transfer.bytes();
   transfer_ = vk::uploadBuffer(ctx, tb.data(), tb.size(), storage, "transfer");
 
-  // Per-frame buffers: every primitive (tet, or cell) may be visible.
-  // With LOD: the most tets the hierarchy may select (the drawing order comes with them: no keys).
+  // Every primitive (tet, or cell) may be visible; with LOD the most tets the hierarchy may select. The
+  // longest segment: a cell's diagonal, or with LOD a root cube's (the coarsest tets).
   size_t tets = lod_ ? size_t(lodCapacity_) : std::max<size_t>(cells_mode_ ? cellCount_ : tetCount_, 1);
+  double sMax = cloud_ ? gMax_ : std::max<double>((whole ? *whole : mesh).maxValue(), 1e-30);
+  double lMax = mesh.maxTetEdgeMetres() * (lod_ ? double(hierarchy_->rootSize()) : 1.0);
+  setUpPasses(tets, emission, absorption, sMax, lMax, quality, opaqueDepth);
+}
+
+VolumeRenderer::VolumeRenderer(vk::Context& ctx, const HomogeneousMedium& medium, const QualityDesc& quality,
+                               bool opaqueDepth, std::string passPrefix)
+    : ctx_(ctx), method_(VolumeMethod::Preintegrated), label_(medium.label), passPrefix_(std::move(passPrefix)) {
+  // The per-frame list is explicit tets in drawing order: the LOD path's drawing, without its hierarchy.
+  lod_ = explicit_ = true;
+  flags_ = NEBEL_LOD | NEBEL_EXPLICIT;
+  lodCapacity_ = uint32_t(std::min<size_t>(std::max<uint32_t>(medium.maxTets, 1),
+                                           ctx_.properties.limits.maxStorageBufferRange / sizeof(ExplicitTet)));
+  // Constant e and rho on s in [0, 1]: every vertex carries s = 1, so only the table's l axis varies.
+  TransferRGB emission;
+  emission.knots = {0.0f, 1.0f};
+  emission.values = {medium.emission, medium.emission};
+  TransferScalar absorption;
+  absorption.knots = {0.0f, 1.0f};
+  absorption.values = {medium.absorption, medium.absorption};
+  GpuTransfer transfer = packTransferGpu(emission, absorption);
+  std::vector<std::byte> tb = transfer.bytes();
+  const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  transfer_ = vk::uploadBuffer(ctx, tb.data(), tb.size(), storage, "transfer");
+  vertices_ = vk::Buffer(ctx, 16, storage, false, "vertices");  // bound, never read
+  cells_ = vk::Buffer(ctx, 16, storage, false, "cells");
+  setUpPasses(lodCapacity_, emission, absorption, 1.0, medium.longestSegmentMetres, quality, opaqueDepth);
+  ensureLodList(sizeof(ExplicitTet), sizeof(ExplicitTet));
+  *static_cast<uint32_t*>(count_.mapped()) = 0;
+}
+
+void VolumeRenderer::setUpPasses(size_t tets, const TransferRGB& emission, const TransferScalar& absorption,
+                                 double sMax, double lMaxMetres, const QualityDesc& quality, bool opaqueDepth) {
+  vk::Context& ctx = ctx_;
+  const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  // With LOD (or explicit tets) the drawing order comes with the list: no keys.
   size_t sorted = lod_ ? 1 : tets;
   keys_ = vk::Buffer(ctx, sorted * 4, storage, false, "keys");
   count_ = vk::Buffer(ctx, 16, storage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "count");
@@ -161,7 +197,7 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   uint32_t vertexBytes = cells_mode_ ? kCellVertexBytes : kFanVertexBytes;
   chunkTets_ = uint32_t(std::min<size_t>(tets, kMaxFanBytes / (vertsPerPrim_ * vertexBytes)));
   chunkCount_ = uint32_t((tets + chunkTets_ - 1) / chunkTets_);
-  if (chunkCount_ > kMaxChunks) fail("{}: {} tets are more than {} chunks of {}", desc.file.string(), tets, kMaxChunks, chunkTets_);
+  if (chunkCount_ > kMaxChunks) fail("{}: {} tets are more than {} chunks of {}", label_, tets, kMaxChunks, chunkTets_);
   ids_ = vk::Buffer(ctx, sorted * 4, storage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false, "ids");
   fans_ = vk::Buffer(ctx, VkDeviceSize(chunkTets_) * vertsPerPrim_ * vertexBytes,
                      storage | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, false, "fans");
@@ -179,7 +215,7 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   tableSampler_ = vk::Sampler(ctx, VK_FILTER_LINEAR);
   depthSampler_ = vk::Sampler(ctx, VK_FILTER_NEAREST);
   if (method_ == VolumeMethod::Preintegrated)
-    buildTable(emission, absorption, 0.0, cloud_ ? gMax_ : std::max<double>((whole ? *whole : mesh).maxValue(), 1e-30), mesh, quality);
+    buildTable(emission, absorption, 0.0, sMax, lMaxMetres, quality);
 
   const VkDescriptorType U = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                          T = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
@@ -327,13 +363,7 @@ uint32_t VolumeRenderer::selectLod(const Camera& camera) {
   if (lodScratch_.size() > lodCapacity_)
     fail("quality.lod_error {}: {} tets in one frame, more than {}: raise the error", lodError_, lodScratch_.size(),
          lodCapacity_);
-  VkDeviceSize need = VkDeviceSize(std::max<size_t>(lodScratch_.size(), 1)) * kLodTetBytes;
-  if (!lodTets_.handle() || lodTets_.size() < need) {
-    // The previous frame has completed (one frame in flight): the old list can go.
-    VkDeviceSize bytes = std::min<VkDeviceSize>(std::max<VkDeviceSize>(need + need / 2, 4096 * kLodTetBytes),
-                                                VkDeviceSize(lodCapacity_) * kLodTetBytes);
-    lodTets_ = vk::Buffer(ctx_, std::max(bytes, need), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true, "lod tets");
-  }
+  ensureLodList(VkDeviceSize(std::max<size_t>(lodScratch_.size(), 1)) * kLodTetBytes, kLodTetBytes);
   const bool skipEmpty = (flags_ & NEBEL_ZERO_IS_EMPTY) != 0;
   uint32_t* out = static_cast<uint32_t*>(lodTets_.mapped());
   uint32_t n = 0;
@@ -355,6 +385,23 @@ uint32_t VolumeRenderer::selectLod(const Camera& camera) {
   return n;
 }
 
+void VolumeRenderer::ensureLodList(VkDeviceSize need, VkDeviceSize bytesPerTet) {
+  if (lodTets_.handle() && lodTets_.size() >= need) return;
+  // The previous frame has completed (one frame in flight): the old list can go.
+  VkDeviceSize bytes = std::min<VkDeviceSize>(std::max<VkDeviceSize>(need + need / 2, 4096 * bytesPerTet),
+                                              VkDeviceSize(lodCapacity_) * bytesPerTet);
+  lodTets_ = vk::Buffer(ctx_, std::max(bytes, need), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true, "lod tets");
+}
+
+void VolumeRenderer::setExplicitTets(std::span<const ExplicitTet> tets) {
+  NEBEL_CHECK(explicit_, "{}: explicit tets for a lattice volume", label_);
+  if (tets.size() > lodCapacity_)
+    fail("{}: {} tets in one frame, more than {}: lower the terrain's lod.res", label_, tets.size(), lodCapacity_);
+  ensureLodList(VkDeviceSize(std::max<size_t>(tets.size(), 1)) * sizeof(ExplicitTet), sizeof(ExplicitTet));
+  if (!tets.empty()) std::memcpy(lodTets_.mapped(), tets.data(), tets.size_bytes());
+  *static_cast<uint32_t*>(count_.mapped()) = uint32_t(tets.size());  // read by the argument pass after the submit
+}
+
 std::vector<glm::vec4> VolumeRenderer::readRadiance() const {
   std::vector<glm::vec4> out;
   if (!cloud_ || !radianceDone_ || vertexCount_ == 0) return out;
@@ -366,9 +413,7 @@ std::vector<glm::vec4> VolumeRenderer::readRadiance() const {
 VolumeRenderer::~VolumeRenderer() { vkDeviceWaitIdle(ctx_.device); }
 
 void VolumeRenderer::buildTable(const TransferRGB& emission, const TransferScalar& absorption, double sMin, double sMax,
-                                const LatticeMesh& mesh, const QualityDesc& quality) {
-  // The longest segment: a cell's diagonal, or with LOD a root cube's (the coarsest tets).
-  double lMax = mesh.maxTetEdgeMetres() * (lod_ ? double(hierarchy_->rootSize()) : 1.0);
+                                double lMax, const QualityDesc& quality) {
   preint_ = makePreintParams(emission, absorption, sMin, sMax, std::max(lMax, 1e-30), quality.preintTable,
                              quality.preintLAxis == PreintLAxis::Linear ? PreintAxis::Linear : PreintAxis::Log1p);
   glm::ivec3 n = preint_.resolution;
@@ -446,7 +491,7 @@ uint32_t VolumeRenderer::lastVisibleTets() const {
 void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
                             vk::PassTimer& timer) {
   if (cloud_ && !radianceDone_) recordRadiance(cmd, timer);
-  if (lod_) selectLod(camera);  // before the descriptors: the list's buffer may grow
+  if (lod_ && !explicit_) selectLod(camera);  // before the descriptors: the list's buffer may grow
   gpu::VolumeUniforms u{};
   glm::dmat4 relFromLattice = glm::translate(glm::dmat4(1.0), -camera.eye) * worldFromLattice_;
   relFromLattice[3] = glm::dvec4(originWorld_ - camera.eye, 1.0);  // the same translation, subtracted in double
@@ -471,7 +516,7 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
 
   if (lod_) {
     // 1-3 with LOD: the hierarchy's cut for this eye, in its (exact) BSP order, selected on the CPU above.
-    timer.begin(cmd, "args");
+    timer.begin(cmd, passPrefix_ + "args");
     ArgsPush ap{chunkTets_, chunkCount_, indicesPerPrim_};
     vk::bindPipeline(ctx_, cmd, argsPipeline_, {count, vk::Descriptor::storageBuffer(args_.handle())}, &ap, sizeof ap);
     vkCmdDispatch(cmd, 1, 1, 1);
@@ -480,7 +525,7 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
     timer.end(cmd);
   } else {
     // 1. cull + keys: visible tets append (key, id).
-    timer.begin(cmd, "cull");
+    timer.begin(cmd, passPrefix_ + "cull");
     vkCmdFillBuffer(cmd, count_.handle(), 0, 16, 0);
     vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
@@ -501,7 +546,7 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
 
     // 3. back-to-front order (ascending key); PCP adds emission in any order and skips it.
     if (sort_) {
-      timer.begin(cmd, "sort");
+      timer.begin(cmd, passPrefix_ + "sort");
       sort_->record(cmd, keys_.handle(), ids_.handle(), count_.handle(), 0, uint32_t(std::bit_width(maxKey_)));
       timer.end(cmd);
     }
@@ -509,7 +554,7 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
 
   // 4. per chunk: fans in sorted order, then one indexed indirect draw of them.
   for (uint32_t chunk = 0; chunk < chunkCount_; ++chunk) {
-    timer.begin(cmd, "classify");
+    timer.begin(cmd, passPrefix_ + "classify");
     ClassifyPush cp{chunk * chunkTets_, chunkTets_};
     vk::bindPipeline(ctx_, cmd, classify_,
                      {frame, volume, verts, cells, vk::Descriptor::storageBuffer(ids_.handle()), count,
@@ -520,7 +565,7 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
                       VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT, VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT);
     timer.end(cmd);
 
-    timer.begin(cmd, "raster");
+    timer.begin(cmd, passPrefix_ + "raster");
     // Depth is tested and sampled, never written.
     vk::beginRendering(cmd, targets.color, nullptr, targets.depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
     std::vector<vk::Descriptor> d = {frame, volume, verts, cells,

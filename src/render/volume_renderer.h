@@ -7,12 +7,14 @@
 #include "optics/lighting.h"
 #include "optics/preint.h"
 #include "render/radix_sort.h"
+#include "terrain/fog_tets.h"
 #include "volume/lattice_mesh.h"
 #include "volume/tet_hierarchy.h"
 #include "vk/pipeline.h"
 #include "vk/resources.h"
 
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -26,6 +28,17 @@ struct VolumeTargets {
   VkBuffer frameUniforms;
 };
 
+// A homogeneous medium drawn from explicit tets given per frame (preintegrated fog: its prisms split
+// into tets on the CPU, in drawing order): constant emission and absorption, no lattice mesh.
+struct HomogeneousMedium {
+  glm::vec3 emission{0.0f};       // radiance per metre
+  float absorption = 0.0f;        // extinction per metre
+  double longestSegmentMetres = 0.0;  // a bound on any ray segment in one tet (the table's l axis)
+  uint32_t maxTets = 0;           // the most tets one frame may have
+  std::string label;              // for messages
+};
+
+
 class VolumeRenderer {
  public:
   // `opaqueDepth`: the scene draws opaque surfaces, so fans are depth-tested for early rejection.
@@ -34,6 +47,13 @@ class VolumeRenderer {
   // volume's whole mesh: a cloud is lit by all of it and every slab gets the same table.
   VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const LatticeMesh& mesh, const QualityDesc& quality,
                  bool opaqueDepth, const LightingParams* lighting = nullptr, const LatticeMesh* whole = nullptr);
+
+  // A homogeneous medium (pre-integrated): its tets come from setExplicitTets each frame, already in
+  // back-to-front order; its passes are timed as "<passPrefix>args", "...classify", "...raster".
+  VolumeRenderer(vk::Context& ctx, const HomogeneousMedium& medium, const QualityDesc& quality, bool opaqueDepth,
+                 std::string passPrefix);
+  // This frame's tets (homogeneous media only), drawn in this order; call before record().
+  void setExplicitTets(std::span<const ExplicitTet> tets);
 
   // Records the volume's passes for this camera (uniforms are written now: one frame in flight).
   void record(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets, vk::PassTimer& timer);
@@ -61,8 +81,14 @@ class VolumeRenderer {
   VolumeMethod method() const { return method_; }
 
  private:
+  // Per-frame buffers, the table and the pipelines for up to `primitives` primitives a frame (both
+  // constructors); the transfer functions are uploaded already.
+  void setUpPasses(size_t primitives, const TransferRGB& emission, const TransferScalar& absorption, double sMax,
+                   double lMaxMetres, const QualityDesc& quality, bool opaqueDepth);
   void buildTable(const TransferRGB& emission, const TransferScalar& absorption, double sMin, double sMax,
-                  const LatticeMesh& mesh, const QualityDesc& quality);
+                  double lMaxMetres, const QualityDesc& quality);
+  // The per-frame tet list holds at least `bytes` (grown by half again; the previous frame is done).
+  void ensureLodList(VkDeviceSize bytes, VkDeviceSize bytesPerTet);
   void setUpCloud(const LatticeMesh& mesh, const LatticeMesh& whole, const LightingParams& lighting);
   void recordRadiance(VkCommandBuffer cmd, vk::PassTimer& timer);
   void setUpLod(const LatticeMesh& mesh, const QualityDesc& quality);
@@ -103,6 +129,8 @@ class VolumeRenderer {
   double gMax_ = 0.0;      // the table's g axis: [0, gMax]
   // Level of detail (quality.lod_error > 0).
   bool lod_ = false;
+  bool explicit_ = false;         // a homogeneous medium: lodTets_ holds ExplicitTet, set by the caller
+  std::string passPrefix_;        // prefix of the pass timer's names
   double lodError_ = 0.0;
   std::unique_ptr<TetHierarchy> hierarchy_;
   std::vector<float> dense_;      // the values on the lattice bbox (vertexDims_, x fastest)

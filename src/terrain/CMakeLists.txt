@@ -1,5 +1,6 @@
 # Terrain: height maps and the view-dependent quadtree LOD (Röttger et al. 1998) (no Vulkan).
 add_library(nebel_terrain STATIC
+  fog_tets.cpp
   heightmap.cpp
   terrain_lod.cpp
 )

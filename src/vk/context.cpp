@@ -9,6 +9,10 @@
 #include <cstdlib>
 #include <cstring>
 
+#if defined(__SANITIZE_ADDRESS__)
+#include <dlfcn.h>
+#endif
+
 namespace nebel::vk {
 
 const char* resultName(VkResult r) {
@@ -53,6 +57,21 @@ const char* typeName(VkPhysicalDeviceType t) {
 // Test hooks: NEBEL_LIMIT_STORAGE_BUFFER_RANGE=bytes and NEBEL_LIMIT_IMAGE_DIMENSION_3D=texels lower the
 // device's maxStorageBufferRange and maxImageDimension3D (never raise them), so tests on lavapipe can
 // reach the code paths of devices with small limits (mesh slabs, clamped tables and density images).
+// Under AddressSanitizer (tools/test --sanitize): the Vulkan loader unloads the driver and the layers
+// at vkDestroyInstance, so LeakSanitizer, running at exit, could not name the libraries that hold
+// their one-time allocations, and tests/sanitize/lsan.supp could not suppress them by library. One
+// extra reference each keeps them mapped. Nothing else changes; release builds do not do this.
+void keepVulkanLibrariesMappedForLeakReports() {
+#if defined(__SANITIZE_ADDRESS__)
+  static const bool pinned = [] {
+    for (const char* lib : {"libvulkan.so.1", "libvulkan_lvp.so", "libVkLayer_khronos_validation.so"})
+      (void)dlopen(lib, RTLD_LAZY | RTLD_LOCAL | RTLD_NODELETE);
+    return true;
+  }();
+  (void)pinned;
+#endif
+}
+
 void lowerLimitsForTests(VkPhysicalDeviceLimits& limits) {
   auto lower = [](const char* name, uint32_t& limit) {
     const char* env = std::getenv(name);
@@ -158,6 +177,7 @@ VkBool32 VKAPI_PTR Context::messengerCallback(VkDebugUtilsMessageSeverityFlagBit
 }
 
 Context::Context(const ContextOptions& options) {
+  keepVulkanLibrariesMappedForLeakReports();
   const char* env = std::getenv("NEBEL_VALIDATION");
   bool envSync = env && std::strcmp(env, "sync") == 0;
   validation_ = options.validation || options.syncValidation || (env && (std::strcmp(env, "1") == 0 || envSync));

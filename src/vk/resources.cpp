@@ -32,6 +32,20 @@ VkResult allocateMemory(Context& ctx, const VkMemoryAllocateInfo& info, VkDevice
   throw VulkanError(fmt::format("allocating {} ({} bytes) failed: {}", label, bytes, resultName(r)), r);
 }
 
+// One allocation for `req` from memory type `type`, counted in the context's device-memory tally; a
+// failure throws naming what it was for (a "buffer" or an "image") and its size.
+VkDeviceMemory allocateTracked(Context& ctx, const VkMemoryRequirements& req, uint32_t type, const char* what,
+                               const char* name) {
+  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  ai.allocationSize = req.size;
+  ai.memoryTypeIndex = type;
+  VkDeviceMemory memory = VK_NULL_HANDLE;
+  VkResult r = allocateMemory(ctx, ai, &memory);
+  if (r != VK_SUCCESS) allocationFailed(r, what, name, req.size);
+  ctx.trackAllocation(memory, name, req.size);
+  return memory;
+}
+
 }  // namespace
 
 Buffer::Buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool hostVisible, const char* name)
@@ -43,18 +57,11 @@ Buffer::Buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool h
     VK_CHECK(vkCreateBuffer(ctx.device, &bi, nullptr, &buffer_));
     VkMemoryRequirements req;
     vkGetBufferMemoryRequirements(ctx.device, buffer_, &req);
-    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-    ai.allocationSize = req.size;
-    ai.memoryTypeIndex = hostVisible
+    uint32_t type = hostVisible
         ? ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT,
                              VK_MEMORY_PROPERTY_HOST_CACHED_BIT)
         : ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-    VkResult r = allocateMemory(ctx, ai, &memory_);
-    if (r != VK_SUCCESS) {
-      memory_ = VK_NULL_HANDLE;
-      allocationFailed(r, "buffer", name, req.size);
-    }
-    ctx.trackAllocation(memory_, name, req.size);
+    memory_ = allocateTracked(ctx, req, type, "buffer", name);
     VK_CHECK(vkBindBufferMemory(ctx.device, buffer_, memory_, 0));
     if (hostVisible) VK_CHECK(vkMapMemory(ctx.device, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_));
   } catch (...) {
@@ -106,15 +113,8 @@ Image::Image(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent,
     VK_CHECK(vkCreateImage(ctx.device, &ci, nullptr, &image_));
     VkMemoryRequirements req;
     vkGetImageMemoryRequirements(ctx.device, image_, &req);
-    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-    ai.allocationSize = req.size;
-    ai.memoryTypeIndex = ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-    VkResult r = allocateMemory(ctx, ai, &memory_);
-    if (r != VK_SUCCESS) {
-      memory_ = VK_NULL_HANDLE;
-      allocationFailed(r, "image", name, req.size);
-    }
-    ctx.trackAllocation(memory_, name, req.size);
+    memory_ = allocateTracked(ctx, req, ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT),
+                              "image", name);
     VK_CHECK(vkBindImageMemory(ctx.device, image_, memory_, 0));
     VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
     vi.image = image_;

@@ -3,11 +3,15 @@
 // validation too under `tools/test --sync`).
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <array>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace nebel::test {
 
@@ -33,5 +37,21 @@ inline std::string nebelEnvironment() {
   const char* env = std::getenv("NEBEL_VALIDATION");
   return std::string("XDG_RUNTIME_DIR=/tmp NEBEL_VALIDATION=") + (env && std::string(env) == "sync" ? "sync" : "1") + " ";
 }
+
+// A fixture with a fresh folder for each test (removed after it): <tmp>/<prefix>-<pid>-<test name>.
+class TempFolderTest : public ::testing::Test {
+ protected:
+  explicit TempFolderTest(const std::string& prefix) : prefix_(prefix) {}
+  void SetUp() override {
+    dir = std::filesystem::temp_directory_path() /
+          (prefix_ + "-" + std::to_string(::getpid()) + "-" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(dir);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir); }
+  std::filesystem::path dir;
+
+ private:
+  std::string prefix_;
+};
 
 }  // namespace nebel::test

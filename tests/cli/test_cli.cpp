@@ -24,14 +24,9 @@ Result run(const std::string& args, const std::string& env = "") {
   return nebel::test::runShell(nebel::test::nebelEnvironment() + env + " " + NEBEL_BINARY + " " + args);
 }
 
-class Cli : public ::testing::Test {
+class Cli : public nebel::test::TempFolderTest {
  protected:
-  void SetUp() override {
-    dir = fs::temp_directory_path() / ("nebel-cli-" + std::to_string(::getpid()) + "-" +
-                                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir);
-  }
-  void TearDown() override { fs::remove_all(dir); }
+  Cli() : TempFolderTest("nebel-cli") {}
   fs::path write(const std::string& name, const std::string& text) {
     fs::path p = dir / name;
     std::ofstream(p) << text;
@@ -47,7 +42,6 @@ class Cli : public ::testing::Test {
     }
     return n == names.size();
   }
-  fs::path dir;
 };
 
 const char* kScene = R"({"image": {"width": 32, "height": 24, "background": [0.25, 0.5, 0.75]},
@@ -178,6 +172,29 @@ TEST_F(Cli, RendersTheYukonDemoWithFog) {
   // The LOD's screen error against the full-resolution map at res 1e4 (measured: mean 0.53 px at 512x512).
   ASSERT_TRUE(st.contains("terrain_error_px"));
   EXPECT_LT(st["terrain_error_px"]["mean"].get<double>(), 2.0);
+}
+
+// Both Yukon layers as preintegrated fog (prisms as tets through the volume engine), with absorption:
+// no validation message, the same prisms as pcp, and the fog's passes under their own names.
+TEST_F(Cli, RendersTheYukonDemoWithPreintegratedFog) {
+  fs::path scene = fs::path(NEBEL_SOURCE_DIR) / "scenes" / "yukon.json";
+  if (!fs::exists(fs::path(NEBEL_SHARED_DATA) / "yukon" / "Yukon.map.pgm")) GTEST_SKIP() << "no Yukon data";
+  const std::string common = "render " + scene.string() + " --width 64 --height 64 --set fog.absorption=0.01";
+  Result r = run(common + " -o " + (dir / "y.png").string() +
+                 " --set fog.method='\"preintegrated\"' --set fog.layers.0.method='\"preintegrated\"' --stats " +
+                 (dir / "st.json").string());
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_EQ(r.output.find("validation"), std::string::npos) << r.output;
+  Result p = run(common + " -o " + (dir / "p.png").string() + " --stats " + (dir / "sp.json").string());
+  ASSERT_EQ(p.exitCode, 0) << p.output;
+  nlohmann::json st = nlohmann::json::parse(std::ifstream(dir / "st.json"));
+  nlohmann::json sp = nlohmann::json::parse(std::ifstream(dir / "sp.json"));
+  EXPECT_EQ(st["prisms"].get<int>(), sp["prisms"].get<int>());  // the same LOD, one prism per fogged triangle
+  EXPECT_GT(st["prisms"].get<int>(), 2000);
+  EXPECT_TRUE(st["passes"].contains("fog raster"));
+  EXPECT_FALSE(st["passes"].contains("fog"));  // no pcp layer left
+  EXPECT_GT(st["tets"].get<int>(), st["prisms"].get<int>());  // 3 a prism, 2 where its fog is 0 at one corner, 1 at two
+  EXPECT_LE(st["tets"].get<int>(), 3 * st["prisms"].get<int>());
 }
 
 TEST_F(Cli, TerrainAndFogErrorsNameTheFile) {

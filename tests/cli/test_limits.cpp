@@ -22,14 +22,9 @@ using nebel::test::Result;
 
 namespace {
 
-class Limits : public ::testing::Test {
+class Limits : public nebel::test::TempFolderTest {
  protected:
-  void SetUp() override {
-    dir = fs::temp_directory_path() / ("nebel-limits-" + std::to_string(::getpid()) + "-" +
-                                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir);
-  }
-  void TearDown() override { fs::remove_all(dir); }
+  Limits() : TempFolderTest("nebel-limits") {}
 
   Result render(const std::string& scene, const std::string& out, const std::string& args, const std::string& env = "") {
     std::ofstream(dir / "s.json") << scene;
@@ -37,7 +32,6 @@ class Limits : public ::testing::Test {
                                  (dir / "s.json").string() + " -o " + (dir / out).string() + " " + args);
   }
   nlohmann::json stats(const std::string& name) { return nlohmann::json::parse(std::ifstream(dir / name)); }
-  fs::path dir;
 };
 
 // A procedural cumulus (1.5 km across, 62.5 m voxels at size 24), seen from the side at mid height: the

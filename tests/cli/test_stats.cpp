@@ -14,14 +14,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-class Stats : public ::testing::Test {
+class Stats : public nebel::test::TempFolderTest {
  protected:
-  void SetUp() override {
-    dir = fs::temp_directory_path() / ("nebel-stats-" + std::to_string(::getpid()) + "-" +
-                                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir);
-  }
-  void TearDown() override { fs::remove_all(dir); }
+  Stats() : TempFolderTest("nebel-stats") {}
 
   // Renders one 32x24 frame of the scene whose top-level keys are `keys` (JSON members, without
   // braces) and returns its --stats.
@@ -35,7 +30,6 @@ class Stats : public ::testing::Test {
     if (r.exitCode != 0) return nlohmann::json::object();
     return nlohmann::json::parse(std::ifstream(stats));
   }
-  fs::path dir;
 };
 
 const char* kGround = R"("ground": {}, "sky": {})";

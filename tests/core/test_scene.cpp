@@ -203,7 +203,8 @@ TEST(Scene, FogLayersReadEveryKeyAndNameTheirErrors) {
   EXPECT_DOUBLE_EQ(d.lodResFactor, 1.0);
   EXPECT_TRUE(parse("{" + terrain + R"(, "fog": {"thickness_map": "g.pgm", "layers": [{"base": "terrain", "thickness_map": "t.pgm"}]}})")
                   .fog.layers[0].baseIsTerrain);
-  for (auto [name, method] : {std::pair{"pcp_prisms", FogMethod::PcpPrisms}, std::pair{"pcp_multipass", FogMethod::PcpMultipass}})
+  for (auto [name, method] : {std::pair{"pcp_prisms", FogMethod::PcpPrisms}, std::pair{"pcp_multipass", FogMethod::PcpMultipass},
+                              std::pair{"preintegrated", FogMethod::Preintegrated}})
     EXPECT_EQ(parse("{" + terrain + R"(, "fog": {"thickness_map": "g.pgm", "method": ")" + name + R"("}})").fog.method, method);
   // A fog of layers only has no ground fog; --set drops the layers.
   SceneDesc only = parse("{" + terrain + R"(, "fog": {"layers": [{"thickness_map": "t.pgm"}]}})");
@@ -232,7 +233,6 @@ TEST(Scene, FogLayersReadEveryKeyAndNameTheirErrors) {
       {R"({"layers": [{"thickness_map": "t.pgm", "lod": {"res_factor": 0}}]})", "fog.layers.0.lod.res_factor"},
       {R"({"layers": [{"thickness_map": "t.pgm", "lod": {"res": 10}}]})", "did you mean 'res_factor'"},
       {R"({"layers": [{"thickness_map": "t.pgm", "method": "pcpp"}]})", "fog.layers.0.method"},
-      {R"({"layers": [{"thickness_map": "t.pgm", "method": "preintegrated"}]})", "not implemented yet"},
       {R"({"layers": [{"thickness_map": "t.pgm", "emission": [-1, 0, 0]}]})", "fog.layers.0.emission"},
       {R"({"layers": [{"thickness_map": "t.pgm", "thickness_scale": -2}]})", "fog.layers.0.thickness_scale"},
       {R"({"layers": [{"thickness_map": "t.pgm", "name": 5}]})", "fog.layers.0.name: must be a string"},

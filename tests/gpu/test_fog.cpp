@@ -60,10 +60,14 @@ class Fog : public test::GpuTest {
     return s;
   }
 
-  // Renders with and without fog; checks that the difference is emission x path length in the layer
-  // (between the near and the far plane: farMetres > 0 moves the far plane into the layer).
-  void expectClosedForm(double eyeHeight, FogMethod method = FogMethod::Pcp, double farMetres = 0.0) {
+  // Renders with and without fog; checks that the fog adds emission x path length L in the layer
+  // (between the near and the far plane: farMetres > 0 moves the far plane into the layer). With
+  // absorption rho (method preintegrated) the ground behind is attenuated by T = exp(-rho L) and the
+  // fog adds e / rho (1 - T). `image`: the image with fog.
+  void expectClosedForm(double eyeHeight, FogMethod method = FogMethod::Pcp, double farMetres = 0.0,
+                        float absorption = 0.0f, ImageRGBA* image = nullptr) {
     SceneDesc with = scene(eyeHeight, true, method), without = scene(eyeHeight, false);
+    with.fog.absorption = absorption;
     if (farMetres > 0.0) with.camera.farMetres = without.camera.farMetres = farMetres;
     FrameStats stats;
     ImageRGBA a = test::renderGpu(*ctx, with, &stats);
@@ -82,8 +86,10 @@ class Fog : public test::GpuTest {
         t0 = std::max(t0, with.camera.nearMetres * glm::length(ray));
         t1 = std::min(t1, with.camera.farMetres * glm::length(ray));
         double length = std::max(t1 - t0, 0.0);  // 0: the fog lies beyond the far plane
+        const double rho = absorption, T = std::exp(-rho * length);
         for (int c = 0; c < 3; ++c) {
-          double want = with.fog.emission[c] * length;
+          double e = with.fog.emission[c];
+          double want = (rho > 0.0 ? e / rho * (1.0 - T) : e * length) - (1.0 - T) * double(b.at(x, y)[c]);
           double got = double(a.at(x, y)[c]) - double(b.at(x, y)[c]);
           ASSERT_TRUE(std::isfinite(got));
           // Relative to the path, at least 1 m of it.
@@ -91,9 +97,13 @@ class Fog : public test::GpuTest {
         }
       }
     // Float: the plane intersections and the subtraction of two radiances of ~1 lose ~1e-6 relative.
+    // Preintegrated adds the table's interpolation along its log1p l axis (1024 texels over 28 km:
+    // ~1e-5 relative, measured below) and the tets' own plane intersections (as the volumes' 1e-5).
     EXPECT_LT(maxRel, 1e-3) << "eye height " << eyeHeight << ", method " << int(method);
-    std::printf("fog eye %.1f m, method %d, far %.0f m: max relative error %.2e, %llu prisms\n", eyeHeight, int(method),
-                with.camera.farMetres, maxRel, (unsigned long long)stats.prisms);
+    std::printf("fog eye %.1f m, method %d, far %.0f m, absorption %g: max relative error %.2e, %llu prisms\n",
+                eyeHeight, int(method), with.camera.farMetres, double(absorption), maxRel,
+                (unsigned long long)stats.prisms);
+    if (image) *image = std::move(a);
   }
   fs::path dir;
 };
@@ -121,6 +131,43 @@ TEST_F(Fog, PrismsSeenFromInside) { expectClosedForm(4.0, FogMethod::PcpPrisms);
 TEST_F(Fog, MultipassSeenFromAbove) { expectClosedForm(50.0, FogMethod::PcpMultipass); }
 
 TEST_F(Fog, MultipassSeenFromInside) { expectClosedForm(4.0, FogMethod::PcpMultipass); }
+
+// Preintegrated (each prism as 3 tets in the volume engine), without absorption: the same closed form
+// as pcp, and the same image as pcp to within both methods' error (1e-3 of the path's radiance each).
+TEST_F(Fog, PreintegratedWithoutAbsorptionIsPcp) {
+  for (double eye : {50.0, 4.0}) {
+    ImageRGBA pre;
+    expectClosedForm(eye, FogMethod::Preintegrated, 0.0, 0.0f, &pre);
+    ImageRGBA pcp = test::renderGpu(*ctx, scene(eye, true, FogMethod::Pcp));
+    double maxDiff = 0.0;
+    for (int y = 0; y < pre.height; ++y)
+      for (int x = 0; x < pre.width; ++x)
+        for (int c = 0; c < 3; ++c) maxDiff = std::max(maxDiff, double(std::abs(pre.at(x, y)[c] - pcp.at(x, y)[c])));
+    // The longest path in view is ~10 m / sin(15 deg) = 39 m: 2e-3 of e x 39 m is 2.3e-3 at e = 0.03.
+    EXPECT_LT(maxDiff, 2e-3 * 0.03 * 39.0) << "eye " << eye;
+    std::printf("preintegrated against pcp, eye %.0f m, absorption 0: max difference %.2e\n", eye, maxDiff);
+  }
+}
+
+// With absorption the ground behind the fog is attenuated and the fog itself saturates at e / rho:
+// the closed form e / rho (1 - exp(-rho L)) + exp(-rho L) x ground, seen from above and from inside;
+// pcp (emission only) gives a different image, which is what the seed's comparison shows.
+TEST_F(Fog, PreintegratedWithAbsorption) {
+  const float rho = 0.2f;  // per metre: optical depth 3.5 across the layer at 35 degrees
+  for (double eye : {50.0, 4.0}) {
+    ImageRGBA pre;
+    expectClosedForm(eye, FogMethod::Preintegrated, 0.0, rho, &pre);
+    ImageRGBA pcp = test::renderGpu(*ctx, scene(eye, true, FogMethod::Pcp));
+    double maxDiff = 0.0;
+    for (int y = 0; y < pre.height; ++y)
+      for (int x = 0; x < pre.width; ++x)
+        for (int c = 0; c < 3; ++c) maxDiff = std::max(maxDiff, double(std::abs(pre.at(x, y)[c] - pcp.at(x, y)[c])));
+    // From above every ray crosses >= 10 m of fog: e L - e / rho (1 - T) >= 0.03 x (10 - 5 (1 - e^-2)) = 0.17
+    // in blue, less the ground's attenuation; from inside >= 4 m: 0.03 x (4 - 5 (1 - e^-0.8)) = 0.04.
+    EXPECT_GT(maxDiff, 0.02) << "absorption changes the image, eye " << eye;
+    std::printf("preintegrated against pcp, eye %.0f m, absorption %g: max difference %.2e\n", eye, double(rho), maxDiff);
+  }
+}
 
 // MIP: every pixel that sees the 10 m layer shows max(behind, emission x 10) per channel.
 TEST_F(Fog, MaximumIntensityOfAUniformLayer) {
@@ -425,16 +472,17 @@ TEST_F(Fog, YukonPcpFormsAgree) {
     EXPECT_GT(stats.prisms, 3000u) << method;
     return img;
   };
-  const ImageRGBA pcp = render("pcp"), prisms = render("pcp_prisms"), multipass = render("pcp_multipass");
+  // Preintegrated at the scene's absorption 0 (the prisms as tets through the volume engine) too.
+  const ImageRGBA pcp = render("pcp");
   double fog = 0.0;
   for (size_t i = 0; i < pcp.pixels.size(); i += 4) fog = std::max(fog, double(pcp.pixels[i + 2]));
   EXPECT_GT(fog, 0.1) << "fog in view";
-  for (const ImageRGBA* other : {&prisms, &multipass}) {
-    test::ImageDiff d = test::compareImages(pcp, *other, 1.0 / 255.0);
-    if (d.maxAbs > 1.0 / 255.0) test::writeDiff(other == &prisms ? "yukon-pcp-prisms" : "yukon-pcp-multipass", pcp, *other);
-    EXPECT_LE(d.maxAbs, 1.0 / 255.0);
+  for (const char* method : {"pcp_prisms", "pcp_multipass", "preintegrated"}) {
+    const ImageRGBA other = render(method);
+    test::ImageDiff d = test::compareImages(pcp, other, 1.0 / 255.0);
+    if (d.maxAbs > 1.0 / 255.0) test::writeDiff(std::string("yukon-pcp-") + method, pcp, other);
+    EXPECT_LE(d.maxAbs, 1.0 / 255.0) << method;
     EXPECT_EQ(d.nonFinite, 0u);
-    std::printf("yukon: pcp against %s: max |difference| %.2e, rms %.2e\n", other == &prisms ? "pcp_prisms" : "pcp_multipass",
-                d.maxAbs, d.rms);
+    std::printf("yukon: pcp against %s: max |difference| %.2e, rms %.2e\n", method, d.maxAbs, d.rms);
   }
 }
