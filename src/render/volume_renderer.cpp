@@ -189,8 +189,8 @@ void VolumeRenderer::setUpPasses(size_t tets, const TransferRGB& emission, const
                                  double sMax, double lMaxMetres, const QualityDesc& quality, bool opaqueDepth) {
   vk::Context& ctx = ctx_;
   const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
-  // With LOD (or explicit tets) the drawing order comes with the list: no keys.
-  size_t sorted = lod_ ? 1 : tets;
+  // With LOD (or explicit tets) the drawing order comes with the list, and pcp draws in any order: no keys.
+  size_t listed = lod_ ? 1 : tets, sorted = method_ == VolumeMethod::Pcp ? 1 : listed;
   keys_ = vk::Buffer(ctx, sorted * 4, storage, false, "keys");
   count_ = vk::Buffer(ctx, 16, storage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "count");
   args_ = vk::Buffer(ctx, kDrawArgsOffset + kMaxChunks * 32, storage | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, false, "args");
@@ -198,7 +198,7 @@ void VolumeRenderer::setUpPasses(size_t tets, const TransferRGB& emission, const
   chunkTets_ = uint32_t(std::min<size_t>(tets, kMaxFanBytes / (vertsPerPrim_ * vertexBytes)));
   chunkCount_ = uint32_t((tets + chunkTets_ - 1) / chunkTets_);
   if (chunkCount_ > kMaxChunks) fail("{}: {} tets are more than {} chunks of {}", label_, tets, kMaxChunks, chunkTets_);
-  ids_ = vk::Buffer(ctx, sorted * 4, storage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false, "ids");
+  ids_ = vk::Buffer(ctx, listed * 4, storage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false, "ids");
   fans_ = vk::Buffer(ctx, VkDeviceSize(chunkTets_) * vertsPerPrim_ * vertexBytes,
                      storage | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, false, "fans");
   std::vector<uint32_t> indices(size_t(chunkTets_) * indicesPerPrim_);

@@ -38,7 +38,6 @@ struct HomogeneousMedium {
   std::string label;              // for messages
 };
 
-
 class VolumeRenderer {
  public:
   // `opaqueDepth`: the scene draws opaque surfaces, so fans are depth-tested for early rejection.

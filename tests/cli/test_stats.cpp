@@ -80,6 +80,9 @@ TEST_F(Stats, AVolumeMakesItsTableAndSortOnlyWhereItsMethodNeedsThem) {
   }
   EXPECT_FALSE(hasPass(pcp, "sort"));
   EXPECT_FALSE(holds(pcp, "radix keys scratch"));
+  // pcp's cull writes ids only: its keys buffer is a 16-byte placeholder, the sorted methods' 4 B a tet.
+  EXPECT_LE(pcp["device_bytes_by_name"]["keys"].get<double>(), 64.0);
+  EXPECT_GE(pre["device_bytes_by_name"]["keys"].get<double>(), 4.0 * pre["tets"].get<double>());
   EXPECT_TRUE(hasPass(exact, "sort"));
   EXPECT_FALSE(hasPass(pre, "radiance"));
   EXPECT_GT(pre["tets"].get<double>(), 0.0);
