@@ -72,7 +72,6 @@ class VolumeRenderer {
   bool cloud() const { return cloud_; }
   const PreintParams& preintParams() const { return preint_; }
 
-  double distanceFrom(const glm::dvec3& eye) const;  // to the bbox centre, for ordering volumes
   size_t gpuBytes() const { return gpuBytes_; }
   // What was changed to fit the device (a density grid halved for maxImageDimension3D).
   const std::vector<std::string>& notices() const { return notices_; }
@@ -80,6 +79,7 @@ class VolumeRenderer {
   VolumeMethod method() const { return method_; }
 
  private:
+  double distanceFrom(const glm::dvec3& eye) const;  // to the bbox centre (the centroid key's scale)
   // Per-frame buffers, the table and the pipelines for up to `primitives` primitives a frame (both
   // constructors); the transfer functions are uploaded already.
   void setUpPasses(size_t primitives, const TransferRGB& emission, const TransferScalar& absorption, double sMax,
