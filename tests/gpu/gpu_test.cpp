@@ -4,6 +4,8 @@
 #include "core/tonemap.h"
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 namespace nebel::test {
@@ -24,7 +26,30 @@ ImageRGBA renderGpu(vk::Context& ctx, const SceneDesc& scene, FrameStats* stats,
   Renderer renderer(ctx, scene, scene.image.width, scene.image.height, meshes);
   FrameStats local;
   renderer.renderFrame(scene.camera, stats ? *stats : local);
-  return renderer.readback();
+  ImageRGBA img = renderer.readback();
+  dumpImage(img);
+  return img;
+}
+
+void dumpImage(const ImageRGBA& img) {
+  const char* dir = std::getenv("NEBEL_TEST_IMAGE_DUMP");
+  if (!dir || !*dir) return;
+  const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : std::string("none");
+  for (char& c : name)
+    if (c == '/') c = '_';
+  static std::string last;
+  static int n = 0;
+  n = name == last ? n + 1 : 0;
+  last = name;
+  std::filesystem::create_directories(dir);
+  std::filesystem::path path = std::filesystem::path(dir) / (name + "." + std::to_string(n) + ".bin");
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  ASSERT_NE(f, nullptr) << path;
+  int32_t size[2] = {img.width, img.height};
+  std::fwrite(size, sizeof size, 1, f);
+  std::fwrite(img.pixels.data(), sizeof(float), img.pixels.size(), f);
+  std::fclose(f);
 }
 
 ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold, bool withAlpha, bool relative) {

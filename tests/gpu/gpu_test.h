@@ -22,6 +22,11 @@ class GpuTest : public ::testing::Test {
   std::unique_ptr<vk::Context> ctx;
 };
 
+// tools/image_identity: with NEBEL_TEST_IMAGE_DUMP=DIR in the environment, every image a GPU test
+// renders is also written raw (width, height, then the float RGBA values) to DIR/<suite>.<test>.<n>.bin,
+// so a change that must not alter any image can be checked bit for bit. Without it, nothing happens.
+void dumpImage(const ImageRGBA& img);
+
 // Renders one frame of `scene` at its image size.
 ImageRGBA renderGpu(vk::Context& ctx, const SceneDesc& scene, FrameStats* stats = nullptr,
                     const std::vector<LatticeMesh>& meshes = {});

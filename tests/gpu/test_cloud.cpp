@@ -62,7 +62,9 @@ ImageRGBA renderCloud(vk::Context& ctx, const SceneDesc& scene, const LatticeMes
   std::vector<glm::vec4> rad = r.volume(0).readRadiance();
   g.resize(rad.size());
   for (size_t i = 0; i < rad.size(); ++i) g[i] = glm::vec3(rad[i]);
-  return r.readback();
+  ImageRGBA img = r.readback();
+  test::dumpImage(img);
+  return img;
 }
 
 }  // namespace

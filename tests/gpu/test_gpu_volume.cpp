@@ -435,13 +435,17 @@ TEST_F(GpuVolume, FramesAreDeterministic) {
     Renderer r1(*ctx, s, 32, 24, {mesh});
     r1.renderFrame(s.camera, stats);
     ImageRGBA a = r1.readback();
+    test::dumpImage(a);
     r1.renderFrame(inside, stats);
     ImageRGBA between = r1.readback();
+    test::dumpImage(between);
     r1.renderFrame(s.camera, stats);
     ImageRGBA b = r1.readback();
+    test::dumpImage(b);
     Renderer r2(*ctx, s, 32, 24, {mesh});
     r2.renderFrame(s.camera, stats);
     ImageRGBA c = r2.readback();
+    test::dumpImage(c);
     ASSERT_EQ(a.pixels.size(), size_t(32 * 24 * 4));
     ASSERT_EQ(b.pixels.size(), a.pixels.size());
     ASSERT_EQ(c.pixels.size(), a.pixels.size());
