@@ -7,14 +7,27 @@ function(nebel_add_shader_library target)
   set(headers)
   set(tableEntries "")
   set(includes "")
-  foreach(src IN LISTS ARG_SOURCES)
-    get_filename_component(name ${src} NAME)
+  foreach(entry IN LISTS ARG_SOURCES)
+    # "name.frag" compiles that file; "variant.frag=name.frag:A=1,B=2" compiles name.frag with -DA=1
+    # -DB=2 under the name variant.frag (one source, several shaders: glsl/CMakeLists.txt).
+    set(defines)
+    if(entry MATCHES "^([^=]+)=([^:]+):(.*)$")
+      set(name ${CMAKE_MATCH_1})
+      set(src ${CMAKE_MATCH_2})
+      string(REPLACE "," ";" defs "${CMAKE_MATCH_3}")
+      foreach(d IN LISTS defs)
+        list(APPEND defines -D${d})
+      endforeach()
+    else()
+      set(src ${entry})
+      get_filename_component(name ${src} NAME)
+    endif()
     string(MAKE_C_IDENTIFIER ${name} ident)
     set(header ${outDir}/${name}.h)
     add_custom_command(
       OUTPUT ${header}
       COMMAND Vulkan::glslangValidator --target-env vulkan1.3 -V --quiet
-              -I${CMAKE_CURRENT_SOURCE_DIR} --vn spv_${ident}
+              -I${CMAKE_CURRENT_SOURCE_DIR} ${defines} --vn spv_${ident}
               --depfile ${header}.d -o ${header} ${CMAKE_CURRENT_SOURCE_DIR}/${src}
       DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${src}
       DEPFILE ${header}.d

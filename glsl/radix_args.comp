@@ -6,7 +6,7 @@
 layout(local_size_x = 1) in;
 layout(std430, binding = 0) readonly buffer CountBuf { uint countData[]; };
 layout(std430, binding = 1) writeonly buffer Info { uint info[]; };
-layout(push_constant) uniform PC { uint countIndex; uint maxCount; } pc;
+layout(push_constant) uniform PC { RadixArgsPush pc; };
 
 void main() {
   uint n = min(countData[pc.countIndex], pc.maxCount);

@@ -1,4 +1,4 @@
-// Shared constants and helpers of the radix sort (src/render/radix_sort.{h,cpp} mirror the constants).
+// Helpers of the radix sort (its constants and push blocks, shared with C++, are in shared.h).
 //
 // 4-bit digits. A workgroup of RS_WG invocations owns a contiguous block of RS_BLOCK keys, each
 // invocation a contiguous run of RS_ITEMS keys, in the logical invocation order
@@ -17,19 +17,12 @@
 #extension GL_KHR_shader_subgroup_basic : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
 
-#define RS_WG 256u
-#define RS_ITEMS 32u
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
+
 #define RS_QUADS (RS_ITEMS / 4u)
 #define RS_BLOCK (RS_WG * RS_ITEMS)
-#define RS_RADIX 16u
 #define RS_MAX_SUBGROUPS RS_WG  // bound for shared arrays (subgroup size >= 1)
-
-// Info buffer (written by radix_args.comp), in uints.
-#define RS_INFO_COUNT 0
-#define RS_INFO_BLOCKS 1
-#define RS_INFO_GRID_X 2
-#define RS_INFO_BLOCK_DISPATCH 4  // VkDispatchIndirectCommand: blocks as (x, y, 1)
-#define RS_INFO_SCAN_DISPATCH 8   // (1, 1, 1), or (0, 1, 1) when count == 0
 
 // Block index of this workgroup (2D grid when there are more than 65535 blocks).
 uint rsBlockIndex(uint gridX) { return gl_WorkGroupID.y * gridX + gl_WorkGroupID.x; }

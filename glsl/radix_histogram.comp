@@ -8,7 +8,7 @@ layout(local_size_x = RS_WG) in;
 layout(std430, binding = 0) readonly buffer Info { uint info[]; };
 layout(std430, binding = 1) readonly buffer Keys { uvec4 keys4[]; };
 layout(std430, binding = 2) writeonly buffer Hist { uint hist[]; };
-layout(push_constant) uniform PC { uint shift; uint bits; } pc;
+layout(push_constant) uniform PC { RadixDigitPush pc; };
 
 shared uvec4 sSub[RS_MAX_SUBGROUPS * 2u];  // per subgroup: 8 words of packed counts
 

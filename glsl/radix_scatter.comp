@@ -11,7 +11,7 @@ layout(std430, binding = 2) readonly buffer ValsIn { uvec4 valsIn4[]; };
 layout(std430, binding = 3) readonly buffer Offsets { uvec4 offsets4[]; };  // [block][16 digits]
 layout(std430, binding = 4) writeonly buffer KeysOut { uint keysOut[]; };
 layout(std430, binding = 5) writeonly buffer ValsOut { uint valsOut[]; };
-layout(push_constant) uniform PC { uint shift; uint bits; } pc;
+layout(push_constant) uniform PC { RadixDigitPush pc; };
 
 shared uvec4 sSub[RS_MAX_SUBGROUPS * 2u];
 

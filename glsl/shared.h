@@ -7,6 +7,7 @@
 #include <glm/glm.hpp>
 #include <cstdint>
 namespace nebel::gpu {
+using vec3 = glm::vec3;
 using vec4 = glm::vec4;
 using mat4 = glm::mat4;
 using uvec4 = glm::uvec4;
@@ -88,6 +89,98 @@ struct VolumeUniforms {
 // A mesh vertex on the GPU: xyz = world position minus the mesh origin (metres), w = scalar s.
 struct VolumeVertex {
   vec4 positionValue;
+};
+
+// ---- The volume passes (src/render/volume_*.cpp, glsl/volume_*): one push-descriptor set whose
+// binding numbers are the same in every pass (cull, args, classify, raster); each pipeline's layout
+// declares all of them and its shader uses some.
+#define NEBEL_VOL_FRAME 0      // uniform FrameUniforms
+#define NEBEL_VOL_UNIFORMS 1   // uniform VolumeUniforms
+#define NEBEL_VOL_VERTICES 2   // lattice source: VolumeVertex per mesh vertex
+#define NEBEL_VOL_PRIMS 3      // the source's primitives, one layout per source (NEBEL_TET_SOURCE):
+                               // lattice cells (NEBEL_CELL_STRIDE uints), LOD tets (NEBEL_LOD_STRIDE),
+                               // explicit tets (NEBEL_EXPLICIT_STRIDE)
+#define NEBEL_VOL_KEYS 4       // lattice source: a sort key per visible primitive
+#define NEBEL_VOL_IDS 5        // lattice source: the visible primitives' ids, sorted back to front
+#define NEBEL_VOL_COUNT 6      // uint: primitives this frame (written by the cull, or by the host)
+#define NEBEL_VOL_FANS 7       // FanVertex (tets) or CellVertex (cells) per primitive of one chunk
+#define NEBEL_VOL_DEPTH 8      // sampler2D: the opaque depth (reversed Z)
+#define NEBEL_VOL_TRANSFER 9   // the transfer functions (src/optics/gpu_layout.h)
+#define NEBEL_VOL_RADIANCE 10  // optics cloud: vec4 per vertex (rgb g, a = sun transmittance)
+#define NEBEL_VOL_TABLE 11     // sampler3D: the pre-integration table (method preintegrated)
+#define NEBEL_VOL_ARGS 12      // VolumeIndirectArgs
+#define NEBEL_VOL_BINDINGS 13
+
+// Where a volume's primitives come from (NEBEL_TET_SOURCE of the classify and raster shaders).
+#define NEBEL_SOURCE_LATTICE 0   // the lattice mesh: culled, keyed and sorted on the GPU every frame
+#define NEBEL_SOURCE_LOD 1       // the hierarchy's cut, selected on the CPU, in its BSP order
+#define NEBEL_SOURCE_EXPLICIT 2  // tets the caller lists each frame in drawing order (preintegrated fog)
+
+#define NEBEL_CELL_STRIDE 9u      // lattice: 8 corner vertex indices, then x | y << 11 | z << 22
+#define NEBEL_LOD_STRIDE 8u       // LOD: 4 packed lattice points, then their 4 values as float bits
+#define NEBEL_EXPLICIT_STRIDE 20u // explicit: 4 vec4 (camera-relative xyz, w = s), then 4 unique vertex keys
+#define NEBEL_VOLUME_LOCAL_SIZE 64  // local_size_x of the cull, args and classify passes
+#define NEBEL_MAX_CHUNKS 64       // a frame's primitives are classified and drawn in at most this many chunks
+
+// Classify output, primitive "tets": 5 fan vertices a tet (a thick vertex and 4 silhouette slots).
+struct FanVertex {
+  vec4 clip;
+  vec3 attr;  // Sf, Sb w_front / w_back, w_front / w_back (w = planar depth of entry and exit)
+  uint id;    // tet id | NEBEL_FAN_EXACT
+};
+// Classify output, primitive "cells": 8 silhouette slots a cell.
+struct CellVertex {
+  vec4 clip;
+  vec4 valuesLo;   // the cell's corner values 0..3 (flat: the fragment needs no buffer reads)
+  vec4 valuesHi;   // corners 4..7
+  uint cellCoord;  // packed lattice coordinate of corner 0
+  uint cellIndex;  // index into the cells buffer (optics cloud: the fragment fetches the corners' g)
+  uint pad1, pad2;
+};
+
+// The args pass's output: per chunk a classify dispatch and an indexed draw of its fans.
+struct VolumeDispatchArgs {
+  uint x, y, z, pad;
+};
+struct VolumeDrawArgs {  // VkDrawIndexedIndirectCommand, padded to 32 bytes
+  uint indexCount, instanceCount, firstIndex;
+  int vertexOffset;
+  uint firstInstance, pad0, pad1, pad2;
+};
+struct VolumeIndirectArgs {
+  VolumeDispatchArgs dispatches[NEBEL_MAX_CHUNKS];
+  VolumeDrawArgs draws[NEBEL_MAX_CHUNKS];
+};
+
+// Push constants of the args and classify passes.
+struct VolumeArgsPush {
+  uint chunkTets;  // primitives a chunk
+  uint chunkCount;
+  uint indicesPerPrimitive;  // 12 (a tet's fan) or 18 (a cell's)
+};
+struct VolumeClassifyPush {
+  uint chunkFirst;  // the chunk's first primitive in drawing order
+  uint chunkTets;
+};
+
+// ---- The radix sort (src/render/radix_sort.*, glsl/radix_*.comp).
+#define RS_WG 256u     // invocations a workgroup
+#define RS_ITEMS 32u   // keys an invocation
+#define RS_RADIX 16u   // 4-bit digits
+// Its info buffer (written by radix_args.comp), in uints.
+#define RS_INFO_COUNT 0
+#define RS_INFO_BLOCKS 1
+#define RS_INFO_GRID_X 2
+#define RS_INFO_BLOCK_DISPATCH 4  // VkDispatchIndirectCommand: blocks as (x, y, 1)
+#define RS_INFO_SCAN_DISPATCH 8   // (1, 1, 1), or (0, 1, 1) when count == 0
+#define RS_INFO_UINTS 16
+struct RadixArgsPush {
+  uint countIndex;  // the count's index in its buffer (uints)
+  uint maxCount;
+};
+struct RadixDigitPush {
+  uint shift;  // the digit's lowest bit
+  uint bits;   // its width (<= 4)
 };
 
 #ifdef __cplusplus

@@ -1,20 +1,24 @@
 #version 460
-// Indirect arguments from the visible-tet count: per chunk of `chunkTets` sorted tets, the classify
-// dispatch (64 primitives a workgroup) and the indexed draw of its fans (12 indices a tet, 18 a cell).
+// Indirect arguments from the visible-primitive count: per chunk of `chunkTets` primitives in drawing
+// order, the classify dispatch (NEBEL_VOLUME_LOCAL_SIZE primitives a workgroup) and the indexed draw of
+// its fans (12 indices a tet, 18 a cell).
 #extension GL_GOOGLE_include_directive : require
+#include "shared.h"
 
-layout(local_size_x = 64) in;
-layout(std430, set = 0, binding = 0) readonly buffer Count { uint visibleTets; };
-struct DispatchArgs { uint x, y, z, pad; };
-struct DrawArgs { uint indexCount, instanceCount, firstIndex; int vertexOffset; uint firstInstance, pad0, pad1, pad2; };
-layout(std430, set = 0, binding = 1) writeonly buffer Args { DispatchArgs dispatches[64]; DrawArgs draws[64]; };
-layout(push_constant) uniform Push { uint chunkTets; uint chunkCount; uint indicesPerPrimitive; };
+layout(local_size_x = NEBEL_MAX_CHUNKS) in;
+layout(std430, set = 0, binding = NEBEL_VOL_COUNT) readonly buffer Count { uint visibleTets; };
+layout(std430, set = 0, binding = NEBEL_VOL_ARGS) writeonly buffer Args {
+  VolumeDispatchArgs dispatches[NEBEL_MAX_CHUNKS];
+  VolumeDrawArgs draws[NEBEL_MAX_CHUNKS];
+};
+layout(push_constant) uniform Push { VolumeArgsPush push; };
 
 void main() {
   uint chunk = gl_GlobalInvocationID.x;
-  if (chunk >= chunkCount) return;
-  uint first = chunk * chunkTets;
-  uint n = visibleTets > first ? min(visibleTets - first, chunkTets) : 0u;
-  dispatches[chunk] = DispatchArgs((n + 63u) / 64u, 1u, 1u, 0u);
-  draws[chunk] = DrawArgs(indicesPerPrimitive * n, 1u, 0u, 0, 0u, 0u, 0u, 0u);
+  if (chunk >= push.chunkCount) return;
+  uint first = chunk * push.chunkTets;
+  uint n = visibleTets > first ? min(visibleTets - first, push.chunkTets) : 0u;
+  uint groups = (n + uint(NEBEL_VOLUME_LOCAL_SIZE) - 1u) / uint(NEBEL_VOLUME_LOCAL_SIZE);
+  dispatches[chunk] = VolumeDispatchArgs(groups, 1u, 1u, 0u);
+  draws[chunk] = VolumeDrawArgs(push.indicesPerPrimitive * n, 1u, 0u, 0, 0u, 0u, 0u, 0u);
 }

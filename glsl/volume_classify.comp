@@ -20,20 +20,16 @@
 #include "shared.h"
 #include "volume_common.glsl"
 
-layout(local_size_x = 64) in;
-layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
-layout(set = 0, binding = 1) uniform Volume { VolumeUniforms volume; };
-layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
-layout(std430, set = 0, binding = 3) readonly buffer Cells { uint cells[]; };
-layout(std430, set = 0, binding = 4) readonly buffer Ids { uint ids[]; };
-layout(std430, set = 0, binding = 5) readonly buffer Count { uint visibleTets; };
-struct FanVertex {
-  vec4 clip;
-  vec3 attr;  // Sf, Sb w_front / w_back, w_front / w_back (w = planar depth of entry and exit)
-  uint id;    // tet id | NEBEL_FAN_EXACT
-};
-layout(std430, set = 0, binding = 6) writeonly buffer Fans { FanVertex fans[]; };
-layout(push_constant) uniform Push { uint chunkFirst; uint chunkTets; };
+layout(local_size_x = NEBEL_VOLUME_LOCAL_SIZE) in;
+layout(set = 0, binding = NEBEL_VOL_FRAME) uniform Frame { FrameUniforms frame; };
+layout(set = 0, binding = NEBEL_VOL_UNIFORMS) uniform Volume { VolumeUniforms volume; };
+#include "volume_source.glsl"  // NEBEL_TET_SOURCE: this variant's primitives
+#if NEBEL_TET_SOURCE == NEBEL_SOURCE_LATTICE
+layout(std430, set = 0, binding = NEBEL_VOL_IDS) readonly buffer Ids { uint ids[]; };
+#endif
+layout(std430, set = 0, binding = NEBEL_VOL_COUNT) readonly buffer Count { uint visibleTets; };
+layout(std430, set = 0, binding = NEBEL_VOL_FANS) writeonly buffer Fans { FanVertex fans[]; };
+layout(push_constant) uniform Push { VolumeClassifyPush push; };
 
 vec4 toClip(vec3 p) { return frame.clipFromWorld * vec4(p, 1.0); }
 float cross2(vec2 a, vec2 b) { return a.x * b.y - a.y * b.x; }
@@ -54,32 +50,19 @@ void emitNothing(uint base) {
 
 void main() {
   uint local = gl_GlobalInvocationID.x;
-  uint index = chunkFirst + local;
-  if (local >= chunkTets || index >= visibleTets) return;
-  bool lod = (volume.counts.z & NEBEL_LOD) != 0u;
-  uint tet = lod ? index : ids[index];  // the hierarchy's list is already in drawing order
+  uint index = push.chunkFirst + local;
+  if (local >= push.chunkTets || index >= visibleTets) return;
+#if NEBEL_TET_SOURCE == NEBEL_SOURCE_LATTICE
+  uint tet = ids[index];
+#else
+  uint tet = index;  // the CPU's list is already in drawing order
+#endif
   vec3 v[4];
-  float s[4];
-  if ((volume.counts.z & NEBEL_EXPLICIT) != 0u) {
-    for (uint j = 0u; j < 4u; ++j) {
-      uint at = tet * EXPLICIT_STRIDE + 4u * j;
-      v[j] = vec3(uintBitsToFloat(cells[at]), uintBitsToFloat(cells[at + 1u]), uintBitsToFloat(cells[at + 2u]));
-      s[j] = uintBitsToFloat(cells[at + 3u]);
-    }
-  } else if (lod) {
-    for (uint j = 0u; j < 4u; ++j) {
-      v[j] = (volume.relFromLattice * vec4(vec3(unpackCell(cells[tet * LOD_STRIDE + j])), 1.0)).xyz;
-      s[j] = uintBitsToFloat(cells[tet * LOD_STRIDE + 4u + j]);
-    }
-  } else {
-    uint cell = tet / 6u, p = tet % 6u;
-    vec3 origin = volume.relFromLattice[3].xyz;
-    for (uint j = 0u; j < 4u; ++j) {
-      vec4 pv = vertices[cells[cell * CELL_STRIDE + kKuhnCorners[4u * p + j]]].positionValue;
-      v[j] = pv.xyz + origin;
-      s[j] = pv.w;
-    }
-  }
+  vec4 sv;
+  uint key[4];
+  uvec4 vertexIndex;
+  loadTet(tet, v, sv, key, vertexIndex);
+  float s[4] = float[4](sv.x, sv.y, sv.z, sv.w);
   uint base = local * 5u;
   // Cloud fragments need the barycentrics (for g): every cloud fan is exact.
   bool exactMethod = volume.counts.w == NEBEL_METHOD_EXACT || (volume.counts.z & NEBEL_CLOUD) != 0u;

@@ -8,30 +8,21 @@
 #include "shared.h"
 #include "volume_common.glsl"
 
-layout(local_size_x = 64) in;
-layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
-layout(set = 0, binding = 1) uniform Volume { VolumeUniforms volume; };
-layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
-layout(std430, set = 0, binding = 3) readonly buffer Cells { uint cells[]; };
-layout(std430, set = 0, binding = 4) readonly buffer Ids { uint ids[]; };
-layout(std430, set = 0, binding = 5) readonly buffer Count { uint visibleTets; };
-struct CellVertex {
-  vec4 clip;
-  vec4 valuesLo;  // the cell's corner values 0..3 (flat: the fragment needs no buffer reads)
-  vec4 valuesHi;  // corners 4..7
-  uint cellCoord; // packed lattice coordinate of corner 0
-  uint cellIndex; // index into the cells buffer (optics cloud: the fragment fetches the corners' g)
-  uint pad1, pad2;
-};
-layout(std430, set = 0, binding = 6) writeonly buffer Fans { CellVertex fans[]; };
-layout(push_constant) uniform Push { uint chunkFirst; uint chunkTets; };
+layout(local_size_x = NEBEL_VOLUME_LOCAL_SIZE) in;
+layout(set = 0, binding = NEBEL_VOL_FRAME) uniform Frame { FrameUniforms frame; };
+layout(set = 0, binding = NEBEL_VOL_UNIFORMS) uniform Volume { VolumeUniforms volume; };
+#include "volume_source.glsl"  // cells are the lattice's: vertices and cells
+layout(std430, set = 0, binding = NEBEL_VOL_IDS) readonly buffer Ids { uint ids[]; };
+layout(std430, set = 0, binding = NEBEL_VOL_COUNT) readonly buffer Count { uint visibleTets; };
+layout(std430, set = 0, binding = NEBEL_VOL_FANS) writeonly buffer Fans { CellVertex fans[]; };
+layout(push_constant) uniform Push { VolumeClassifyPush push; };
 
 float orient(vec2 a, vec2 b, vec2 c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); }
 
 void main() {
   uint local = gl_GlobalInvocationID.x;
-  uint index = chunkFirst + local;
-  if (local >= chunkTets || index >= visibleTets) return;
+  uint index = push.chunkFirst + local;
+  if (local >= push.chunkTets || index >= visibleTets) return;
   uint cell = ids[index];
   uint base = local * 8u;
   vec3 origin = volume.relFromLattice[3].xyz;
@@ -40,13 +31,13 @@ void main() {
   float s[8];
   bool crossesNear = false;
   for (uint k = 0u; k < 8u; ++k) {
-    vec4 pv = vertices[cells[cell * CELL_STRIDE + k]].positionValue;
+    vec4 pv = vertices[cells[cell * NEBEL_CELL_STRIDE + k]].positionValue;
     v[k] = pv.xyz + origin;
     s[k] = pv.w;
     crossesNear = crossesNear || dot(v[k], frame.cameraForward.xyz) < near;
   }
   vec4 lo4 = vec4(s[0], s[1], s[2], s[3]), hi4 = vec4(s[4], s[5], s[6], s[7]);
-  uint coord = cells[cell * CELL_STRIDE + 8u];
+  uint coord = cells[cell * NEBEL_CELL_STRIDE + 8u];
   vec2 q[8];
   int n = 0;
   if (crossesNear) {

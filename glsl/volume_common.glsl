@@ -1,9 +1,7 @@
-// Bindings and helpers shared by the volume passes: the mesh (vertices, cells of 8 corners + packed
-// lattice coordinate) and the Kuhn tets of a cell (src/volume/kuhn.h).
+// Helpers shared by the volume passes: the Kuhn tets of a cell (src/volume/kuhn.h) and the packed
+// lattice coordinate (the layouts and binding numbers are in shared.h).
 #ifndef NEBEL_VOLUME_COMMON_GLSL
 #define NEBEL_VOLUME_COMMON_GLSL
-
-#define CELL_STRIDE 9u  // 8 corner vertex indices, then x | y << 11 | z << 22
 
 // Cube-corner index of vertex j of Kuhn tet p: walk from corner 0 along axes kKuhnAxes[p][0..j-1].
 const uint kKuhnCorners[24] = uint[24](0u, 1u, 3u, 7u,   // axes 0 1 2
@@ -22,12 +20,5 @@ const ivec3 kKuhnAxes[6] = ivec3[6](ivec3(0, 1, 2), ivec3(0, 2, 1), ivec3(1, 0, 
 const float kEdgeOnPlane = 1e-5;
 
 ivec3 unpackCell(uint packed) { return ivec3(packed & 2047u, (packed >> 11) & 2047u, packed >> 22); }
-
-// Level of detail (NEBEL_LOD): a tet of the per-frame list is 4 packed lattice points, then their 4
-// values as float bits (src/render/volume_renderer.cpp selectLod).
-#define LOD_STRIDE 8u
-// NEBEL_EXPLICIT: a tet is 4 vec4 (camera-relative xyz, w = the scalar s), then 4 unique vertex keys
-// (the same vertex in two tets has the same key: faces then compute their planes alike, volume_raster.glsl).
-#define EXPLICIT_STRIDE 20u
 
 #endif

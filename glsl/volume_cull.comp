@@ -14,15 +14,14 @@
 #include "shared.h"
 #include "volume_common.glsl"
 
-layout(local_size_x = 64) in;
+layout(local_size_x = NEBEL_VOLUME_LOCAL_SIZE) in;
 layout(constant_id = 0) const uint kCentroidKey = 0u;
-layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
-layout(set = 0, binding = 1) uniform Volume { VolumeUniforms volume; };
-layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
-layout(std430, set = 0, binding = 3) readonly buffer Cells { uint cells[]; };
-layout(std430, set = 0, binding = 4) writeonly buffer Keys { uint keys[]; };
-layout(std430, set = 0, binding = 5) writeonly buffer Ids { uint ids[]; };
-layout(std430, set = 0, binding = 6) buffer Count { uint visibleTets; };
+layout(set = 0, binding = NEBEL_VOL_FRAME) uniform Frame { FrameUniforms frame; };
+layout(set = 0, binding = NEBEL_VOL_UNIFORMS) uniform Volume { VolumeUniforms volume; };
+#include "volume_source.glsl"  // the lattice: vertices and cells
+layout(std430, set = 0, binding = NEBEL_VOL_KEYS) writeonly buffer Keys { uint keys[]; };
+layout(std430, set = 0, binding = NEBEL_VOL_IDS) writeonly buffer Ids { uint ids[]; };
+layout(std430, set = 0, binding = NEBEL_VOL_COUNT) buffer Count { uint visibleTets; };
 
 // Centroid order: farther is a smaller key (ascending = back to front).
 uint centroidKey(vec3 lattice) {
@@ -38,7 +37,7 @@ void main() {
     uint outside = 0x3Fu;  // frustum planes every corner is outside of
     float values[8];
     for (uint k = 0u; k < 8u; ++k) {
-      vec4 v = vertices[cells[cell * CELL_STRIDE + k]].positionValue;
+      vec4 v = vertices[cells[cell * NEBEL_CELL_STRIDE + k]].positionValue;
       values[k] = v.w;
       vec4 c = frame.clipFromWorld * vec4(v.xyz + (volume.relFromLattice[3].xyz), 1.0);
       uint code = (c.x < -c.w ? 1u : 0u) | (c.x > c.w ? 2u : 0u) | (c.y < -c.w ? 4u : 0u) | (c.y > c.w ? 8u : 0u) |
@@ -47,7 +46,7 @@ void main() {
       outside &= code;
     }
     if (outside == 0u) {
-      ivec3 c = unpackCell(cells[cell * CELL_STRIDE + 8u]);
+      ivec3 c = unpackCell(cells[cell * NEBEL_CELL_STRIDE + 8u]);
       vec3 eye = volume.eyeLattice.xyz;
       ivec3 e = ivec3(clamp(floor(eye), vec3(-1.0), vec3(volume.vertexDims.xyz - 1)));  // clamp before int: far eyes
       ivec3 d = mix(c - e, e - c, lessThan(c, e));

@@ -5,23 +5,24 @@
 // NEBEL_RASTER is 0 (preintegrated), 1 (exact) or 2 (pcp): plain integers for the preprocessor.
 // NEBEL_PRIMITIVE is 0 (one fragment per tet: Shirley-Tuchman fans) or 1 (one fragment per lattice
 // cell: the fragment splits its ray at the cell's Kuhn planes and integrates each tet's piece).
+// NEBEL_TET_SOURCE picks where the tets come from (volume_source.glsl; cells are the lattice's).
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 #include "volume_common.glsl"
 
-layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+layout(set = 0, binding = NEBEL_VOL_FRAME) uniform Frame { FrameUniforms frame; };
 #include "view_ray.glsl"
-layout(set = 0, binding = 1) uniform Volume { VolumeUniforms volume; };
-layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
-layout(std430, set = 0, binding = 3) readonly buffer Cells { uint cells[]; };
-layout(set = 0, binding = 4) uniform sampler2D opaqueDepth;
+layout(set = 0, binding = NEBEL_VOL_UNIFORMS) uniform Volume { VolumeUniforms volume; };
+#include "volume_source.glsl"
+layout(set = 0, binding = NEBEL_VOL_DEPTH) uniform sampler2D opaqueDepth;
 #define NEBEL_TRANSFER_SET 0
-#define NEBEL_TRANSFER_BINDING 5
+#define NEBEL_TRANSFER_BINDING NEBEL_VOL_TRANSFER
 #include "optics.glsl"
-// Optics cloud: g per mesh vertex (rgb) from the radiance pass (another buffer is bound otherwise).
-layout(std430, set = 0, binding = 6) readonly buffer Radiance { vec4 radiance[]; };
+// Optics cloud: g per mesh vertex (rgb) from the radiance pass (for other volumes the source's
+// primitive buffer is bound here, never read: kCloud is off).
+layout(std430, set = 0, binding = NEBEL_VOL_RADIANCE) readonly buffer Radiance { vec4 radiance[]; };
 #if NEBEL_RASTER == 0
-layout(set = 0, binding = 7) uniform sampler3D preintTable;
+layout(set = 0, binding = NEBEL_VOL_TABLE) uniform sampler3D preintTable;
 #endif
 
 // Specialization constant 0: the volume's media can exceed NEBEL_TABLE_MAX_TEXEL_DEPTH (the host
@@ -69,41 +70,12 @@ bool takesEdgeOnRay(vec3 nc, bool tetOnPositiveSide, vec3 dir) {
 }
 
 // The ray eye + t dir (t = planar depth) through tet `tet`: entry and exit depths, the barycentric
-// weights of its 4 vertices there, their values and their indices into the radiance buffer (mesh
-// vertices; with NEBEL_LOD lattice points, x fastest, clamped to the grid).
+// weights of its 4 vertices there, their values and their indices into the radiance buffer (loadTet).
 bool tetSegmentWeights(uint tet, vec3 dir, out float tIn, out float tOut, out vec4 wIn, out vec4 wOut,
                        out uvec4 index, out vec4 sv) {
   vec3 v[4];
-  uint key[4];  // a unique key per vertex: its mesh index, or with LOD its packed lattice point
-  if ((volume.counts.z & NEBEL_EXPLICIT) != 0u) {
-    for (uint j = 0u; j < 4u; ++j) {
-      uint at = tet * EXPLICIT_STRIDE + 4u * j;
-      v[j] = vec3(uintBitsToFloat(cells[at]), uintBitsToFloat(cells[at + 1u]), uintBitsToFloat(cells[at + 2u]));
-      sv[j] = uintBitsToFloat(cells[at + 3u]);
-      key[j] = cells[tet * EXPLICIT_STRIDE + 16u + j];
-      index[j] = 0u;  // no radiance buffer: explicit tets are emissive-absorbing, never a lit cloud
-    }
-  } else if ((volume.counts.z & NEBEL_LOD) != 0u) {
-    ivec3 hi = volume.vertexDims.xyz - 1;
-    for (uint j = 0u; j < 4u; ++j) {
-      key[j] = cells[tet * LOD_STRIDE + j];
-      ivec3 c = unpackCell(key[j]);
-      v[j] = (volume.relFromLattice * vec4(vec3(c), 1.0)).xyz;
-      sv[j] = uintBitsToFloat(cells[tet * LOD_STRIDE + 4u + j]);
-      c = min(c, hi);
-      index[j] = uint(c.x + volume.vertexDims.x * (c.y + volume.vertexDims.y * c.z));
-    }
-  } else {
-    uint cell = tet / 6u, p = tet % 6u;
-    vec3 origin = volume.relFromLattice[3].xyz;
-    for (uint j = 0u; j < 4u; ++j) {
-      index[j] = cells[cell * CELL_STRIDE + kKuhnCorners[4u * p + j]];
-      key[j] = index[j];
-      vec4 pv = vertices[index[j]].positionValue;
-      v[j] = pv.xyz + origin;
-      sv[j] = pv.w;
-    }
-  }
+  uint key[4];
+  loadTet(tet, v, sv, key, index);
   tIn = -1e30;
   tOut = 1e30;
   // A face whose plane passes through the eye is seen edge-on: a ray inside it runs along the boundary
@@ -268,7 +240,7 @@ void main() {
   float s4 = inValuesHi.x, s5 = inValuesHi.y, s6 = inValuesHi.z, s7 = inValuesHi.w;
   vec3 g[8];  // optics cloud: the corners' radiance
   if (kCloud) {
-    for (uint k = 0u; k < 8u; ++k) g[k] = radiance[cells[inCellIndex * CELL_STRIDE + k]].rgb;
+    for (uint k = 0u; k < 8u; ++k) g[k] = radiance[cells[inCellIndex * NEBEL_CELL_STRIDE + k]].rgb;
   }
   // The ray in the cell's local lattice coordinates (affine: the parameter t is the same).
   vec3 o = volume.eyeLattice.xyz - vec3(unpackCell(inCell));

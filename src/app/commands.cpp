@@ -23,6 +23,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <set>
 #include <unistd.h>
 
 namespace nebel {
@@ -212,9 +213,10 @@ void renderScene(const RenderOptions& o, const SceneDesc& scene, const std::stri
     j["volume_gpu_bytes"] = renderer.volumeGpuBytes();
     // What the scene made on the device: pre-integration tables, and the device memory held after the
     // frames (Buffer and Image allocations, total and by allocation name).
-    size_t tables = 0;
-    for (size_t i = 0; i < renderer.volumeCount(); ++i) tables += renderer.volume(i).preintTable().handle() != VK_NULL_HANDLE;
-    j["tables"] = tables;
+    std::set<VkImage> tables;  // volumes alike share one
+    for (size_t i = 0; i < renderer.volumeCount(); ++i)
+      if (VkImage t = renderer.volume(i).preintTable().handle()) tables.insert(t);
+    j["tables"] = tables.size();
     j["device_bytes"] = ctx.liveDeviceBytes();
     nlohmann::ordered_json byName = nlohmann::ordered_json::object();
     for (const auto& [name, bytes] : ctx.liveDeviceBytesByName()) byName[name] = bytes;

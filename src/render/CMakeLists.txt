@@ -2,6 +2,10 @@
 add_library(nebel_render STATIC
   renderer.cpp
   volume_renderer.cpp
+  tet_source.cpp
+  volume_raster.cpp
+  preint_table.cpp
+  radiance_pass.cpp
   terrain_renderer.cpp
   radix_sort.cpp
 )

@@ -18,19 +18,12 @@
 namespace nebel {
 namespace {
 
-// Info buffer layout (uints), mirrors glsl/radix_common.glsl.
-constexpr VkDeviceSize kBlockDispatchOffset = 4 * sizeof(uint32_t);
-constexpr VkDeviceSize kScanDispatchOffset = 8 * sizeof(uint32_t);
-constexpr VkDeviceSize kInfoBytes = 16 * sizeof(uint32_t);
-
-struct DigitPush {
-  uint32_t shift;
-  uint32_t bits;
-};
-struct ArgsPush {
-  uint32_t countIndex;
-  uint32_t maxCount;
-};
+// Info buffer layout (uints): glsl/shared.h RS_INFO_*.
+constexpr VkDeviceSize kBlockDispatchOffset = RS_INFO_BLOCK_DISPATCH * sizeof(uint32_t);
+constexpr VkDeviceSize kScanDispatchOffset = RS_INFO_SCAN_DISPATCH * sizeof(uint32_t);
+constexpr VkDeviceSize kInfoBytes = RS_INFO_UINTS * sizeof(uint32_t);
+using ArgsPush = gpu::RadixArgsPush;
+using DigitPush = gpu::RadixDigitPush;
 
 void computeBarrier(VkCommandBuffer cmd) {
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
@@ -55,11 +48,11 @@ RadixSort::RadixSort(vk::Context& ctx, uint32_t maxCount)
 
   using T = VkDescriptorType;
   constexpr T sb = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-  args_ = vk::makeComputePipeline(ctx, "radix_args.comp", std::vector<T>{sb, sb}, sizeof(ArgsPush));
-  histogram_ = vk::makeComputePipeline(ctx, "radix_histogram.comp", std::vector<T>{sb, sb, sb}, sizeof(DigitPush));
-  scan_ = vk::makeComputePipeline(ctx, "radix_scan.comp", std::vector<T>{sb, sb, sb}, 0);
-  scatter_ = vk::makeComputePipeline(ctx, "radix_scatter.comp", std::vector<T>(6, sb), sizeof(DigitPush));
-  copy_ = vk::makeComputePipeline(ctx, "radix_copy.comp", std::vector<T>(5, sb), 0);
+  args_ = &ctx.pipelines().compute("radix_args.comp", std::vector<T>{sb, sb}, sizeof(ArgsPush));
+  histogram_ = &ctx.pipelines().compute("radix_histogram.comp", std::vector<T>{sb, sb, sb}, sizeof(DigitPush));
+  scan_ = &ctx.pipelines().compute("radix_scan.comp", std::vector<T>{sb, sb, sb}, 0);
+  scatter_ = &ctx.pipelines().compute("radix_scatter.comp", std::vector<T>(6, sb), sizeof(DigitPush));
+  copy_ = &ctx.pipelines().compute("radix_copy.comp", std::vector<T>(5, sb), 0);
 }
 
 size_t RadixSort::scratchBytes() const {
@@ -89,7 +82,7 @@ void RadixSort::record(VkCommandBuffer cmd, VkBuffer keys, VkBuffer values, VkBu
   const Descriptor offsets = Descriptor::storageBuffer(offsets_.handle());
 
   ArgsPush ap{uint32_t(countOffset / 4), maxCount_};
-  vk::bindPipeline(ctx_, cmd, args_, {Descriptor::storageBuffer(countBuffer), info}, &ap, sizeof(ap));
+  vk::bindPipeline(ctx_, cmd, *args_, {Descriptor::storageBuffer(countBuffer), info}, &ap, sizeof(ap));
   {
     TimedScope ts(timer_, cmd, "radix args");
     vkCmdDispatch(cmd, 1, 1, 1);
@@ -105,19 +98,19 @@ void RadixSort::record(VkCommandBuffer cmd, VkBuffer keys, VkBuffer values, VkBu
     const Descriptor* src = p % 2 == 0 ? user : tmp;
     const Descriptor* dst = p % 2 == 0 ? tmp : user;
     DigitPush dp{p * kDigitBits, std::min(kDigitBits, keyBits - p * kDigitBits)};
-    vk::bindPipeline(ctx_, cmd, histogram_, {info, src[0], hist}, &dp, sizeof(dp));
+    vk::bindPipeline(ctx_, cmd, *histogram_, {info, src[0], hist}, &dp, sizeof(dp));
     {
       TimedScope ts(timer_, cmd, "radix histogram");
       vkCmdDispatchIndirect(cmd, info_.handle(), kBlockDispatchOffset);
     }
     computeBarrier(cmd);
-    vk::bindPipeline(ctx_, cmd, scan_, {info, hist, offsets});
+    vk::bindPipeline(ctx_, cmd, *scan_, {info, hist, offsets});
     {
       TimedScope ts(timer_, cmd, "radix scan");
       vkCmdDispatchIndirect(cmd, info_.handle(), kScanDispatchOffset);
     }
     computeBarrier(cmd);
-    vk::bindPipeline(ctx_, cmd, scatter_, {info, src[0], src[1], offsets, dst[0], dst[1]}, &dp, sizeof(dp));
+    vk::bindPipeline(ctx_, cmd, *scatter_, {info, src[0], src[1], offsets, dst[0], dst[1]}, &dp, sizeof(dp));
     {
       TimedScope ts(timer_, cmd, "radix scatter");
       vkCmdDispatchIndirect(cmd, info_.handle(), kBlockDispatchOffset);
@@ -126,7 +119,7 @@ void RadixSort::record(VkCommandBuffer cmd, VkBuffer keys, VkBuffer values, VkBu
   }
   if (passes % 2 == 1) {  // the result is in scratch: copy it home
     computeBarrier(cmd);
-    vk::bindPipeline(ctx_, cmd, copy_, {info, tmp[0], tmp[1], user[0], user[1]});
+    vk::bindPipeline(ctx_, cmd, *copy_, {info, tmp[0], tmp[1], user[0], user[1]});
     TimedScope ts(timer_, cmd, "radix copy");
     vkCmdDispatchIndirect(cmd, info_.handle(), kBlockDispatchOffset);
   }

@@ -7,6 +7,7 @@
 // communication inside a dispatch: safe on lavapipe, whose workgroups have no forward-progress guarantee.
 #pragma once
 
+#include "render/gpu_types.h"
 #include "vk/pipeline.h"
 #include "vk/resources.h"
 
@@ -17,12 +18,13 @@ namespace nebel {
 
 class RadixSort {
  public:
-  // Keys (and values) per workgroup block; mirrors RS_BLOCK in glsl/radix_common.glsl.
-  static constexpr uint32_t kWorkgroupSize = 256;
-  static constexpr uint32_t kItemsPerThread = 32;
+  // Keys (and values) per workgroup block: glsl/shared.h RS_*.
+  static constexpr uint32_t kWorkgroupSize = RS_WG;
+  static constexpr uint32_t kItemsPerThread = RS_ITEMS;
   static constexpr uint32_t kBlock = kWorkgroupSize * kItemsPerThread;
   static constexpr uint32_t kDigitBits = 4;
   static constexpr uint32_t kRadix = 1u << kDigitBits;
+  static_assert(kRadix == RS_RADIX);
 
   // Allocates scratch (ping-pong keys/values, histograms, indirect args) for up to maxCount pairs.
   RadixSort(vk::Context& ctx, uint32_t maxCount);
@@ -48,7 +50,8 @@ class RadixSort {
   uint32_t maxBlocks_;
   vk::Buffer keysTmp_, valuesTmp_, hist_, offsets_, info_;
   vk::PassTimer* timer_ = nullptr;
-  vk::Pipeline args_, histogram_, scan_, scatter_, copy_;
+  const vk::Pipeline *args_ = nullptr, *histogram_ = nullptr, *scan_ = nullptr, *scatter_ = nullptr,
+                     *copy_ = nullptr;  // shared (ctx.pipelines())
 };
 
 }  // namespace nebel

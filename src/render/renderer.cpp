@@ -139,10 +139,12 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
       d.slab = slab;
       drawn_.push_back(d);
       if (slabs.size() == 1) {
-        volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, v, mesh, scene_.quality, opaqueSurfaces, lit));
+        volumes_.push_back(
+            std::make_unique<VolumeRenderer>(ctx, v, mesh, scene_.quality, opaqueSurfaces, lit, nullptr, &tables_));
       } else {
         LatticeMesh part = slabOf(mesh, slab);
-        volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, v, part, scene_.quality, opaqueSurfaces, lit, &mesh));
+        volumes_.push_back(
+            std::make_unique<VolumeRenderer>(ctx, v, part, scene_.quality, opaqueSurfaces, lit, &mesh, &tables_));
       }
       if (&slab == &slabs.front())  // the slabs of one volume say the same
         notices_.insert(notices_.end(), volumes_.back()->notices().begin(), volumes_.back()->notices().end());
@@ -215,21 +217,16 @@ void Renderer::recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats
 
 void Renderer::fogPass(VkCommandBuffer cmd, const Camera& camera) {
   // The volumes' blending (and the preintegrated fog's) reads what the fog added.
-  auto colorWritten = [&] {
-    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
-                      VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                      VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
-  };
   if (terrain_->hasFogPassLayers()) {
     timer_.begin(cmd, "fog");
     terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), color_, depth_);
     timer_.end(cmd);
-    colorWritten();
+    vk::colorFeedbackBarrier(cmd);
   }
   // Preintegrated layers after the additive ones: they attenuate all of those, in front of them too
   // (docs/scene-format.md `fog.method`).
   VolumeTargets targets{color_, depth_, frameUniforms_.handle()};
-  if (terrain_->recordPreintegratedFog(cmd, camera, targets, timer_)) colorWritten();
+  if (terrain_->recordPreintegratedFog(cmd, camera, targets, timer_)) vk::colorFeedbackBarrier(cmd);
 }
 
 void Renderer::mediaBarrier(VkCommandBuffer cmd) {
@@ -240,9 +237,7 @@ void Renderer::mediaBarrier(VkCommandBuffer cmd) {
                        VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                    VK_ACCESS_2_SHADER_SAMPLED_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT);
   // The opaque pass's colour writes come before the blending that reads them.
-  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
-                    VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                    VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+  vk::colorFeedbackBarrier(cmd);
 }
 
 void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera) {

@@ -5,6 +5,8 @@
 #include "core/camera.h"
 #include "core/image_io.h"
 #include "core/scene.h"
+#include "render/frame.h"
+#include "render/preint_table.h"
 #include "vk/pipeline.h"
 #include "vk/resources.h"
 #include "volume/lattice_mesh.h"
@@ -18,24 +20,6 @@ namespace nebel {
 
 class VolumeRenderer;
 class TerrainRenderer;
-
-struct FrameStats {
-  std::vector<std::pair<std::string, double>> passMs;  // GPU milliseconds per pass, in frame order
-  uint64_t tets = 0;       // tetrahedra drawn this frame
-  uint64_t prisms = 0;     // fog prisms drawn this frame, all layers
-  // Per fog layer in scene order ("ground" for the ground fog, then fog.layers by name): its prisms.
-  std::vector<std::pair<std::string, uint64_t>> fogLayerPrisms;
-  uint64_t triangles = 0;  // opaque triangles drawn this frame
-  // Terrain LOD against the full-resolution map, in pixels (measured only when asked: it is costly).
-  bool lodErrorMeasured = false;
-  double lodErrorMaxPixels = 0.0, lodErrorMeanPixels = 0.0;
-};
-
-// Colour target: RGBA32F. RGBA16F would halve bandwidth, but back-to-front compositing of hundreds
-// of cells per pixel accumulates one rounding of 2^-11 per blend, and its transmittance (1 - A) loses
-// everything below 4.9e-4 (docs/architecture.md); 32-bit floats keep both far below 1/255.
-inline constexpr VkFormat kColorFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
-inline constexpr VkFormat kDepthFormat = VK_FORMAT_D32_SFLOAT;  // reversed Z
 
 class Renderer {
  public:
@@ -82,6 +66,7 @@ class Renderer {
   vk::Buffer groundVertices_;
   vk::Pipeline skyPipeline_;
   vk::Pipeline opaquePipeline_;
+  PreintTableCache tables_;  // shared by the volumes whose tables are alike
   std::vector<std::unique_ptr<VolumeRenderer>> volumes_;
   struct DrawnVolume {
     size_t sceneVolume = 0;     // its index in scene.volumes

@@ -1,6 +1,8 @@
 // Instance, validation messenger, device choice and the single graphics+compute queue.
 #include "vk/context.h"
 
+#include "vk/pipeline.h"
+
 #include "core/error.h"
 
 #include <algorithm>
@@ -334,6 +336,7 @@ Context::Context(const ContextOptions& options) {
 Context::~Context() {
   if (device) {
     vkDeviceWaitIdle(device);
+    pipelines_.reset();
     vkDestroyCommandPool(device, commandPool, nullptr);
     vkDestroyDevice(device, nullptr);
   }
@@ -342,6 +345,12 @@ Context::~Context() {
     destroy(instance, messenger_, nullptr);
   }
   if (instance) vkDestroyInstance(instance, nullptr);
+}
+
+PipelineCache& Context::pipelines() {
+  std::lock_guard<std::mutex> lock(pipelinesMutex_);
+  if (!pipelines_) pipelines_ = std::make_unique<PipelineCache>(*this);
+  return *pipelines_;
 }
 
 void Context::submitOnce(const std::function<void(VkCommandBuffer)>& record) {

@@ -8,12 +8,15 @@
 #include <atomic>
 #include <functional>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 namespace nebel::vk {
+
+class PipelineCache;
 
 struct ContextOptions {
   std::string device;        // "" = best (discrete > integrated > virtual > cpu), else a name substring or index
@@ -76,7 +79,12 @@ class Context {
 
   PFN_vkCmdPushDescriptorSetKHR cmdPushDescriptorSet = nullptr;
 
+  // The pipelines shared by everything drawn on this device (vk/pipeline.h), destroyed with it.
+  PipelineCache& pipelines();
+
  private:
+  std::unique_ptr<PipelineCache> pipelines_;
+  std::mutex pipelinesMutex_;
   static VkBool32 VKAPI_PTR messengerCallback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                               VkDebugUtilsMessageTypeFlagsEXT types,
                                               const VkDebugUtilsMessengerCallbackDataEXT* data, void* user);

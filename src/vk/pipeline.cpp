@@ -170,13 +170,14 @@ Pipeline makeGraphicsPipeline(Context& ctx, const GraphicsPipelineDesc& d) {
   return Pipeline(ctx, pipeline, layout, setLayout, VK_PIPELINE_BIND_POINT_GRAPHICS);
 }
 
-void bindPipeline(Context& ctx, VkCommandBuffer cmd, const Pipeline& p, const std::vector<Descriptor>& descriptors,
+void bindPipeline(Context& ctx, VkCommandBuffer cmd, const Pipeline& p, std::span<const Descriptor> descriptors,
                   const void* pushConstants, uint32_t pushBytes) {
   vkCmdBindPipeline(cmd, p.bindPoint(), p.handle());
   std::vector<VkWriteDescriptorSet> writes;
   writes.reserve(descriptors.size());
   for (uint32_t i = 0; i < descriptors.size(); ++i) {
     const Descriptor& d = descriptors[i];
+    if (d.type == VK_DESCRIPTOR_TYPE_MAX_ENUM) continue;
     VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
     w.dstBinding = i;
     w.descriptorCount = 1;
@@ -191,6 +192,51 @@ void bindPipeline(Context& ctx, VkCommandBuffer cmd, const Pipeline& p, const st
                                             ? VK_SHADER_STAGE_COMPUTE_BIT
                                             : VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
                        0, pushBytes, pushConstants);
+}
+
+namespace {
+void appendKey(std::string& key, uint64_t v) {
+  key += std::to_string(v);
+  key += ',';
+}
+}  // namespace
+
+const Pipeline& PipelineCache::compute(const std::string& shader, const BindingTypes& bindings, uint32_t pushBytes,
+                                       const std::vector<uint32_t>& constants) {
+  std::string key = "compute:" + shader + ":";
+  for (VkDescriptorType t : bindings) appendKey(key, t);
+  appendKey(key, pushBytes);
+  for (uint32_t c : constants) appendKey(key, c);
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::unique_ptr<Pipeline>& p = pipelines_[key];
+  if (!p) p = std::make_unique<Pipeline>(makeComputePipeline(ctx_, shader, bindings, pushBytes, constants));
+  return *p;
+}
+
+const Pipeline& PipelineCache::graphics(const GraphicsPipelineDesc& d) {
+  std::string key = "graphics:" + d.vertexShader + ":" + d.fragmentShader + ":";
+  for (VkDescriptorType t : d.bindings) appendKey(key, t);
+  appendKey(key, d.pushConstantBytes);
+  for (const VkVertexInputBindingDescription& b : d.vertexBindings) {
+    appendKey(key, b.binding);
+    appendKey(key, b.stride);
+    appendKey(key, b.inputRate);
+  }
+  for (const VkVertexInputAttributeDescription& a : d.vertexAttributes) {
+    appendKey(key, a.location);
+    appendKey(key, a.binding);
+    appendKey(key, a.format);
+    appendKey(key, a.offset);
+  }
+  for (uint64_t v : {uint64_t(d.topology), uint64_t(d.cullMode), uint64_t(d.colorFormat), uint64_t(d.depthFormat),
+                     uint64_t(d.depthTest), uint64_t(d.depthWrite), uint64_t(d.depthClamp), uint64_t(d.depthCompare),
+                     uint64_t(d.blend)})
+    appendKey(key, v);
+  for (uint32_t c : d.fragmentConstants) appendKey(key, c);
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::unique_ptr<Pipeline>& p = pipelines_[key];
+  if (!p) p = std::make_unique<Pipeline>(makeGraphicsPipeline(ctx_, d));
+  return *p;
 }
 
 }  // namespace nebel::vk

@@ -3,6 +3,10 @@
 
 #include "vk/context.h"
 
+#include <map>
+#include <memory>
+#include <mutex>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -47,6 +51,7 @@ enum class Blend {
   Max,            // C = max(Cs, Cd), A unchanged: maximum intensity
 };
 
+// Every field goes into PipelineCache::graphics's key: a new field must be added there too.
 struct GraphicsPipelineDesc {
   std::string vertexShader;
   std::string fragmentShader;
@@ -68,9 +73,27 @@ struct GraphicsPipelineDesc {
 
 Pipeline makeGraphicsPipeline(Context& ctx, const GraphicsPipelineDesc& desc);
 
-// One descriptor of a push-descriptor write: a buffer range or an image.
+// Pipelines built once per distinct description and shared: the volumes of a scene draw with the same
+// few (lavapipe compiles every pipeline to machine code, megabytes and milliseconds apiece). Owned by
+// the Context (ctx.pipelines()); the references stay valid until it is destroyed.
+class PipelineCache {
+ public:
+  explicit PipelineCache(Context& ctx) : ctx_(ctx) {}
+  const Pipeline& compute(const std::string& shader, const BindingTypes& bindings, uint32_t pushConstantBytes,
+                          const std::vector<uint32_t>& constants = {});
+  const Pipeline& graphics(const GraphicsPipelineDesc& desc);
+  size_t size() const { return pipelines_.size(); }
+
+ private:
+  Context& ctx_;
+  std::mutex mutex_;
+  std::map<std::string, std::unique_ptr<Pipeline>> pipelines_;  // by a serialisation of the description
+};
+
+// One descriptor of a push-descriptor write: a buffer range or an image; a default-constructed one
+// (type VK_DESCRIPTOR_TYPE_MAX_ENUM) writes nothing: a binding of the layout this pass's shader does not use.
 struct Descriptor {
-  VkDescriptorType type;
+  VkDescriptorType type = VK_DESCRIPTOR_TYPE_MAX_ENUM;
   VkDescriptorBufferInfo buffer{};
   VkDescriptorImageInfo image{};
   static Descriptor storageBuffer(VkBuffer b, VkDeviceSize offset = 0, VkDeviceSize range = VK_WHOLE_SIZE) {
@@ -86,7 +109,11 @@ struct Descriptor {
 };
 
 // Binds the pipeline and pushes its descriptors (binding i = descriptors[i]) and push constants.
-void bindPipeline(Context& ctx, VkCommandBuffer cmd, const Pipeline& p, const std::vector<Descriptor>& descriptors,
+void bindPipeline(Context& ctx, VkCommandBuffer cmd, const Pipeline& p, std::span<const Descriptor> descriptors,
                   const void* pushConstants = nullptr, uint32_t pushBytes = 0);
+inline void bindPipeline(Context& ctx, VkCommandBuffer cmd, const Pipeline& p, const std::vector<Descriptor>& descriptors,
+                         const void* pushConstants = nullptr, uint32_t pushBytes = 0) {
+  bindPipeline(ctx, cmd, p, std::span<const Descriptor>(descriptors), pushConstants, pushBytes);
+}
 
 }  // namespace nebel::vk

@@ -1,0 +1,132 @@
+// The radiance pass of a lit cloud (radiance_pass.h).
+#include "render/radiance_pass.h"
+
+#include "core/error.h"
+#include "optics/gpu_layout.h"
+#include "render/gpu_types.h"
+
+#include <algorithm>
+
+namespace nebel {
+namespace {
+
+// Half the resolution per axis (ceil): each texel the mean of the up to 2x2x2 texels it covers.
+DensityGrid halved(const DensityGrid& g) {
+  DensityGrid h;
+  h.dims = (g.dims + 1) / 2;
+  h.worldFromLattice = g.worldFromLattice;
+  h.values.assign(size_t(h.dims.x) * size_t(h.dims.y) * size_t(h.dims.z), 0.0f);
+  for (int z = 0; z < h.dims.z; ++z)
+    for (int y = 0; y < h.dims.y; ++y)
+      for (int x = 0; x < h.dims.x; ++x) {
+        double sum = 0.0;
+        int n = 0;
+        for (int dz = 0; dz < 2; ++dz)
+          for (int dy = 0; dy < 2; ++dy)
+            for (int dx = 0; dx < 2; ++dx) {
+              glm::ivec3 p(2 * x + dx, 2 * y + dy, 2 * z + dz);
+              if (p.x >= g.dims.x || p.y >= g.dims.y || p.z >= g.dims.z) continue;
+              sum += g.at(p.x, p.y, p.z);
+              ++n;
+            }
+        h.values[size_t(x) + size_t(h.dims.x) * (size_t(y) + size_t(h.dims.y) * size_t(z))] = float(sum / n);
+      }
+  return h;
+}
+
+}  // namespace
+
+RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const LatticeMesh& whole,
+                           const LightingParams& lighting, bool latticePoints, glm::dvec3 originWorld,
+                           const std::string& label)
+    : ctx_(ctx), latticePoints_(latticePoints) {
+  cloudK_ = lighting.extinctionPerDensity;
+  albedo_ = lighting.albedo;
+  vertexCount_ = uint32_t(mesh.values.size());
+  lit_ = radianceUpperBound(lighting) > 0.0;
+  gMax_ = std::max(radianceUpperBound(lighting), 1e-6);
+  rhoMax_ = cloudK_ * std::max<double>(whole.maxValue(), 1e-30);
+  DensityGrid grid = denseGridOf(whole);  // the shadows of every slab
+  if (latticePoints) {
+    // The hierarchy's tets have lattice points for vertices: g at every point of the grid.
+    size_t points = grid.values.size(), range = ctx_.properties.limits.maxStorageBufferRange;
+    if (points * sizeof(gpu::VolumeVertex) > range)
+      fail("{}: a lit cloud with quality.lod_error needs g at all {} lattice points; at most {} (maxStorageBufferRange "
+           "{} bytes)",
+           label, points, range / sizeof(gpu::VolumeVertex), range);
+    std::vector<gpu::VolumeVertex> dense(lit_ ? points : 0);
+    for (int z = 0; lit_ && z < grid.dims.z; ++z)
+      for (int y = 0; y < grid.dims.y; ++y)
+        for (int x = 0; x < grid.dims.x; ++x) {
+          size_t i = size_t(x) + size_t(grid.dims.x) * (size_t(y) + size_t(grid.dims.y) * size_t(z));
+          glm::dvec3 w = glm::dvec3(mesh.worldFromLattice * glm::dvec4(x, y, z, 1.0)) - originWorld;
+          dense[i].positionValue = glm::vec4(glm::vec3(w), grid.values[i]);
+        }
+    if (lit_)
+      denseVertices_ = vk::uploadBuffer(ctx_, dense.data(), dense.size() * sizeof(gpu::VolumeVertex),
+                                        VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "dense vertices");
+    vertexCount_ = uint32_t(points);
+  }
+  radiance_ = vk::Buffer(ctx_, std::max<VkDeviceSize>(VkDeviceSize(vertexCount_) * 16, 16),
+                         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                         false, "radiance");
+  if (!lit_) return;  // g = 0 (record clears the buffer): no density image and no lighting pass
+  densityBytes_ = size_t(mesh.vertexDims.x) * size_t(mesh.vertexDims.y) * size_t(mesh.vertexDims.z) * 4;
+  // The density image: a grid beyond maxImageDimension3D is halved (2x2x2 means) until it fits; the
+  // radiance pass samples it in normalised coordinates, so it then sees a smoother cloud.
+  const int maxDim = int(std::min<uint32_t>(ctx_.properties.limits.maxImageDimension3D, 1u << 30));
+  const glm::ivec3 fullDims = grid.dims;
+  while (grid.dims.x > maxDim || grid.dims.y > maxDim || grid.dims.z > maxDim) grid = halved(grid);
+  if (grid.dims != fullDims)
+    notices_.push_back(fmt::format("{}: the {}x{}x{} density grid exceeds maxImageDimension3D {}: lit from a {}x{}x{} copy",
+                                   label, fullDims.x, fullDims.y, fullDims.z, maxDim, grid.dims.x, grid.dims.y,
+                                   grid.dims.z));
+  density_ = vk::uploadImage3D(ctx_, VK_FORMAT_R32_SFLOAT, {uint32_t(grid.dims.x), uint32_t(grid.dims.y), uint32_t(grid.dims.z)},
+                               grid.values.data(), grid.values.size() * sizeof(float), "density");
+  densitySampler_ = vk::Sampler(ctx_, VK_FILTER_LINEAR);
+  GpuLightingUniforms lu = packLightingUniforms(mesh, lighting);
+  lu.vertexDims.w = int(vertexCount_);  // with LOD: every lattice point
+  lightingUniforms_ = vk::uploadBuffer(ctx_, &lu, sizeof lu, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, "lighting");
+  pipeline_ = &ctx_.pipelines().compute("radiance.comp",
+                                      {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
+                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                                      0);
+}
+
+void RadiancePass::record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer meshVertices) {
+  if (done_) return;
+  done_ = true;
+  if (!lit_) {  // no sun and no sky: g = 0, no lighting pass
+    vkCmdFillBuffer(cmd, radiance_.handle(), 0, VK_WHOLE_SIZE, 0);
+    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                      VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+                      VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT);
+    return;
+  }
+  timer.begin(cmd, "radiance");
+  vk::bindPipeline(ctx_, cmd, *pipeline_,
+                   {vk::Descriptor::uniformBuffer(lightingUniforms_.handle()),
+                    vk::Descriptor::sampledImage(densitySampler_.handle(), density_.view()),
+                    vk::Descriptor::storageBuffer(latticePoints_ ? denseVertices_.handle() : meshVertices),
+                    vk::Descriptor::storageBuffer(radiance_.handle())});
+  uint32_t groups = (vertexCount_ + 63) / 64;
+  uint32_t gx = std::min<uint32_t>(std::max(groups, 1u), 65535u), gy = (groups + gx - 1) / gx;
+  vkCmdDispatch(cmd, gx, std::max(gy, 1u), 1);
+  // The raster stage reads g per fragment (and tests copy it out).
+  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                    VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+                    VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT);
+  timer.end(cmd);
+}
+
+std::vector<glm::vec4> RadiancePass::read() const {
+  std::vector<glm::vec4> out;
+  if (!done_ || vertexCount_ == 0) return out;
+  out.resize(vertexCount_);
+  vk::readBuffer(ctx_, radiance_.handle(), VkDeviceSize(vertexCount_) * 16, out.data(), "radiance readback");
+  return out;
+}
+
+size_t RadiancePass::gpuBytes() const { return radiance_.size() + densityBytes_; }
+
+}  // namespace nebel

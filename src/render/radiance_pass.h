@@ -1,0 +1,58 @@
+// The `radiance` pass of an optics-cloud volume (docs/lighting.md): g and the sun's transmittance at
+// every vertex the raster stage reads (mesh vertices, or with LOD every lattice point), computed on the
+// GPU once, in the first frame (the sun and the cloud do not move), from a density image of the whole
+// volume (so the slabs of a split volume are lit by all of it).
+#pragma once
+
+#include "optics/lighting.h"
+#include "volume/lattice_mesh.h"
+#include "vk/pipeline.h"
+#include "vk/resources.h"
+
+#include <string>
+#include <vector>
+
+namespace nebel {
+
+class RadiancePass {
+ public:
+  // `mesh`: what this volume draws (a slab, or all of `whole`); `latticePoints`: g at every lattice
+  // point of the grid (the LOD's tets have lattice points for vertices) instead of at the mesh vertices.
+  RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const LatticeMesh& whole, const LightingParams& lighting,
+               bool latticePoints, glm::dvec3 originWorld, const std::string& label);
+
+  // Records the pass (once: later calls record nothing). `meshVertices`: the lattice source's vertex
+  // buffer, the positions lit unless latticePoints.
+  void record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer meshVertices);
+  VkBuffer radiance() const { return radiance_.handle(); }
+  // g (rgb) and the sun's transmittance per vertex, as the pass wrote them (empty before the first frame).
+  std::vector<glm::vec4> read() const;
+
+  double rhoMax() const { return rhoMax_; }  // k x max f: the table's extinction
+  double gMax() const { return gMax_; }      // the table's g axis: [0, gMax]
+  double extinctionPerDensity() const { return cloudK_; }
+  glm::vec3 albedo() const { return albedo_; }
+  size_t gpuBytes() const;
+  const std::vector<std::string>& notices() const { return notices_; }
+
+ private:
+  vk::Context& ctx_;
+  bool done_ = false;
+  bool lit_ = false;  // a sun or a sky lights the cloud (else g = 0 and the pass is a clear)
+  bool latticePoints_ = false;
+  uint32_t vertexCount_ = 0;
+  size_t densityBytes_ = 0;  // the full-resolution density grid, as counted before (4 bytes a lattice point)
+  glm::vec3 albedo_{1.0f};
+  double cloudK_ = 0.0;  // rho(f) = k f
+  double rhoMax_ = 0.0;
+  double gMax_ = 0.0;
+  std::vector<std::string> notices_;
+  vk::Image density_;       // f on the lattice bbox (halved until it fits maxImageDimension3D)
+  vk::Sampler densitySampler_;
+  vk::Buffer radiance_;     // vec4 per vertex (rgb g, a = sun transmittance)
+  vk::Buffer lightingUniforms_;
+  vk::Buffer denseVertices_;  // latticePoints: a VolumeVertex per lattice point (the pass's input)
+  const vk::Pipeline* pipeline_ = nullptr;  // shared (ctx.pipelines())
+};
+
+}  // namespace nebel

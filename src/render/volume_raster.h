@@ -1,0 +1,69 @@
+// The raster stage every volume shares, whatever its source (tet_source.h): the args pass turns the
+// source's count into indirect arguments, then per chunk of primitives in drawing order the classify
+// pass writes their fans (Shirley-Tuchman fans of tets, or cell silhouettes) and one indexed indirect
+// draw rasterises them with the method's fragment shader, composited into the colour target.
+#pragma once
+
+#include "core/scene.h"
+#include "render/tet_source.h"
+#include "vk/pipeline.h"
+#include "vk/resources.h"
+
+#include <string>
+
+namespace nebel {
+
+struct VolumeTargets {
+  const vk::Image& color;
+  const vk::Image& depth;  // DEPTH_READ_ONLY_OPTIMAL during the volume passes
+  VkBuffer frameUniforms;
+};
+
+// One row per volume method: adding a method is a row here, its fragment shader (glsl/volume_<shader>.frag,
+// compiled per source in glsl/CMakeLists.txt) and its value and name in core/scene.h.
+struct VolumeMethodRow {
+  VolumeMethod method;
+  const char* shader;  // glsl/volume_<shader>.frag, glsl/volume_cells_<shader>.frag
+  uint32_t id;         // VolumeUniforms counts.w (glsl/shared.h NEBEL_METHOD_*)
+  bool table;          // integrates against the pre-integration table
+  bool ordered;        // composites back to front (else emission adds in any order: no keys, no sort)
+  vk::Blend blend;
+};
+const VolumeMethodRow& volumeMethodRow(VolumeMethod m);
+
+struct VolumeRasterDesc {
+  TetSourceKind source = TetSourceKind::Lattice;
+  bool cells = false;       // quality.primitive cells (lattice sources only)
+  VolumeMethod method = VolumeMethod::Preintegrated;
+  uint32_t capacity = 1;    // primitives a frame at most
+  bool opaqueDepth = false;  // the scene draws opaque surfaces: fans are depth-tested for early rejection
+  bool tableFallback = false;  // the exact fallback where the table cannot resolve a segment
+  bool cloud = false;       // optics cloud: emission from the radiance buffer
+  std::string label;        // for messages
+};
+
+class VolumeRaster {
+ public:
+  VolumeRaster(vk::Context& ctx, const VolumeRasterDesc& desc);
+
+  void bind(VolumeDescriptors& d) const;  // NEBEL_VOL_FANS and NEBEL_VOL_ARGS
+  // The indirect arguments from the count (the source calls it once the count is final).
+  void recordArgs(VkCommandBuffer cmd, const VolumeDescriptors& d);
+  // Per chunk: classify, then draw. `d` is complete (the source's, this stage's and the volume's).
+  void record(VkCommandBuffer cmd, const VolumeDescriptors& d, const VolumeTargets& targets, vk::PassTimer& timer,
+              const std::string& prefix);
+  size_t gpuBytes() const { return fans_.size() + fanIndices_.size(); }
+
+ private:
+  vk::Context& ctx_;
+  uint32_t vertsPerPrim_ = 5;  // fan vertices a primitive: 5 (tet) or 8 (cell)
+  uint32_t indicesPerPrim_ = 12;
+  uint32_t chunkTets_ = 0;     // primitives per chunk
+  uint32_t chunkCount_ = 0;
+  vk::Buffer args_, fans_, fanIndices_;
+  const vk::Pipeline* argsPipeline_ = nullptr;  // shared (ctx.pipelines())
+  const vk::Pipeline* classify_ = nullptr;
+  const vk::Pipeline* raster_ = nullptr;
+};
+
+}  // namespace nebel
