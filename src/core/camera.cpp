@@ -6,6 +6,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <cmath>
+#include <numbers>
 
 namespace nebel {
 
@@ -38,6 +39,12 @@ glm::dvec3 Camera::rayDirection(double x, double y) const {
   return forward + right * (ndcX * tanHalfFovY * aspect) + up * (ndcY * tanHalfFovY);
 }
 
+double Camera::fovYDeg() const { return 2.0 * std::atan(tanHalfFovY) * 180.0 / std::numbers::pi; }
+
+std::array<glm::dvec4, 6> Camera::frustumPlanes() const {
+  return nebel::frustumPlanes(eye, forward, up, fovYDeg(), aspect, nearMetres, farMetres);
+}
+
 glm::dmat4 Camera::viewFromWorldRelative() const {
   glm::dmat4 m(1.0);  // rows: right, up, -forward
   for (int i = 0; i < 3; ++i) {
@@ -59,6 +66,26 @@ glm::dmat4 Camera::clipFromView() const {
   m[3][2] = n * f / (f - n);
   m[2][3] = -1.0;
   return m;
+}
+
+std::array<glm::dvec4, 6> frustumPlanes(const glm::dvec3& eye, const glm::dvec3& dir, const glm::dvec3& up,
+                                        double fovYDeg, double aspect, double nearM, double farM) {
+  const glm::dvec3 f = glm::normalize(dir);
+  const glm::dvec3 r = glm::normalize(glm::cross(f, up));
+  const glm::dvec3 u = glm::cross(r, f);
+  const double ty = std::tan(glm::radians(fovYDeg) * 0.5), tx = ty * aspect;
+  auto plane = [&](glm::dvec3 n) {
+    n = glm::normalize(n);
+    return glm::dvec4(n, -glm::dot(n, eye));
+  };
+  std::array<glm::dvec4, 6> p;
+  p[0] = glm::dvec4(f, -glm::dot(f, eye) - nearM);
+  p[1] = glm::dvec4(-f, glm::dot(f, eye) + farM);
+  p[2] = plane(tx * f - r);
+  p[3] = plane(tx * f + r);
+  p[4] = plane(ty * f - u);
+  p[5] = plane(ty * f + u);
+  return p;
 }
 
 CameraDesc Camera::orbit(const CameraDesc& desc, double degrees) {

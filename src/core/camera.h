@@ -7,7 +7,14 @@
 
 #include <glm/glm.hpp>
 
+#include <array>
+
 namespace nebel {
+
+// Frustum planes of a perspective camera looking along `dir` (world space, inside where
+// dot(n, p) + d >= 0, n = xyz, d = w): near, far, then the four sides.
+std::array<glm::dvec4, 6> frustumPlanes(const glm::dvec3& eye, const glm::dvec3& dir, const glm::dvec3& up,
+                                        double fovYDeg, double aspect, double nearM, double farM);
 
 struct Camera {
   glm::dvec3 eye{0.0};
@@ -27,6 +34,9 @@ struct Camera {
   // Direction of the ray through image point (x, y) in pixels (pixel centres at i + 0.5), scaled so
   // that its component along `forward` is 1: eye + t * dir is at planar depth t.
   glm::dvec3 rayDirection(double x, double y) const;
+
+  double fovYDeg() const;  // the vertical field of view, degrees (from tanHalfFovY)
+  std::array<glm::dvec4, 6> frustumPlanes() const;  // this camera's (the free function's convention)
 
   // View space: camera-relative world rotated so the camera looks down -z, y up (right-handed).
   glm::dmat4 viewFromWorldRelative() const;  // rotation only: apply to (p - eye)

@@ -354,10 +354,8 @@ void VolumeRenderer::setUpLod(const LatticeMesh& mesh, const QualityDesc& qualit
 }
 
 uint32_t VolumeRenderer::selectLod(const Camera& camera) {
-  double fovYDeg = 2.0 * std::atan(camera.tanHalfFovY) * 180.0 / std::numbers::pi;
-  std::array<glm::dvec4, 6> planes = frustumPlanes(camera.eye, camera.forward, camera.up, fovYDeg, camera.aspect,
-                                                   camera.nearMetres, camera.farMetres);
-  LodView view = makeLodView(worldFromLattice_, camera.eye, fovYDeg, camera.height, &planes);
+  std::array<glm::dvec4, 6> planes = camera.frustumPlanes();
+  LodView view = makeLodView(worldFromLattice_, camera.eye, camera.fovYDeg(), camera.height, &planes);
   lodScratch_.clear();
   lastLod_ = hierarchy_->select(view, lodError_, lodScratch_);
   if (lodScratch_.size() > lodCapacity_)

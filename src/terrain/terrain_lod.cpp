@@ -324,26 +324,6 @@ TerrainMesh TerrainLod::build(const glm::dvec3& eye, const std::array<glm::dvec4
   return std::move(b.mesh);
 }
 
-std::array<glm::dvec4, 6> frustumPlanes(const glm::dvec3& eye, const glm::dvec3& dir, const glm::dvec3& up,
-                                        double fovYDeg, double aspect, double nearM, double farM) {
-  const glm::dvec3 f = glm::normalize(dir);
-  const glm::dvec3 r = glm::normalize(glm::cross(f, up));
-  const glm::dvec3 u = glm::cross(r, f);
-  const double ty = std::tan(glm::radians(fovYDeg) * 0.5), tx = ty * aspect;
-  auto plane = [&](glm::dvec3 n) {
-    n = glm::normalize(n);
-    return glm::dvec4(n, -glm::dot(n, eye));
-  };
-  std::array<glm::dvec4, 6> p;
-  p[0] = glm::dvec4(f, -glm::dot(f, eye) - nearM);
-  p[1] = glm::dvec4(-f, glm::dot(f, eye) + farM);
-  p[2] = plane(tx * f - r);
-  p[3] = plane(tx * f + r);
-  p[4] = plane(ty * f - u);
-  p[5] = plane(ty * f + u);
-  return p;
-}
-
 double screenSpaceError(const TerrainMesh& mesh, const HeightField& heights, const TerrainDesc& terrain,
                         const glm::dvec3& eye, double fovYDeg, int imageHeight, ScreenSpaceErrorStats* stats) {
   ScreenSpaceErrorStats st;

@@ -97,10 +97,6 @@ class TerrainLod {
   friend struct LodBuilder;
 };
 
-// Camera frustum planes (inside: dot(n,p)+d >= 0) for a perspective camera looking along `dir`.
-std::array<glm::dvec4, 6> frustumPlanes(const glm::dvec3& eye, const glm::dvec3& dir, const glm::dvec3& up,
-                                        double fovYDeg, double aspect, double nearM, double farM);
-
 struct ScreenSpaceErrorStats {
   double maxPixels = 0, meanPixels = 0;  // vertical error / (2 tan(fovy/2) dist / imageHeight)
   double maxMetres = 0, meanMetres = 0;

@@ -60,3 +60,29 @@ TEST(Camera, OrbitTurnsAboutLookAtAroundUp) {
   EXPECT_NEAR(o.position.z, 0.0, 1e-12);
   EXPECT_EQ(o.lookAt, d.lookAt);
 }
+
+TEST(Camera, FovYDegIsTheDescriptionsAndFrustumPlanesBoundTheImage) {
+  CameraDesc d = desc();
+  d.fovYDeg = 37.5;
+  Camera c = Camera::fromDesc(d, 6, 3);
+  EXPECT_NEAR(c.fovYDeg(), 37.5, 1e-12);  // tan then atan: a few ulps
+  std::array<glm::dvec4, 6> planes = c.frustumPlanes();
+  auto inside = [&](const glm::dvec3& p, double slackMetres) {
+    for (const glm::dvec4& pl : planes)
+      if (glm::dot(glm::dvec3(pl), p) + pl.w < -slackMetres) return false;
+    return true;
+  };
+  // The image corners' rays, at planar depths just inside near and far: inside (on two side planes, so
+  // within rounding: 1e-9 m); a pixel's width beyond each corner, or beyond near or far: outside.
+  for (double x : {0.0, 6.0})
+    for (double y : {0.0, 3.0}) {
+      for (double t : {1.001, 50.0, 99.99}) EXPECT_TRUE(inside(c.eye + c.rayDirection(x, y) * t, 1e-9)) << x << " " << y << " " << t;
+      double ox = x == 0.0 ? -1.0 : 7.0, oy = y == 0.0 ? -1.0 : 4.0;
+      EXPECT_FALSE(inside(c.eye + c.rayDirection(ox, y) * 50.0, 0.0));
+      EXPECT_FALSE(inside(c.eye + c.rayDirection(x, oy) * 50.0, 0.0));
+    }
+  EXPECT_FALSE(inside(c.eye + c.rayDirection(3.0, 1.5) * 0.999, 0.0));
+  EXPECT_FALSE(inside(c.eye + c.rayDirection(3.0, 1.5) * 100.01, 0.0));
+  // The same planes as the free function with the camera's own fields.
+  EXPECT_EQ(planes, frustumPlanes(c.eye, c.forward, c.up, c.fovYDeg(), c.aspect, c.nearMetres, c.farMetres));
+}

@@ -1,5 +1,6 @@
 // Röttger/libMini terrain LOD: Yukon counts, crack-freeness, orientation, geomorphing, culling,
 // determinism, fog refinement, timing, screen-space error.
+#include "core/camera.h"
 #include "core/error.h"
 #include "terrain/terrain_lod.h"
 
