@@ -1,0 +1,125 @@
+// loadTerrain (src/terrain/terrain_data.h): the fog layers the scene asks for, in its order, with their
+// LODs and thickness maxima; the texture as RGBA; bad files named; and the same meshes as a TerrainLod
+// built from the maps directly (the renderer's results do not depend on where the terrain was loaded).
+#include "core/error.h"
+#include "terrain/terrain_data.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <unistd.h>
+
+using namespace nebel;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path writeFile(const std::string& name, const std::string& bytes) {
+  fs::path d = fs::temp_directory_path() / ("nebel_terrain_data_test_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  fs::path p = d / name;
+  std::ofstream out(p, std::ios::binary);
+  out.write(bytes.data(), std::streamsize(bytes.size()));
+  return p;
+}
+
+SceneDesc proceduralScene() {
+  SceneDesc s;
+  s.terrain.enabled = true;
+  s.terrain.procedural = true;
+  s.terrain.seed = 3;
+  s.terrain.proceduralResolution = 65;
+  s.fog.enabled = true;
+  s.fog.procedural = true;
+  s.fog.seed = 3;
+  s.fog.thicknessScale = 30.0;
+  return s;
+}
+
+}  // namespace
+
+TEST(TerrainData, GroundFogThenTheLayersInSceneOrder) {
+  SceneDesc s = proceduralScene();
+  // A 2 x 2 thickness map: values 0, 51, 102, 255 of 255; x scale 10 m: at most 10 m.
+  const std::string pixels = {char(0), char(51), char(102), char(255)};
+  FogLayerDesc sky;
+  sky.name = "sky";
+  sky.thicknessMap = writeFile("sky.pgm", "P5 2 2 255\n" + pixels);
+  sky.thicknessScale = 10.0;
+  sky.displaceMetres = 200.0;
+  FogLayerDesc own = sky;
+  own.name = "own base";
+  own.baseIsTerrain = false;
+  own.baseHeightMap = sky.thicknessMap;
+  s.fog.layers = {sky, own};
+  TerrainData d = loadTerrain(s);
+  ASSERT_EQ(d.fogLayers.size(), 3u);
+  EXPECT_EQ(d.fogLayers[0].name, "ground");
+  EXPECT_EQ(d.fogLayers[0].lod, nullptr) << "the ground fog stands on the terrain's mesh";
+  const HeightField groundFog = proceduralFogMap(proceduralTerrain(3, 65), 3, 65);
+  const float groundMax = *std::max_element(groundFog.values.begin(), groundFog.values.end());
+  EXPECT_GT(groundMax, 0.0f);
+  EXPECT_EQ(d.fogLayers[0].thicknessMaxMetres, double(groundMax) * 30.0);
+  for (size_t i : {1u, 2u}) {
+    EXPECT_EQ(d.fogLayers[i].name, s.fog.layers[i - 1].name);
+    ASSERT_NE(d.fogLayers[i].lod, nullptr);
+    EXPECT_NEAR(d.fogLayers[i].thicknessMaxMetres, 10.0, 1e-12);
+  }
+  // The terrain's LOD over the 65 x 65 map: S = 65; the own-base layer's over its 2 x 2 map: S = 3.
+  EXPECT_EQ(d.lod->gridSize(), 65);
+  EXPECT_EQ(d.fogLayers[1].lod->gridSize(), 65);
+  EXPECT_EQ(d.fogLayers[2].lod->gridSize(), 3);
+  EXPECT_EQ(d.heights.width, 65);
+  EXPECT_TRUE(d.texture.rgba.empty());
+
+  // Fog off: no layers, and a terrain LOD without the fog's roughness.
+  s.fog.enabled = false;
+  TerrainData bare = loadTerrain(s);
+  EXPECT_TRUE(bare.fogLayers.empty());
+}
+
+TEST(TerrainData, MeshesAreThoseOfTheMapsLodBuiltDirectly) {
+  const SceneDesc s = proceduralScene();
+  const TerrainData d = loadTerrain(s);
+  const HeightField heights = proceduralTerrain(3, 65);
+  const HeightField fog = proceduralFogMap(heights, 3, 65);
+  const TerrainLod direct(heights, &fog, s.terrain, &s.fog);
+  const glm::dvec3 eye(120.0, 260.0, -80.0);
+  const TerrainMesh a = d.lod->build(eye, TerrainLod::allInside(), 300.0);
+  const TerrainMesh b = direct.build(eye, TerrainLod::allInside(), 300.0);
+  EXPECT_GT(a.triangleCount(), 100u);
+  EXPECT_EQ(a.indices, b.indices);
+  EXPECT_EQ(a.positions, b.positions);
+  EXPECT_EQ(a.fogThickness, b.fogThickness);
+  EXPECT_EQ(d.heights.values, heights.values);
+}
+
+TEST(TerrainData, TextureBecomesOpaqueRgba) {
+  SceneDesc s = proceduralScene();
+  s.terrain.texture = writeFile("tex.ppm", std::string("P6 2 1 255\n") + "\x01\x02\x03\x04\x05\x06");
+  TerrainData d = loadTerrain(s);
+  EXPECT_EQ(d.texture.width, 2u);
+  EXPECT_EQ(d.texture.height, 1u);
+  EXPECT_EQ(d.texture.rgba, (std::vector<uint8_t>{1, 2, 3, 255, 4, 5, 6, 255}));
+}
+
+TEST(TerrainData, MissingMapsAreNamed) {
+  SceneDesc s = proceduralScene();
+  FogLayerDesc l;
+  l.name = "sky";
+  l.thicknessMap = fs::temp_directory_path() / "nebel-no-such-fog-map.pgm";
+  s.fog.layers = {l};
+  try {
+    loadTerrain(s);
+    ADD_FAILURE() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("nebel-no-such-fog-map.pgm"), std::string::npos) << e.what();
+  }
+  s = proceduralScene();
+  s.terrain.procedural = false;
+  s.terrain.heightMap = fs::temp_directory_path() / "nebel-no-such-height-map.pgm";
+  EXPECT_THROW(loadTerrain(s), UserError);
+}
