@@ -9,6 +9,7 @@
 #include "optics/reference.h"
 #include "render/renderer.h"
 #include "render/volume_renderer.h"
+#include "terrain/terrain_data.h"
 #include "vk/context.h"
 #include "volume/procedural_volume.h"
 #include "volume/vdb_volume.h"
@@ -155,6 +156,9 @@ namespace {
 void renderScene(const RenderOptions& o, const SceneDesc& scene, const std::string& output, const std::string& statsFile,
                  Clock::time_point setupStart) {
   std::vector<LatticeMesh> meshes = loadMeshes(scene, o.common.verbose);
+  // The terrain's maps and LODs, like the meshes before the device (a bad map fails without one).
+  std::shared_ptr<const TerrainData> terrain;
+  if (scene.terrain.enabled) terrain = std::make_shared<const TerrainData>(loadTerrain(scene));
   size_t meshTets = 0, meshBytes = 0;
   for (const LatticeMesh& m : meshes) {
     meshTets += m.tetCount();
@@ -165,7 +169,7 @@ void renderScene(const RenderOptions& o, const SceneDesc& scene, const std::stri
   co.device = o.common.device;
   co.verbose = o.common.verbose;
   vk::Context ctx(co);
-  Renderer renderer(ctx, scene, scene.image.width, scene.image.height, meshes);
+  Renderer renderer(ctx, scene, scene.image.width, scene.image.height, meshes, std::move(terrain));
   meshes.clear();  // uploaded
   double setupMs = msSince(setupStart);
   if (!o.common.quiet)

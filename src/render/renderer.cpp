@@ -61,7 +61,7 @@ void groundQuad(const SceneDesc& scene, const Camera& cam, gpu::OpaqueVertex out
 }  // namespace
 
 Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int height,
-                   const std::vector<LatticeMesh>& meshes)
+                   const std::vector<LatticeMesh>& meshes, std::shared_ptr<const TerrainData> terrain)
     : ctx_(ctx), scene_(scene), width_(width), height_(height), timer_(ctx, 512) {
   NEBEL_CHECK(meshes.size() == scene.volumes.size(), "{} meshes for {} volumes", meshes.size(), scene.volumes.size());
   VkExtent3D extent{uint32_t(width), uint32_t(height), 1};
@@ -100,8 +100,10 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     opaquePipeline_ = vk::makeGraphicsPipeline(ctx, d);
   }
 
-  if (scene_.terrain.enabled)
-    terrain_ = std::make_unique<TerrainRenderer>(ctx, scene_, kColorFormat, kDepthFormat, width, height);
+  if (scene_.terrain.enabled) {
+    if (!terrain) terrain = std::make_shared<const TerrainData>(loadTerrain(scene_));
+    terrain_ = std::make_unique<TerrainRenderer>(ctx, scene_, std::move(terrain), kColorFormat, kDepthFormat, width, height);
+  }
   bool opaqueSurfaces = scene_.ground.enabled || scene_.terrain.enabled;
   // A table axis beyond maxImageDimension3D is clamped to it.
   const int maxImage3D = int(std::min<uint32_t>(ctx.properties.limits.maxImageDimension3D, 1u << 30));

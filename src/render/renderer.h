@@ -18,6 +18,7 @@ namespace nebel {
 
 class VolumeRenderer;
 class TerrainRenderer;
+struct TerrainData;
 
 struct FrameStats {
   std::vector<std::pair<std::string, double>> passMs;  // GPU milliseconds per pass, in frame order
@@ -39,8 +40,10 @@ inline constexpr VkFormat kDepthFormat = VK_FORMAT_D32_SFLOAT;  // reversed Z
 
 class Renderer {
  public:
-  // `meshes`: one per scene.volumes[i] (loadVolumeMesh); uploaded here, not kept.
-  Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int height, const std::vector<LatticeMesh>& meshes = {});
+  // `meshes`: one per scene.volumes[i] (loadVolumeMesh); uploaded here, not kept. `terrain`:
+  // loadTerrain(scene) when the scene has terrain (kept, and may be shared); null: loaded here.
+  Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int height, const std::vector<LatticeMesh>& meshes = {},
+           std::shared_ptr<const TerrainData> terrain = nullptr);
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
