@@ -20,11 +20,14 @@ namespace nebel {
 
 class VolumeRenderer;
 class TerrainRenderer;
+struct TerrainData;
 
 class Renderer {
  public:
-  // `meshes`: one per scene.volumes[i] (loadVolumeMesh); uploaded here, not kept.
-  Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int height, const std::vector<LatticeMesh>& meshes = {});
+  // `meshes`: one per scene.volumes[i] (loadVolumeMesh); uploaded here, not kept. `terrain`:
+  // loadTerrain(scene) when the scene has terrain (kept, and may be shared); null: loaded here.
+  Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int height, const std::vector<LatticeMesh>& meshes = {},
+           std::shared_ptr<const TerrainData> terrain = nullptr);
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;

@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <bit>
 #include <cstring>
-#include <numbers>
 #include <numeric>
 
 namespace nebel {
@@ -163,10 +162,8 @@ LodSource::LodSource(vk::Context& ctx, const LatticeMesh& mesh, double lodErrorP
 }
 
 void LodSource::prepare(const Camera& camera) {
-  double fovYDeg = 2.0 * std::atan(camera.tanHalfFovY) * 180.0 / std::numbers::pi;
-  std::array<glm::dvec4, 6> planes = frustumPlanes(camera.eye, camera.forward, camera.up, fovYDeg, camera.aspect,
-                                                   camera.nearMetres, camera.farMetres);
-  LodView view = makeLodView(worldFromLattice_, camera.eye, fovYDeg, camera.height, &planes);
+  std::array<glm::dvec4, 6> planes = camera.frustumPlanes();
+  LodView view = makeLodView(worldFromLattice_, camera.eye, camera.fovYDeg(), camera.height, &planes);
   scratch_.clear();
   lastLod_ = hierarchy_->select(view, lodError_, scratch_);
   if (scratch_.size() > capacity_)
