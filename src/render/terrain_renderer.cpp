@@ -429,10 +429,7 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
   // rendering's blending reads what an earlier one wrote: a barrier between them.
   bool open = false, written = false;
   auto colorWritten = [&] {
-    if (written)
-      vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
-                        VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                        VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    if (written) vk::colorFeedbackBarrier(cmd);
   };
   for (const FogLayer& l : layers_) {
     const FogMethodRow& row = rowOf(l.drawn);
@@ -481,10 +478,7 @@ bool TerrainRenderer::recordPreintegratedFog(VkCommandBuffer cmd, const Camera& 
   bool drawn = false;
   for (const FogLayer& l : layers_) {
     if (rowOf(l.drawn).stage != FogStage::VolumeEngine || l.prismCount == 0) continue;
-    if (drawn)  // this layer's blending reads what the previous one wrote
-      vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
-                        VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                        VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    if (drawn) vk::colorFeedbackBarrier(cmd);  // this layer's blending reads what the previous one wrote
     l.volume->record(cmd, camera, targets, timer);
     drawn = true;
   }
