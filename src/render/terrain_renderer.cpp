@@ -41,6 +41,12 @@ double maxThickness(const HeightField& map, const FogLayerDesc& d) {
 // Plane through p with unit normal n: (n, -n.p), inside where n.x + w <= 0.
 glm::vec4 plane(const glm::dvec3& n, const glm::dvec3& p) { return glm::vec4(glm::vec3(n), float(-glm::dot(n, p))); }
 
+// pcp and pcp_multipass: per pixel (sum of signed depths, sum of signs); the only size-dependent image.
+vk::Image fogDepthTarget(vk::Context& ctx, int width, int height) {
+  return vk::Image(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32_SFLOAT, {uint32_t(width), uint32_t(height), 1},
+                   VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT, "fog depths");
+}
+
 }  // namespace
 
 TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFormat colorFormat, VkFormat depthFormat,
@@ -176,9 +182,7 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFor
   if (uses(FogMethod::Pcp) || uses(FogMethod::PcpMultipass)) {
     // Pass 1 draws faces (pcp: the boundary's, pcp_multipass: every prism's) into a float target of
     // signed depths; pass 2 turns that into colour.
-    fogDepth_ = vk::Image(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32_SFLOAT, {uint32_t(width), uint32_t(height), 1},
-                          VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT,
-                          "fog depths");
+    fogDepth_ = fogDepthTarget(ctx, width, height);
     vk::GraphicsPipelineDesc d = f;
     d.fragmentShader = "fog_depth.frag";
     d.colorFormat = VK_FORMAT_R32G32_SFLOAT;
@@ -338,6 +342,10 @@ uint32_t TerrainRenderer::appendSurfaces(const TerrainMesh& mesh, const glm::dve
     ++count;
   }
   return count;
+}
+
+void TerrainRenderer::resize(int width, int height) {
+  if (fogDepth_.handle()) fogDepth_ = fogDepthTarget(ctx_, width, height);
 }
 
 void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool measureLodError) {

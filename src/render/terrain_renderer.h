@@ -26,6 +26,8 @@ class TerrainRenderer {
   TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, VkFormat colorFormat, VkFormat depthFormat, int width,
                   int height);
 
+  // A new image size: remakes the fog's per-pixel target (the caller has waited for the device).
+  void resize(int width, int height);
   // This frame's LOD meshes (the terrain's and each extra fog layer's) and prisms, built on the CPU and
   // written to host-visible buffers.
   void prepare(const Camera& camera, FrameStats& stats, bool measureLodError = false);
