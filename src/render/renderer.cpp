@@ -58,18 +58,27 @@ void groundQuad(const SceneDesc& scene, const Camera& cam, gpu::OpaqueVertex out
   }
 }
 
+// The size-dependent targets (Renderer::resize remakes them): colour, sampled by the viewer's present
+// pass and copied out by readback; depth, sampled by the fog and volume passes.
+vk::Image makeColorTarget(vk::Context& ctx, int width, int height) {
+  return vk::Image(ctx, VK_IMAGE_TYPE_2D, kColorFormat, {uint32_t(width), uint32_t(height), 1},
+                   VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_SAMPLED_BIT,
+                   VK_IMAGE_ASPECT_COLOR_BIT, "color");
+}
+
+vk::Image makeDepthTarget(vk::Context& ctx, int width, int height) {
+  return vk::Image(ctx, VK_IMAGE_TYPE_2D, kDepthFormat, {uint32_t(width), uint32_t(height), 1},
+                   VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_DEPTH_BIT, "depth");
+}
+
 }  // namespace
 
 Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int height,
                    const std::vector<LatticeMesh>& meshes)
-    : ctx_(ctx), scene_(scene), width_(width), height_(height), timer_(ctx, 512) {
+    : ctx_(ctx), scene_(scene), width_(width), height_(height), timer_(ctx, 512), submitter_(ctx) {
   NEBEL_CHECK(meshes.size() == scene.volumes.size(), "{} meshes for {} volumes", meshes.size(), scene.volumes.size());
-  VkExtent3D extent{uint32_t(width), uint32_t(height), 1};
-  color_ = vk::Image(ctx, VK_IMAGE_TYPE_2D, kColorFormat, extent,
-                     VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_SAMPLED_BIT,
-                     VK_IMAGE_ASPECT_COLOR_BIT, "color");
-  depth_ = vk::Image(ctx, VK_IMAGE_TYPE_2D, kDepthFormat, extent,
-                     VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_DEPTH_BIT, "depth");
+  color_ = makeColorTarget(ctx, width, height);
+  depth_ = makeDepthTarget(ctx, width, height);
   frameUniforms_ = vk::Buffer(ctx, sizeof(gpu::FrameUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true, "frame");
 
   if (scene_.sky.enabled) {
@@ -148,20 +157,27 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
         notices_.insert(notices_.end(), volumes_.back()->notices().begin(), volumes_.back()->notices().end());
     }
   }
-
-  VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-  ai.commandPool = ctx.commandPool;
-  ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-  ai.commandBufferCount = 1;
-  VK_CHECK(vkAllocateCommandBuffers(ctx.device, &ai, &cmd_));
-  VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-  VK_CHECK(vkCreateFence(ctx.device, &fci, nullptr, &fence_));
 }
 
-Renderer::~Renderer() {
-  vkDeviceWaitIdle(ctx_.device);
-  if (fence_) vkDestroyFence(ctx_.device, fence_, nullptr);
-  if (cmd_) vkFreeCommandBuffers(ctx_.device, ctx_.commandPool, 1, &cmd_);
+Renderer::~Renderer() { vkDeviceWaitIdle(ctx_.device); }
+
+// Only the targets depend on the size: the terrain's LOD and the volumes' are chosen per frame from the
+// camera, and everything else (tables, meshes, pipelines) is size-free. The new targets are made before
+// the old ones go, so a failed allocation leaves the renderer as it was.
+void Renderer::resize(int width, int height) {
+  NEBEL_CHECK(width > 0 && height > 0, "resize to {}x{}", width, height);
+  if (width == width_ && height == height_) return;
+  VK_CHECK(vkDeviceWaitIdle(ctx_.device));  // a present pass may still sample the old colour target
+  vk::Image color = makeColorTarget(ctx_, width, height);
+  vk::Image depth = makeDepthTarget(ctx_, width, height);
+  if (terrain_) terrain_->resize(width, height);
+  color_ = std::move(color);
+  depth_ = std::move(depth);
+  width_ = width;
+  height_ = height;
+  scene_.image.width = width;
+  scene_.image.height = height;
+  colorWritten_ = false;
 }
 
 void Renderer::renderFrame(const CameraDesc& cameraDesc, FrameStats& stats, bool measureLodError,
@@ -176,21 +192,9 @@ void Renderer::renderFrame(const CameraDesc& cameraDesc, FrameStats& stats, bool
     groundVertices_.write(quad, 4);
   }
   if (terrain_) terrain_->prepare(camera, stats, measureLodError);  // the LOD mesh and fog prisms of this view (CPU)
-  VK_CHECK(vkResetCommandBuffer(cmd_, 0));
-  VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
-  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-  VK_CHECK(vkBeginCommandBuffer(cmd_, &bi));
-  recordFrame(cmd_, camera, stats);
-  VK_CHECK(vkEndCommandBuffer(cmd_));
-  VkCommandBufferSubmitInfo cbi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO};
-  cbi.commandBuffer = cmd_;
-  VkSubmitInfo2 si{VK_STRUCTURE_TYPE_SUBMIT_INFO_2};
-  si.commandBufferInfoCount = 1;
-  si.pCommandBufferInfos = &cbi;
-  VK_CHECK(vkResetFences(ctx_.device, 1, &fence_));
-  VK_CHECK(vkQueueSubmit2(ctx_.queue, 1, &si, fence_));
+  submitter_.submit([&](VkCommandBuffer cmd) { recordFrame(cmd, camera, stats); });
   if (terrain_ && next) terrain_->prefetch(Camera::fromDesc(*next, width_, height_));
-  VK_CHECK(ctx_.waitForFence(fence_));
+  submitter_.wait();
   stats.passMs = timer_.read();
   for (const auto& v : volumes_) stats.tets += v->lastVisibleTets();
   colorWritten_ = true;

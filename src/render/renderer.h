@@ -7,6 +7,7 @@
 #include "core/scene.h"
 #include "vk/pipeline.h"
 #include "vk/resources.h"
+#include "vk/submit.h"
 #include "volume/lattice_mesh.h"
 
 #include <memory>
@@ -52,6 +53,9 @@ class Renderer {
                    const CameraDesc* next = nullptr);
   // The colour target of the last frame: linear radiance, A = 1 - transmittance of the media.
   ImageRGBA readback();
+  // A new image size: remakes the colour and depth targets (and the terrain's fog target), nothing
+  // else; the next frame is what a Renderer built at this size renders. No readback before it.
+  void resize(int width, int height);
 
   size_t volumeGpuBytes() const;
   // The volumes as drawn: one VolumeRenderer per scene volume, or per slab of one too large for a
@@ -93,8 +97,7 @@ class Renderer {
   std::vector<std::string> notices_;
   std::unique_ptr<TerrainRenderer> terrain_;
   vk::PassTimer timer_;
-  VkCommandBuffer cmd_ = VK_NULL_HANDLE;
-  VkFence fence_ = VK_NULL_HANDLE;
+  vk::Submitter submitter_;  // the frame's command buffer and fence
   bool colorWritten_ = false;
 };
 

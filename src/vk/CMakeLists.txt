@@ -4,5 +4,6 @@ add_library(nebel_vk STATIC
   resources.cpp
   pipeline.cpp
   swapchain.cpp
+  submit.cpp
 )
 target_link_libraries(nebel_vk PUBLIC nebel_core Vulkan::Vulkan)

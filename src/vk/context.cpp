@@ -2,6 +2,7 @@
 #include "vk/context.h"
 
 #include "core/error.h"
+#include "vk/submit.h"
 
 #include <algorithm>
 #include <cctype>
@@ -345,33 +346,9 @@ Context::~Context() {
 }
 
 void Context::submitOnce(const std::function<void(VkCommandBuffer)>& record) {
-  VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-  ai.commandPool = commandPool;
-  ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-  ai.commandBufferCount = 1;
-  VkCommandBuffer cmd;
-  VK_CHECK(vkAllocateCommandBuffers(device, &ai, &cmd));
-  struct Free {
-    Context* c; VkCommandBuffer cmd;
-    ~Free() { vkFreeCommandBuffers(c->device, c->commandPool, 1, &cmd); }
-  } freeLater{this, cmd};
-  VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
-  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-  VK_CHECK(vkBeginCommandBuffer(cmd, &bi));
-  record(cmd);
-  VK_CHECK(vkEndCommandBuffer(cmd));
-  VkCommandBufferSubmitInfo cbi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO};
-  cbi.commandBuffer = cmd;
-  VkSubmitInfo2 si{VK_STRUCTURE_TYPE_SUBMIT_INFO_2};
-  si.commandBufferInfoCount = 1;
-  si.pCommandBufferInfos = &cbi;
-  VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-  VkFence fence;
-  VK_CHECK(vkCreateFence(device, &fci, nullptr, &fence));
-  VkResult r = vkQueueSubmit2(queue, 1, &si, fence);
-  if (r == VK_SUCCESS) r = waitForFence(fence);
-  vkDestroyFence(device, fence, nullptr);
-  VK_CHECK(r);
+  Submitter submitter(*this);
+  submitter.submit(record);
+  submitter.wait();
 }
 
 VkResult Context::waitForFence(VkFence fence) {
