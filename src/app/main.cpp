@@ -1,8 +1,8 @@
 // nebel's command line: parse, dispatch, and turn every error into a message and exit code 1.
 #include "app/commands.h"
-#include "app/viewer.h"
 #include "app/volume_tools.h"
 #include "core/error.h"
+#include "viewer/viewer.h"
 #include "vk/vk.h"
 
 #include <CLI/CLI.hpp>

@@ -20,8 +20,8 @@ struct ViewOptions {
   std::string cameraOut;   // the final camera and settings as JSON, with the --set keys that reproduce them
   std::vector<std::string> overrides;  // --set key.path=value, as for render
   bool noOverlay = false;
-  // Hidden, for tests: synthetic input per frame ("FRAME:ACTION ARGS; ..."; see viewer.cpp), from the
-  // command line or a file, and the last frame's swapchain image (before the overlay) as PNG.
+  // Hidden, for tests: synthetic input per frame (viewer/script.h), from the command line or a file,
+  // and the last frame's swapchain image (before the overlay) as PNG.
   std::string events;
   std::string scriptFile;
   std::string presentOut;
