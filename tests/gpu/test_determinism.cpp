@@ -53,3 +53,41 @@ TEST_F(Determinism, TwoRenderersGiveIdenticalImages) {
   EXPECT_TRUE(readBytes(dir / "a.exr") == readBytes(dir / "b.exr"));
   std::filesystem::remove_all(dir);
 }
+
+// Renderer::resize (the viewer's window resize) remakes only the size-dependent targets: each size's
+// frame must be bit for bit a fresh Renderer's at that size, including the pcp fog's per-pixel target,
+// going up and back down. (Rendered without test::renderGpu, so tools/image_identity sees no new image.)
+TEST_F(Determinism, ResizedRendererGivesTheImageOfAFreshOne) {
+  SceneDesc scene = loadScene(std::filesystem::path(NEBEL_SOURCE_DIR) / "scenes" / "default.json",
+                              {"volumes.0.procedural.size=16", "terrain.procedural.resolution=65"});
+  ASSERT_EQ(scene.fog.method, FogMethod::Pcp);
+  std::vector<LatticeMesh> meshes;
+  for (const VolumeDesc& v : scene.volumes) meshes.push_back(loadSceneVolume(v));
+  auto fresh = [&](int w, int h) {
+    SceneDesc s = scene;
+    s.image.width = w;
+    s.image.height = h;
+    Renderer r(*ctx, s, w, h, meshes);
+    FrameStats stats;
+    r.renderFrame(s.camera, stats);
+    return r.readback();
+  };
+  SceneDesc small = scene;
+  small.image.width = 40;
+  small.image.height = 30;
+  Renderer resized(*ctx, small, 40, 30, meshes);
+  FrameStats stats;
+  resized.renderFrame(scene.camera, stats);
+  for (auto [w, h] : {std::pair{64, 48}, std::pair{40, 30}}) {
+    resized.resize(w, h);
+    EXPECT_EQ(resized.width(), w);
+    EXPECT_EQ(resized.height(), h);
+    resized.renderFrame(scene.camera, stats);
+    const ImageRGBA a = resized.readback(), b = fresh(w, h);
+    ASSERT_EQ(a.width, w);
+    ASSERT_EQ(a.pixels.size(), b.pixels.size());
+    size_t differ = 0;
+    for (size_t i = 0; i < a.pixels.size(); ++i) differ += std::memcmp(&a.pixels[i], &b.pixels[i], sizeof(float)) != 0;
+    EXPECT_EQ(differ, 0u) << w << "x" << h << ": of " << a.pixels.size() << " values";
+  }
+}
