@@ -166,6 +166,12 @@ const FogMethodRow& rowOf(FogMethod m) {
   return kFogMethods[size_t(m)];
 }
 
+// pcp and pcp_multipass: per pixel (sum of signed depths, sum of signs); the only size-dependent image.
+vk::Image fogDepthTarget(vk::Context& ctx, int width, int height) {
+  return vk::Image(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32_SFLOAT, {uint32_t(width), uint32_t(height), 1},
+                   VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT, "fog depths");
+}
+
 }  // namespace
 
 TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, std::shared_ptr<const TerrainData> data,
@@ -266,9 +272,7 @@ void TerrainRenderer::makeFogPipelines(const SceneDesc& scene, VkFormat colorFor
     signedDepths = signedDepths || row.stage == FogStage::SignedDepths;
   }
   if (signedDepths) {
-    fogDepth_ = vk::Image(ctx_, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32_SFLOAT, {uint32_t(width), uint32_t(height), 1},
-                          VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT,
-                          "fog depths");
+    fogDepth_ = fogDepthTarget(ctx_, width, height);
     vk::GraphicsPipelineDesc r;
     r.vertexShader = "fullscreen.vert";
     r.fragmentShader = "fog_resolve.frag";
@@ -309,6 +313,10 @@ void TerrainRenderer::prefetch(const Camera& next) {
   pendingEye_ = next.eye;
   pendingPlanes_ = next.frustumPlanes();
   pending_ = std::async(std::launch::async, [this, eye = pendingEye_, planes = pendingPlanes_] { return buildMeshes(eye, planes); });
+}
+
+void TerrainRenderer::resize(int width, int height) {
+  if (fogDepth_.handle()) fogDepth_ = fogDepthTarget(ctx_, width, height);
 }
 
 void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool measureLodError) {
