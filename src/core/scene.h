@@ -6,8 +6,7 @@
 #include "core/transfer.h"
 
 #include <glm/glm.hpp>
-#include <nlohmann/json.hpp>
-
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
