@@ -2,6 +2,7 @@
 #include "app/commands.h"
 
 #include "core/camera.h"
+#include "core/enum_names.h"
 #include "core/error.h"
 #include "core/image_io.h"
 #include "core/scene.h"
@@ -96,7 +97,7 @@ std::vector<LatticeMesh> loadMeshes(const SceneDesc& scene, bool verbose) {
     meshes.push_back(loadSceneVolume(v));
     if (verbose)
       std::fprintf(stderr, "nebel: %s grid '%s': %zu cells, %zu tets, %zu vertices in %.0f ms\n",
-                   v.procedural.enabled ? ("procedural " + v.procedural.type).c_str() : v.file.c_str(), v.grid.c_str(), meshes.back().cells.size(), meshes.back().tetCount(), meshes.back().values.size(),
+                   v.procedural.enabled ? fmt::format("procedural {}", enumName(v.procedural.type)).c_str() : v.file.c_str(), v.grid.c_str(), meshes.back().cells.size(), meshes.back().tetCount(), meshes.back().values.size(),
                    msSince(t0));
   }
   return meshes;
@@ -287,12 +288,10 @@ std::vector<std::string> joined(std::vector<std::string> a, const std::vector<st
   return a;
 }
 
-const char* methodName(VolumeMethod m) {
-  switch (m) {
-    case VolumeMethod::Exact: return "exact";
-    case VolumeMethod::Pcp: return "pcp";
-    default: return "preintegrated";
-  }
+// "key=name": a --set override choosing an enum value by its scene-file name.
+template <NamedEnum E>
+std::string choose(const char* key, E value) {
+  return fmt::format("{}={}", key, enumName(value));
 }
 
 // Terrain `res` factors of the sweep, and the reference's (finer than every row).
@@ -309,9 +308,9 @@ std::vector<BenchSetting> benchSettings(const SceneDesc& scene) {
     };
     for (VolumeMethod m : {VolumeMethod::Pcp, VolumeMethod::Preintegrated, VolumeMethod::Exact})
       if (!allMethod(m))
-        out.push_back({std::string("method=") + methodName(m), eachVolume(scene, std::string("method=") + methodName(m))});
+        out.push_back({choose("method", m), eachVolume(scene, choose("method", m))});
     // The table's knobs, with every volume pre-integrated.
-    std::vector<std::string> preint = eachVolume(scene, "method=preintegrated");
+    std::vector<std::string> preint = eachVolume(scene, choose("method", VolumeMethod::Preintegrated));
     for (int n : {16, 32, 64, 128, 256}) {
       glm::ivec3 t(n, n, n / 2);
       if (t == scene.quality.preintTable) continue;  // the scene's own: the default or method=preintegrated row
@@ -319,23 +318,28 @@ std::vector<BenchSetting> benchSettings(const SceneDesc& scene) {
                      joined(preint, {fmt::format("quality.preint_table=[{},{},{}]", t.x, t.y, t.z)})});
     }
     if (scene.quality.preintPrecision == PreintPrecision::Float)
-      out.push_back({"precision=half", joined(preint, {"quality.preint_precision=half"})});
+      out.push_back({choose("precision", PreintPrecision::Half),
+                     joined(preint, {choose("quality.preint_precision", PreintPrecision::Half)})});
     if (scene.quality.preintLAxis == PreintLAxis::Log1p)
-      out.push_back({"l_axis=linear", joined(preint, {"quality.preint_l_axis=linear"})});
+      out.push_back({choose("l_axis", PreintLAxis::Linear),
+                     joined(preint, {choose("quality.preint_l_axis", PreintLAxis::Linear)})});
     for (double px : {0.5, 1.0, 2.0, 4.0, 8.0})
       if (px != scene.quality.lodErrorPixels) out.push_back({fmt::format("lod_error={}", px), {fmt::format("quality.lod_error={}", px)}});
     // The order matters only where the volumes sort (PCP adds in any order): centroid with pre-integration then.
     std::vector<std::string> sorted = allMethod(VolumeMethod::Pcp) ? preint : std::vector<std::string>{};
     if (scene.quality.sortKey == SortKey::Exact) {
-      out.push_back({"sort_key=centroid", joined(sorted, {"quality.sort_key=centroid", "quality.lod_error=0"})});
+      const std::string centroid = choose("quality.sort_key", SortKey::Centroid);
+      out.push_back({choose("sort_key", SortKey::Centroid), joined(sorted, {centroid, "quality.lod_error=0"})});
       // Equal cells' centre distances are an exact order (equal circumspheres: the power distance),
       // so with cells the centroid key only shows with tets.
       if (scene.quality.primitive == VolumePrimitive::Cells)
-        out.push_back({"sort_key=centroid+tets",
-                       joined(sorted, {"quality.sort_key=centroid", "quality.lod_error=0", "quality.primitive=tets"})});
+        out.push_back({choose("sort_key", SortKey::Centroid) + "+" + std::string(enumName(VolumePrimitive::Tets)),
+                       joined(sorted, {centroid, "quality.lod_error=0",
+                                       choose("quality.primitive", VolumePrimitive::Tets)})});
     }
-    out.push_back({scene.quality.primitive == VolumePrimitive::Tets ? "primitive=cells" : "primitive=tets",
-                   {scene.quality.primitive == VolumePrimitive::Tets ? "quality.primitive=cells" : "quality.primitive=tets"}});
+    const VolumePrimitive other =
+        scene.quality.primitive == VolumePrimitive::Tets ? VolumePrimitive::Cells : VolumePrimitive::Tets;
+    out.push_back({choose("primitive", other), {choose("quality.primitive", other)}});
   }
   if (scene.terrain.enabled) {
     std::vector<std::string> finer = {
@@ -427,7 +431,8 @@ int runBench(const BenchOptions& o) {
   // it draws no terrain or fog, so with those the GPU image at those settings stands in.
   const bool cpuReference = !base.terrain.enabled && !base.fog.enabled;
   std::vector<std::string> exactOverrides =
-      joined(eachVolume(base, "method=exact"), {"quality.lod_error=0", "quality.sort_key=exact"});
+      joined(eachVolume(base, choose("method", VolumeMethod::Exact)),
+             {"quality.lod_error=0", choose("quality.sort_key", SortKey::Exact)});
   std::map<std::vector<std::string>, std::pair<ImageRGBA, double>> references;  // field -> (image, max radiance)
   auto referenceFor = [&](const std::vector<std::string>& field) -> const std::pair<ImageRGBA, double>& {
     auto it = references.find(field);

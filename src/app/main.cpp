@@ -2,6 +2,7 @@
 #include "app/commands.h"
 #include "app/viewer.h"
 #include "app/volume_tools.h"
+#include "core/enum_names.h"
 #include "core/error.h"
 #include "vk/vk.h"
 
@@ -88,8 +89,8 @@ int main(int argc, char** argv) {
 
   nebel::MkcloudOptions mkcloud;
   CLI::App* mkcloudCmd = app.add_subcommand("mkcloud", "Generate a procedural cloud (OpenVDB fog volume, base at y = 0, metres)");
-  mkcloudCmd->add_option("--type", mkcloud.type, "cumulus | stratus | cirrus | cumulonimbus")
-      ->check(CLI::IsMember({"cumulus", "stratus", "cirrus", "cumulonimbus"}))->capture_default_str();
+  mkcloudCmd->add_option("--type", mkcloud.type, "Cloud shape")
+      ->check(CLI::IsMember(nebel::enumNames<nebel::CloudType>()))->capture_default_str();
   mkcloudCmd->add_option("--seed", mkcloud.seed, "Noise seed (same seed, same cloud)")->capture_default_str();
   mkcloudCmd->add_option("--size", mkcloud.size, "Voxels along the longest axis")->check(CLI::Range(4, 1024))->capture_default_str();
   mkcloudCmd->add_option("-o,--output", mkcloud.output, "Output OpenVDB file (.vdb)")->required();

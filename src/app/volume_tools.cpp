@@ -39,7 +39,7 @@ int runMkcloud(const MkcloudOptions& o) {
     const CloudLayout& l = r.layout;
     std::printf("%s\n",
                 fmt::format("{}: {} seed {}, {} x {} x {} voxels of {:.2f} m ({:.0f} x {:.0f} x {:.0f} m, base at y = 0)",
-                            o.output, cloudTypeName(spec.type), spec.seed, l.dims.x, l.dims.y, l.dims.z, l.voxelSize,
+                            o.output, enumName(spec.type), spec.seed, l.dims.x, l.dims.y, l.dims.z, l.voxelSize,
                             l.extent.x, l.extent.y, l.extent.z)
                     .c_str());
     std::printf("%s\n", fmt::format("  {} active voxels, density {:.3f}..{:.3f}, active box x {:.0f}..{:.0f}, y {:.0f}..{:.0f}, "

@@ -2,6 +2,7 @@
 // range-checked with the key's file:line:column, --set overrides applied to the JSON before reading.
 #include "core/scene.h"
 
+#include "core/enum_names.h"
 #include "core/error.h"
 #include "core/json_reader.h"
 
@@ -102,6 +103,14 @@ class Reader {
     if (!raw(key).is_string()) invalid(key, fmt::format("must be a string, got {}", show(raw(key))));
     return raw(key).get<std::string>();
   }
+  // A string naming a value of E (core/enum_names.h); the message lists the valid names.
+  template <NamedEnum E>
+  E choice(const char* key, E def) const {
+    if (!has(key)) return def;
+    std::optional<E> value = parseEnum<E>(string(key, ""));
+    if (!value) invalid(key, fmt::format("must be {}, got {}", enumNameList<E>(), show(raw(key))));
+    return *value;
+  }
   template <int N>
   glm::vec<N, double> vector(const char* key, glm::vec<N, double> def) const {
     if (!has(key)) return def;
@@ -145,11 +154,7 @@ void readImage(const Reader& r, ImageDesc& img) {
   img.height = r.integer("height", img.height, 1, 16384);
   img.background = r.color("background", img.background);
   img.exposureEv = float(r.numberIn("exposure_ev", img.exposureEv, -30, 30, false, false));
-  std::string tm = r.string("tonemap", "aces");
-  if (tm == "aces") img.tonemap = Tonemap::Aces;
-  else if (tm == "reinhard") img.tonemap = Tonemap::Reinhard;
-  else if (tm == "none") img.tonemap = Tonemap::None;
-  else r.invalid("tonemap", fmt::format("must be \"aces\", \"reinhard\" or \"none\", got \"{}\"", tm));
+  img.tonemap = r.choice("tonemap", img.tonemap);
 }
 
 void readCamera(const Reader& r, CameraDesc& cam) {
@@ -227,18 +232,12 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
   if (r.has("procedural")) {
     Reader p = child(r, "procedural", {"type", "seed", "size"});
     vol.procedural.enabled = true;
-    vol.procedural.type = p.string("type", "cumulus");
-    if (vol.procedural.type != "cumulus" && vol.procedural.type != "stratus" && vol.procedural.type != "cirrus" &&
-        vol.procedural.type != "cumulonimbus")
-      p.invalid("type", fmt::format("must be cumulus, stratus, cirrus or cumulonimbus, got \"{}\"", vol.procedural.type));
+    vol.procedural.type = p.choice("type", vol.procedural.type);
     vol.procedural.seed = uint64_t(p.integer("seed", 1, 0, 2147483647));
     vol.procedural.size = p.integer("size", 64, 8, 1024);
   }
   vol.grid = r.string("grid", vol.grid);
-  std::string optics = r.string("optics", "emissive");
-  if (optics == "emissive") vol.optics = VolumeOptics::Emissive;
-  else if (optics == "cloud") vol.optics = VolumeOptics::Cloud;
-  else r.invalid("optics", fmt::format("must be \"emissive\" or \"cloud\", got \"{}\"", optics));
+  vol.optics = r.choice("optics", vol.optics);
   if (vol.optics == VolumeOptics::Cloud) {
     // Cloud: the emission comes from the lighting; rho(f) is linear in f.
     if (r.has("emission"))
@@ -277,11 +276,7 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
       vol.absorption.values = {0.0f};
     }
   }
-  std::string method = r.string("method", "preintegrated");
-  if (method == "preintegrated") vol.method = VolumeMethod::Preintegrated;
-  else if (method == "exact") vol.method = VolumeMethod::Exact;
-  else if (method == "pcp") vol.method = VolumeMethod::Pcp;
-  else r.invalid("method", fmt::format("must be \"preintegrated\", \"exact\" or \"pcp\", got \"{}\"", method));
+  vol.method = r.choice("method", vol.method);
   if (r.has("series")) {
     Reader t = child(r, "series", {"first", "last"});
     vol.series = true;
@@ -316,15 +311,7 @@ void readFogLayer(const Reader& r, const std::filesystem::path& baseDir, FogLaye
   f.displaceMetres = r.numberIn("displace", f.displaceMetres, -1e6, 1e6, false, false);
   f.emission = r.color("emission", f.emission);
   f.absorption = float(r.numberIn("absorption", f.absorption, 0.0, 1e9, false, false));
-  std::string m = r.string("method", "pcp");
-  if (m == "pcp") f.method = FogMethod::Pcp;
-  else if (m == "pcp_prisms") f.method = FogMethod::PcpPrisms;
-  else if (m == "pcp_multipass") f.method = FogMethod::PcpMultipass;
-  else if (m == "mip") f.method = FogMethod::Mip;
-  else if (m == "preintegrated") f.method = FogMethod::Preintegrated;
-  else
-    r.invalid("method",
-              fmt::format("must be \"pcp\", \"pcp_prisms\", \"pcp_multipass\", \"mip\" or \"preintegrated\", got \"{}\"", m));
+  f.method = r.choice("method", f.method);
 }
 
 }  // namespace
@@ -550,10 +537,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     Reader r = child(root, "quality",
                      {"preint_table", "primitive", "lod_error", "preint_precision", "preint_l_axis", "sort_key"});
     scene.quality.lodErrorPixels = r.numberIn("lod_error", 0.0, 0.0, 1e6, false, false);
-    std::string prim = r.string("primitive", "tets");
-    if (prim == "tets") scene.quality.primitive = VolumePrimitive::Tets;
-    else if (prim == "cells") scene.quality.primitive = VolumePrimitive::Cells;
-    else r.invalid("primitive", fmt::format("must be \"tets\" or \"cells\", got \"{}\"", prim));
+    scene.quality.primitive = r.choice("primitive", scene.quality.primitive);
     if (r.has("preint_table")) {
       glm::dvec3 t = r.vector<3>("preint_table", glm::dvec3(scene.quality.preintTable));
       for (int i = 0; i < 3; ++i)
@@ -561,18 +545,9 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
           r.invalid("preint_table", "each resolution must be an integer in [2, 1024]");
       scene.quality.preintTable = glm::ivec3(t);
     }
-    std::string precision = r.string("preint_precision", "float");
-    if (precision == "float") scene.quality.preintPrecision = PreintPrecision::Float;
-    else if (precision == "half") scene.quality.preintPrecision = PreintPrecision::Half;
-    else r.invalid("preint_precision", fmt::format("must be \"float\" or \"half\", got \"{}\"", precision));
-    std::string axis = r.string("preint_l_axis", "log1p");
-    if (axis == "log1p") scene.quality.preintLAxis = PreintLAxis::Log1p;
-    else if (axis == "linear") scene.quality.preintLAxis = PreintLAxis::Linear;
-    else r.invalid("preint_l_axis", fmt::format("must be \"log1p\" or \"linear\", got \"{}\"", axis));
-    std::string key = r.string("sort_key", "exact");
-    if (key == "exact") scene.quality.sortKey = SortKey::Exact;
-    else if (key == "centroid") scene.quality.sortKey = SortKey::Centroid;
-    else r.invalid("sort_key", fmt::format("must be \"exact\" or \"centroid\", got \"{}\"", key));
+    scene.quality.preintPrecision = r.choice("preint_precision", scene.quality.preintPrecision);
+    scene.quality.preintLAxis = r.choice("preint_l_axis", scene.quality.preintLAxis);
+    scene.quality.sortKey = r.choice("sort_key", scene.quality.sortKey);
   }
   return scene;
 }

@@ -42,21 +42,9 @@ double lerp(double t, double a, double b) { return a + t * (b - a); }
 }  // namespace
 
 CloudType parseCloudType(const std::string& name) {
-  if (name == "cumulus") return CloudType::Cumulus;
-  if (name == "stratus") return CloudType::Stratus;
-  if (name == "cirrus") return CloudType::Cirrus;
-  if (name == "cumulonimbus") return CloudType::Cumulonimbus;
-  fail("--type {}: unknown cloud type (expected cumulus, stratus, cirrus or cumulonimbus)", name);
-}
-
-const char* cloudTypeName(CloudType type) {
-  switch (type) {
-    case CloudType::Cumulus: return "cumulus";
-    case CloudType::Stratus: return "stratus";
-    case CloudType::Cirrus: return "cirrus";
-    case CloudType::Cumulonimbus: return "cumulonimbus";
-  }
-  return "?";
+  std::optional<CloudType> type = parseEnum<CloudType>(name);
+  if (!type) fail("--type {}: unknown cloud type (expected {})", name, enumNameList<CloudType>());
+  return *type;
 }
 
 glm::dvec3 cloudExtentMetres(CloudType type) {

@@ -19,6 +19,8 @@
 // computed on its own (thread order does not matter).
 #pragma once
 
+#include "core/enum_names.h"
+
 #include <glm/glm.hpp>
 
 #include <array>
@@ -28,15 +30,12 @@
 
 namespace nebel {
 
-enum class CloudType { Cumulus, Stratus, Cirrus, Cumulonimbus };
-
 inline constexpr int kCloudMinSize = 4;
 inline constexpr int kCloudMaxSize = 1024;
 
-// "cumulus", "stratus", "cirrus", "cumulonimbus" (case-sensitive). UserError naming the option and the
-// accepted names otherwise.
+// CloudType (core/scene.h) by its name in core/enum_names.h, case-sensitive: `nebel mkcloud --type`.
+// UserError naming the option and the accepted names otherwise.
 CloudType parseCloudType(const std::string& name);
-const char* cloudTypeName(CloudType type);
 // Nominal extent in metres (the table above).
 glm::dvec3 cloudExtentMetres(CloudType type);
 

@@ -16,7 +16,7 @@ namespace nebel {
 
 LatticeMesh proceduralCloudMesh(const VolumeDesc& desc) {
   CloudSpec spec;
-  spec.type = parseCloudType(desc.procedural.type);
+  spec.type = desc.procedural.type;
   spec.seed = desc.procedural.seed;
   spec.size = desc.procedural.size;
   CloudField field(spec);

@@ -125,7 +125,7 @@ openvdb::FloatGrid::Ptr gridFromCloud(const CloudField& field, const std::string
   auto xform = openvdb::math::Transform::createLinearTransform(v);
   xform->postTranslate(openvdb::Vec3d(0.5 * v - 0.5 * l.dims.x * v, -minJ * v, 0.5 * v - 0.5 * l.dims.z * v));
   grid->setTransform(xform);
-  grid->insertMeta("cloud_type", openvdb::StringMetadata(cloudTypeName(field.spec().type)));
+  grid->insertMeta("cloud_type", openvdb::StringMetadata(std::string(enumName(field.spec().type))));
   grid->insertMeta("cloud_seed", openvdb::Int64Metadata(int64_t(field.spec().seed)));
   grid->insertMeta("cloud_size", openvdb::Int32Metadata(field.spec().size));
   if (result) {

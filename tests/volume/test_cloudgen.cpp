@@ -79,7 +79,7 @@ TEST_P(CloudTypeTest, ShapeRangeBaseAndExtent) {
   auto g = make(t, 3, size);
   const Stats s = stats(*g);
   const uint64_t total = uint64_t(l.dims.x) * uint64_t(l.dims.y) * uint64_t(l.dims.z);
-  SCOPED_TRACE(cloudTypeName(t));
+  SCOPED_TRACE(std::string(enumName(t)));
   EXPECT_EQ(g->getGridClass(), openvdb::GRID_FOG_VOLUME);
   EXPECT_GT(s.active, total / 100) << "nearly empty";
   EXPECT_LT(s.active, total) << "full box";
@@ -112,7 +112,7 @@ TEST_P(CloudTypeTest, ShapeRangeBaseAndExtent) {
 INSTANTIATE_TEST_SUITE_P(AllTypes, CloudTypeTest,
                          ::testing::Values(CloudType::Cumulus, CloudType::Stratus, CloudType::Cirrus,
                                            CloudType::Cumulonimbus),
-                         [](const auto& info) { return std::string(cloudTypeName(info.param)); });
+                         [](const auto& info) { return std::string(enumName(info.param)); });
 
 TEST(CloudGen, Layouts) {
   CloudSpec spec;
@@ -135,7 +135,7 @@ TEST(CloudGen, BadOptions) {
     EXPECT_NE(std::string(e.what()).find("cumulonimbus"), std::string::npos) << e.what();
   }
   for (const char* name : {"cumulus", "stratus", "cirrus", "cumulonimbus"})
-    EXPECT_STREQ(cloudTypeName(parseCloudType(name)), name);
+    EXPECT_EQ(enumName(parseCloudType(name)), name);
   CloudSpec spec;
   spec.size = 2;
   EXPECT_THROW(cloudLayout(spec), UserError);
