@@ -153,13 +153,19 @@ int graphicsComputeFamily(VkInstance inst, VkPhysicalDevice pd, const ContextOpt
   return -1;
 }
 
+std::atomic<int> g_liveInstances{0};
+
 }  // namespace
 
+int Context::liveInstances() { return g_liveInstances.load(); }
+
 std::vector<DeviceSummary> Context::listDevices() {
-  VkInstance inst = createBareInstance();
+  struct Instance {
+    VkInstance handle = createBareInstance();
+    ~Instance() { vkDestroyInstance(handle, nullptr); }
+  } inst;  // destroyed also when enumerating throws
   std::vector<DeviceSummary> out;
-  for (VkPhysicalDevice pd : physicalDevices(inst)) out.push_back(summarise(pd));
-  vkDestroyInstance(inst, nullptr);
+  for (VkPhysicalDevice pd : physicalDevices(inst.handle)) out.push_back(summarise(pd));
   return out;
 }
 
@@ -178,10 +184,29 @@ VkBool32 VKAPI_PTR Context::messengerCallback(VkDebugUtilsMessageSeverityFlagBit
 
 Context::Context(const ContextOptions& options) {
   keepVulkanLibrariesMappedForLeakReports();
+  // A constructor that throws runs no destructor: whatever was created before the throw (instance,
+  // messenger, device, pool; a --device that names no device fails after the instance exists) is
+  // destroyed here. destroy() skips the handles still null.
+  try {
+    createInstance(options);
+    chooseDevice(options);
+    createDevice(options);
+  } catch (...) {
+    destroy();
+    throw;
+  }
+  if (options.verbose)
+    std::fprintf(stderr, "nebel: device %s (%s, %s), Vulkan %u.%u%s\n", summary.name.c_str(), summary.type.c_str(),
+                 summary.driver.c_str(), VK_API_VERSION_MAJOR(summary.apiVersion), VK_API_VERSION_MINOR(summary.apiVersion),
+                 validation_ ? (syncValidation_ ? ", validation + sync validation" : ", validation") : "");
+}
+
+// The instance, with the validation layer and its messenger when asked.
+void Context::createInstance(const ContextOptions& options) {
   const char* env = std::getenv("NEBEL_VALIDATION");
   bool envSync = env && std::strcmp(env, "sync") == 0;
   validation_ = options.validation || options.syncValidation || (env && (std::strcmp(env, "1") == 0 || envSync));
-  bool sync = options.syncValidation || envSync;
+  syncValidation_ = options.syncValidation || envSync;
   if (validation_ && !hasLayer("VK_LAYER_KHRONOS_validation"))
     throw VulkanError("validation requested but VK_LAYER_KHRONOS_validation is not installed (package vulkan-validationlayers)",
                       VK_ERROR_LAYER_NOT_PRESENT);
@@ -209,20 +234,24 @@ Context::Context(const ContextOptions& options) {
     extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
     // Chained into instance creation, so messages from vkCreateInstance itself are counted too.
     ci.pNext = &messengerInfo;
-    if (sync) messengerInfo.pNext = &features;
+    if (syncValidation_) messengerInfo.pNext = &features;
   }
   ci.enabledLayerCount = uint32_t(layers.size());
   ci.ppEnabledLayerNames = layers.data();
   ci.enabledExtensionCount = uint32_t(extensions.size());
   ci.ppEnabledExtensionNames = extensions.data();
   VK_CHECK(vkCreateInstance(&ci, nullptr, &instance));
+  g_liveInstances++;
   if (validation_) {
     auto create = (PFN_vkCreateDebugUtilsMessengerEXT)vkGetInstanceProcAddr(instance, "vkCreateDebugUtilsMessengerEXT");
     messengerInfo.pNext = nullptr;
     VK_CHECK(create(instance, &messengerInfo, nullptr, &messenger_));
   }
+}
 
-  // Device choice: explicit --device (index or name substring), else the best type with Vulkan 1.3.
+// Device choice: explicit --device (index or name substring), else the best type with Vulkan 1.3;
+// its properties (limits lowered by the test hooks) and queue family.
+void Context::chooseDevice(const ContextOptions& options) {
   std::vector<VkPhysicalDevice> devs = physicalDevices(instance);
   std::vector<DeviceSummary> sums;
   for (auto pd : devs) sums.push_back(summarise(pd));
@@ -282,7 +311,10 @@ Context::Context(const ContextOptions& options) {
     queueFamily = uint32_t(family);
     timestampsSupported = families[queueFamily].timestampValidBits > 0;
   }
+}
 
+// The logical device with the features nebel uses, its queue and command pool.
+void Context::createDevice(const ContextOptions& options) {
   VkPhysicalDeviceVulkan13Features f13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
   VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES, &f13};
   VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &f12};
@@ -325,23 +357,29 @@ Context::Context(const ContextOptions& options) {
   pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
   pci.queueFamilyIndex = queueFamily;
   VK_CHECK(vkCreateCommandPool(device, &pci, nullptr, &commandPool));
-  if (options.verbose)
-    std::fprintf(stderr, "nebel: device %s (%s, %s), Vulkan %u.%u%s\n", summary.name.c_str(), summary.type.c_str(),
-                 summary.driver.c_str(), VK_API_VERSION_MAJOR(summary.apiVersion), VK_API_VERSION_MINOR(summary.apiVersion),
-                 validation_ ? (sync ? ", validation + sync validation" : ", validation") : "");
 }
 
-Context::~Context() {
+Context::~Context() { destroy(); }
+
+void Context::destroy() noexcept {
   if (device) {
     vkDeviceWaitIdle(device);
-    vkDestroyCommandPool(device, commandPool, nullptr);
+    if (commandPool) vkDestroyCommandPool(device, commandPool, nullptr);
     vkDestroyDevice(device, nullptr);
   }
   if (messenger_) {
-    auto destroy = (PFN_vkDestroyDebugUtilsMessengerEXT)vkGetInstanceProcAddr(instance, "vkDestroyDebugUtilsMessengerEXT");
-    destroy(instance, messenger_, nullptr);
+    auto destroyMessenger =
+        (PFN_vkDestroyDebugUtilsMessengerEXT)vkGetInstanceProcAddr(instance, "vkDestroyDebugUtilsMessengerEXT");
+    destroyMessenger(instance, messenger_, nullptr);
   }
-  if (instance) vkDestroyInstance(instance, nullptr);
+  if (instance) {
+    vkDestroyInstance(instance, nullptr);
+    g_liveInstances--;
+  }
+  commandPool = VK_NULL_HANDLE;
+  device = VK_NULL_HANDLE;
+  messenger_ = VK_NULL_HANDLE;
+  instance = VK_NULL_HANDLE;
 }
 
 void Context::submitOnce(const std::function<void(VkCommandBuffer)>& record) {

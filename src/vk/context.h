@@ -66,6 +66,9 @@ class Context {
   uint32_t findMemoryType(uint32_t typeBits, VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred = 0) const;
 
   static std::vector<DeviceSummary> listDevices();
+  // Instances Contexts have created and not yet destroyed (tests/gpu/test_context.cpp: a constructor
+  // that throws leaves none behind).
+  static int liveInstances();
 
   // Device memory held now by Buffer and Image allocations, by their names (nebel render --stats
   // device_bytes): what a scene costs. Buffer and Image record and release their allocations.
@@ -77,12 +80,17 @@ class Context {
   PFN_vkCmdPushDescriptorSetKHR cmdPushDescriptorSet = nullptr;
 
  private:
+  void createInstance(const ContextOptions& options);
+  void chooseDevice(const ContextOptions& options);
+  void createDevice(const ContextOptions& options);
+  void destroy() noexcept;  // what exists, in reverse order; the destructor and a failed constructor
   static VkBool32 VKAPI_PTR messengerCallback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                               VkDebugUtilsMessageTypeFlagsEXT types,
                                               const VkDebugUtilsMessengerCallbackDataEXT* data, void* user);
   VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
   std::atomic<uint32_t> validationMessages_{0};
   bool validation_ = false;
+  bool syncValidation_ = false;
   mutable std::mutex allocationsMutex_;  // the viewer builds renderers on a worker thread
   std::unordered_map<VkDeviceMemory, std::pair<std::string, VkDeviceSize>> allocations_;
 };

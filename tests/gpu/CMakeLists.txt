@@ -6,3 +6,4 @@ nebel_add_test(NAME test_pixel LABEL pixel
   LIBS nebel_gputest nebel_optics)
 include(${CMAKE_CURRENT_SOURCE_DIR}/sort_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/volume_tests.cmake OPTIONAL)
+nebel_add_test(NAME test_context LABEL gpu SOURCES test_context.cpp LIBS nebel_vk)
