@@ -4,6 +4,7 @@
 #include "core/camera.h"
 #include "core/enum_names.h"
 #include "core/error.h"
+#include "core/image_compare.h"
 #include "core/image_io.h"
 #include "core/scene.h"
 #include "core/tonemap.h"
@@ -352,37 +353,6 @@ std::vector<BenchSetting> benchSettings(const SceneDesc& scene) {
   return out;
 }
 
-// Errors of an image against the reference, linear radiance (rgb): per pixel the largest channel
-// difference (max and 99th percentile over pixels), and the rms over all channels.
-struct ImageError {
-  double maxErr = 0.0, rmse = 0.0, p99 = 0.0;
-};
-
-ImageError compareImages(const ImageRGBA& image, const ImageRGBA& reference) {
-  NEBEL_CHECK(image.width == reference.width && image.height == reference.height, "{}x{} against {}x{}", image.width,
-              image.height, reference.width, reference.height);
-  size_t pixels = size_t(image.width) * size_t(image.height);
-  std::vector<double> perPixel(pixels);
-  double sumSq = 0.0;
-  for (size_t p = 0; p < pixels; ++p) {
-    double e = 0.0;
-    for (int c = 0; c < 3; ++c) {
-      double d = double(image.pixels[p * 4 + size_t(c)]) - double(reference.pixels[p * 4 + size_t(c)]);
-      e = std::max(e, std::abs(d));
-      sumSq += d * d;
-    }
-    perPixel[p] = e;
-  }
-  ImageError r;
-  if (pixels == 0) return r;
-  r.rmse = std::sqrt(sumSq / double(3 * pixels));
-  r.maxErr = *std::max_element(perPixel.begin(), perPixel.end());
-  size_t k = std::min(pixels - 1, size_t(std::ceil(0.99 * double(pixels))) - 1);
-  std::nth_element(perPixel.begin(), perPixel.begin() + std::ptrdiff_t(k), perPixel.end());
-  r.p99 = perPixel[k];
-  return r;
-}
-
 // A CSV field: quoted (quotes doubled) when it holds a comma, quote or newline.
 std::string csvField(const std::string& v) {
   if (v.find_first_of(",\"\n") == std::string::npos) return v;
@@ -454,17 +424,18 @@ int runBench(const BenchOptions& o) {
     const BenchSetting& b = settings[i];
     const auto& [reference, refMax] = referenceFor(b.field);
     Rendered r = renderSetting(sceneWith(b.overrides));
-    ImageError e = compareImages(r.image, reference);
+    // Linear radiance (RGB): max and 99th percentile over pixels of the largest channel error, rms over channels.
+    ImageDiff e = compareImages(r.image, reference);
     std::string referenceName = std::string(cpuReference ? "cpu" : "gpu-exact") + (b.field.empty() ? "" : ";") +
                                 fmt::format("{}", fmt::join(b.field, ";"));
     csv += fmt::format("{},{},{:.4f},{:.1f},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{}\n", csvField(b.name),
                        csvField(fmt::format("{}", fmt::join(b.overrides, ";"))), r.run.frameMs, r.setupMs,
-                       r.run.stats.tets, r.run.stats.prisms, r.run.stats.triangles, e.maxErr, e.rmse, e.p99, refMax,
+                       r.run.stats.tets, r.run.stats.prisms, r.run.stats.triangles, e.maxAbs, e.rms, e.p99, refMax,
                        csvField(referenceName));
     if (!o.common.quiet)
       std::fprintf(stderr, "nebel bench: [%zu/%zu] %-22s %9.2f ms  %9llu tets  %7llu prisms  max %.3g  rms %.3g  p99 %.3g\n",
                    i + 1, settings.size(), b.name.c_str(), r.run.frameMs, (unsigned long long)r.run.stats.tets,
-                   (unsigned long long)r.run.stats.prisms, e.maxErr, e.rmse, e.p99);
+                   (unsigned long long)r.run.stats.prisms, e.maxAbs, e.rms, e.p99);
   }
   if (ctx.validationMessageCount() > 0)
     fail("{} Vulkan validation message(s) while benchmarking {}", ctx.validationMessageCount(), o.scene);

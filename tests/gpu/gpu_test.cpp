@@ -52,34 +52,6 @@ void dumpImage(const ImageRGBA& img) {
   std::fclose(f);
 }
 
-ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold, bool withAlpha, bool relative) {
-  EXPECT_EQ(a.width, b.width);
-  EXPECT_EQ(a.height, b.height);
-  ImageDiff d;
-  double sum = 0.0;
-  size_t n = 0;
-  int channels = withAlpha ? 4 : 3;
-  for (int y = 0; y < std::min(a.height, b.height); ++y)
-    for (int x = 0; x < std::min(a.width, b.width); ++x) {
-      double pixelMax = 0.0;
-      for (int c = 0; c < channels; ++c) {
-        double va = a.at(x, y)[c], vb = b.at(x, y)[c];
-        if (!std::isfinite(va)) {
-          ++d.nonFinite;
-          continue;
-        }
-        double e = std::abs(va - vb) / (relative ? std::max(1.0, std::abs(vb)) : 1.0);
-        pixelMax = std::max(pixelMax, e);
-        sum += e * e;
-        ++n;
-      }
-      d.maxAbs = std::max(d.maxAbs, pixelMax);
-      if (pixelMax > threshold) ++d.pixelsOver;
-    }
-  d.rms = n ? std::sqrt(sum / double(n)) : 0.0;
-  return d;
-}
-
 void writeDiff(const std::string& name, const ImageRGBA& a, const ImageRGBA& b) {
   std::filesystem::path dir = std::filesystem::current_path() / "test-output";
   std::filesystem::create_directories(dir);

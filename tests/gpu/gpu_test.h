@@ -3,6 +3,7 @@
 // validation message fails the test; image comparison that writes a diff image on failure.
 #pragma once
 
+#include "core/image_compare.h"
 #include "core/image_io.h"
 #include "core/scene.h"
 #include "render/renderer.h"
@@ -31,17 +32,10 @@ void dumpImage(const ImageRGBA& img);
 ImageRGBA renderGpu(vk::Context& ctx, const SceneDesc& scene, FrameStats* stats = nullptr,
                     const std::vector<LatticeMesh>& meshes = {});
 
-struct ImageDiff {
-  double maxAbs = 0.0;  // max |a - b| over RGB of all pixels
-  double rms = 0.0;     // over RGB of all pixels
-  size_t pixelsOver = 0;  // pixels whose max |a - b| over RGB exceeds the threshold
-  size_t nonFinite = 0;   // NaN or Inf values in `a`
-};
+// The tests' image comparison is the bench's (core/image_compare.h).
+using nebel::compareImages;
+using nebel::ImageDiff;
 
-// Compares RGB (alpha too when `withAlpha`) of `a` against the expected `b`. The error of a value is
-// |a - b|, divided by max(1, |b|) when `relative` (radiance above 1 is judged relative to itself).
-ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold, bool withAlpha = false,
-                        bool relative = false);
 // Writes a.exr, b.exr and |a - b| x scale to build/test-output/<name>-*.exr for inspection.
 void writeDiff(const std::string& name, const ImageRGBA& a, const ImageRGBA& b);
 
