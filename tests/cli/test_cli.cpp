@@ -2,6 +2,7 @@
 // no output left behind on failure, EXR/PNG output, --stats, --frames/--orbit, info and reference.
 #include "core/image_io.h"
 #include "run_nebel.h"
+#include "tests/common/png_bytes.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -298,21 +299,12 @@ std::string readBytes(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-uint32_t crc32(const std::string& bytes) {
-  uint32_t c = 0xffffffffu;
-  for (unsigned char b : bytes) {
-    c ^= b;
-    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
-  }
-  return ~c;
-}
-
 // A copy of a PNG whose IHDR claims width x height (the chunk's CRC fixed, so libpng reads the header).
 std::string pngClaiming(std::string png, uint32_t width, uint32_t height) {
-  auto be = [](uint32_t v) { return std::string{char(v >> 24), char(v >> 16), char(v >> 8), char(v)}; };
+  using nebel::test::bigEndian32;
   const size_t ihdr = png.find("IHDR");
-  png.replace(ihdr + 4, 8, be(width) + be(height));
-  png.replace(ihdr + 17, 4, be(crc32(png.substr(ihdr, 17))));
+  png.replace(ihdr + 4, 8, bigEndian32(width) + bigEndian32(height));
+  png.replace(ihdr + 17, 4, bigEndian32(nebel::test::crc32(png.substr(ihdr, 17))));
   return png;
 }
 

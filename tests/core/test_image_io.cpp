@@ -3,6 +3,7 @@
 #include "core/error.h"
 #include "core/image_io.h"
 #include "core/tonemap.h"
+#include "tests/common/png_bytes.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -59,21 +60,11 @@ std::string userErrorOf(F&& f) {
 
 // ---- minimal PNG encoder for crafted test files ------------------------------------------------
 
-uint32_t crc32(const std::string& data) {
-  uint32_t crc = 0xffffffffu;
-  for (unsigned char byte : data) {
-    crc ^= byte;
-    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
-  }
-  return ~crc;
-}
-
-std::string be32(uint32_t v) {
-  return {char(v >> 24), char(v >> 16), char(v >> 8), char(v)};
-}
+using test::crc32;
+using test::bigEndian32;
 
 std::string chunk(const std::string& type, const std::string& data) {
-  return be32(uint32_t(data.size())) + type + data + be32(crc32(type + data));
+  return bigEndian32(uint32_t(data.size())) + type + data + bigEndian32(crc32(type + data));
 }
 
 // zlib stream of stored (uncompressed) deflate blocks.
@@ -96,13 +87,13 @@ std::string zlibStored(const std::string& raw) {
     a = (a + c) % 65521;
     b = (b + a) % 65521;
   }
-  return out + be32((b << 16) | a);
+  return out + bigEndian32((b << 16) | a);
 }
 
 // `rows` are the unfiltered scanlines (filter byte 0 is prepended here).
 std::string makePng(uint32_t w, uint32_t h, int bitDepth, int colorType, const std::vector<std::string>& rows,
                     const std::string& extraChunks = "") {
-  std::string ihdr = be32(w) + be32(h) + char(bitDepth) + char(colorType) + '\0' + '\0' + '\0';
+  std::string ihdr = bigEndian32(w) + bigEndian32(h) + char(bitDepth) + char(colorType) + '\0' + '\0' + '\0';
   std::string raw;
   for (const auto& row : rows) raw += '\0' + row;
   return "\x89PNG\r\n\x1a\n" + chunk("IHDR", ihdr) + extraChunks + chunk("IDAT", zlibStored(raw)) +
