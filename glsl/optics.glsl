@@ -1,5 +1,6 @@
 // Optics shared by the shaders: the float twins of src/optics/segment.h, preint.h and gpu_layout.h
-// (segment.cpp's segmentIntegralExactF is a statement-for-statement C++ port of this file; change both).
+// (segment.cpp's segmentIntegralExactF, with integrateEqualDepthPiece for nebelEqualDepthPiece, is a
+// statement-for-statement C++ port of this file; change both).
 //
 // Include with GL_GOOGLE_include_directive. Always available: the table axis maps and alphaFromTau.
 // To get segmentIntegralExact, define NEBEL_TRANSFER_BINDING (and optionally NEBEL_TRANSFER_SET,
@@ -119,6 +120,44 @@ int nebelLowerBound(float s) {  // number of knots with knot.s < s
   return lo;
 }
 
+// One piece of a segment, x in [0, 1] over L metres, whose extinction is linear from ra to rb (>= 0):
+// tau(x) = L (ra x + c x^2), optical depth D, emission per metre w(x) v(x) with w and v linear
+// (transfer functions: w = 1, v = e; clouds: w = rho, v = g), behind tauBefore of optical depth. Cut
+// into nSub sub-intervals of equal depth (cut points from the cancellation-free root
+// 2t / (ra + sqrt(ra^2 + 4ct))), each by 8-point Gauss-Legendre, the depth from a sub-interval's start
+// to a node as L (x - x0)(ra + c (x + x0)) (no cancellation); adds the radiance to `radiance`.
+void nebelEqualDepthPiece(float L, float ra, float rb, float D, float nSub, float tauBefore, float wa, float wb,
+                          vec3 va, vec3 vb, inout vec3 radiance) {
+  float c = 0.5 * (rb - ra);
+  float x0 = 0.0, tau0 = 0.0;
+  for (int k = 1; k <= NEBEL_MAX_SUB; ++k) {
+    if (tauBefore + tau0 >= NEBEL_OPAQUE_DEPTH) break;
+    float T0 = exp(-(tauBefore + tau0));
+    float x1, tau1;
+    if (float(k) >= nSub) {
+      x1 = 1.0;
+      tau1 = D;
+    } else {
+      tau1 = D * (float(k) / nSub);
+      float tp = tau1 / L;
+      x1 = clamp(2.0 * tp / (ra + sqrt(max(ra * ra + 4.0 * c * tp, 0.0))), x0, 1.0);
+    }
+    float half_ = 0.5 * (x1 - x0), mid = 0.5 * (x0 + x1);
+    vec3 sum = vec3(0.0);
+    for (int q = 0; q < 4; ++q) {
+      float xm = mid - half_ * kNebelGlX[q], xp = mid + half_ * kNebelGlX[q];
+      float dm = L * (xm - x0) * (ra + c * (xm + x0));
+      float dp = L * (xp - x0) * (ra + c * (xp + x0));
+      sum += kNebelGlW[q] * (exp(-dm) * (wa + xm * (wb - wa)) * (va + xm * (vb - va)) +
+                             exp(-dp) * (wa + xp * (wb - wa)) * (va + xp * (vb - va)));
+    }
+    radiance += (T0 * half_ * L) * sum;
+    if (float(k) >= nSub) break;
+    x0 = x1;
+    tau0 = tau1;
+  }
+}
+
 // e and rho at s, linear on the knot interval `shifted` (= nebelUpperBound of a point in it), clamped
 // outside the knots.
 void nebelTransferAt(int shifted, float s, out vec3 e, out float r) {
@@ -139,9 +178,7 @@ void nebelTransferAt(int shifted, float s, out vec3 e, out float r) {
 }
 
 // Segment with s linear from sf to sb over l metres: radiance (rgb, premultiplied) and optical depth
-// (a), without table error. Split at the knots; in each piece tau(x) = L (ra x + c x^2), cut into
-// equal-depth sub-intervals (cut points from the cancellation-free root 2t / (ra + sqrt(ra^2 + 4ct))),
-// the depth from a sub-interval's start to a node as L (x - x0)(ra + c (x + x0)) (no cancellation).
+// (a), without table error. Split at the knots; each piece by nebelEqualDepthPiece (e linear on it).
 vec4 segmentIntegralExact(float sf, float sb, float l) {
   vec3 radiance = vec3(0.0);
   int n = int(nebelTransfer.knotCount);
@@ -171,36 +208,8 @@ vec4 segmentIntegralExact(float sf, float sb, float l) {
       ra = max(ra, 0.0);
       rb = max(rb, 0.0);
       float D = 0.5 * L * (ra + rb);
-      if (tauAcc < NEBEL_OPAQUE_DEPTH) {
-        float c = 0.5 * (rb - ra);
-        float nSub = D > 0.0 ? ceil(D / NEBEL_SUB_DEPTH) : 1.0;
-        float x0 = 0.0, tau0 = 0.0;
-        for (int k = 1; k <= NEBEL_MAX_SUB; ++k) {
-          if (tauAcc + tau0 >= NEBEL_OPAQUE_DEPTH) break;
-          float T0 = exp(-(tauAcc + tau0));
-          float x1, tau1;
-          if (float(k) >= nSub) {
-            x1 = 1.0;
-            tau1 = D;
-          } else {
-            tau1 = D * (float(k) / nSub);
-            float tp = tau1 / L;
-            x1 = clamp(2.0 * tp / (ra + sqrt(max(ra * ra + 4.0 * c * tp, 0.0))), x0, 1.0);
-          }
-          float half_ = 0.5 * (x1 - x0), mid = 0.5 * (x0 + x1);
-          vec3 sum = vec3(0.0);
-          for (int q = 0; q < 4; ++q) {
-            float xm = mid - half_ * kNebelGlX[q], xp = mid + half_ * kNebelGlX[q];
-            float dm = L * (xm - x0) * (ra + c * (xm + x0));
-            float dp = L * (xp - x0) * (ra + c * (xp + x0));
-            sum += kNebelGlW[q] * (exp(-dm) * (ea + xm * (eb - ea)) + exp(-dp) * (ea + xp * (eb - ea)));
-          }
-          radiance += (T0 * half_ * L) * sum;
-          if (float(k) >= nSub) break;
-          x0 = x1;
-          tau0 = tau1;
-        }
-      }
+      if (tauAcc < NEBEL_OPAQUE_DEPTH)
+        nebelEqualDepthPiece(L, ra, rb, D, D > 0.0 ? ceil(D / NEBEL_SUB_DEPTH) : 1.0, tauAcc, 1.0, 1.0, ea, eb, radiance);
       tauAcc += D;
     }
     xStart = xEnd;
@@ -211,40 +220,13 @@ vec4 segmentIntegralExact(float sf, float sb, float l) {
 
 // A cloud segment (optics cloud): f linear from f0 to f1, g (rgb) from g0 to g1 over l metres;
 // extinction rho = k f, emission albedo x g x rho. The float twin of segment.h integrateCloudSegment:
-// the same equal-depth sub-intervals (depth <= NEBEL_SUB_DEPTH) with 8-point Gauss-Legendre.
+// one nebelEqualDepthPiece with w = rho, v = g.
 vec4 cloudSegmentExact(float f0, float f1, vec3 g0, vec3 g1, float l, float k, vec3 albedo) {
   float ra = k * max(f0, 0.0), rb = k * max(f1, 0.0);
   float D = 0.5 * l * (ra + rb);
   if (!(D > 0.0)) return vec4(0.0);
-  float c = 0.5 * (rb - ra);
-  float nSub = ceil(D / NEBEL_SUB_DEPTH);
   vec3 radiance = vec3(0.0);
-  float x0 = 0.0, tau0 = 0.0;
-  for (int i = 1; i <= NEBEL_MAX_SUB; ++i) {
-    if (tau0 >= NEBEL_OPAQUE_DEPTH) break;
-    float x1, tau1;
-    if (float(i) >= nSub) {
-      x1 = 1.0;
-      tau1 = D;
-    } else {
-      tau1 = D * (float(i) / nSub);
-      float tp = tau1 / l;
-      x1 = clamp(2.0 * tp / (ra + sqrt(max(ra * ra + 4.0 * c * tp, 0.0))), x0, 1.0);
-    }
-    float half_ = 0.5 * (x1 - x0), mid = 0.5 * (x0 + x1);
-    vec3 sum = vec3(0.0);
-    for (int q = 0; q < 4; ++q) {
-      float xm = mid - half_ * kNebelGlX[q], xp = mid + half_ * kNebelGlX[q];
-      float dm = l * (xm - x0) * (ra + c * (xm + x0));
-      float dp = l * (xp - x0) * (ra + c * (xp + x0));
-      sum += kNebelGlW[q] * (exp(-dm) * (ra + xm * (rb - ra)) * (g0 + xm * (g1 - g0)) +
-                             exp(-dp) * (ra + xp * (rb - ra)) * (g0 + xp * (g1 - g0)));
-    }
-    radiance += (exp(-tau0) * half_ * l) * sum;
-    if (float(i) >= nSub) break;
-    x0 = x1;
-    tau0 = tau1;
-  }
+  nebelEqualDepthPiece(l, ra, rb, D, ceil(D / NEBEL_SUB_DEPTH), 0.0, ra, rb, g0, g1, radiance);
   return vec4(albedo * radiance, D);
 }
 

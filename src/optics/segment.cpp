@@ -5,19 +5,99 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace nebel {
 
 namespace {
 
-// 8-point Gauss-Legendre on [-1, 1]: nodes +-kGlX[i], weights kGlW[i].
-constexpr double kGlX[4] = {0.1834346424956498049, 0.5255324099163289858, 0.7966664774136267396,
-                            0.9602898564975362317};
-constexpr double kGlW[4] = {0.3626837833783619830, 0.3137066458778872873, 0.2223810344533744706,
-                            0.1012285362903762592};
+// 8-point Gauss-Legendre on [-1, 1]: nodes +-x[i], weights w[i].
+template <typename Real>
+struct GaussLegendre8 {
+  Real x[4], w[4];
+};
+constexpr GaussLegendre8<double> kGl = {
+    {0.1834346424956498049, 0.5255324099163289858, 0.7966664774136267396, 0.9602898564975362317},
+    {0.3626837833783619830, 0.3137066458778872873, 0.2223810344533744706, 0.1012285362903762592}};
+// The cloud oracle's rule, written to 17 digits: its last node is one ulp below kGl's. Kept apart so
+// the cloud references (nebel reference, the pixel tests' expected images) stay bit for bit.
+constexpr GaussLegendre8<double> kGlCloud = {
+    {0.18343464249564980, 0.52553240991632899, 0.79666647741362674, 0.96028985649753623},
+    {0.36268378337836198, 0.31370664587788729, 0.22238103445337447, 0.10122853629037626}};
+// The float twin's: optics.glsl kNebelGlX, kNebelGlW.
+constexpr GaussLegendre8<float> kGlF = {{0.18343464f, 0.52553241f, 0.79666648f, 0.96028986f},
+                                        {0.36268378f, 0.31370665f, 0.22238103f, 0.10122854f}};
 
 // Relative size below which the rest of an opaque segment cannot change a channel (double oracle).
 constexpr double kEarlyStopRelative = 1e-17;
+
+// One piece of a segment, x in [0, 1] over L metres, whose extinction is linear from ra to rb (>= 0):
+// tau(x) = L (ra x + c x^2), c = (rb - ra) / 2, and whose emission per metre is w(x) v(x) with w and v
+// linear (transfer functions: w = 1, v = e; clouds: w = rho, v = g). The three segment integrals
+// (double transfer functions, double clouds, the float twin of optics.glsl nebelEqualDepthPiece) run it.
+template <typename Real, typename Vec>
+struct EqualDepthPiece {
+  Real L;
+  Real ra, rb;
+  Real depth;  // L (ra + rb) / 2: the piece's exact optical depth
+  Real subs;   // sub-intervals of equal optical depth (an integer >= 1)
+  Real wa, wb;
+  Vec va, vb;
+  Vec tint;            // multiplies each sub-interval's radiance (a cloud's albedo, else 1)
+  Real tauBefore;      // optical depth in front of the piece
+  Real maxSubs;        // the float twin's loop bound (optics.glsl NEBEL_MAX_SUB), else infinite
+  bool pairwise;       // the float twin adds the two nodes of a pair before weighting them (as optics.glsl)
+  bool productFirstCut;  // cut depth (depth k) / subs (the cloud oracle) instead of depth (k / subs)
+};
+
+// Adds the piece's radiance to `radiance`: the sub-intervals' cut points solve tau(x) = target in the
+// cancellation-free form x = 2t / (ra + sqrt(ra^2 + 4ct)), t = target / L; each sub-interval gets
+// 8-point Gauss-Legendre with the transmittance carried exactly (exp of the accumulated depth, the depth
+// from its start to a node as L (x - x0)(ra + c (x + x0)): no cancellation). `stop(x0, tau, T)` is
+// asked before each sub-interval (its start, the depth and transmittance there); true ends the piece
+// and is returned. The variants (pairwise, productFirstCut, the rules) reproduce each caller's
+// arithmetic, so images stay bit for bit.
+template <typename Real, typename Vec, typename Stop>
+bool integrateEqualDepthPiece(const EqualDepthPiece<Real, Vec>& p, const GaussLegendre8<Real>& gl, Stop&& stop,
+                              Vec& radiance) {
+  const Real c = Real(0.5) * (p.rb - p.ra);
+  auto emission = [&](Real x, Real transmittance) {
+    return transmittance * (p.wa + x * (p.wb - p.wa)) * (p.va + x * (p.vb - p.va));
+  };
+  Real x0 = 0, tau0 = 0;  // sub-interval start and the depth at it (within the piece)
+  for (Real k = 1; k <= p.maxSubs; k += 1) {
+    const Real tau = p.tauBefore + tau0;
+    const Real T0 = std::exp(-tau);
+    if (stop(x0, tau, T0)) return true;
+    Real x1, tau1;
+    if (k >= p.subs) {
+      x1 = 1;
+      tau1 = p.depth;
+    } else {
+      tau1 = p.productFirstCut ? p.depth * k / p.subs : p.depth * (k / p.subs);
+      const Real tp = tau1 / p.L;
+      x1 = std::clamp(Real(2) * tp / (p.ra + std::sqrt(std::max(p.ra * p.ra + Real(4) * c * tp, Real(0)))), x0, Real(1));
+    }
+    const Real half = Real(0.5) * (x1 - x0), mid = Real(0.5) * (x0 + x1);
+    Vec sum(Real(0));
+    for (int q = 0; q < 4; ++q) {
+      const Real xm = mid - half * gl.x[q], xp = mid + half * gl.x[q];
+      const Real dm = p.L * (xm - x0) * (p.ra + c * (xm + x0));
+      const Real dp = p.L * (xp - x0) * (p.ra + c * (xp + x0));
+      if (p.pairwise) {
+        sum += gl.w[q] * (emission(xm, std::exp(-dm)) + emission(xp, std::exp(-dp)));
+      } else {
+        sum += emission(xm, gl.w[q] * std::exp(-dm));
+        sum += emission(xp, gl.w[q] * std::exp(-dp));
+      }
+    }
+    radiance += (T0 * half * p.L) * p.tint * sum;
+    if (k >= p.subs) return false;
+    x0 = x1;
+    tau0 = tau1;
+  }
+  return false;
+}
 
 }  // namespace
 
@@ -117,45 +197,19 @@ SegmentResult SegmentIntegrator::integrate(double sf, double sb, double l, bool 
       } else {
         const double D = 0.5 * L * (ra + rb);  // exact optical depth of the piece
         if (!stopped) {
-          // tau(x) = L (ra x + c x^2) on x in [0, 1]; equal-depth sub-intervals.
-          const double c = 0.5 * (rb - ra);
-          const double n = D > 0.0 ? std::ceil(D / maxSubDepth_) : 1.0;
+          const EqualDepthPiece<double, glm::dvec3> piece{
+              L, ra, rb, D, D > 0.0 ? std::ceil(D / maxSubDepth_) : 1.0, 1.0, 1.0, ea, eb, glm::dvec3(1.0), tauAcc,
+              std::numeric_limits<double>::infinity(), /*pairwise=*/false, /*productFirstCut=*/false};
           const double remAfter = (1.0 - xEnd) * l;
-          double x0 = 0.0, tau0 = 0.0;  // sub-interval start and depth at it (within the piece)
-          for (double k = 1.0;; k += 1.0) {
-            const double T0 = std::exp(-(tauAcc + tau0));
+          // Opaque: nothing behind can change a channel by kEarlyStopRelative.
+          auto opaque = [&](double x0, double, double T0) {
             const double rem = (1.0 - x0) * L + remAfter;
             const glm::dvec3 bound = T0 * eMax_ * rem;
-            if (T0 == 0.0 || (earlyStop_ && bound.x <= kEarlyStopRelative * std::abs(out.radiance.x) &&
-                              bound.y <= kEarlyStopRelative * std::abs(out.radiance.y) &&
-                              bound.z <= kEarlyStopRelative * std::abs(out.radiance.z))) {
-              stopped = true;
-              break;
-            }
-            double x1, tau1;
-            if (k >= n) {
-              x1 = 1.0;
-              tau1 = D;
-            } else {
-              tau1 = D * (k / n);
-              const double tp = tau1 / L;  // solve ra x + c x^2 = tp, x >= 0, without cancellation
-              x1 = std::clamp(2.0 * tp / (ra + std::sqrt(std::max(ra * ra + 4.0 * c * tp, 0.0))), x0, 1.0);
-            }
-            const double half = 0.5 * (x1 - x0), mid = 0.5 * (x0 + x1);
-            glm::dvec3 sum(0.0);
-            for (int q = 0; q < 4; ++q) {
-              for (int sign = -1; sign <= 1; sign += 2) {
-                const double x = mid + sign * half * kGlX[q];
-                // depth from x0 to x: L (x - x0) (ra + c (x + x0)), no cancellation
-                const double dTau = L * (x - x0) * (ra + c * (x + x0));
-                sum += kGlW[q] * std::exp(-dTau) * (ea + x * (eb - ea));
-              }
-            }
-            out.radiance += (T0 * half * L) * sum;
-            if (k >= n) break;
-            x0 = x1;
-            tau0 = tau1;
-          }
+            return T0 == 0.0 || (earlyStop_ && bound.x <= kEarlyStopRelative * std::abs(out.radiance.x) &&
+                                 bound.y <= kEarlyStopRelative * std::abs(out.radiance.y) &&
+                                 bound.z <= kEarlyStopRelative * std::abs(out.radiance.z));
+          };
+          stopped = integrateEqualDepthPiece(piece, kGl, opaque, out.radiance);
         }
         tauAcc += D;
       }
@@ -203,11 +257,10 @@ float expm1F(float x) {
 
 namespace {
 
-constexpr float kGlXF[4] = {0.18343464f, 0.52553241f, 0.79666648f, 0.96028986f};
-constexpr float kGlWF[4] = {0.36268378f, 0.31370665f, 0.22238103f, 0.10122854f};
 constexpr int kMaxSubF = 48;        // optics.glsl NEBEL_MAX_SUB: 48 x 2 = 96 > 88 optical depth
 constexpr float kSubDepthF = 2.0f;  // optics.glsl NEBEL_SUB_DEPTH
 constexpr float kOpaqueDepthF = 88.0f;  // exp(-88) ~ 6e-39: below float's smallest normal
+bool opaqueF(float, float tau, float) { return tau >= kOpaqueDepthF; }
 
 // Number of knots with s' <= s (upper bound) and with s' < s (lower bound): binary searches.
 int upperBoundF(const GpuTransfer& t, float s) {
@@ -275,34 +328,10 @@ SegmentResultF segmentIntegralExactF(const GpuTransfer& t, float sf, float sb, f
       rb = std::max(rb, 0.0f);
       float D = 0.5f * L * (ra + rb);
       if (tauAcc < kOpaqueDepthF) {
-        float c = 0.5f * (rb - ra);
-        float nSub = D > 0.0f ? std::ceil(D / kSubDepthF) : 1.0f;
-        float x0 = 0.0f, tau0 = 0.0f;
-        for (int k = 1; k <= kMaxSubF; ++k) {
-          if (tauAcc + tau0 >= kOpaqueDepthF) break;
-          float T0 = std::exp(-(tauAcc + tau0));
-          float x1, tau1;
-          if (float(k) >= nSub) {
-            x1 = 1.0f;
-            tau1 = D;
-          } else {
-            tau1 = D * (float(k) / nSub);
-            float tp = tau1 / L;
-            x1 = std::clamp(2.0f * tp / (ra + std::sqrt(std::max(ra * ra + 4.0f * c * tp, 0.0f))), x0, 1.0f);
-          }
-          float half = 0.5f * (x1 - x0), mid = 0.5f * (x0 + x1);
-          glm::vec3 sum(0.0f);
-          for (int q = 0; q < 4; ++q) {
-            float xm = mid - half * kGlXF[q], xp = mid + half * kGlXF[q];
-            float dm = L * (xm - x0) * (ra + c * (xm + x0));
-            float dp = L * (xp - x0) * (ra + c * (xp + x0));
-            sum += kGlWF[q] * (std::exp(-dm) * (ea + xm * (eb - ea)) + std::exp(-dp) * (ea + xp * (eb - ea)));
-          }
-          out.radiance += (T0 * half * L) * sum;
-          if (float(k) >= nSub) break;
-          x0 = x1;
-          tau0 = tau1;
-        }
+        const EqualDepthPiece<float, glm::vec3> piece{
+            L, ra, rb, D, D > 0.0f ? std::ceil(D / kSubDepthF) : 1.0f, 1.0f, 1.0f, ea, eb, glm::vec3(1.0f), tauAcc,
+            float(kMaxSubF), /*pairwise=*/true, /*productFirstCut=*/false};
+        integrateEqualDepthPiece(piece, kGlF, opaqueF, out.radiance);
       }
       tauAcc += D;
     }
@@ -324,40 +353,15 @@ SegmentResult integrateCloudSegment(double ff, double fb, const glm::dvec3& gf, 
     out.radiance = l * albedo * (2.0 * gf * ra + gf * rb + gb * ra + 2.0 * gb * rb) / 6.0;
     return out;
   }
-  // tau(x) = l (ra x + c x^2), x in [0, 1].
-  const double c = 0.5 * (rb - ra);
   const double depth = 0.5 * l * (ra + rb);
   out.opticalDepth = depth;
   if (!(depth > 0.0)) return out;
-  static constexpr double kX[4] = {0.18343464249564980, 0.52553240991632899, 0.79666647741362674, 0.96028985649753623};
-  static constexpr double kW[4] = {0.36268378337836198, 0.31370664587788729, 0.22238103445337447, 0.10122853629037626};
-  const int subs = int(std::min(std::ceil(depth / kSegmentMaxSubDepth), 1e6));
-  double x0 = 0.0, tau0 = 0.0;
-  for (int i = 1; i <= subs; ++i) {
-    if (tau0 > 60.0) break;  // exp(-60) ~ 1e-26: nothing behind can change a channel
-    double x1, tau1;
-    if (i == subs) {
-      x1 = 1.0;
-      tau1 = depth;
-    } else {
-      tau1 = depth * double(i) / double(subs);
-      double tp = tau1 / l;
-      x1 = std::clamp(2.0 * tp / (ra + std::sqrt(std::max(ra * ra + 4.0 * c * tp, 0.0))), x0, 1.0);
-    }
-    const double half = 0.5 * (x1 - x0), mid = 0.5 * (x0 + x1);
-    glm::dvec3 sum(0.0);
-    for (int q = 0; q < 4; ++q) {
-      for (double sign : {-1.0, 1.0}) {
-        double x = mid + sign * half * kX[q];
-        double dtau = l * (x - x0) * (ra + c * (x + x0));
-        double rho = ra + x * (rb - ra);
-        sum += kW[q] * std::exp(-dtau) * rho * (gf + x * (gb - gf));
-      }
-    }
-    out.radiance += std::exp(-tau0) * half * l * albedo * sum;
-    x0 = x1;
-    tau0 = tau1;
-  }
+  // Emission albedo x g x rho: w = rho, v = g, albedo as the tint; at most 1e6 sub-intervals.
+  const EqualDepthPiece<double, glm::dvec3> piece{
+      l, ra, rb, depth, double(int(std::min(std::ceil(depth / kSegmentMaxSubDepth), 1e6))), ra, rb, gf, gb, albedo,
+      0.0, std::numeric_limits<double>::infinity(), /*pairwise=*/false, /*productFirstCut=*/true};
+  // exp(-60) ~ 1e-26: nothing behind can change a channel.
+  integrateEqualDepthPiece(piece, kGlCloud, [](double, double tau, double) { return tau > 60.0; }, out.radiance);
   return out;
 }
 
