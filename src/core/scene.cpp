@@ -314,6 +314,21 @@ void readFogLayer(const Reader& r, const std::filesystem::path& baseDir, FogLaye
   f.method = r.choice("method", f.method);
 }
 
+void readQuality(const Reader& r, QualityDesc& q) {
+  q.lodErrorPixels = r.numberIn("lod_error", 0.0, 0.0, 1e6, false, false);
+  q.primitive = r.choice("primitive", q.primitive);
+  if (r.has("preint_table")) {
+    glm::dvec3 t = r.vector<3>("preint_table", glm::dvec3(q.preintTable));
+    for (int i = 0; i < 3; ++i)
+      if (t[i] < 2 || t[i] > 1024 || std::floor(t[i]) != t[i])
+        r.invalid("preint_table", "each resolution must be an integer in [2, 1024]");
+    q.preintTable = glm::ivec3(t);
+  }
+  q.preintPrecision = r.choice("preint_precision", q.preintPrecision);
+  q.preintLAxis = r.choice("preint_l_axis", q.preintLAxis);
+  q.sortKey = r.choice("sort_key", q.sortKey);
+}
+
 }  // namespace
 
 std::string formatFrame(const std::string& pattern, int frame, const std::string& what) {
@@ -533,22 +548,10 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     h.rayleigh = b;
     h.seaLevelMetres = r.numberIn("sea_level", h.seaLevelMetres, -1e6, 1e6, false, false);
   }
-  if (root.has("quality")) {
-    Reader r = child(root, "quality",
-                     {"preint_table", "primitive", "lod_error", "preint_precision", "preint_l_axis", "sort_key"});
-    scene.quality.lodErrorPixels = r.numberIn("lod_error", 0.0, 0.0, 1e6, false, false);
-    scene.quality.primitive = r.choice("primitive", scene.quality.primitive);
-    if (r.has("preint_table")) {
-      glm::dvec3 t = r.vector<3>("preint_table", glm::dvec3(scene.quality.preintTable));
-      for (int i = 0; i < 3; ++i)
-        if (t[i] < 2 || t[i] > 1024 || std::floor(t[i]) != t[i])
-          r.invalid("preint_table", "each resolution must be an integer in [2, 1024]");
-      scene.quality.preintTable = glm::ivec3(t);
-    }
-    scene.quality.preintPrecision = r.choice("preint_precision", scene.quality.preintPrecision);
-    scene.quality.preintLAxis = r.choice("preint_l_axis", scene.quality.preintLAxis);
-    scene.quality.sortKey = r.choice("sort_key", scene.quality.sortKey);
-  }
+  if (root.has("quality"))
+    readQuality(child(root, "quality",
+                      {"preint_table", "primitive", "lod_error", "preint_precision", "preint_l_axis", "sort_key"}),
+                scene.quality);
   return scene;
 }
 
