@@ -4,13 +4,13 @@
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 
-layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+layout(set = 0, binding = NEBEL_FOG_FRAME) uniform Frame { FrameUniforms frame; };
 layout(location = 0) in vec4 inPosition;
 layout(location = 0) flat out uint outPrism;
 layout(location = 1) out float outThickness;  // the fog column's thickness at this vertex (metres)
 
 void main() {
   gl_Position = frame.clipFromWorld * vec4(inPosition.xyz, 1.0);
-  outPrism = uint(gl_VertexIndex) / 24u;
+  outPrism = uint(gl_VertexIndex) / NEBEL_PRISM_VERTICES;
   outThickness = inPosition.w;
 }

@@ -9,9 +9,9 @@
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 
-layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+layout(set = 0, binding = NEBEL_FOG_FRAME) uniform Frame { FrameUniforms frame; };
 #include "view_ray.glsl"
-layout(set = 0, binding = 1) uniform sampler2D opaqueDepth;
+layout(set = 0, binding = NEBEL_FOG_DEPTH) uniform sampler2D opaqueDepth;
 layout(location = 0) flat in uint inPrism;
 layout(location = 1) in float inThickness;
 layout(location = 0) out vec2 outDepth;

@@ -7,12 +7,12 @@
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 
-layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
+layout(set = 0, binding = NEBEL_FOG_FRAME) uniform Frame { FrameUniforms frame; };
 #include "view_ray.glsl"
 #include "haze.glsl"
 
-layout(set = 0, binding = 1) uniform sampler2D opaqueDepth;
-layout(push_constant) uniform Push { vec4 emission; };
+layout(set = 0, binding = NEBEL_FOG_DEPTH) uniform sampler2D opaqueDepth;
+layout(push_constant) uniform Push { FogPush fog; };
 // The prism's planes (fog_pcp.vert): outward, inside where dot(xyz, p) + w <= 0 (camera-relative p).
 layout(location = 0) flat in vec4 inPlanes[5];
 layout(location = 0) out vec4 outColor;
@@ -29,7 +29,7 @@ void main() {
     else if (p.w > 0.0) discard;  // parallel and outside
   }
   if (!(tOut > tIn)) discard;
-  vec3 added = emission.rgb * ((tOut - tIn) * length(dir));
+  vec3 added = fog.emission.rgb * ((tOut - tIn) * length(dir));
   // Haze between the eye and the fog: its transmittance at the segment's midpoint.
   if (hazeOn()) added *= 1.0 - oneMinusExp(hazeOpticalDepth(dir * (0.5 * (tIn + tOut))));
   outColor = vec4(added, 0.0);

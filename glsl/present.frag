@@ -1,17 +1,13 @@
 #version 460
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
 // nebel view's present pass: the renderer's RGBA32F linear target -> the swapchain image, through the
 // display mapping of PNG output (src/core/tonemap.cpp, line by line: x * 2^ev, clamp to 65504, the
 // tone curve), so the window shows what `nebel render -o out.png` writes. The swapchain's sRGB format
 // encodes the result; with a UNORM swapchain the shader applies the sRGB curve itself.
 // Same size: each pixel is its own texel (texelFetch, no filtering); else the target is stretched.
 layout(set = 0, binding = 0) uniform sampler2D colorTarget;
-layout(push_constant) uniform Present {
-  vec2 targetSize;  // the renderer's target, pixels
-  vec2 outputSize;  // the swapchain image, pixels
-  float scale;      // 2^exposure_ev, computed on the CPU as tonemap.cpp does (std::exp2)
-  uint tonemap;     // 0 none, 1 aces, 2 reinhard (nebel::Tonemap order)
-  uint encodeSrgb;  // 1: UNORM swapchain, encode here
-} pc;
+layout(push_constant) uniform Present { PresentPush pc; };
 layout(location = 0) out vec4 outColor;
 
 const float kMaxRadiance = 65504.0;

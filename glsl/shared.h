@@ -7,6 +7,7 @@
 #include <glm/glm.hpp>
 #include <cstdint>
 namespace nebel::gpu {
+using vec2 = glm::vec2;
 using vec3 = glm::vec3;
 using vec4 = glm::vec4;
 using mat4 = glm::mat4;
@@ -161,6 +162,29 @@ struct VolumeArgsPush {
 struct VolumeClassifyPush {
   uint chunkFirst;  // the chunk's first primitive in drawing order
   uint chunkTets;
+};
+
+// ---- The fog passes (src/render/terrain_renderer.cpp, glsl/fog*): bindings, the prisms' records, push blocks.
+#define NEBEL_FOG_FRAME 0         // uniform FrameUniforms
+#define NEBEL_FOG_DEPTH 1         // sampler2D: the opaque depth (the resolve: the signed-depth target)
+#define NEBEL_FOG_PRISMS 2        // method pcp_prisms: FogPrism per prism
+#define NEBEL_PRISM_VERTICES 24u  // a prism's vertices: 8 triangles (bottom, top, 2 per wall) x 3
+// A prism's bounding planes (src/terrain/fog_prisms.h): bottom, top, then the walls over the triangle's
+// edges (0 1), (1 2), (2 0); each (n, -n.p) with unit n outward, inside where dot(n, x) + w <= 0.
+struct FogPrism {
+  vec4 planes[5];
+};
+struct FogPush {
+  vec4 emission;  // rgb radiance per metre
+};
+
+// ---- nebel view's present pass (src/viewer/present_pass.cpp, glsl/present.frag).
+struct PresentPush {
+  vec2 targetSize;  // the renderer's target, pixels
+  vec2 outputSize;  // the swapchain image, pixels
+  float scale;      // 2^exposure_ev, computed on the CPU as tonemap.cpp does (std::exp2)
+  uint tonemap;     // 0 none, 1 aces, 2 reinhard (nebel::Tonemap order)
+  uint encodeSrgb;  // 1: UNORM swapchain, encode here
 };
 
 // ---- The radix sort (src/render/radix_sort.*, glsl/radix_*.comp).

@@ -17,9 +17,7 @@
 namespace nebel {
 namespace {
 
-struct FogPush {
-  glm::vec4 emission;
-};
+using FogPush = gpu::FogPush;  // glsl/shared.h
 
 // Method preintegrated: the l axis of the fog's table, and the most prisms a frame (x 3 tets, 80
 // bytes each: 16 MiB of tet list and 31 MiB of fans at most; Yukon's view has ~3,500).

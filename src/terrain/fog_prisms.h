@@ -5,6 +5,7 @@
 // (glsl/fog.vert reads both).
 #pragma once
 
+#include "glsl/shared.h"
 #include "terrain/terrain_lod.h"
 
 #include <glm/glm.hpp>
@@ -17,14 +18,12 @@ namespace nebel {
 
 // A prism's vertices: its 8 triangles (bottom, top, 2 per wall) x 3, each facing outward, w = the
 // thickness of the fog column under the vertex; the shaders find the prism as gl_VertexIndex / 24.
-inline constexpr uint32_t kPrismVertices = 24;
+inline constexpr uint32_t kPrismVertices = NEBEL_PRISM_VERTICES;
 
 // A prism's bounding planes for fog_pcp.vert: bottom, top, then the walls over the triangle's edges
 // (0 1), (1 2), (2 0); each (n, -n.p) with unit n outward, inside where dot(n, x) + w <= 0. A
 // degenerate face's plane is (0, 0, 0, -1): everything is inside it.
-struct PrismPlanes {
-  glm::vec4 planes[5];
-};
+using PrismPlanes = gpu::FogPrism;  // glsl/shared.h
 static_assert(sizeof(PrismPlanes) == 80, "fog_pcp.vert reads 5 vec4 a prism");
 
 // True when the triangle has fog at a corner (thickness > 0): it gets a prism; the others give nothing.

@@ -1,18 +1,14 @@
 // The present pass and the swapchain capture (see present_pass.h).
 #include "viewer/present_pass.h"
 
+#include "render/gpu_types.h"
+
 #include <cmath>
 
 namespace nebel {
 namespace {
 
-struct PresentPush {  // glsl/present.frag's push block
-  glm::vec2 targetSize;
-  glm::vec2 outputSize;
-  float scale;
-  uint32_t tonemap;
-  uint32_t encodeSrgb;
-};
+using PresentPush = gpu::PresentPush;  // glsl/shared.h
 
 }  // namespace
 

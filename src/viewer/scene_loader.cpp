@@ -1,6 +1,8 @@
 // The loader's worker (see scene_loader.h): parse, mesh, wait for the device, build the Renderer.
 #include "viewer/scene_loader.h"
 
+#include "terrain/terrain_data.h"
+
 #include "core/camera.h"
 #include "core/error.h"
 #include "vk/vk.h"
@@ -101,6 +103,13 @@ void Loader::work(BuildJob job) {
     }
     r.data = data;
     r.effective = effectiveScene(data->desc, job.settings, job.width, job.height);
+    // The terrain's maps and LODs before the device is ours: from the effective scene (the fog toggle
+    // merges the ground fog into the terrain's LOD).
+    std::shared_ptr<const TerrainData> terrain;
+    if (r.effective.terrain.enabled) {
+      setStatus("loading the terrain");
+      terrain = std::make_shared<const TerrainData>(loadTerrain(r.effective));
+    }
     {
       std::unique_lock<std::mutex> lock(mutex_);
       status_ = "waiting for the device";
@@ -114,7 +123,7 @@ void Loader::work(BuildJob job) {
     }
     static const std::vector<LatticeMesh> kNoMeshes;
     r.renderer = std::make_unique<Renderer>(ctx_, r.effective, job.width, job.height,
-                                            r.effective.volumes.empty() ? kNoMeshes : data->meshes);
+                                            r.effective.volumes.empty() ? kNoMeshes : data->meshes, std::move(terrain));
   } catch (const UserError& e) {
     r.error = e.what();
   } catch (const vk::VulkanError& e) {

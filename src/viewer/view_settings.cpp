@@ -1,6 +1,8 @@
 // The viewer's settings and presets, and the scene and `--set` keys they give (see view_settings.h).
 #include "viewer/view_settings.h"
 
+#include "core/enum_names.h"
+
 namespace nebel {
 namespace {
 
@@ -21,9 +23,8 @@ nlohmann::json vec3Json(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
 }  // namespace
 
 const char* qualityName(Quality q) { return q == Quality::Draft ? "draft" : q == Quality::Fine ? "fine" : "scene"; }
-const char* methodName(VolumeMethod m) {
-  return m == VolumeMethod::Pcp ? "pcp" : m == VolumeMethod::Exact ? "exact" : "preintegrated";
-}
+// The scene file's name of the method (core/enum_names.h: its names are string literals, so null-terminated).
+const char* methodName(VolumeMethod m) { return enumName(m).data(); }
 
 VolumeMethod nextMethod(VolumeMethod m) {
   return m == VolumeMethod::Pcp ? VolumeMethod::Preintegrated
