@@ -3,6 +3,7 @@
 #include "app/viewer.h"
 #include "app/volume_tools.h"
 #include "core/error.h"
+#include "core/temp_files.h"
 #include "vk/vk.h"
 
 #include <CLI/CLI.hpp>
@@ -11,6 +12,7 @@
 #include <new>
 
 int main(int argc, char** argv) {
+  nebel::installTempFileCleanup();  // an interrupted write leaves no temporary file
   CLI::App app{"nebel: real-time volumetric fog and clouds on Vulkan"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "nebel 0.1");
@@ -60,6 +62,7 @@ int main(int argc, char** argv) {
   refCmd->add_option("--height", ref.height, "Override image.height")->check(CLI::Range(1, 16384));
   refCmd->add_option("--set", ref.overrides, "Override a scene key: key.path=value (JSON value)");
   refCmd->add_flag("-v,--verbose", ref.common.verbose, "Print timings");
+  refCmd->add_flag("-q,--quiet", ref.common.quiet, "No progress output (accepted as by render)");
 
   nebel::BenchOptions bench;
   CLI::App* benchCmd = app.add_subcommand("bench", "Render a scene at a sweep of quality settings; time and error against the reference per setting, as CSV");
@@ -90,8 +93,17 @@ int main(int argc, char** argv) {
   CLI::App* mkcloudCmd = app.add_subcommand("mkcloud", "Generate a procedural cloud (OpenVDB fog volume, base at y = 0, metres)");
   mkcloudCmd->add_option("--type", mkcloud.type, "cumulus | stratus | cirrus | cumulonimbus")
       ->check(CLI::IsMember({"cumulus", "stratus", "cirrus", "cumulonimbus"}))->capture_default_str();
-  mkcloudCmd->add_option("--seed", mkcloud.seed, "Noise seed (same seed, same cloud)")->capture_default_str();
-  mkcloudCmd->add_option("--size", mkcloud.size, "Voxels along the longest axis")->check(CLI::Range(4, 1024))->capture_default_str();
+  // The ranges a scene's "procedural" cloud takes (docs/scene-format.md), checked on the text: CLI11
+  // would wrap -1 to 2^64 - 1 and clamp larger seeds.
+  mkcloudCmd->add_option("--seed", mkcloud.seed, "Noise seed in [0, 2147483647] (same seed, same cloud)")
+      ->check(CLI::Validator(
+          [](std::string& v) {
+            bool digits = !v.empty() && v.size() <= 10 && v.find_first_not_of("0123456789") == std::string::npos;
+            return digits && std::stoll(v) <= 2147483647 ? std::string() : "must be an integer in [0, 2147483647], got " + v;
+          },
+          "SEED"))
+      ->capture_default_str();
+  mkcloudCmd->add_option("--size", mkcloud.size, "Voxels along the longest axis")->check(CLI::Range(8, 1024))->capture_default_str();
   mkcloudCmd->add_option("-o,--output", mkcloud.output, "Output OpenVDB file (.vdb)")->required();
   mkcloudCmd->add_option("--grid", mkcloud.grid, "Grid name in the output")->capture_default_str();
   mkcloudCmd->add_flag("-q,--quiet", mkcloud.quiet, "No summary output");

@@ -5,6 +5,7 @@ add_library(nebel_core STATIC
   scene.cpp
   camera.cpp
   image_io.cpp
+  temp_files.cpp
   tonemap.cpp
 )
 target_include_directories(nebel_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR})

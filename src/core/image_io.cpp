@@ -3,6 +3,7 @@
 #include "core/image_io.h"
 
 #include "core/error.h"
+#include "core/temp_files.h"
 #include "core/tonemap.h"
 
 #include <ImfChannelList.h>
@@ -175,6 +176,7 @@ std::string lowerExtension(const std::filesystem::path& path) {
 void writeExr(const std::filesystem::path& path, const ImageRGBA& image) {
   checkImage(image);
   const std::filesystem::path tmp = tempPathFor(path);
+  TrackedTemp tracked(tmp);
   std::ofstream stream(tmp, std::ios::binary | std::ios::trunc);
   if (!stream) fail("{}: cannot write image ({})", path.string(), std::strerror(errno));
   try {
@@ -207,6 +209,7 @@ void writeExr(const std::filesystem::path& path, const ImageRGBA& image) {
     removeQuietly(tmp);
     fail("{}: cannot write EXR ({})", path.string(), e.what());
   }
+  injectSignalInWrite();
   commitTemp(tmp, path);
 }
 
@@ -221,12 +224,14 @@ ImageRGBA readExr(const std::filesystem::path& path) {
     if (width * height > kMaxPixels)
       fail("{}: image too large ({}x{}, at most {} pixels)", path.string(), width, height, kMaxPixels);
     const Imf::ChannelList& channels = header.channels();
+    // A single-channel (R only) file is grey: G and B read as R (a height or fog map).
+    const bool grey = channels.findChannel("R") && !channels.findChannel("G") && !channels.findChannel("B");
     for (const char* name : {"R", "G", "B"}) {
-      if (!channels.findChannel(name)) {
+      if (!channels.findChannel(name) && !grey) {
         std::string found;
         for (auto it = channels.begin(); it != channels.end(); ++it)
           found += (found.empty() ? "" : ", ") + std::string(it.name());
-        fail("{}: EXR has no '{}' channel (needs R, G, B; found: {})", path.string(), name,
+        fail("{}: EXR has no '{}' channel (needs R, G, B, or R alone; found: {})", path.string(), name,
              found.empty() ? "none" : found);
       }
     }
@@ -246,6 +251,8 @@ ImageRGBA readExr(const std::filesystem::path& path) {
     }
     file.setFrameBuffer(frame);
     file.readPixels(dw.min.y, dw.max.y);
+    if (grey)
+      for (size_t i = 0; i < image.pixels.size(); i += 4) image.pixels[i + 1] = image.pixels[i + 2] = image.pixels[i];
     return image;
   } catch (const UserError&) {
     throw;
@@ -261,6 +268,7 @@ void writePng8(const std::filesystem::path& path, int width, int height,
   NEBEL_CHECK(rgbOrRgba.size() == size_t(width) * size_t(height) * size_t(channels),
               "{}x{}x{} image has {} bytes", width, height, channels, rgbOrRgba.size());
   const std::filesystem::path tmp = tempPathFor(path);
+  TrackedTemp tracked(tmp);
   PngFile out;
   out.file = std::fopen(tmp.c_str(), "wb");
   if (!out.file) fail("{}: cannot write image ({})", path.string(), std::strerror(errno));
@@ -289,6 +297,7 @@ void writePng8(const std::filesystem::path& path, int width, int height,
     removeQuietly(tmp);
     fail("{}: cannot write PNG ({})", path.string(), why);
   }
+  injectSignalInWrite();
   commitTemp(tmp, path);
 }
 

@@ -26,7 +26,8 @@ struct ImageRGBA {
 // file behind).
 void writeExr(const std::filesystem::path& path, const ImageRGBA& image);
 
-// Any scanline or tiled EXR with R,G,B channels (half, float or uint); a missing A reads as 1.
+// Any scanline or tiled EXR with R,G,B channels (half, float or uint), or R alone (G and B then read as
+// R); a missing A reads as 1.
 ImageRGBA readExr(const std::filesystem::path& path);
 
 // 8-bit PNG from already display-mapped bytes (tone map and sRGB-encode first, see toDisplayBytes).

@@ -8,6 +8,7 @@
 #include "volume/vdb_write.h"
 
 #include "core/error.h"
+#include "core/temp_files.h"
 
 #include <openvdb/io/File.h>
 
@@ -153,6 +154,7 @@ void writeGridsAtomic(const openvdb::GridPtrVec& grids, const fs::path& out) {
   static std::atomic<uint64_t> counter{0};
   fs::path tmp = out;
   tmp += fmt::format(".tmp-{}-{}", int64_t(::getpid()), counter.fetch_add(1));
+  TrackedTemp tracked(tmp);
   try {
     openvdb::io::File file(tmp.string());
     file.write(grids);
@@ -161,6 +163,7 @@ void writeGridsAtomic(const openvdb::GridPtrVec& grids, const fs::path& out) {
     fs::remove(tmp, ec);
     fail("{}: cannot write: {}", name, e.what());
   }
+  injectSignalInWrite();
   fs::rename(tmp, out, ec);
   if (ec) {
     std::error_code ec2;

@@ -2,12 +2,19 @@
 // sRGB and tone curves. PNG edge cases are built byte by byte (stored deflate) so no libpng is needed here.
 #include "core/error.h"
 #include "core/image_io.h"
+#include "core/temp_files.h"
 #include "core/tonemap.h"
 
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfOutputFile.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <csignal>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -194,6 +201,64 @@ TEST_F(ImageIoTest, FailedRenameRemovesTempFile) {
   const std::string pngMsg = userErrorOf([&] { writePng8(pngTarget, 1, 1, {1, 2, 3}, 3); });
   EXPECT_NE(pngMsg.find(pngTarget.string()), std::string::npos) << pngMsg;
   EXPECT_EQ(filesInDir(), 2u) << "temp file left behind";
+}
+
+// A single-channel EXR (R alone: a height or fog map, as docs/scene-format.md allows) reads as grey:
+// G and B equal to R, A 1. Any other missing colour channel stays an error naming the file.
+TEST_F(ImageIoTest, SingleChannelExrReadsAsGrey) {
+  auto writeChannels = [&](const fs::path& path, std::initializer_list<const char*> names) {
+    const int w = 3, h = 2;
+    std::vector<float> values = {0.5f, 1.5f, 2.5f, -1.0f, 100.0f, 0.0f};
+    Imf::Header header(w, h);
+    for (const char* n : names) header.channels().insert(n, Imf::Channel(Imf::FLOAT));
+    Imf::FrameBuffer frame;
+    for (const char* n : names)
+      frame.insert(n, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(values.data()), sizeof(float), sizeof(float) * w));
+    Imf::OutputFile file(path.c_str(), header);
+    file.setFrameBuffer(frame);
+    file.writePixels(h);
+  };
+  writeChannels(dir_ / "r.exr", {"R"});
+  ImageRGBA img = readExr(dir_ / "r.exr");
+  ASSERT_EQ(img.width, 3);
+  EXPECT_EQ(img.at(1, 0)[0], 1.5f);
+  EXPECT_EQ(img.at(1, 1)[0], 100.0f);
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 3; ++x) {
+      EXPECT_EQ(img.at(x, y)[1], img.at(x, y)[0]);
+      EXPECT_EQ(img.at(x, y)[2], img.at(x, y)[0]);
+      EXPECT_EQ(img.at(x, y)[3], 1.0f);
+    }
+  writeChannels(dir_ / "rg.exr", {"R", "G"});
+  const std::string msg = userErrorOf([&] { readExr(dir_ / "rg.exr"); });
+  EXPECT_NE(msg.find("rg.exr: EXR has no 'B' channel"), std::string::npos) << msg;
+}
+
+// SIGTERM or SIGINT while an image's temporary is complete but not yet renamed (the test hook raises it
+// there): the process dies of that signal and leaves neither the temporary nor the image. Without the
+// handler the temporary stays (the class of a 22 MB ".tmp-PID" left by a SIGTERM during an EXR write).
+TEST_F(ImageIoTest, SignalDuringAWriteLeavesNoTemporary) {
+  for (const char* sig : {"TERM", "INT"}) {
+    for (const char* name : {"o.exr", "o.png"}) {
+      SCOPED_TRACE(std::string(sig) + " " + name);
+      const fs::path target = dir_ / name;
+      pid_t child = ::fork();
+      ASSERT_GE(child, 0);
+      if (child == 0) {
+        installTempFileCleanup();
+        ::setenv("NEBEL_INJECT_SIGNAL_IN_WRITE", sig, 1);
+        ImageRGBA image{64, 64, std::vector<float>(64 * 64 * 4, 0.5f)};
+        if (target.extension() == ".exr") writeExr(target, image);
+        else writePng8(target, 64, 64, std::vector<uint8_t>(64 * 64 * 3, 7), 3);
+        ::_exit(0);  // not reached: the signal ends the child
+      }
+      int status = 0;
+      ASSERT_EQ(::waitpid(child, &status, 0), child);
+      ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
+      EXPECT_EQ(WTERMSIG(status), std::string(sig) == "TERM" ? SIGTERM : SIGINT);
+      EXPECT_EQ(filesInDir(), 0u) << "a temporary or the image was left";
+    }
+  }
 }
 
 // ---- PNG --------------------------------------------------------------------------------------
