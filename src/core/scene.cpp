@@ -7,6 +7,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -16,6 +17,14 @@ namespace nebel {
 namespace {
 
 using nlohmann::json;
+
+// Ranges that keep the GPU path's float arithmetic finite (docs/scene-format.md, "Ranges").
+constexpr double kMaxRadiance = 1e9;      // colours, emission per metre
+constexpr double kMaxCoordinate = 1e9;    // camera points, translations (metres)
+constexpr double kMinScale = 1e-6, kMaxScale = 1e6;  // a transform's scale factors
+constexpr double kMaxFar = 1e7;           // camera.far (metres)
+constexpr double kMaxTerrainSize = 1e7;   // terrain.size extents (metres)
+constexpr double kMaxAnisotropy = 1e6;    // a transform's largest scale factor over its smallest
 
 // A JSON value for an error message: invalid UTF-8 replaced (never throws), long values shortened.
 std::string show(const json& v) {
@@ -114,11 +123,28 @@ class Reader {
     for (int i = 0; i < N; ++i) out[i] = asNumber(v[size_t(i)], key);
     return out;
   }
+  // Radiance and albedo colours: the float GPU path sums them along paths and over layers.
   glm::vec3 color(const char* key, glm::vec3 def) const {
     glm::dvec3 c = vector<3>(key, glm::dvec3(def));
     for (int i = 0; i < 3; ++i)
-      if (c[i] < 0.0 || c[i] > 1e30) invalid(key, fmt::format("components must be >= 0, got [{}, {}, {}]", c.x, c.y, c.z));
+      if (c[i] < 0.0 || c[i] > kMaxRadiance)
+        invalid(key, fmt::format("components must be in [0, {:g}], got [{}, {}, {}]", kMaxRadiance, c.x, c.y, c.z));
     return glm::vec3(c);
+  }
+  // A point in the world (metres): within kMaxCoordinate of the origin on each axis.
+  glm::dvec3 point(const char* key, glm::dvec3 def) const {
+    glm::dvec3 p = vector<3>(key, def);
+    for (int i = 0; i < 3; ++i)
+      if (std::abs(p[i]) > kMaxCoordinate)
+        invalid(key, fmt::format("coordinates must be in [-{0:g}, {0:g}] metres, got [{1}, {2}, {3}]", kMaxCoordinate, p.x, p.y, p.z));
+    return p;
+  }
+  // A file name: resolved against the scene's folder; a NUL byte would silently cut it short.
+  std::filesystem::path file(const char* key, const std::filesystem::path& baseDir) const {
+    std::string name = string(key, "");
+    if (name.find('\0') != std::string::npos) invalid(key, "must not contain a NUL character");
+    if (name.empty()) invalid(key, "must not be empty");
+    return std::filesystem::path(name).is_absolute() ? std::filesystem::path(name) : baseDir / name;
   }
   double asNumber(const json& v, const char* key) const {
     if (!v.is_number()) invalid(key, fmt::format("must be a number, got {}", show(v)));
@@ -153,12 +179,13 @@ void readImage(const Reader& r, ImageDesc& img) {
 }
 
 void readCamera(const Reader& r, CameraDesc& cam) {
-  cam.position = r.vector<3>("position", cam.position);
-  cam.lookAt = r.vector<3>("look_at", cam.lookAt);
+  cam.position = r.point("position", cam.position);
+  cam.lookAt = r.point("look_at", cam.lookAt);
   cam.up = r.vector<3>("up", cam.up);
   cam.fovYDeg = r.numberIn("fov_y_deg", cam.fovYDeg, 0.0, 180.0, true, true);
-  cam.nearMetres = r.numberIn("near", cam.nearMetres, 0.0, 1e12, true, false);
-  cam.farMetres = r.numberIn("far", cam.farMetres, 0.0, 1e12, true, false);
+  // Reversed-Z depth in float (core/camera.cpp) keeps volumes and ground apart up to this far.
+  cam.nearMetres = r.numberIn("near", cam.nearMetres, 0.0, kMaxFar, true, false);
+  cam.farMetres = r.numberIn("far", cam.farMetres, 0.0, kMaxFar, true, false);
   if (cam.nearMetres >= cam.farMetres)
     r.invalid("near", fmt::format("must be less than camera.far ({}), got {}", cam.farMetres, cam.nearMetres));
   glm::dvec3 view = cam.lookAt - cam.position;
@@ -185,6 +212,26 @@ PiecewiseLinear<Value> readTransfer(const Reader& r, const char* key, ReadValue 
   return tf;
 }
 
+// A matrix transform's scale factors (singular values) within the scale range and of bounded
+// anisotropy, and its translation within the coordinate range: a transform beyond them either
+// overflows the float GPU path or leaves the reference a singular matrix.
+void checkWellConditioned(const Reader& parent, const char* key, const glm::dmat4& m) {
+  for (int row = 0; row < 3; ++row)
+    if (std::abs(m[3][row]) > kMaxCoordinate)
+      parent.invalid(key, fmt::format("the translation must be within [-{0:g}, {0:g}] metres", kMaxCoordinate));
+  for (int c = 0; c < 3; ++c)
+    for (int row = 0; row < 3; ++row)
+      if (std::abs(m[c][row]) > 2.0 * kMaxScale)
+        parent.invalid(key, fmt::format("its scale factors must be in [{:g}, {:g}]; an entry is {}", kMinScale, kMaxScale, m[c][row]));
+  glm::dvec3 sv = scaleFactors(m);
+  if (!(sv.x >= kMinScale && sv.z <= kMaxScale))
+    parent.invalid(key, fmt::format("its scale factors (singular values) must be in [{:g}, {:g}], got {:.3g} {:.3g} {:.3g}",
+                                    kMinScale, kMaxScale, sv.x, sv.y, sv.z));
+  if (sv.z > kMaxAnisotropy * sv.x)
+    parent.invalid(key, fmt::format("its largest scale factor may be at most {:g} times the smallest, got {:.3g} and {:.3g}",
+                                    kMaxAnisotropy, sv.z, sv.x));
+}
+
 glm::dmat4 readTransform(const Reader& parent, const char* key) {
   const json& v = parent.raw(key);
   if (v.is_array()) {  // 4 rows of 4 numbers, as written (row-major)
@@ -196,7 +243,7 @@ glm::dmat4 readTransform(const Reader& parent, const char* key) {
     }
     if (m[0][3] != 0 || m[1][3] != 0 || m[2][3] != 0 || m[3][3] != 1)
       parent.invalid(key, "must be affine (last row 0 0 0 1)");
-    if (std::abs(glm::determinant(m)) < 1e-300) parent.invalid(key, "must be invertible");
+    checkWellConditioned(parent, key, m);
     return m;
   }
   Reader t = child(parent, key, {"scale", "rotate_axis", "rotate_deg", "translate"});
@@ -205,25 +252,28 @@ glm::dmat4 readTransform(const Reader& parent, const char* key) {
     if (t.raw("scale").is_number()) scale = glm::dvec3(t.number("scale", 1.0));
     else scale = t.vector<3>("scale", scale);
   }
-  if (scale.x == 0 || scale.y == 0 || scale.z == 0) t.invalid("scale", "components must be non-zero");
+  for (int i = 0; i < 3; ++i)
+    if (!(std::abs(scale[i]) >= kMinScale && std::abs(scale[i]) <= kMaxScale))
+      t.invalid("scale", fmt::format("components must be in [{:g}, {:g}] in magnitude, got [{}, {}, {}]", kMinScale, kMaxScale,
+                                     scale.x, scale.y, scale.z));
+  if (std::max({std::abs(scale.x), std::abs(scale.y), std::abs(scale.z)}) >
+      kMaxAnisotropy * std::min({std::abs(scale.x), std::abs(scale.y), std::abs(scale.z)}))
+    t.invalid("scale", fmt::format("the largest component may be at most {:g} times the smallest, got [{}, {}, {}]",
+                                   kMaxAnisotropy, scale.x, scale.y, scale.z));
   glm::dvec3 axis = t.vector<3>("rotate_axis", glm::dvec3(1, 0, 0));
   if (glm::length(axis) == 0) t.invalid("rotate_axis", "must not be the zero vector");
   double deg = t.number("rotate_deg", 0.0);
-  glm::dvec3 translate = t.vector<3>("translate", glm::dvec3(0.0));
+  glm::dvec3 translate = t.point("translate", glm::dvec3(0.0));
   // world = translate x rotate x scale x file
   glm::dmat4 m = glm::translate(glm::dmat4(1.0), translate);
   m = glm::rotate(m, glm::radians(deg), glm::normalize(axis));
   return glm::scale(m, scale);
 }
 
-std::filesystem::path resolvePath(const std::filesystem::path& baseDir, const std::string& file) {
-  return std::filesystem::path(file).is_absolute() ? std::filesystem::path(file) : baseDir / file;
-}
-
 void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDesc& vol) {
   if (r.has("file") == r.has("procedural"))
     fail("{}: {} needs exactly one of \"file\" and \"procedural\"", r.whereSelf(), r.label());
-  if (r.has("file")) vol.file = resolvePath(baseDir, r.string("file", ""));
+  if (r.has("file")) vol.file = r.file("file", baseDir);
   if (r.has("procedural")) {
     Reader p = child(r, "procedural", {"type", "seed", "size"});
     vol.procedural.enabled = true;
@@ -259,7 +309,9 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
     if (r.has("emission")) {
       vol.emission = readTransfer<glm::vec3>(r, "emission", [&](const json& c) {
         glm::dvec3 v = r.asVector<3>(c, "emission");
-        if (v.x < 0 || v.y < 0 || v.z < 0) r.invalid("emission", "values must be >= 0");
+        for (int i = 0; i < 3; ++i)
+          if (v[i] < 0 || v[i] > kMaxRadiance)
+            r.invalid("emission", fmt::format("values must be in [0, {:g}] per metre, got [{}, {}, {}]", kMaxRadiance, v.x, v.y, v.z));
         return glm::vec3(v);
       });
     } else {
@@ -306,7 +358,7 @@ void readFogLayer(const Reader& r, const std::filesystem::path& baseDir, FogLaye
   if (r.has("thickness_map") == r.has("procedural"))
     fail("{}: {} needs exactly one of \"thickness_map\" and \"procedural\"{}", r.whereSelf(), r.label(),
          extra ? "" : " (or only \"layers\")");
-  if (r.has("thickness_map")) f.thicknessMap = resolvePath(baseDir, r.string("thickness_map", ""));
+  if (r.has("thickness_map")) f.thicknessMap = r.file("thickness_map", baseDir);
   if (r.has("procedural")) {
     Reader p = child(r, "procedural", {"seed"});
     f.procedural = true;
@@ -329,6 +381,30 @@ void readFogLayer(const Reader& r, const std::filesystem::path& baseDir, FogLaye
 
 }  // namespace
 
+glm::dvec3 scaleFactors(const glm::dmat4& affine) {
+  // Cyclic Jacobi on the symmetric A = L^T L (L the linear part): its eigenvalues are the squared
+  // singular values. 3x3 converges to double precision in a few sweeps.
+  glm::dmat3 l(affine);
+  glm::dmat3 a = glm::transpose(l) * l;
+  for (int sweep = 0; sweep < 32; ++sweep) {
+    double off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+    if (!(off > 1e-30 * (a[0][0] * a[0][0] + a[1][1] * a[1][1] + a[2][2] * a[2][2]))) break;
+    for (int p = 0; p < 2; ++p)
+      for (int q = p + 1; q < 3; ++q) {
+        if (a[p][q] == 0.0) continue;
+        double theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+        double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1.0));
+        double c = 1.0 / std::sqrt(t * t + 1.0), sn = t * c;
+        glm::dmat3 j(1.0);
+        j[p][p] = c, j[q][q] = c, j[q][p] = sn, j[p][q] = -sn;  // column-major: j[col][row]
+        a = glm::transpose(j) * a * j;
+      }
+  }
+  double e[3] = {a[0][0], a[1][1], a[2][2]};
+  std::sort(e, e + 3);
+  return glm::dvec3(std::sqrt(std::max(e[0], 0.0)), std::sqrt(std::max(e[1], 0.0)), std::sqrt(std::max(e[2], 0.0)));
+}
+
 std::string formatFrame(const std::string& pattern, int frame, const std::string& what) {
   try {
     return fmt::format(fmt::runtime(pattern), fmt::arg("frame", frame));
@@ -345,9 +421,13 @@ int seriesSteps(const SceneDesc& scene) {
 }
 
 int seriesFrame(const SceneDesc& scene, int step) {
+  // The longest series (the first of equals) numbers the steps: a shorter one holds its last file, and
+  // its frame numbers would repeat.
+  const VolumeDesc* longest = nullptr;
   for (const VolumeDesc& v : scene.volumes)
-    if (v.series) return v.seriesFirst + std::min(step, v.seriesLast - v.seriesFirst);
-  return step;
+    if (v.series && (!longest || v.seriesLast - v.seriesFirst > longest->seriesLast - longest->seriesFirst)) longest = &v;
+  if (!longest) return step;
+  return longest->seriesFirst + std::min(step, longest->seriesLast - longest->seriesFirst);
 }
 
 SceneDesc sceneAtStep(const SceneDesc& scene, int step) {
@@ -384,6 +464,7 @@ void applyOverride(JsonDocument& doc, const std::string& fullAssignment) {
   }
   json* node = &doc.root;
   std::string pointer;
+  std::vector<std::string> created;  // keys this option adds: an error there blames the option
   std::stringstream ss(path);
   std::string part;
   std::vector<std::string> parts;
@@ -401,11 +482,13 @@ void applyOverride(JsonDocument& doc, const std::string& fullAssignment) {
     } else {
       if (node->is_null()) *node = json::object();
       if (!node->is_object()) fail("--set {}: '{}' is not an object", assignment, pointer);
+      if (!node->contains(p)) created.push_back(pointer);
       node = &(*node)[p];
     }
   }
   *node = value;
   doc.overrideLabels[pointer] = "--set " + assignment;
+  for (const std::string& c : created) doc.overrideLabels[c] = "--set " + assignment;
 }
 
 }  // namespace
@@ -466,7 +549,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     t.enabled = true;
     if (r.has("height_map") == r.has("procedural"))
       fail("{}: 'terrain' needs exactly one of \"height_map\" and \"procedural\"", r.whereSelf());
-    if (r.has("height_map")) t.heightMap = resolvePath(baseDir, r.string("height_map", ""));
+    if (r.has("height_map")) t.heightMap = r.file("height_map", baseDir);
     if (r.has("procedural")) {
       Reader p = child(r, "procedural", {"seed", "resolution"});
       t.procedural = true;
@@ -474,10 +557,11 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
       t.proceduralResolution = p.integer("resolution", 513, 17, 8193);
     }
     glm::dvec2 size = r.vector<2>("size", t.sizeMetres);
-    if (!(size.x > 0 && size.y > 0)) r.invalid("size", "both extents must be > 0 metres");
+    if (!(size.x > 0 && size.y > 0 && size.x <= kMaxTerrainSize && size.y <= kMaxTerrainSize))
+      r.invalid("size", fmt::format("both extents must be in (0, {:g}] metres, got [{}, {}]", kMaxTerrainSize, size.x, size.y));
     t.sizeMetres = size;
     t.heightScale = r.numberIn("height_scale", t.heightScale, 0.0, 1e6, false, false);
-    if (r.has("texture")) t.texture = resolvePath(baseDir, r.string("texture", ""));
+    if (r.has("texture")) t.texture = r.file("texture", baseDir);
     t.albedo = r.color("albedo", t.albedo);
     if (r.has("lod")) {
       Reader l = child(r, "lod", {"res", "min_res"});
@@ -512,7 +596,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
             Reader br = child(l, "base", {"height_map", "height_scale"});
             if (!br.has("height_map")) fail("{}: {} needs a \"height_map\" (or use \"base\": \"terrain\")", br.whereSelf(), br.label());
             layer.baseIsTerrain = false;
-            layer.baseHeightMap = resolvePath(baseDir, br.string("height_map", ""));
+            layer.baseHeightMap = br.file("height_map", baseDir);
             layer.baseHeightScale = br.numberIn("height_scale", layer.baseHeightScale, 0.0, 1e6, false, false);
           }
         }

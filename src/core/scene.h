@@ -200,6 +200,10 @@ int seriesFrame(const SceneDesc& scene, int step);
 // `pattern` with {frame} formatted (fmt syntax); UserError naming `what` if the pattern is malformed.
 std::string formatFrame(const std::string& pattern, int frame, const std::string& what);
 
+// The scale factors (singular values, ascending) of an affine map's linear part: how far one metre
+// along some direction reaches after the map, at least and at most.
+glm::dvec3 scaleFactors(const glm::dmat4& affine);
+
 // Reads and validates a scene file; `overrides` are "key.path=value" strings (value: JSON, or a bare
 // string). Throws UserError naming file:line:column or the key and the problem.
 SceneDesc loadScene(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});

@@ -192,8 +192,10 @@ glm::dvec4 ReferenceRenderer::tracePixel(const Camera& camera, double x, double 
   double tEnd = camera.farMetres;
   glm::dvec3 behind;
   const double hit = groundHitDepth(scene_, camera.eye, dir);
-  if (hit >= 0.0 && hit <= camera.farMetres) {
-    tEnd = std::max(hit, camera.nearMetres);
+  // The near plane clips the ground as the GPU's rasteriser clips it: a ray whose ground hit is
+  // closer than `near` (planar depth) sees past it, like render's image.
+  if (hit >= camera.nearMetres && hit <= camera.farMetres) {
+    tEnd = hit;
     glm::dvec3 p = camera.eye + hit * dir;
     behind = glm::dvec3(groundRadiance(scene_, p.x, p.z));
   } else {

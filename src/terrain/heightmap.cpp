@@ -163,7 +163,9 @@ HeightField readHeightMap(const std::filesystem::path& path) {
       f.values.resize(size_t(img.width) * size_t(img.height));
       for (size_t i = 0; i < f.values.size(); ++i) {
         float v = img.pixels[i * 4];
-        if (!std::isfinite(v)) fail("{}: non-finite height at pixel {}", name(path), i);
+        if (!std::isfinite(v))  // a height or a fog thickness: name neither
+          fail("{}: non-finite value (NaN or infinity) at pixel ({}, {})", name(path), i % size_t(img.width),
+               i / size_t(img.width));
         f.values[i] = v;
       }
       return f;

@@ -45,6 +45,7 @@ bool isPvmFile(const std::filesystem::path& file) {
 // density_scale; voxel (i, j, k) at (i, j, k) x the file's voxel scales in the file's frame.
 LatticeMesh pvmMesh(const VolumeDesc& desc) {
   DenseVolume vol = readPvm(desc.file);
+  checkVoxelMap(glm::scale(glm::dmat4(1.0), vol.scale), desc.worldFromFile, desc.file.string());
   glm::ivec3 n = vol.dims;
   std::vector<float> values(size_t(vol.voxelCount()));
   for (int k = 0; k < n.z; ++k)

@@ -235,9 +235,11 @@ DenseVolume parsePvm(const std::vector<uint8_t>& bytes, const std::string& name)
     double s[3] = {0, 0, 0};
     if (st.size() != 3 || !parseDouble(st[0], s[0]) || !parseDouble(st[1], s[1]) || !parseDouble(st[2], s[2]))
       fail("{}: bad PVM header: expected voxel scales 'sx sy sz', got '{}'", name, show(scaleLine));
+    // The range every volume's voxel must lie in (checkVoxelMap, vdb_volume.h): beyond it the
+    // reference's matrices turn singular and the GPU's floats overflow.
     for (int a = 0; a < 3; ++a)
-      if (!std::isfinite(s[a]) || s[a] <= 0.0)
-        fail("{}: bad PVM voxel scales {} {} {}: each must be finite and > 0", name, s[0], s[1], s[2]);
+      if (!(s[a] >= 1e-6 && s[a] <= 1e6))
+        fail("{}: bad PVM voxel scales {} {} {}: each must be in [1e-6, 1e6]", name, s[0], s[1], s[2]);
     vol.scale = glm::dvec3(s[0], s[1], s[2]);
   }
 

@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "volume/vdb_mesh.h"
 
+#include <fmt/ranges.h>
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Count.h>
@@ -18,6 +19,7 @@
 #include <zlib.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <array>
@@ -558,17 +560,37 @@ std::vector<GridSummary> describeVdbFile(const std::filesystem::path& file) {
   return out;
 }
 
+void checkVoxelMap(const glm::dmat4& fileFromIndex, const glm::dmat4& worldFromFile, const std::string& what) {
+  auto check = [&](const glm::dmat4& m, double lo, double hi, const char* space) {
+    bool finite = true;
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 3; ++r) finite = finite && std::isfinite(m[c][r]);
+    const glm::dvec3 sv = finite ? scaleFactors(m) : glm::dvec3(0.0);
+    if (!finite || !(sv.x >= lo && sv.z <= hi) || sv.z > 1e6 * sv.x)
+      fail("{}: a voxel spans {:.3g}..{:.3g} {}; it must span [{:g}, {:g}] on every axis, the longest at most 1e6 times "
+           "the shortest",
+           what, sv.x, sv.z, space, lo, hi);
+  };
+  check(fileFromIndex, 1e-6, 1e6, "file units (the grid's voxel size)");
+  check(worldFromFile * fileFromIndex, 1e-6, 1e9, "metres in the world (voxel size x volumes.N.transform)");
+}
+
 LatticeMesh loadVolumeMesh(const VolumeDesc& desc) {
   const std::string name = desc.file.string();
   OpenFile f = openVdb(desc.file);
   openvdb::GridBase::Ptr meta;
   bool checked = false;
+  std::vector<size_t> named;  // OpenVDB reads the first grid of a name: two are ambiguous, an error
   for (size_t i = 0; i < f.grids->size(); ++i)
     if ((*f.grids)[i]->getName() == desc.grid) {
+      named.push_back(i + 1);
+      if (meta) continue;
       meta = (*f.grids)[i];
       checked = f.mayRead(meta->getName());
-      break;
     }
+  if (named.size() > 1)
+    fail("{}: {} grids are named '{}' (grids {} of {}); the file must name the grid to render uniquely", name,
+         named.size(), sanitize(desc.grid), fmt::join(named, ", "), f.grids->size());
   if (!meta) {
     std::string list;
     for (const openvdb::GridBase::Ptr& g : *f.grids)
@@ -578,7 +600,8 @@ LatticeMesh loadVolumeMesh(const VolumeDesc& desc) {
   const std::string what = fmt::format("{}: grid '{}'", name, desc.grid);
   if (!meta->isType<openvdb::FloatGrid>() && !meta->isType<openvdb::DoubleGrid>())
     fail("{} holds {} values; only scalar float or double grids can be rendered", what, meta->valueType());
-  (void)worldFromIndexOf(meta->transform(), what);  // reject frustum transforms before reading voxels
+  // Frustum transforms and voxels out of range are rejected before reading voxels.
+  checkVoxelMap(worldFromIndexOf(meta->transform(), what), desc.worldFromFile, what);
   if (!checked) fail("{}: tree of type {} cannot be checked before reading", what, meta->type());
   const openvdb::GridBase::Ptr grid = readGrid(f, desc.file, desc.grid);
   if (auto fg = openvdb::gridPtrCast<openvdb::FloatGrid>(grid))

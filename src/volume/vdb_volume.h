@@ -48,6 +48,12 @@ std::vector<GridSummary> describeVdbFile(const std::filesystem::path& file);
 // (non-linear) transform, a negative or non-finite density scale, more than 2^32 - 1 vertices.
 LatticeMesh loadVolumeMesh(const VolumeDesc& desc);
 
+// A volume's voxel, before and after the scene's transform: the file's index-to-file map must scale
+// by [1e-6, 1e6] (file units a voxel) and the world's by [1e-6, 1e9] metres a voxel, each with its
+// largest scale factor at most 1e6 times its smallest (beyond, the reference's matrices turn singular
+// and the GPU's float geometry overflows or degenerates). UserError naming `what` otherwise.
+void checkVoxelMap(const glm::dmat4& fileFromIndex, const glm::dmat4& worldFromFile, const std::string& what);
+
 // Builds the mesh from a dense box of values (x fastest: value(x,y,z) = values[x + dims.x*(y + dims.y*z)]),
 // voxel (x,y,z) at index coordinate (x,y,z), all voxels active, density scale 1, same value policy.
 LatticeMesh buildLatticeMesh(const glm::ivec3& dims, const std::vector<float>& valuesXFastest,

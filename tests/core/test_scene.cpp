@@ -291,3 +291,91 @@ TEST(Scene, QualitySpeedAccuracyKeys) {
   EXPECT_NE(errorOf(R"({"quality": {"sort_key": 1}})").find("quality.sort_key"), std::string::npos);
   EXPECT_NE(errorOf(R"({"quality": {"sort_kee": "exact"}})").find("did you mean 'sort_key'"), std::string::npos);
 }
+
+// Step 9: ill-conditioned transforms are rejected at load, naming the key; the accepted range is
+// scale factors (singular values) in [1e-6, 1e6], the largest at most 1e6 times the smallest, and a
+// translation within 1e9 m.
+TEST(Scene, IllConditionedTransformsAreRejectedNamingTheKey) {
+  auto transformError = [](const std::string& t) {
+    return errorOf(R"({"volumes": [{"file": "a.vdb", "transform": )" + t + "}]}");
+  };
+  for (const char* bad : {R"({"scale": 1e300})", R"({"scale": 1e30})", R"({"scale": 1e-300})", R"({"scale": [1, 1, 1e-7]})",
+                          R"({"scale": [1e5, 1e5, 1e-2]})", R"({"translate": [1e10, 0, 0]})",
+                          "[[1e200,0,0,0],[0,1e200,0,0],[0,0,1e-300,0],[0,0,0,1]]",
+                          "[[1,0,0,0],[0,1,0,0],[0,0,1e-7,0],[0,0,0,1]]", "[[1,1,0,0],[1,1,0,0],[0,0,1,0],[0,0,0,1]]",
+                          "[[1,0,0,2e9],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"}) {
+    std::string e = transformError(bad);
+    EXPECT_NE(e.find("volumes.0.transform"), std::string::npos) << bad << ": " << e;
+  }
+  // Inside the range: the shipped scenes' transforms, the extremes, and a rotated anisotropic matrix.
+  for (const char* good : {R"({"scale": 400, "rotate_axis": [1, 0, 0], "rotate_deg": -90})", R"({"scale": 1e-6})",
+                           R"({"scale": 1e6})", R"({"scale": [1, 1, -1]})", R"({"translate": [1e9, -1e9, 0]})",
+                           "[[0,-2,0,5],[3,0,0,6],[0,0,1,7],[0,0,0,1]]"})
+    EXPECT_EQ(transformError(good), "") << good;
+}
+
+// The scale factors are the singular values: a rotation times scale (2, 3, 5) gives 2, 3, 5 (to 1e-12
+// relative: Jacobi's rounding on a 3x3).
+TEST(Scene, ScaleFactorsAreTheSingularValues) {
+  glm::dmat4 m = glm::dmat4(1.0);
+  const double c = std::cos(0.7), s = std::sin(0.7);
+  glm::dmat4 rot(1.0);
+  rot[0][0] = c, rot[0][1] = s, rot[1][0] = -s, rot[1][1] = c;  // about z
+  glm::dmat4 rot2(1.0);
+  rot2[1][1] = c, rot2[1][2] = s, rot2[2][1] = -s, rot2[2][2] = c;  // about x
+  glm::dmat4 scale(1.0);
+  scale[0][0] = 5, scale[1][1] = 2, scale[2][2] = 3;
+  m = rot * scale * rot2;
+  glm::dvec3 sv = scaleFactors(m);
+  EXPECT_NEAR(sv.x, 2.0, 2e-12);
+  EXPECT_NEAR(sv.y, 3.0, 3e-12);
+  EXPECT_NEAR(sv.z, 5.0, 5e-12);
+  EXPECT_EQ(scaleFactors(glm::dmat4(0.0)), glm::dvec3(0.0));
+}
+
+// Values whose range makes the float GPU path overflow are bounded at load, naming the key and range.
+TEST(Scene, ValuesBeyondTheFloatPathAreRejectedNamingKeyAndRange) {
+  struct Case {
+    const char* scene;
+    const char* mustContain;
+  } cases[] = {
+      {R"({"camera": {"position": [1e300, 0, 0], "look_at": [0, 0, 0]}})", "camera.position: coordinates must be in [-1e+09, 1e+09]"},
+      {R"({"camera": {"position": [1.7e308, 0, 0]}})", "camera.position"},
+      {R"({"camera": {"look_at": [0, 0, -2e9]}})", "camera.look_at"},
+      {R"({"camera": {"far": 1e9}})", "camera.far: must be in (0, 10000000]"},
+      {R"({"camera": {"far": 1e12}})", "camera.far"},
+      {R"({"image": {"background": [1e31, 0, 0]}})", "image.background: components must be in [0, 1e+09]"},
+      {R"({"sky": {"zenith": [0, 2e9, 0]}})", "sky.zenith"},
+      {R"({"terrain": {"procedural": {}, "size": [1e300, 10]}})", "terrain.size: both extents must be in (0, 1e+07]"},
+      {R"({"volumes": [{"file": "a.vdb", "emission": [[0, [0, 0, 0]], [1, [1e20, 0, 0]]]}]})",
+       "volumes.0.emission: values must be in [0, 1e+09]"},
+  };
+  for (const Case& c : cases) {
+    std::string e = errorOf(c.scene);
+    EXPECT_NE(e.find(c.mustContain), std::string::npos) << c.scene << ": " << e;
+  }
+  EXPECT_EQ(errorOf(R"({"camera": {"far": 1e7}, "image": {"background": [1e9, 0, 0]}})"), "");
+}
+
+// Messages that used to blame the wrong thing: a --set that creates keys names the option, not the
+// scene file; a NUL in a file name is an error, not the prefix silently opened.
+TEST(Scene, MessagesBlameWhatIsWrong) {
+  std::string e = errorOf("{}", {"a.b.c.d=1"});
+  EXPECT_EQ(e.find("--set a.b.c.d=1: unknown key 'a'"), 0u) << e;
+  e = errorOf(std::string(R"({"volumes": [{"file": "a.vdb\u0000.txt"}]})"));
+  EXPECT_NE(e.find("volumes.0.file: must not contain a NUL character"), std::string::npos) << e;
+  e = errorOf(std::string(R"({"terrain": {"height_map": "m\u0000.pgm"}})"));
+  EXPECT_NE(e.find("terrain.height_map: must not contain a NUL"), std::string::npos) << e;
+}
+
+// Series of different lengths: the scene has the longest one's steps, numbered by its frames (the
+// first series being shorter used to number steps 2 and 3 alike, writing step 3 over step 2).
+TEST(Scene, SeriesStepsAreNumberedByTheLongestSeries) {
+  SceneDesc s = parse(R"({"volumes": [{"file": "a{frame}.pvm", "series": {"first": 1, "last": 2}},
+                                      {"file": "b{frame}.pvm", "series": {"first": 10, "last": 12}}]})");
+  ASSERT_EQ(seriesSteps(s), 3);
+  EXPECT_EQ(seriesFrame(s, 0), 10);
+  EXPECT_EQ(seriesFrame(s, 2), 12);
+  EXPECT_EQ(sceneAtStep(s, 2).volumes[0].file.filename(), "a2.pvm");  // the shorter holds its last file
+  EXPECT_EQ(sceneAtStep(s, 2).volumes[1].file.filename(), "b12.pvm");
+}

@@ -244,6 +244,35 @@ TEST(Reference, GroundCutsVolume) {
   EXPECT_GT(cut, 10);  // the ground really cuts the box in many pixels
 }
 
+// The near plane clips the ground as `nebel render` does: with the eye 1 m above the ground looking
+// 45 degrees down, every ground hit lies within 2 m (planar), so with near 8 the image is the one
+// without ground (exactly: the same sky radiance per pixel), and with near 0.1 every pixel is ground.
+TEST(Reference, NearPlaneClipsTheGroundAsTheGpuDoes) {
+  SceneDesc s = baseScene();
+  s.sky.enabled = true;
+  s.camera.position = {0.0, 1.0, 0.0};
+  s.camera.lookAt = {0.0, 0.0, -1.0};
+  s.camera.fovYDeg = 30.0;
+  s.image.width = 16;
+  s.image.height = 12;
+  SceneDesc noGround = s;
+  s.ground.enabled = true;
+  s.ground.albedo = glm::vec3(0.5f);
+  s.camera.nearMetres = 8.0;
+  noGround.camera.nearMetres = 8.0;
+  ImageRGBA clipped = renderReference(s, {}), sky = renderReference(noGround, {});
+  EXPECT_EQ(clipped.pixels, sky.pixels);
+  s.camera.nearMetres = 0.1;
+  Camera cam = Camera::fromDesc(s.camera, 16, 12);
+  ImageRGBA ground = renderReference(s, {});
+  for (int j = 0; j < 12; ++j)
+    for (int i = 0; i < 16; ++i) {
+      const glm::dvec3 d = cam.rayDirection(i + 0.5, j + 0.5);
+      const glm::dvec3 p = cam.eye + groundHitDepth(s, cam.eye, d) * d;
+      EXPECT_EQ(ground.at(i, j)[0], float(groundRadiance(s, p.x, p.z).x)) << i << "," << j;
+    }
+}
+
 // PCP (emission only): uniform box -> e x L + background, alpha 0; a linear ramp with linear e ->
 // L x mean of e at both ends (1e-12: the exact trapezoid).
 TEST(Reference, PcpEmissiveOnly) {

@@ -193,6 +193,39 @@ TEST_F(VdbTest, RotatedNonUniformTransformGivesWorldPositions) {
   }
 }
 
+// Step 9: two grids of the name asked for are an error naming both (OpenVDB would read the first
+// silently), and voxels outside [1e-6, 1e6] file units, or [1e-6, 1e9] m after the scene's
+// transform, or more than 1e6 times longer on one axis than another, are rejected before any voxel
+// is read (the reference's matrices turned singular, the GPU's floats overflowed).
+TEST_F(VdbTest, DuplicateGridNamesAndVoxelsOutOfRangeAreErrors) {
+  const fs::path twice = write("twice.vdb", {blob(), velocity(), blob()});
+  std::string msg = messageOf([&] { loadVolumeMesh(desc(twice)); });
+  EXPECT_NE(msg.find("2 grids are named 'density' (grids 1, 3 of 3)"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(twice.string()), std::string::npos) << msg;
+  struct Case {
+    glm::dvec3 voxel;
+    double worldScale;
+    bool ok;
+  } cases[] = {{{1e-7, 1, 1}, 1, false}, {{2e6, 1, 1}, 1, false}, {{1e-3, 1e-3, 1e2}, 1, true},
+               {{1e-3, 1, 1e3}, 1, true},  {{1, 1, 1}, 1e-7, false}, {{1e3, 1e3, 1e3}, 1e7, false},
+               {{1e-5, 1, 1}, 1, true},    {{1e-5, 1, 1e2}, 1, false}};
+  for (const Case& c : cases) {
+    auto g = blob();
+    openvdb::math::Transform::Ptr xf = openvdb::math::Transform::createLinearTransform(1.0);
+    xf->preScale(openvdb::Vec3d(c.voxel.x, c.voxel.y, c.voxel.z));
+    g->setTransform(xf);
+    VolumeDesc d = desc(write("v.vdb", {g}));
+    d.worldFromFile = glm::scale(glm::dmat4(1.0), glm::dvec3(c.worldScale));
+    msg = messageOf([&] { loadVolumeMesh(d); });
+    if (c.ok) {
+      EXPECT_EQ(msg, "<no UserError>") << c.voxel.x << " " << c.voxel.y << " " << c.voxel.z << " x " << c.worldScale;
+    } else {
+      EXPECT_NE(msg.find("a voxel spans"), std::string::npos) << c.voxel.x << " x " << c.worldScale << ": " << msg;
+      EXPECT_NE(msg.find("v.vdb"), std::string::npos) << msg;
+    }
+  }
+}
+
 TEST_F(VdbTest, FrustumTransformRejected) {
   auto g = blob();
   g->setTransform(openvdb::math::Transform::createFrustumTransform(openvdb::BBoxd({0, 0, 0}, {20, 20, 20}), 0.5, 10.0, 1.0));
