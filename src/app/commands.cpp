@@ -1,10 +1,12 @@
 // The subcommands: scene -> renderer -> frames -> image (and stats), and the file inspectors.
 #include "app/commands.h"
 
+#include "app/outputs.h"
 #include "core/camera.h"
 #include "core/error.h"
 #include "core/image_io.h"
 #include "core/scene.h"
+#include "core/temp_files.h"
 #include "core/tonemap.h"
 #include "optics/reference.h"
 #include "render/renderer.h"
@@ -20,7 +22,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <unistd.h>
@@ -36,9 +40,10 @@ std::string lowerExtension(const std::filesystem::path& p) {
 void writeTextAtomic(const std::filesystem::path& path, const std::string& text) {
   std::filesystem::path tmp = path;
   tmp += ".tmp-" + std::to_string(::getpid());
+  TrackedTemp tracked(tmp);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) fail("{}: cannot write", path.string());
+    if (!out) fail("{}: cannot write ({})", path.string(), std::strerror(errno));
     out << text;
     out.close();
     if (!out) {
@@ -47,10 +52,12 @@ void writeTextAtomic(const std::filesystem::path& path, const std::string& text)
       fail("{}: write failed", path.string());
     }
   }
+  injectSignalInWrite();
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
-    std::filesystem::remove(tmp, ec);
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
     fail("{}: cannot write ({})", path.string(), ec.message());
   }
 }
@@ -139,11 +146,23 @@ FrameRun renderFrames(Renderer& renderer, const CameraDesc& start, int frames, d
   return run;
 }
 
-// The last frame's colour target, with a last guard that no NaN is written (never reached by design).
-ImageRGBA readFinite(Renderer& renderer) {
+// A non-finite pixel means a value of the scene overflowed float on the way (the load-time ranges of
+// docs/scene-format.md exist to prevent it): an error, never an image with the pixels silently zeroed.
+void checkFinite(const ImageRGBA& image, const std::string& what) {
+  size_t bad = 0, firstBad = 0;
+  for (size_t i = 0; i < image.pixels.size(); ++i)
+    if (!std::isfinite(image.pixels[i]) && bad++ == 0) firstBad = i / 4;
+  if (bad)
+    fail("{}: {} of {} pixel values are not finite (NaN or infinite; the first at pixel ({}, {})): a scene value "
+         "overflows the renderer's float range",
+         what, bad, image.pixels.size(), firstBad % size_t(std::max(image.width, 1)),
+         firstBad / size_t(std::max(image.width, 1)));
+}
+
+// The last frame's colour target, every pixel finite.
+ImageRGBA readFinite(Renderer& renderer, const std::string& what) {
   ImageRGBA image = renderer.readback();
-  for (float& v : image.pixels)
-    if (!std::isfinite(v)) v = 0.0f;
+  checkFinite(image, what);
   return image;
 }
 
@@ -174,7 +193,7 @@ void renderScene(const RenderOptions& o, const SceneDesc& scene, const std::stri
   Progress progress(!o.common.quiet);
   FrameRun run = renderFrames(renderer, scene.camera, o.frames, o.orbitDeg, /*measureLodError=*/!statsFile.empty(), &progress);
   const FrameStats& stats = run.stats;
-  ImageRGBA image = readFinite(renderer);
+  ImageRGBA image = readFinite(renderer, o.scene);
 
   if (ctx.validationMessageCount() > 0)
     fail("{} Vulkan validation message(s) while rendering {}", ctx.validationMessageCount(), o.scene);
@@ -230,39 +249,81 @@ void renderScene(const RenderOptions& o, const SceneDesc& scene, const std::stri
 
 }  // namespace
 
-int runRender(const RenderOptions& o) {
-  checkOutputName(o.output);
-  if (!o.statsFile.empty() && std::filesystem::path(o.statsFile) == std::filesystem::path(o.output))
-    fail("--stats {}: the same file as the output image", o.statsFile);
-  Clock::time_point setupStart = Clock::now();
-  SceneDesc scene = loadSceneFor(o.scene, o.overrides, o.width, o.height);
-  int steps = seriesSteps(scene);
+namespace {
+
+// Every file `nebel render` writes, step by step (one step without a series): -o and --stats with
+// {frame} formatted, named for messages.
+std::vector<std::vector<NamedPath>> renderOutputs(const RenderOptions& o, const SceneDesc& scene) {
+  const int steps = seriesSteps(scene);
   if (steps == 0) {
-    renderScene(o, scene, o.output, o.statsFile, setupStart);
-    return 0;
+    std::vector<NamedPath> one = {{"-o", o.output}};
+    if (!o.statsFile.empty()) one.push_back({"--stats", o.statsFile});
+    return {one};
   }
-  // A time series: one image per step, named by the output's {frame} field.
+  // A time series: one image (and stats file) per step, named by the {frame} field.
   if (o.output.find("{frame") == std::string::npos)
     fail("-o {}: the scene is a time series of {} steps; put a {{frame}} field in the output name, e.g. "
          "storm_{{frame:02}}.png", o.output, steps);
+  if (!o.statsFile.empty() && o.statsFile.find("{frame") == std::string::npos)
+    fail("--stats {}: the scene is a time series of {} steps; put a {{frame}} field in the stats name too, e.g. "
+         "storm_{{frame:02}}.json", o.statsFile, steps);
+  std::vector<std::vector<NamedPath>> out;
   for (int step = 0; step < steps; ++step) {
-    int frame = seriesFrame(scene, step);
-    std::string output = formatFrame(o.output, frame, "-o");
-    std::string stats = o.statsFile.empty() ? "" : formatFrame(o.statsFile, frame, "--stats");
-    renderScene(o, sceneAtStep(scene, step), output, stats, step == 0 ? setupStart : Clock::now());
-    if (!o.common.quiet) std::fprintf(stderr, "nebel: step %d/%d -> %s\n", step + 1, steps, output.c_str());
+    const int frame = seriesFrame(scene, step);
+    const std::string at = fmt::format(" (series frame {})", frame);
+    std::vector<NamedPath> files = {{"-o" + at, formatFrame(o.output, frame, "-o")}};
+    if (!o.statsFile.empty()) files.push_back({"--stats" + at, formatFrame(o.statsFile, frame, "--stats")});
+    out.push_back(files);
   }
+  return out;
+}
+
+}  // namespace
+
+int runRender(const RenderOptions& o) {
+  checkOutputName(o.output);
+  if (!std::isfinite(o.orbitDeg) || std::abs(o.orbitDeg) > 360.0)
+    fail("--orbit {}: must be a number of degrees in [-360, 360]", o.orbitDeg);
+  Clock::time_point setupStart = Clock::now();
+  SceneDesc scene = loadSceneFor(o.scene, o.overrides, o.width, o.height);
+  // Every output of every step checked against the others and the inputs, and staged (its folder
+  // proven writable), before the first frame; all of them are renamed into place at the end.
+  const std::vector<std::vector<NamedPath>> steps = renderOutputs(o, scene);
+  std::vector<NamedPath> all;
+  for (const auto& files : steps) all.insert(all.end(), files.begin(), files.end());
+  checkOutputs(all, sceneInputs(scene));
+  OutputStage stage;
+  std::vector<std::pair<std::string, std::string>> staged;  // (image, stats) per step
+  for (const auto& files : steps)
+    staged.push_back({stage.stage(files[0]).string(), files.size() > 1 ? stage.stage(files[1]).string() : ""});
+  if (seriesSteps(scene) == 0) {
+    renderScene(o, scene, staged[0].first, staged[0].second, setupStart);
+  } else {
+    for (size_t step = 0; step < steps.size(); ++step) {
+      renderScene(o, sceneAtStep(scene, int(step)), staged[step].first, staged[step].second,
+                  step == 0 ? setupStart : Clock::now());
+      if (!o.common.quiet)
+        std::fprintf(stderr, "nebel: step %zu/%zu -> %s\n", step + 1, steps.size(), steps[step][0].path.c_str());
+    }
+  }
+  stage.commit();
   return 0;
 }
 
 int runReference(const ReferenceOptions& o) {
   checkOutputName(o.output);
   SceneDesc scene = loadSceneFor(o.scene, o.overrides, o.width, o.height);
+  const NamedPath output{"-o", o.output};
+  checkOutputs({output}, sceneInputs(scene));
+  OutputStage stage;
+  const std::filesystem::path staged = stage.stage(output);
   std::vector<LatticeMesh> meshes = loadMeshes(scene, o.common.verbose);
   Clock::time_point t0 = Clock::now();
   ImageRGBA image = renderReference(scene, meshes);
+  checkFinite(image, o.scene);
   if (o.common.verbose) std::fprintf(stderr, "nebel: reference in %.0f ms\n", msSince(t0));
-  writeImage(o.output, image, DisplaySettings{scene.image.exposureEv, scene.image.tonemap});
+  writeImage(staged, image, DisplaySettings{scene.image.exposureEv, scene.image.tonemap});
+  stage.commit();
   return 0;
 }
 
@@ -397,6 +458,10 @@ int runBench(const BenchOptions& o) {
     return seriesSteps(s) > 0 ? sceneAtStep(s, 0) : s;
   };
   SceneDesc base = sceneWith({});
+  const NamedPath output{"--csv", o.csv};
+  checkOutputs({output}, sceneInputs(loadSceneFor(o.scene, o.overrides, o.width, o.height)));
+  OutputStage stage;
+  const std::filesystem::path staged = stage.stage(output);
   std::vector<BenchSetting> settings = benchSettings(base);
   // No setting changes the volumes' data, so the meshes are loaded once.
   std::vector<LatticeMesh> meshes = loadMeshes(base, o.common.verbose);
@@ -418,7 +483,7 @@ int runBench(const BenchOptions& o) {
     r.setupMs = msSince(t0);
     renderFrames(renderer, scene.camera, 1, 0.0, false, nullptr);
     r.run = renderFrames(renderer, scene.camera, o.frames, 0.0, false, nullptr);
-    r.image = readFinite(renderer);
+    r.image = readFinite(renderer, o.scene);
     return r;
   };
 
@@ -463,13 +528,15 @@ int runBench(const BenchOptions& o) {
   }
   if (ctx.validationMessageCount() > 0)
     fail("{} Vulkan validation message(s) while benchmarking {}", ctx.validationMessageCount(), o.scene);
-  writeTextAtomic(o.csv, csv);
+  writeTextAtomic(staged, csv);
+  stage.commit();
   return 0;
 }
 
 int runInfo(const std::string& file) {
   std::filesystem::path path(file);
   if (!std::filesystem::exists(path)) fail("{}: no such file", file);
+  if (std::filesystem::is_directory(path)) fail("{}: is a folder, not a file", file);
   std::string ext = lowerExtension(path);
   if (ext == ".json") {
     SceneDesc s = loadScene(path);

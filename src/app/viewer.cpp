@@ -25,6 +25,7 @@
 // (frames count from 0, only frames rendered by a Renderer count). In scripted and --frames runs the
 // viewer waits for every load and rebuild before the next frame, so the result does not depend on timing.
 #include "app/viewer.h"
+#include "app/outputs.h"
 
 #include "app/commands.h"
 
@@ -749,6 +750,7 @@ class Viewer {
     // The window's size: --width/--height, else the scene's image size (read here once, cheaply, so an
     // unreadable scene is an error before any window opens).
     SceneDesc first = loadScene(o.scene, o.overrides);
+    checkViewOutputs(o.screenshot, o.cameraOut, o.presentOut, first);
     int w = o.width ? o.width : first.image.width;
     int h = o.height ? o.height : first.image.height;
     sceneName_ = fs::path(o.scene).filename().string();

@@ -1,6 +1,8 @@
 // `nebel import` and `nebel mkcloud` (see volume_tools.h); the work is in src/volume (pvm.h, cloudgen.h).
 #include "app/volume_tools.h"
 
+#include "app/commands.h"
+#include "app/outputs.h"
 #include "core/error.h"
 #include "volume/cloudgen.h"
 #include "volume/pvm.h"
@@ -11,8 +13,19 @@
 
 namespace nebel {
 
+namespace {
+
+// The OpenVDB file a tool writes: a .vdb name, checked like every output (outputs.h).
+void checkVdbOutput(const std::string& output, const std::vector<NamedPath>& inputs) {
+  if (output.empty()) fail("-o: an output file is required");
+  if (lowerExtension(output) != ".vdb") fail("-o {}: the output must be an OpenVDB file (.vdb)", output);
+  checkOutputs({{"-o", output}}, inputs);
+}
+
+}  // namespace
+
 int runImport(const ImportOptions& o) {
-  if (o.output.empty()) fail("-o: an output file is required");
+  checkVdbOutput(o.output, {{"the input", o.input}});
   const PvmImportResult r = importPvmToVdb(o.input, o.output, o.grid);
   if (!o.quiet) {
     const DenseVolume& v = r.volume;
@@ -29,7 +42,7 @@ int runImport(const ImportOptions& o) {
 }
 
 int runMkcloud(const MkcloudOptions& o) {
-  if (o.output.empty()) fail("-o: an output file is required");
+  checkVdbOutput(o.output, {});
   CloudSpec spec;
   spec.type = parseCloudType(o.type);
   spec.seed = o.seed;

@@ -12,3 +12,7 @@ add_dependencies(test_limits nebel)
 nebel_add_test(NAME test_limits_slow LABEL slow SOURCES test_limits.cpp LIBS nebel_core)
 add_dependencies(test_limits_slow nebel)
 target_compile_definitions(test_limits_slow PRIVATE NEBEL_LIMITS_SLOW=1)
+# Step 9: outputs never overwrite inputs or each other, series checked whole, nothing half-written
+# after an error or a signal; the step-9 rows of the bad-input checklist.
+nebel_add_test(NAME test_outputs LABEL pixel SOURCES test_outputs.cpp LIBS nebel_core)
+add_dependencies(test_outputs nebel)

@@ -374,6 +374,8 @@ TEST_F(Cli, RenderingTwiceGivesByteIdenticalExr) {
 
 // Step 7: bad input, end to end. Each case: exit 1, a message naming the file or key, no signal, no
 // output file and nothing else left in the folder.
+// Step 9's rows (outputs onto inputs, series, ill-conditioned transforms, float ranges, messages that
+// blamed the wrong thing) are in tests/cli/test_outputs.cpp.
 TEST_F(Cli, BadInputChecklist) {
   // Inputs made here: a VDB from mkcloud, an EXR and a PNG from nebel's writers.
   ASSERT_EQ(run("mkcloud --type cumulus --seed 1 --size 8 --quiet -o " + (dir / "cloud.vdb").string()).exitCode, 0);
