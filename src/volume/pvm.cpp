@@ -239,7 +239,7 @@ DenseVolume parsePvm(const std::vector<uint8_t>& bytes, const std::string& name)
     // reference's matrices turn singular and the GPU's floats overflow.
     for (int a = 0; a < 3; ++a)
       if (!(s[a] >= 1e-6 && s[a] <= 1e6))
-        fail("{}: bad PVM voxel scales {} {} {}: each must be in [1e-6, 1e6]", name, s[0], s[1], s[2]);
+        fail("{}: bad PVM voxel scales {} {} {}: each must be > 0 and in [1e-6, 1e6]", name, s[0], s[1], s[2]);
     vol.scale = glm::dvec3(s[0], s[1], s[2]);
   }
 

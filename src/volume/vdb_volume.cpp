@@ -519,9 +519,13 @@ std::vector<GridSummary> describeVdbFile(const std::filesystem::path& file) {
   for (size_t i = 0; i < f.grids->size(); ++i) {
     const openvdb::GridBase::Ptr& meta = (*f.grids)[i];
     GridSummary s;
-    if (!f.mayRead(meta->getName())) {
-      // A tree layout the structure check does not walk (point grids): the statistics OpenVDB wrote.
-      s.name = meta->getName();
+    bool repeated = false;  // OpenVDB reads grids by name, so a second grid of a name would show the first
+    for (size_t j = 0; j < i; ++j) repeated = repeated || (*f.grids)[j]->getName() == meta->getName();
+    if (!f.mayRead(meta->getName()) || repeated) {
+      // A tree layout the structure check does not walk (point grids), or a repeated name: the
+      // statistics OpenVDB wrote.
+      s.name = repeated ? meta->getName() + " (a second grid of this name: from its metadata; render refuses the name)"
+                        : meta->getName();
       s.valueType = meta->valueType();
       s.gridClass = openvdb::GridBase::gridClassToString(meta->getGridClass());
       if (auto n = meta->getMetadata<openvdb::Int64Metadata>(openvdb::GridBase::META_FILE_VOXEL_COUNT))

@@ -209,7 +209,7 @@ TEST_F(Outputs, BadInputChecklistStep9) {
       {"reference", volume(R"(, "transform": {"scale": 1e300})"), "", "volumes.0.transform.scale: components must be in [1e-06, 1e+06]"},
       {"render", volume(R"(, "transform": {"scale": 1e30})"), "", "volumes.0.transform.scale"},
       {"reference", volume(R"(, "transform": [[1e200,0,0,0],[0,1e200,0,0],[0,0,1e-300,0],[0,0,0,1]])"), "", "volumes.0.transform"},
-      {"reference", volume("", "tiny.pvm"), "", "tiny.pvm: bad PVM voxel scales 1e-300 1e-300 1e-300: each must be in [1e-6, 1e6]"},
+      {"reference", volume("", "tiny.pvm"), "", "tiny.pvm: bad PVM voxel scales 1e-300 1e-300 1e-300: each must be > 0 and in [1e-6, 1e6]"},
       {"render", volume(R"(, "transform": {"scale": 0.01})", "flat.pvm"), "", "flat.pvm: a voxel spans 1e-07..0.01 metres in the world"},
       {"reference", volume(R"(, "transform": {"scale": [1e5, 1, 1]})", "flat.pvm"), "", "flat.pvm: a voxel spans"},
       // values the float GPU path cannot hold

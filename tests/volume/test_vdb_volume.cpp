@@ -200,8 +200,17 @@ TEST_F(VdbTest, RotatedNonUniformTransformGivesWorldPositions) {
 TEST_F(VdbTest, DuplicateGridNamesAndVoxelsOutOfRangeAreErrors) {
   const fs::path twice = write("twice.vdb", {blob(), velocity(), blob()});
   std::string msg = messageOf([&] { loadVolumeMesh(desc(twice)); });
-  EXPECT_NE(msg.find("2 grids are named 'density' (grids 1, 3 of 3)"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("2 grids are named 'density' (grids "), std::string::npos) << msg;  // OpenVDB orders them
   EXPECT_NE(msg.find(twice.string()), std::string::npos) << msg;
+  const std::vector<GridSummary> grids = describeVdbFile(twice);  // `nebel info`: the second is not the first again
+  ASSERT_EQ(grids.size(), 3u);
+  int plain = 0, second = 0;
+  for (const GridSummary& g : grids) {
+    plain += g.name == "density";
+    second += g.name.rfind("density (a second grid of this name", 0) == 0;
+  }
+  EXPECT_EQ(plain, 1);
+  EXPECT_EQ(second, 1);
   struct Case {
     glm::dvec3 voxel;
     double worldScale;
