@@ -6,6 +6,7 @@ add_library(nebel_core STATIC
   camera.cpp
   image_io.cpp
   image_compare.cpp
+  temp_files.cpp
   tonemap.cpp
 )
 target_include_directories(nebel_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR})

@@ -6,6 +6,8 @@
 // so they are byte for byte what `nebel render -o` writes for the same camera, size and settings.
 #include "viewer/viewer_app.h"
 
+#include "app/outputs.h"
+
 #include "core/error.h"
 #include "core/image_io.h"
 
@@ -49,6 +51,7 @@ Viewer::Viewer(const ViewOptions& o) : o_(o) {
   // The window's size: --width/--height, else the scene's image size (read here once, cheaply, so an
   // unreadable scene is an error before any window opens).
   SceneDesc first = loadScene(o.scene, o.overrides);
+  checkViewOutputs(o.screenshot, o.cameraOut, o.presentOut, first);  // no output onto an input
   int w = o.width ? o.width : first.image.width;
   int h = o.height ? o.height : first.image.height;
   sceneName_ = fs::path(o.scene).filename().string();
