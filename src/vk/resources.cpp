@@ -3,6 +3,7 @@
 
 #include "core/error.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 
@@ -32,6 +33,91 @@ VkResult allocateMemory(Context& ctx, const VkMemoryAllocateInfo& info, VkDevice
   throw VulkanError(fmt::format("allocating {} ({} bytes) failed: {}", label, bytes, resultName(r)), r);
 }
 
+// The device's limits on one allocation, as the driver states them (not the lowered test copies in
+// Context::properties, which steer slabs and clamps: a buffer within the real limit is valid).
+// Test hook: NEBEL_LIMIT_MEMORY_ALLOCATION_SIZE=bytes lowers maxMemoryAllocationSize, so tests on
+// lavapipe reach the check with small scenes (tests/cli/test_limits.cpp).
+struct AllocationLimits {
+  VkDeviceSize maxAllocation = 0;
+  VkDeviceSize maxStorageRange = 0;
+};
+
+AllocationLimits allocationLimits(const Context& ctx) {
+  VkPhysicalDeviceMaintenance3Properties m3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+  VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &m3};
+  vkGetPhysicalDeviceProperties2(ctx.physicalDevice, &p2);
+  AllocationLimits l{m3.maxMemoryAllocationSize, p2.properties.limits.maxStorageBufferRange};
+  if (const char* env = std::getenv("NEBEL_LIMIT_MEMORY_ALLOCATION_SIZE"); env && *env) {
+    char* end = nullptr;
+    const unsigned long long v = std::strtoull(env, &end, 10);
+    if (*end != '\0' || v == 0) fail("NEBEL_LIMIT_MEMORY_ALLOCATION_SIZE={}: expected a positive integer", env);
+    l.maxAllocation = std::min<VkDeviceSize>(l.maxAllocation, v);
+  }
+  return l;
+}
+
+std::string allocationLabel(const char* what, const char* name) {
+  return name && *name ? fmt::format("{} '{}'", what, name) : std::string(what);
+}
+
+// Memory sizes for people: "4.00 GiB (4294967296 bytes)".
+std::string bytesText(VkDeviceSize b) {
+  if (b >= (VkDeviceSize(1) << 30)) return fmt::format("{:.2f} GiB ({} bytes)", double(b) / double(1 << 30), b);
+  if (b >= (VkDeviceSize(1) << 20)) return fmt::format("{:.1f} MiB ({} bytes)", double(b) / double(1 << 20), b);
+  return fmt::format("{} bytes", b);
+}
+
+// Every allocation is checked here before the driver sees it: beyond maxMemoryAllocationSize or its
+// heap, drivers fail (or, lavapipe, crash later in shader code), and the validation layer reports
+// VUID-vkAllocateMemory-pAllocateInfo-01713. `what` names the allocation (or the user's key).
+void checkAllocation(const Context& ctx, VkDeviceSize bytes, uint32_t memoryType, const std::string& what) {
+  const AllocationLimits l = allocationLimits(ctx);
+  const std::string device = ctx.properties.deviceName;
+  if (bytes > l.maxAllocation)
+    fail("{}: needs {} in one allocation; the device '{}' allows at most {} (maxMemoryAllocationSize)", what,
+         bytesText(bytes), device, bytesText(l.maxAllocation));
+  const VkDeviceSize heap = ctx.memoryProperties.memoryHeaps[ctx.memoryProperties.memoryTypes[memoryType].heapIndex].size;
+  if (bytes > heap)
+    fail("{}: needs {}; the device '{}' has a memory heap of {}", what, bytesText(bytes), device, bytesText(heap));
+  // All allocations together (every heap's, so conservative where there are several): beyond the heap
+  // a driver fails or, like lavapipe, takes it from the host until the machine runs out (200 volumes).
+  const VkDeviceSize held = ctx.liveDeviceBytes();
+  if (held + bytes > heap)
+    fail("{}: needs {} with {} of device memory already held; the device '{}' has a memory heap of {}", what,
+         bytesText(bytes), bytesText(held), device, bytesText(heap));
+}
+
+// The extent of an image against the device's dimension limits, before it is created.
+void checkImageExtent(const Context& ctx, VkImageType type, VkExtent3D e, const std::string& what) {
+  const VkPhysicalDeviceLimits& lim = ctx.properties.limits;
+  const uint32_t maxSide = type == VK_IMAGE_TYPE_3D ? lim.maxImageDimension3D
+                           : type == VK_IMAGE_TYPE_2D ? lim.maxImageDimension2D
+                                                      : lim.maxImageDimension1D;
+  const char* limitName = type == VK_IMAGE_TYPE_3D ? "maxImageDimension3D"
+                          : type == VK_IMAGE_TYPE_2D ? "maxImageDimension2D"
+                                                     : "maxImageDimension1D";
+  if (e.width == 0 || e.height == 0 || e.depth == 0)
+    fail("{}: an image of {}x{}x{} texels is empty", what, e.width, e.height, e.depth);
+  if (std::max({e.width, e.height, e.depth}) > maxSide)
+    fail("{}: an image of {}x{}{} texels; the device '{}' allows at most {} a side ({})", what, e.width, e.height,
+         type == VK_IMAGE_TYPE_3D ? fmt::format("x{}", e.depth) : std::string(), ctx.properties.deviceName, maxSide,
+         limitName);
+}
+
+VkImageCreateInfo imageInfo(VkImageType type, VkFormat format, VkExtent3D extent, VkImageUsageFlags usage) {
+  VkImageCreateInfo ci{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+  ci.imageType = type;
+  ci.format = format;
+  ci.extent = extent;
+  ci.mipLevels = 1;
+  ci.arrayLayers = 1;
+  ci.samples = VK_SAMPLE_COUNT_1_BIT;
+  ci.tiling = VK_IMAGE_TILING_OPTIMAL;
+  ci.usage = usage;
+  ci.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+  return ci;
+}
+
 // One allocation for `req` from memory type `type`, counted in the context's device-memory tally; a
 // failure throws naming what it was for (a "buffer" or an "image") and its size.
 VkDeviceMemory allocateTracked(Context& ctx, const VkMemoryRequirements& req, uint32_t type, const char* what,
@@ -51,6 +137,15 @@ VkDeviceMemory allocateTracked(Context& ctx, const VkMemoryRequirements& req, ui
 Buffer::Buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool hostVisible, const char* name)
     : ctx_(&ctx), size_(size) {
   try {  // on any failure, release what was created (the destructor does not run for a throwing constructor)
+    const std::string what = allocationLabel("buffer", name);
+    const AllocationLimits limits = allocationLimits(ctx);
+    if (size > limits.maxAllocation)  // before vkCreateBuffer: a driver may refuse or misreport a huge size
+      fail("{}: needs {} in one allocation; the device '{}' allows at most {} (maxMemoryAllocationSize)", what,
+           bytesText(size), ctx.properties.deviceName, bytesText(limits.maxAllocation));
+    // Storage buffers are bound whole: a descriptor's range must be within maxStorageBufferRange.
+    if ((usage & VK_BUFFER_USAGE_STORAGE_BUFFER_BIT) && size > limits.maxStorageRange)
+      fail("{}: a storage buffer of {}; the device '{}' allows at most {} (maxStorageBufferRange)", what, bytesText(size),
+           ctx.properties.deviceName, bytesText(limits.maxStorageRange));
     VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
     bi.size = std::max<VkDeviceSize>(size, 16);
     bi.usage = usage;
@@ -61,6 +156,7 @@ Buffer::Buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool h
         ? ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT,
                              VK_MEMORY_PROPERTY_HOST_CACHED_BIT)
         : ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    checkAllocation(ctx, req.size, type, what);
     memory_ = allocateTracked(ctx, req, type, "buffer", name);
     VK_CHECK(vkBindBufferMemory(ctx.device, buffer_, memory_, 0));
     if (hostVisible) VK_CHECK(vkMapMemory(ctx.device, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_));
@@ -100,21 +196,15 @@ Image::Image(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent,
              VkImageAspectFlags aspect, const char* name)
     : ctx_(&ctx), format_(format), extent_(extent), aspect_(aspect) {
   try {  // on any failure, release what was created (the destructor does not run for a throwing constructor)
-    VkImageCreateInfo ci{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
-    ci.imageType = type;
-    ci.format = format;
-    ci.extent = extent;
-    ci.mipLevels = 1;
-    ci.arrayLayers = 1;
-    ci.samples = VK_SAMPLE_COUNT_1_BIT;
-    ci.tiling = VK_IMAGE_TILING_OPTIMAL;
-    ci.usage = usage;
-    ci.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+    const std::string what = allocationLabel("image", name);
+    checkImageExtent(ctx, type, extent, what);
+    const VkImageCreateInfo ci = imageInfo(type, format, extent, usage);
     VK_CHECK(vkCreateImage(ctx.device, &ci, nullptr, &image_));
     VkMemoryRequirements req;
     vkGetImageMemoryRequirements(ctx.device, image_, &req);
-    memory_ = allocateTracked(ctx, req, ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT),
-                              "image", name);
+    const uint32_t memoryType = ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    checkAllocation(ctx, req.size, memoryType, what);
+    memory_ = allocateTracked(ctx, req, memoryType, "image", name);
     VK_CHECK(vkBindImageMemory(ctx.device, image_, memory_, 0));
     VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
     vi.image = image_;
@@ -154,6 +244,19 @@ void Image::reset() {
   image_ = VK_NULL_HANDLE;
   memory_ = VK_NULL_HANDLE;
   ctx_ = nullptr;
+}
+
+void checkImageFits(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, VkImageUsageFlags usage,
+                    const std::string& what) {
+  checkImageExtent(ctx, type, extent, what);
+  // The driver's own size (alignment, tiling) without allocating: create the image, ask, destroy it.
+  const VkImageCreateInfo ci = imageInfo(type, format, extent, usage);
+  VkImage image = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateImage(ctx.device, &ci, nullptr, &image));
+  VkMemoryRequirements req;
+  vkGetImageMemoryRequirements(ctx.device, image, &req);
+  vkDestroyImage(ctx.device, image, nullptr);
+  checkAllocation(ctx, req.size, ctx.findMemoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT), what);
 }
 
 Buffer uploadBuffer(Context& ctx, const void* data, VkDeviceSize bytes, VkBufferUsageFlags usage, const char* name) {
@@ -304,40 +407,50 @@ void memoryBarrier(VkCommandBuffer cmd, VkPipelineStageFlags2 srcStage, VkAccess
   vkCmdPipelineBarrier2(cmd, &di);
 }
 
-PassTimer::PassTimer(Context& ctx, uint32_t maxPasses) : ctx_(&ctx), capacity_(maxPasses * 2) {
-  if (!ctx.timestampsSupported) return;
-  VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
-  qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
-  qi.queryCount = capacity_;
-  VK_CHECK(vkCreateQueryPool(ctx.device, &qi, nullptr, &pool_));
-}
+PassTimer::PassTimer(Context& ctx, uint32_t passesPerPool) : ctx_(&ctx), poolQueries_(std::max(passesPerPool, 1u) * 2) {}
 
 PassTimer::~PassTimer() {
-  if (pool_) vkDestroyQueryPool(ctx_->device, pool_, nullptr);
+  for (VkQueryPool pool : pools_) vkDestroyQueryPool(ctx_->device, pool, nullptr);
 }
 
 void PassTimer::reset(VkCommandBuffer cmd) {
   names_.clear();
-  if (pool_) vkCmdResetQueryPool(cmd, pool_, 0, capacity_);
+  for (VkQueryPool pool : pools_) vkCmdResetQueryPool(cmd, pool, 0, poolQueries_);
 }
 
+// A frame with more passes than the pools hold (hundreds of volumes) gets another pool, reset in this
+// command buffer before its first timestamp and kept for later frames, so any number of passes is timed.
 void PassTimer::begin(VkCommandBuffer cmd, const std::string& name) {
-  NEBEL_CHECK(names_.size() * 2 < capacity_, "too many passes ({})", names_.size());
   names_.push_back(name);
-  if (pool_) vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pool_, uint32_t(names_.size() * 2 - 2));
+  if (!ctx_ || !ctx_->timestampsSupported) return;
+  const size_t query = names_.size() * 2 - 2;
+  if (query / poolQueries_ >= pools_.size()) {
+    VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+    qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+    qi.queryCount = poolQueries_;
+    VkQueryPool pool = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateQueryPool(ctx_->device, &qi, nullptr, &pool));
+    pools_.push_back(pool);
+    vkCmdResetQueryPool(cmd, pool, 0, poolQueries_);
+  }
+  vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pools_[query / poolQueries_], uint32_t(query % poolQueries_));
 }
 
 void PassTimer::end(VkCommandBuffer cmd) {
-  if (pool_) vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pool_, uint32_t(names_.size() * 2 - 1));
+  if (pools_.empty()) return;
+  const size_t query = names_.size() * 2 - 1;
+  vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pools_[query / poolQueries_], uint32_t(query % poolQueries_));
 }
 
 std::vector<std::pair<std::string, double>> PassTimer::read() {
   std::vector<std::pair<std::string, double>> out;
   if (names_.empty()) return out;
   std::vector<uint64_t> ticks(names_.size() * 2, 0);
-  if (pool_)
-    VK_CHECK(vkGetQueryPoolResults(ctx_->device, pool_, 0, uint32_t(ticks.size()), ticks.size() * sizeof(uint64_t),
-                                   ticks.data(), sizeof(uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+  for (size_t first = 0, p = 0; first < ticks.size() && p < pools_.size(); first += poolQueries_, ++p) {
+    const size_t n = std::min<size_t>(poolQueries_, ticks.size() - first);
+    VK_CHECK(vkGetQueryPoolResults(ctx_->device, pools_[p], 0, uint32_t(n), n * sizeof(uint64_t), ticks.data() + first,
+                                   sizeof(uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+  }
   for (size_t i = 0; i < names_.size(); ++i)
     out.emplace_back(names_[i], double(ticks[2 * i + 1] - ticks[2 * i]) * ctx_->timestampPeriodNs * 1e-6);
   return out;

@@ -1,5 +1,5 @@
 // Move-only owners of buffers and images (each allocation is its own VkDeviceMemory: nebel makes a
-// handful per scene, not thousands), sync2 barrier helpers, and per-pass timestamp queries.
+// handful per scene, not thousands; each is checked against the device's limits first), sync2 barrier helpers, and per-pass timestamp queries.
 #pragma once
 
 #include "vk/context.h"
@@ -61,6 +61,13 @@ class Image {
   VkImageAspectFlags aspect_ = 0;
 };
 
+// Buffer and Image check every allocation against the device before allocating (maxMemoryAllocationSize,
+// the heap, maxStorageBufferRange for storage buffers, maxImageDimension1D/2D/3D) and throw a UserError
+// naming the allocation. checkImageFits is the same check for an image not yet made, for callers that
+// know the user's key (`--width/--height`, `quality.preint_table`): `what` starts the message.
+void checkImageFits(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, VkImageUsageFlags usage,
+                    const std::string& what);
+
 // Uploads `bytes` into a new device-local buffer through a staging buffer (one-shot submit).
 Buffer uploadBuffer(Context& ctx, const void* data, VkDeviceSize bytes, VkBufferUsageFlags usage, const char* name = "");
 
@@ -104,11 +111,13 @@ void imageBarrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect,
 void memoryBarrier(VkCommandBuffer cmd, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
                    VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess);
 
-// Timestamps around named passes; results in milliseconds after the submission completed.
+// Timestamps around named passes; results in milliseconds after the submission completed. Any number
+// of passes a frame: query pools of `passesPerPool` passes are added as a frame needs them. begin() and
+// reset() record outside a render pass instance (a new pool is reset where it is first used).
 class PassTimer {
  public:
   PassTimer() = default;
-  PassTimer(Context& ctx, uint32_t maxPasses);
+  PassTimer(Context& ctx, uint32_t passesPerPool);
   ~PassTimer();
   PassTimer(const PassTimer&) = delete;
   PassTimer& operator=(const PassTimer&) = delete;
@@ -120,8 +129,8 @@ class PassTimer {
 
  private:
   Context* ctx_ = nullptr;
-  VkQueryPool pool_ = VK_NULL_HANDLE;
-  uint32_t capacity_ = 0;
+  uint32_t poolQueries_ = 0;
+  std::vector<VkQueryPool> pools_;
   std::vector<std::string> names_;
 };
 
