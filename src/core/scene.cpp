@@ -291,9 +291,9 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
     if (vol.file.empty() || pattern.find("{frame") == std::string::npos)
       r.invalid("series", "needs a \"file\" with a {frame} field, e.g. \"Storm.pvm-t{frame:02}\"");
     try {
-      (void)fmt::format(fmt::runtime(pattern), fmt::arg("frame", vol.seriesFirst));
-    } catch (const fmt::format_error& e) {
-      r.invalid("file", fmt::format("bad {{frame}} pattern '{}' ({})", pattern, e.what()));
+      (void)formatFrame(pattern, vol.seriesFirst, "pattern");
+    } catch (const UserError& e) {
+      r.invalid("file", std::string(e.what()).substr(std::string("pattern: ").size()));
     }
   }
   if (r.has("transform")) vol.worldFromFile = readTransform(r, "transform");
@@ -329,12 +329,59 @@ void readFogLayer(const Reader& r, const std::filesystem::path& baseDir, FogLaye
 
 }  // namespace
 
-std::string formatFrame(const std::string& pattern, int frame, const std::string& what) {
-  try {
-    return fmt::format(fmt::runtime(pattern), fmt::arg("frame", frame));
-  } catch (const fmt::format_error& e) {
-    fail("{}: bad {{frame}} pattern '{}' ({})", what, pattern, e.what());
+namespace {
+
+// A pattern or name for an error message: a hostile one (a gigabyte of width) stays readable.
+std::string shownPattern(const std::string& p) { return p.size() > 120 ? p.substr(0, 117) + "..." : p; }
+
+// Every replacement field's numbers (width, precision, fill count) at most kMaxFrameWidth: fmt would
+// otherwise build a string of any width asked for (`{frame:>1000000000}`: a gigabyte per name).
+constexpr size_t kMaxFrameWidth = 64;
+
+void checkFramePattern(const std::string& pattern, const std::string& what) {
+  for (size_t i = 0; i < pattern.size(); ++i) {
+    if (pattern[i] != '{') continue;
+    if (i + 1 < pattern.size() && pattern[i + 1] == '{') {  // an escaped brace
+      ++i;
+      continue;
+    }
+    const size_t close = pattern.find('}', i);
+    if (close == std::string::npos) break;  // fmt reports the malformed pattern
+    const std::string field = pattern.substr(i, close - i);
+    for (size_t k = 0; k < field.size();) {
+      if (field[k] < '0' || field[k] > '9') {
+        ++k;
+        continue;
+      }
+      size_t end = k;
+      while (end < field.size() && field[end] >= '0' && field[end] <= '9') ++end;
+      if (end - k > 2 || std::stoul(field.substr(k, end - k)) > kMaxFrameWidth)
+        fail("{}: {{frame}} pattern '{}': a field width or precision of at most {} characters", what,
+             shownPattern(pattern), kMaxFrameWidth);
+      k = end;
+    }
+    i = close;
   }
+}
+
+}  // namespace
+
+std::string formatFrame(const std::string& pattern, int frame, const std::string& what) {
+  // A path longer than PATH_MAX cannot be opened or created anyway.
+  constexpr size_t kMaxPath = 4096;
+  if (pattern.size() > kMaxPath)
+    fail("{}: {{frame}} pattern of {} characters (at most {})", what, pattern.size(), kMaxPath);
+  checkFramePattern(pattern, what);
+  std::string out;
+  try {
+    out = fmt::format(fmt::runtime(pattern), fmt::arg("frame", frame));
+  } catch (const fmt::format_error& e) {
+    fail("{}: bad {{frame}} pattern '{}' ({})", what, shownPattern(pattern), e.what());
+  }
+  if (out.size() > kMaxPath)
+    fail("{}: {{frame}} pattern '{}' gives a name of {} characters (at most {})", what, shownPattern(pattern),
+         out.size(), kMaxPath);
+  return out;
 }
 
 int seriesSteps(const SceneDesc& scene) {
@@ -578,13 +625,25 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
 }
 
 SceneDesc loadScene(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  const std::string name = file.string();
+  std::error_code ec;
+  const auto status = std::filesystem::status(file, ec);  // follows links: a link to /dev/zero is a device
+  if (ec || !std::filesystem::exists(status)) fail("{}: cannot open scene file: no such file", name);
+  if (std::filesystem::is_directory(status)) fail("{}: is a directory, not a scene file", name);
+  if (!std::filesystem::is_regular_file(status))
+    fail("{}: not a regular file (a device, pipe or socket), not a scene file", name);
   std::ifstream in(file, std::ios::binary);
-  if (!in) fail("{}: cannot open scene file", file.string());
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) fail("{}: cannot read scene file", file.string());
+  if (!in) fail("{}: cannot open scene file", name);
+  // Read at most one byte past the cap: a file that grows while read (or whose size lies, /proc) stops there.
+  std::string text(kMaxSceneFileBytes + 1, '\0');
+  in.read(text.data(), std::streamsize(text.size()));
+  if (in.bad()) fail("{}: cannot read scene file", name);
+  text.resize(size_t(in.gcount()));
+  if (text.size() > kMaxSceneFileBytes)
+    fail("{}: scene file larger than {} MiB (scenes are JSON; grids and maps belong in their own files)", name,
+         kMaxSceneFileBytes >> 20);
   std::filesystem::path base = file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
-  SceneDesc scene = parseScene(ss.str(), file.string(), std::filesystem::absolute(base), overrides);
+  SceneDesc scene = parseScene(text, name, std::filesystem::absolute(base), overrides);
   scene.file = file;
   return scene;
 }

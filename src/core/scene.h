@@ -197,11 +197,16 @@ int seriesSteps(const SceneDesc& scene);
 SceneDesc sceneAtStep(const SceneDesc& scene, int step);
 // The frame number of step i of the first series volume (for output names).
 int seriesFrame(const SceneDesc& scene, int step);
-// `pattern` with {frame} formatted (fmt syntax); UserError naming `what` if the pattern is malformed.
+// `pattern` with {frame} formatted (fmt syntax); UserError naming `what` if the pattern is malformed,
+// asks for a field wider than 64 characters, or is (or gives a name) longer than 4096 characters.
 std::string formatFrame(const std::string& pattern, int frame, const std::string& what);
 
+// The largest scene file read (docs/scene-format.md): JSON scenes are kilobytes.
+inline constexpr size_t kMaxSceneFileBytes = size_t(16) << 20;
+
 // Reads and validates a scene file; `overrides` are "key.path=value" strings (value: JSON, or a bare
-// string). Throws UserError naming file:line:column or the key and the problem.
+// string). Throws UserError naming file:line:column or the key and the problem; a file that is not a
+// regular file (after links), or is larger than kMaxSceneFileBytes, is refused before parsing.
 SceneDesc loadScene(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
 
 // Same, from JSON text (`name` is used in messages; relative paths resolve against `baseDir`).

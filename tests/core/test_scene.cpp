@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
 
 using namespace nebel;
 
@@ -290,4 +293,53 @@ TEST(Scene, QualitySpeedAccuracyKeys) {
   EXPECT_NE(errorOf(R"({"quality": {"preint_l_axis": "log"}})").find("quality.preint_l_axis"), std::string::npos);
   EXPECT_NE(errorOf(R"({"quality": {"sort_key": 1}})").find("quality.sort_key"), std::string::npos);
   EXPECT_NE(errorOf(R"({"quality": {"sort_kee": "exact"}})").find("did you mean 'sort_key'"), std::string::npos);
+}
+
+// Step 9 (issue 14 item 7): a {frame} field is at most 64 characters wide and a name at most 4096
+// (`{frame:>1000000000}` built a gigabyte string and message); the messages stay short.
+TEST(Scene, FramePatternsAreBounded) {
+  EXPECT_EQ(formatFrame("t{frame:02}.pvm", 7, "-o"), "t07.pvm");
+  EXPECT_EQ(formatFrame("t{frame:>64}", 7, "-o").size(), 65u);
+  EXPECT_EQ(formatFrame("{{frame}}{frame}", 3, "-o"), "{frame}3");
+  for (const std::string& p : {std::string("x{frame:>1000000000}.pvm"), std::string("x{frame:65}"), std::string("x{frame:.99}"),
+                               std::string("x{frame:0100}"), "x" + std::string(5000, 'y') + "{frame}"}) {
+    std::string msg;
+    try {
+      formatFrame(p, 1, "-o");
+    } catch (const UserError& e) {
+      msg = e.what();
+    }
+    EXPECT_EQ(msg.rfind("-o: ", 0), 0u) << p.substr(0, 40) << ": " << msg;
+    EXPECT_LT(msg.size(), 300u) << msg;
+  }
+  const std::string msg = errorOf(R"({"volumes": [{"file": "x{frame:>1000000000}.pvm", "series": {"first": 1, "last": 2}}]})");
+  EXPECT_NE(msg.find("volumes.0.file: {frame} pattern '/base/x{frame:>1000000000}.pvm': a field width or precision of at most 64"),
+            std::string::npos) << msg;
+}
+
+// Step 9 (issue 14 item 6): loadScene refuses what is not a regular file (a link to /dev/zero never
+// ends) and files beyond kMaxSceneFileBytes, before reading them.
+TEST(Scene, SceneFilesMustBeRegularAndBounded) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("nebel-scene-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::filesystem::create_symlink("/dev/zero", dir / "zero.json");
+  {
+    std::ofstream big(dir / "big.json");
+    big << "{\"comment\": \"" << std::string(kMaxSceneFileBytes, ' ') << "\"}";
+    std::ofstream(dir / "ok.json") << "{\"comment\": \"" << std::string(kMaxSceneFileBytes - 20, ' ') << "\"}";
+  }
+  auto messageOf = [](const std::filesystem::path& p) {
+    try {
+      loadScene(p);
+    } catch (const UserError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(messageOf(dir / "zero.json").find("zero.json: not a regular file"), std::string::npos);
+  EXPECT_NE(messageOf(dir).find("is a directory, not a scene file"), std::string::npos);
+  EXPECT_NE(messageOf(dir / "big.json").find("big.json: scene file larger than 16 MiB"), std::string::npos);
+  EXPECT_NE(messageOf(dir / "missing.json").find("missing.json: cannot open scene file: no such file"), std::string::npos);
+  EXPECT_EQ(messageOf(dir / "ok.json"), "");  // at the cap: read
+  std::filesystem::remove_all(dir);
 }
