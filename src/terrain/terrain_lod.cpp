@@ -25,6 +25,16 @@ constexpr int kMidDi[4] = {0, -1, 0, +1};
 constexpr int kMidDj[4] = {-1, 0, +1, 0};
 }  // namespace
 
+int lodGridSize(int width, int height, int fogWidth, int fogHeight) {
+  const int need = std::max({width, height, fogWidth, fogHeight});
+  // The grid holds what the maps hold, not the square of their longer side: an 8193x3 map would be a
+  // 8193^2 grid (67 M points, gigabytes of LOD arrays and meshes) for 25 K samples.
+  const double budget = std::max(kLodPointsPerPixel * std::max(double(width) * height, double(fogWidth) * fogHeight), 9.0);
+  int S = 3;
+  while (S < need && S < kMaxGrid && double(2 * S - 1) * double(2 * S - 1) <= budget) S = 2 * S - 1;
+  return S;
+}
+
 TerrainLod::TerrainLod(const HeightField& heights, const HeightField* fog, const TerrainDesc& terrain,
                        const FogLayerDesc* fogDesc, const TerrainLodOptions& options)
     : opt_(options) {
@@ -49,10 +59,7 @@ TerrainLod::TerrainLod(const HeightField& heights, const HeightField* fog, const
       fail("{}: fog thicknessScale must be finite and >= 0", fogDesc->thicknessMap.string());
   }
 
-  int need = std::max(heights.width, heights.height);
-  if (hasFog_) need = std::max(need, std::max(fog->width, fog->height));
-  for (S_ = 3; S_ < need && S_ < kMaxGrid; S_ = 2 * S_ - 1) {
-  }
+  S_ = lodGridSize(heights.width, heights.height, hasFog_ ? fog->width : 0, hasFog_ ? fog->height : 0);
   sizeX_ = terrain.sizeMetres.x;
   sizeZ_ = terrain.sizeMetres.y;
   dx_ = sizeX_ / (S_ - 1);

@@ -1,7 +1,8 @@
 // View-dependent continuous terrain LOD: Röttger, Heidrich, Slusallek & Seidel, "Real-Time Generation
 // of Continuous Levels of Detail for Height Fields" (WSCG 1998), as libMini implements it
 // (docs: shared/docs/anchors.md section 1):
-//  - the height map (and the fog map) is resampled bilinearly to S x S, S = 2^n + 1 (S <= 8193);
+//  - the height map (and the fog map) is resampled bilinearly to S x S, S = 2^n + 1 (S <= 8193, and at
+//    most 16 grid points a map pixel: lodGridSize);
 //  - d2 of a node (centre m, size s grid cells) = max |a + b - 2m| over its two diagonals and its four
 //    edges (a, b the end points, m the mid point), divided by the node's edge length s x D metres;
 //    d2 is propagated upwards: each node's d2 >= K x the d2 of its 4 children and of the 8 children of
@@ -50,6 +51,13 @@ struct TerrainLodOptions {
   double d2UnitMetres = 1.0;
   bool culling = true;
 };
+
+// The side S = 2^n + 1 of the LOD grid for maps of these sizes (a fog map of 0x0: none): the smallest
+// covering the longer side of either map, at most 8193, and at most kLodPointsPerPixel grid points per
+// pixel of the larger map, so a thin map (8193x3) gets a coarser square (513) instead of 8193^2
+// points. A square or mildly oblong map (aspect up to about 4:1) keeps the smallest covering square.
+inline constexpr double kLodPointsPerPixel = 16.0;
+int lodGridSize(int width, int height, int fogWidth, int fogHeight);
 
 class TerrainLod {
  public:

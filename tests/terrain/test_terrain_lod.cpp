@@ -339,6 +339,37 @@ TEST(TerrainLod, FastEnoughOn1025) {
   EXPECT_LT(best, 50.0);
 }
 
+// Step 9 (issue 14 item 1): the LOD grid is the smallest 2^n + 1 square covering the maps, at most
+// 8193, and at most 16 points a map pixel: square and up-to-4:1 maps keep the covering square (every
+// scene's images unchanged), a thin map gets a coarser one instead of a square of its long side (an
+// 8193x3 map was an 8193^2 grid: 9.4 GB and a crash).
+TEST(TerrainLod, GridSizeIsBoundedByTheMapsPixels) {
+  EXPECT_EQ(lodGridSize(2, 2, 0, 0), 3);
+  EXPECT_EQ(lodGridSize(1025, 1025, 0, 0), 1025);
+  EXPECT_EQ(lodGridSize(1026, 1026, 0, 0), 2049);
+  EXPECT_EQ(lodGridSize(16384, 16384, 0, 0), 8193);
+  EXPECT_EQ(lodGridSize(1025, 257, 0, 0), 1025);   // 4:1
+  EXPECT_EQ(lodGridSize(257, 1025, 0, 0), 1025);
+  EXPECT_EQ(lodGridSize(8193, 3, 0, 0), 513);      // 24,579 pixels: at most 393 K points
+  EXPECT_EQ(lodGridSize(3, 8193, 0, 0), 513);
+  EXPECT_EQ(lodGridSize(65, 65, 1025, 1025), 1025);  // the larger map counts
+  for (int w : {2, 3, 17, 100, 1000, 8193, 100000})
+    for (int h : {2, 3, 17, 100, 1000, 8193}) {
+      const int S = lodGridSize(w, h, 0, 0);
+      EXPECT_LE(double(S) * S, std::max(16.0 * w * h, 9.0)) << w << "x" << h;
+      EXPECT_LE(S, 8193);
+      EXPECT_EQ((S - 1) & (S - 2), 0) << S;  // 2^n + 1
+    }
+  // And the LOD itself: a thin map builds its coarse grid.
+  HeightField thin;
+  thin.width = 8193;
+  thin.height = 3;
+  thin.values.assign(size_t(8193) * 3, 0.5f);
+  TerrainDesc t = yukonTerrain();
+  TerrainLod lod(thin, nullptr, t, nullptr);
+  EXPECT_EQ(lod.gridSize(), 513);
+}
+
 TEST(TerrainLod, BadParametersAreUserErrors) {
   HeightField tiny{1, 1, {0.5f}};
   TerrainDesc td = yukonTerrain();
