@@ -103,6 +103,21 @@ void checkScale(double scale, const std::string& what) {
   if (!std::isfinite(scale) || scale < 0.0) fail("{}: density scale {} must be finite and >= 0", what, scale);
 }
 
+// The grid budget on the active voxels' box, tiles included, before anything is voxelized: the box
+// plus one voxel a side (the vertices around the voxels). A level set's interior becomes active in
+// sdfToFogVolume, but lies inside its narrow band's box.
+template <class GridT>
+void checkActiveBox(const GridT& grid, const std::string& what) {
+  const openvdb::CoordBBox box = grid.evalActiveVoxelBoundingBox();
+  if (box.empty()) return;
+  // In 64 bits: a box of tiles can span the whole 32-bit index space (Coord::dim would overflow).
+  auto side = [&](int a) {
+    const int64_t n = int64_t(box.max()[a]) - int64_t(box.min()[a]) + 1 + 2;
+    return int(std::min<int64_t>(n, int64_t(1) << 30));
+  };
+  checkGridBudget({side(0), side(1), side(2)}, what);
+}
+
 struct LeafInfo {
   openvdb::Coord origin;
   int32_t nbr[8];     // vertex leaves at origin + 8 x (n & 1, n >> 1 & 1, n >> 2 & 1); -1 if none
@@ -292,12 +307,14 @@ LatticeMesh meshFromDensityTree(const openvdb::FloatTree& density, const glm::dm
 
 LatticeMesh consumeGrid(openvdb::FloatGrid& grid, double densityScale, const glm::dmat4& worldFromFile, const std::string& what) {
   checkScale(densityScale, what);
+  checkActiveBox(grid, what);
   const glm::dmat4 world = worldFromFile * worldFromIndexOf(grid.transform(), what);
   return meshFromDensityTree(*prepareDensity(grid, densityScale), world);
 }
 
 LatticeMesh consumeGrid(openvdb::DoubleGrid& grid, double densityScale, const glm::dmat4& worldFromFile, const std::string& what) {
   checkScale(densityScale, what);
+  checkActiveBox(grid, what);
   const glm::dmat4 world = worldFromFile * worldFromIndexOf(grid.transform(), what);
   return meshFromDensityTree(*prepareDensity(grid, densityScale), world);
 }

@@ -12,6 +12,14 @@
 
 namespace nebel {
 
+void checkGridBudget(const glm::ivec3& d, const std::string& what) {
+  const uint64_t points = uint64_t(std::max(d.x, 0)) * uint64_t(std::max(d.y, 0)) * uint64_t(std::max(d.z, 0));
+  if (d.x > kMaxGridDims.x || d.y > kMaxGridDims.y || d.z > kMaxGridDims.z || points > kMaxGridPoints)
+    fail("{}: the grid spans {}x{}x{} lattice points; a volume may span at most {}x{}x{} and {} M points in all "
+         "(the grid budget, docs/scene-format.md)",
+         what, d.x, d.y, d.z, kMaxGridDims.x, kMaxGridDims.y, kMaxGridDims.z, kMaxGridPoints >> 20);
+}
+
 float LatticeMesh::maxValue() const {
   // 0 for an empty mesh; values are >= 0 by the value policy.
   float m = 0.0f;

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace nebel {
@@ -35,6 +36,20 @@ struct LatticeMesh {
   // World-space bounding box of all vertices.
   void worldBounds(glm::dvec3& lo, glm::dvec3& hi) const;
 };
+
+// The grid budget (docs/scene-format.md), one rule for every path that reads a volume (render,
+// reference, level of detail, cloud lighting): the lattice of a volume, the bounding box of its
+// non-zero voxels and their neighbours in vertices, spans at most kMaxGridDims (the renderer's packed
+// vertex coordinates) and kMaxGridPoints points in all (the reference, the LOD hierarchy and the
+// lighting grid hold per-point arrays over the box: about 1 GiB a 2^28 points for the reference).
+// Checked by every loader before it voxelizes or samples anything (a VDB's active box, tiles included,
+// and one point around it; a PVM's or procedural cloud's voxel dimensions), and by loadSceneVolume on
+// the mesh built: a 594-byte VDB with one active 4096^3 tile, or two voxels 1000 apart, is refused
+// before a byte of the box is allocated.
+inline constexpr glm::ivec3 kMaxGridDims{2048, 2048, 1024};
+inline constexpr uint64_t kMaxGridPoints = uint64_t(1) << 28;
+// UserError naming `what` (the file and grid) when a lattice of `vertexDims` is beyond the budget.
+void checkGridBudget(const glm::ivec3& vertexDims, const std::string& what);
 
 // Device limits: one volume's buffers must each fit a storage buffer's range (maxStorageBufferRange,
 // 128 MiB on lavapipe). A mesh with more vertices or cells than one buffer holds is drawn as slabs of

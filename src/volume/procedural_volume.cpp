@@ -21,6 +21,7 @@ LatticeMesh proceduralCloudMesh(const VolumeDesc& desc) {
   spec.size = desc.procedural.size;
   CloudField field(spec);
   glm::ivec3 n = field.layout().dims;
+  checkGridBudget(n, fmt::format("procedural {} (size {})", desc.procedural.type, desc.procedural.size));
   std::vector<float> values(size_t(n.x) * n.y * n.z);
   tbb::parallel_for(0, n.z, [&](int k) {
     for (int j = 0; j < n.y; ++j)
@@ -46,6 +47,7 @@ bool isPvmFile(const std::filesystem::path& file) {
 LatticeMesh pvmMesh(const VolumeDesc& desc) {
   DenseVolume vol = readPvm(desc.file);
   glm::ivec3 n = vol.dims;
+  checkGridBudget(n, desc.file.string());
   std::vector<float> values(size_t(vol.voxelCount()));
   for (int k = 0; k < n.z; ++k)
     for (int j = 0; j < n.y; ++j)
@@ -57,10 +59,18 @@ LatticeMesh pvmMesh(const VolumeDesc& desc) {
 }  // namespace
 
 LatticeMesh loadSceneVolume(const VolumeDesc& desc) {
-  if (desc.procedural.enabled) return proceduralCloudMesh(desc);
-  if (!std::filesystem::exists(desc.file)) fail("{}: no such file", desc.file.string());
-  if (isPvmFile(desc.file)) return pvmMesh(desc);
-  return loadVolumeMesh(desc);
+  LatticeMesh mesh;
+  if (desc.procedural.enabled) {
+    mesh = proceduralCloudMesh(desc);
+  } else {
+    if (!std::filesystem::exists(desc.file)) fail("{}: no such file", desc.file.string());
+    mesh = isPvmFile(desc.file) ? pvmMesh(desc) : loadVolumeMesh(desc);
+  }
+  // The budget on the mesh's own lattice (the non-zero voxels' box and one point around it), for every
+  // source: the loaders checked what they allocate before (a dense grid's voxels, a VDB's active box).
+  checkGridBudget(mesh.vertexDims, desc.procedural.enabled ? fmt::format("procedural {}", desc.procedural.type)
+                                                            : desc.file.string());
+  return mesh;
 }
 
 }  // namespace nebel

@@ -172,6 +172,41 @@ TEST_F(VdbTest, ActiveTileEqualsVoxels) {
   EXPECT_EQ(buildLatticeMesh(*tiled).values, a.values);
 }
 
+// Step 9 (issue 14 items 4, 5): the grid budget (lattice_mesh.h) is checked on the active box, tiles
+// included, before anything is voxelized: one active 4096^3 tile (7.9 GB before) and two voxels 1000
+// apart (a 1002^3 box) are refused at once, naming the file and grid; two voxels 600 apart (a 602^3
+// box, within 2^28 points) load as the 2 voxels they are.
+TEST_F(VdbTest, GridBudgetIsCheckedBeforeVoxelizing) {
+  auto tile = openvdb::FloatGrid::create(0.0f);
+  tile->setName("density");
+  tile->tree().addTile(3, openvdb::Coord(0, 0, 0), 1.0f, true);
+  auto apart = openvdb::FloatGrid::create(0.0f);
+  apart->setName("density");
+  apart->tree().setValue({0, 0, 0}, 1.0f);
+  apart->tree().setValue({1000, 1000, 1000}, 1.0f);
+  auto wide = openvdb::FloatGrid::create(0.0f);  // thin but wide: beyond the per-axis limit only
+  wide->setName("density");
+  wide->tree().setValue({0, 0, 0}, 1.0f);
+  wide->tree().setValue({3000, 0, 0}, 1.0f);
+  for (auto [name, grid, dims] : {std::tuple{"tile.vdb", tile, "4098x4098x4098"}, std::tuple{"apart.vdb", apart, "1003x1003x1003"},
+                                  std::tuple{"wide.vdb", wide, "3003x3x3"}}) {
+    const fs::path p = write(name, {grid});
+    const std::string msg = messageOf([&] { loadVolumeMesh(desc(p)); });
+    EXPECT_NE(msg.find(p.string() + ": grid 'density': the grid spans " + dims), std::string::npos) << msg;
+    EXPECT_NE(msg.find("at most 2048x2048x1024 and 256 M points in all (the grid budget"), std::string::npos) << msg;
+  }
+  auto near = openvdb::FloatGrid::create(0.0f);
+  near->setName("density");
+  near->tree().setValue({0, 0, 0}, 1.0f);
+  near->tree().setValue({600, 600, 600}, 1.0f);
+  const LatticeMesh m = loadVolumeMesh(desc(write("near.vdb", {near})));
+  EXPECT_EQ(m.cells.size(), 16u);  // 8 cells around each voxel
+  EXPECT_EQ(m.vertexDims, glm::ivec3(603));
+  EXPECT_NO_THROW(checkGridBudget({2048, 2048, 64}, "x"));  // 256 M points exactly
+  EXPECT_THROW(checkGridBudget({2048, 2048, 65}, "x"), UserError);
+  EXPECT_THROW(checkGridBudget({2049, 2, 2}, "x"), UserError);
+}
+
 TEST_F(VdbTest, RotatedNonUniformTransformGivesWorldPositions) {
   auto g = blob();
   openvdb::math::Transform::Ptr xf = openvdb::math::Transform::createLinearTransform(1.0);
