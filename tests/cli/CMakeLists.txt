@@ -12,3 +12,10 @@ add_dependencies(test_limits nebel)
 nebel_add_test(NAME test_limits_slow LABEL slow SOURCES test_limits.cpp LIBS nebel_core)
 add_dependencies(test_limits_slow nebel)
 target_compile_definitions(test_limits_slow PRIVATE NEBEL_LIMITS_SLOW=1)
+# Step 9 hostile input through the CLI (device limits, many volumes, thin maps, grid budget, scene files,
+# patterns), each bounded in time and peak memory; the per-frame memory soak is slow.
+nebel_add_test(NAME test_hostile LABEL pixel SOURCES test_hostile.cpp LIBS nebel_core)
+add_dependencies(test_hostile nebel)
+nebel_add_test(NAME test_hostile_slow LABEL slow SOURCES test_hostile.cpp LIBS nebel_core)
+add_dependencies(test_hostile_slow nebel)
+target_compile_definitions(test_hostile_slow PRIVATE NEBEL_HOSTILE_SLOW=1)

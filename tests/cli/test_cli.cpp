@@ -388,6 +388,7 @@ TEST_F(Cli, BadInputChecklist) {
   fs::remove(dir / "small.exr");
   fs::remove(dir / "small.png");
   const fs::path vec3 = fs::path(NEBEL_SOURCE_DIR) / "tests/fuzz/corpus/fuzz_vdb/valid-double-and-vec3.vdb";
+  auto hostile = [](const char* name) { return (fs::path(NEBEL_SOURCE_DIR) / "tests/fuzz/corpus/fuzz_vdb" / name).string(); };
 
   struct Input {
     std::string name, bytes;
@@ -461,6 +462,13 @@ TEST_F(Cli, BadInputChecklist) {
       {volumeScene("header.pvm"), "", "header.pvm"},
       {volumeScene("absurd.pvm"), "", "absurd.pvm"},
       {volumeScene("short.pvm"), "", "short.pvm"},
+      // step 9 (issue 14), memory from tiny inputs and device limits (more cases: tests/cli/test_hostile.cpp)
+      {volumeScene(hostile("hostile-tile-4096.vdb")), "", "grid budget"},
+      {volumeScene(hostile("hostile-two-voxels-1000-apart.vdb")), "", "grid budget"},
+      {R"({"volumes": [{"file": "x{frame:>1000000000}.pvm", "series": {"first": 1}}]})", "", "volumes.0.file"},
+      {R"({"volumes": [{"procedural": {"size": 8}}], "quality": {"preint_table": [1024, 1024, 1024]}})", "",
+       "quality.preint_table"},
+      {"{}", "-o " + (dir / "o.exr").string() + " --width 16384 --height 16384", "--width/--height"},  // 4 GiB
       // scene JSON
       {"{\"comment\": " + std::string(100000, '['), "", "nesting deeper"},
       {R"({"image": {"width": 8, "width": 9}})", "", "duplicate key 'width'"},
