@@ -18,6 +18,7 @@ function(nebel_add_fuzzer name)
 endfunction()
 
 nebel_add_fuzzer(fuzz_scene nebel_core)
+nebel_add_fuzzer(fuzz_series nebel_core)
 nebel_add_fuzzer(fuzz_image nebel_core)
 nebel_add_fuzzer(fuzz_heightmap nebel_terrain nebel_core)
 nebel_add_fuzzer(fuzz_pvm nebel_volume nebel_core)
