@@ -87,8 +87,23 @@ void checkAllocation(const Context& ctx, VkDeviceSize bytes, uint32_t memoryType
          bytesText(bytes), bytesText(held), device, bytesText(heap));
 }
 
-// The extent of an image against the device's dimension limits, before it is created.
-void checkImageExtent(const Context& ctx, VkImageType type, VkExtent3D e, const std::string& what) {
+// Bytes a texel of the formats nebel makes images of (0: another format, judged after creation only).
+VkDeviceSize texelBytes(VkFormat f) {
+  switch (f) {
+    case VK_FORMAT_R8G8B8A8_UNORM: case VK_FORMAT_R8G8B8A8_SRGB: case VK_FORMAT_B8G8R8A8_UNORM:
+    case VK_FORMAT_B8G8R8A8_SRGB: case VK_FORMAT_R32_SFLOAT: case VK_FORMAT_R32_UINT: case VK_FORMAT_D32_SFLOAT:
+      return 4;
+    case VK_FORMAT_R16G16B16A16_SFLOAT: case VK_FORMAT_R32G32_SFLOAT: return 8;
+    case VK_FORMAT_R32G32B32A32_SFLOAT: return 16;
+    default: return 0;
+  }
+}
+
+// An image against the device before vkCreateImage: its dimension limits, and its size (texels x
+// texel bytes, a lower bound of what the driver asks) against maxMemoryAllocationSize and the
+// format's maxResourceSize (beyond it vkCreateImage draws a validation message).
+void checkImageExtent(const Context& ctx, VkImageType type, VkFormat format, VkExtent3D e, VkImageUsageFlags usage,
+                      const std::string& what) {
   const VkPhysicalDeviceLimits& lim = ctx.properties.limits;
   const uint32_t maxSide = type == VK_IMAGE_TYPE_3D ? lim.maxImageDimension3D
                            : type == VK_IMAGE_TYPE_2D ? lim.maxImageDimension2D
@@ -102,6 +117,17 @@ void checkImageExtent(const Context& ctx, VkImageType type, VkExtent3D e, const 
     fail("{}: an image of {}x{}{} texels; the device '{}' allows at most {} a side ({})", what, e.width, e.height,
          type == VK_IMAGE_TYPE_3D ? fmt::format("x{}", e.depth) : std::string(), ctx.properties.deviceName, maxSide,
          limitName);
+  const VkDeviceSize bytes = VkDeviceSize(e.width) * e.height * e.depth * texelBytes(format);
+  const VkDeviceSize maxAllocation = allocationLimits(ctx).maxAllocation;
+  if (bytes > maxAllocation)
+    fail("{}: needs {} in one allocation; the device '{}' allows at most {} (maxMemoryAllocationSize)", what,
+         bytesText(bytes), ctx.properties.deviceName, bytesText(maxAllocation));
+  VkImageFormatProperties fp{};
+  if (vkGetPhysicalDeviceImageFormatProperties(ctx.physicalDevice, format, type, VK_IMAGE_TILING_OPTIMAL, usage, 0, &fp) ==
+          VK_SUCCESS &&
+      bytes > fp.maxResourceSize)
+    fail("{}: needs {}; the device '{}' allows at most {} for an image of this format (maxResourceSize)", what,
+         bytesText(bytes), ctx.properties.deviceName, bytesText(fp.maxResourceSize));
 }
 
 VkImageCreateInfo imageInfo(VkImageType type, VkFormat format, VkExtent3D extent, VkImageUsageFlags usage) {
@@ -197,7 +223,7 @@ Image::Image(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent,
     : ctx_(&ctx), format_(format), extent_(extent), aspect_(aspect) {
   try {  // on any failure, release what was created (the destructor does not run for a throwing constructor)
     const std::string what = allocationLabel("image", name);
-    checkImageExtent(ctx, type, extent, what);
+    checkImageExtent(ctx, type, format, extent, usage, what);
     const VkImageCreateInfo ci = imageInfo(type, format, extent, usage);
     VK_CHECK(vkCreateImage(ctx.device, &ci, nullptr, &image_));
     VkMemoryRequirements req;
@@ -248,7 +274,7 @@ void Image::reset() {
 
 void checkImageFits(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, VkImageUsageFlags usage,
                     const std::string& what) {
-  checkImageExtent(ctx, type, extent, what);
+  checkImageExtent(ctx, type, format, extent, usage, what);
   // The driver's own size (alignment, tiling) without allocating: create the image, ask, destroy it.
   const VkImageCreateInfo ci = imageInfo(type, format, extent, usage);
   VkImage image = VK_NULL_HANDLE;

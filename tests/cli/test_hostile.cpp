@@ -25,6 +25,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
+#ifdef NEBEL_HOSTILE_SLOW
+constexpr int kTimeoutSeconds = 900;  // thousands of frames
+#else
+constexpr int kTimeoutSeconds = 120;
+#endif
+
 struct Measured {
   int exitCode = -1;
   std::string output;       // stdout and stderr
@@ -35,11 +41,13 @@ class Hostile : public nebel::test::TempFolderTest {
  protected:
   Hostile() : TempFolderTest("nebel-hostile") {}
 
-  // nebel `args` under `timeout 120`, with its own peak resident size (the shell execs timeout, which
+  // nebel `args` under `timeout`, with its own peak resident size (the shell execs timeout, which
   // runs nebel as its child and is waited for: wait4 reports the largest of the two).
-  Measured run(const std::string& args, const std::string& env = "") {
+  // `addressSpaceKiB` > 0: under `ulimit -v` (a leak then ends in a failed allocation, not in swap).
+  Measured run(const std::string& args, const std::string& env = "", long addressSpaceKiB = 0) {
     const fs::path log = dir / "run.log";
-    const std::string cmd = "exec env " + nebel::test::nebelEnvironment() + env + " timeout 120 " + NEBEL_BINARY + " " +
+    const std::string cmd = (addressSpaceKiB > 0 ? "ulimit -v " + std::to_string(addressSpaceKiB) + "; " : std::string()) +
+                            "exec env " + nebel::test::nebelEnvironment() + env + " timeout " + std::to_string(kTimeoutSeconds) + " " + NEBEL_BINARY + " " +
                             args + " > " + log.string() + " 2>&1";
     Measured m;
     pid_t pid = fork();
@@ -69,7 +77,7 @@ class Hostile : public nebel::test::TempFolderTest {
     EXPECT_EQ(r.exitCode, 1) << r.output.substr(0, 4000);
     for (const std::string& s : mustContain) EXPECT_NE(r.output.find(s), std::string::npos) << s << "\n" << r.output.substr(0, 4000);
     EXPECT_LT(r.output.size(), 2000u) << r.output.substr(0, 2000);
-    EXPECT_EQ(r.output.find("VUID"), std::string::npos) << r.output.substr(0, 4000);
+    EXPECT_EQ(r.output.find("validation"), std::string::npos) << r.output.substr(0, 4000);
     EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output.substr(0, 4000);
     EXPECT_FALSE(fs::exists(dir / "o.exr"));
     EXPECT_LT(r.peakRssBytes, maxRssMiB * (1 << 20)) << "peak resident memory";
@@ -209,17 +217,19 @@ TEST_F(Hostile, FramePatternsAreBounded) {
 
 #else
 
-// Issue 14 item 8: memory must not grow with the frame count. The default method's volume passes on
-// lavapipe grew ~2.3 MB a frame with quality.primitive tets (cells stayed flat): 2,000 frames of a
-// small cloud at 8x6 must peak within 64 MiB (allocator and driver noise; a frame's leak of 2 MB
-// gives 4 GB) of 200 frames.
+// Issue 14 item 8: memory must not grow with the frame count. The volume passes on lavapipe grew
+// ~2.3 MB a frame and volume with quality.primitive tets (cells stayed flat; measured: 10 frames 192
+// MB, 210 frames 662 MB): 2,000 frames of a small cloud at 8x6 must peak within 64 MiB (allocator and
+// driver noise; the leak gives 4 GB) of 200 frames. Under a 4 GB address space (a normal run needs
+// under 1), so a leak fails the run instead of taking the machine's memory.
 TEST_F(Hostile, PeakMemoryIsFlatOverThousandsOfFrames) {
   for (const char* primitive : {"tets", "cells"}) {
     SCOPED_TRACE(primitive);
     const fs::path c = write("c.json", cloudScene(1));
     auto peak = [&](int frames) {
       Measured r = run(fmt::format("render {} -o {} --quiet --width 8 --height 6 --frames {} --set quality.primitive=\"{}\"",
-                                   c.string(), (dir / "o.exr").string(), frames, primitive));
+                                   c.string(), (dir / "o.exr").string(), frames, primitive),
+                       "", 4000000);
       EXPECT_EQ(r.exitCode, 0) << r.output.substr(0, 4000);
       return r.peakRssBytes;
     };

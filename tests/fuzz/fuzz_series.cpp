@@ -31,7 +31,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     const std::string file = nlohmann::json(pattern).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     const std::string scene = R"({"volumes": [{"file": )" + file + R"(, "series": {"first": )" +
-                              std::to_string(frame < 0 ? -frame / 2 : frame / 2) + "}}]}";
+                              std::to_string((frame < 0 ? -int64_t(frame) : int64_t(frame)) / 2) + "}}]}";
     (void)nebel::parseScene(scene, "fuzz.json", "/nonexistent/nebel-fuzz");
   } catch (const nebel::UserError& e) {
     if (std::strlen(e.what()) > 1000) std::abort();
