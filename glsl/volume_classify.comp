@@ -48,6 +48,43 @@ void emitNothing(uint base) {
   for (uint k = 0u; k < 5u; ++k) emit(base + k, vec4(0.0, 0.0, 0.0, 1.0), vec3(0.0), 0u);
 }
 
+// A screen box at the near plane around the part of the tet beyond it (the vertices there and the
+// edges' crossings; an edge-on tet lies beyond it: its box bounds its 4 vertices): its fragments take
+// the segment from the tet's planes.
+void emitNearBox(uint base, uint tet, vec3 v[4], float depth[4], float near) {
+  vec2 lo = vec2(1e30), hi = vec2(-1e30);
+  for (uint j = 0u; j < 4u; ++j) {
+    if (depth[j] >= near) {
+      vec4 c = toClip(v[j]);
+      lo = min(lo, c.xy / c.w);
+      hi = max(hi, c.xy / c.w);
+    }
+    for (uint k = j + 1u; k < 4u; ++k) {
+      if ((depth[j] < near) == (depth[k] < near)) continue;
+      vec3 x = mix(v[j], v[k], (near - depth[j]) / (depth[k] - depth[j]));
+      vec4 c = toClip(x);
+      lo = min(lo, c.xy / c.w);
+      hi = max(hi, c.xy / c.w);
+    }
+  }
+  // One pixel wider: the box only bounds where its fragments look (their planes decide), and a box
+  // edge exactly on the image of a face through the eye (an eye on a lattice plane) must not leave
+  // that row of pixels to the neighbour's box alone, whose planes reject it (a crack).
+  lo = max(lo - 2.0 * frame.viewport.zw, vec2(-1.0));
+  hi = min(hi + 2.0 * frame.viewport.zw, vec2(1.0));
+  if (!(lo.x < hi.x && lo.y < hi.y)) {
+    emitNothing(base);
+    return;
+  }
+  uint id = tet | NEBEL_FAN_EXACT;
+  vec2 mid = 0.5 * (lo + hi);
+  emit(base + 0u, vec4(mid, 1.0, 1.0), vec3(0.0), id);  // z = w: the near plane in reversed Z
+  emit(base + 1u, vec4(lo.x, lo.y, 1.0, 1.0), vec3(0.0), id);
+  emit(base + 2u, vec4(hi.x, lo.y, 1.0, 1.0), vec3(0.0), id);
+  emit(base + 3u, vec4(hi.x, hi.y, 1.0, 1.0), vec3(0.0), id);
+  emit(base + 4u, vec4(lo.x, hi.y, 1.0, 1.0), vec3(0.0), id);
+}
+
 void main() {
   uint local = gl_GlobalInvocationID.x;
   uint index = push.chunkFirst + local;
@@ -85,39 +122,7 @@ void main() {
   }
 
   if (crossesNear || edgeOn) {
-    // Screen box of the part beyond the near plane: its vertices there and its edges' crossings.
-    // (An edge-on tet lies beyond it: its box bounds its 4 vertices.)
-    vec2 lo = vec2(1e30), hi = vec2(-1e30);
-    for (uint j = 0u; j < 4u; ++j) {
-      if (depth[j] >= near) {
-        vec4 c = toClip(v[j]);
-        lo = min(lo, c.xy / c.w);
-        hi = max(hi, c.xy / c.w);
-      }
-      for (uint k = j + 1u; k < 4u; ++k) {
-        if ((depth[j] < near) == (depth[k] < near)) continue;
-        vec3 x = mix(v[j], v[k], (near - depth[j]) / (depth[k] - depth[j]));
-        vec4 c = toClip(x);
-        lo = min(lo, c.xy / c.w);
-        hi = max(hi, c.xy / c.w);
-      }
-    }
-    // One pixel wider: the box only bounds where its fragments look (their planes decide), and a box
-    // edge exactly on the image of a face through the eye (an eye on a lattice plane) must not leave
-    // that row of pixels to the neighbour's box alone, whose planes reject it (a crack).
-    lo = max(lo - 2.0 * frame.viewport.zw, vec2(-1.0));
-    hi = min(hi + 2.0 * frame.viewport.zw, vec2(1.0));
-    if (!(lo.x < hi.x && lo.y < hi.y)) {
-      emitNothing(base);
-      return;
-    }
-    uint id = tet | NEBEL_FAN_EXACT;
-    vec2 mid = 0.5 * (lo + hi);
-    emit(base + 0u, vec4(mid, 1.0, 1.0), vec3(0.0), id);  // z = w: the near plane in reversed Z
-    emit(base + 1u, vec4(lo.x, lo.y, 1.0, 1.0), vec3(0.0), id);
-    emit(base + 2u, vec4(hi.x, lo.y, 1.0, 1.0), vec3(0.0), id);
-    emit(base + 3u, vec4(hi.x, hi.y, 1.0, 1.0), vec3(0.0), id);
-    emit(base + 4u, vec4(lo.x, hi.y, 1.0, 1.0), vec3(0.0), id);
+    emitNearBox(base, tet, v, depth, near);
     return;
   }
 
