@@ -138,6 +138,64 @@ inline bool originLess(const openvdb::Coord& a, const openvdb::Coord& b) {
 
 namespace detail {
 
+namespace {
+
+// The leaf at `o` among the sorted origins, or -1.
+int32_t findLeaf(const std::vector<openvdb::Coord>& origins, const openvdb::Coord& o) {
+  auto it = std::lower_bound(origins.begin(), origins.end(), o, originLess);
+  return (it != origins.end() && *it == o) ? int32_t(it - origins.begin()) : -1;
+}
+
+// One vertex leaf's rows of vertices and cells, its neighbours and its bbox (`nz`: the non-zero voxels).
+void describeLeaf(LeafInfo& L, const MaskLeaf& leaf, const MaskTree& nz, const std::vector<openvdb::Coord>& origins) {
+  L.origin = leaf.origin();
+  std::fill(std::begin(L.vRow), std::end(L.vRow), uint8_t(0));
+  for (int k = 0; k < 8; ++k)
+    L.nbr[k] = findLeaf(origins, L.origin.offsetBy(8 * (k & 1), 8 * ((k >> 1) & 1), 8 * ((k >> 2) & 1)));
+  const auto& mask = leaf.getValueMask();
+  for (int x = 0; x < 8; ++x) {
+    uint64_t w = mask.template getWord<uint64_t>(x);  // bit y * 8 + z
+    while (w) {
+      const int b = std::countr_zero(w);
+      w &= w - 1;
+      L.vRow[(b & 7) * 8 + (b >> 3)] |= uint8_t(1u << x);
+    }
+  }
+  // nz on the 9^3 block origin + [0,8]^3: rows [z][y], bits x = 0..8.
+  uint16_t nzRow[9][9] = {};
+  for (int k = 0; k < 8; ++k) {
+    const int dx = k & 1, dy = (k >> 1) & 1, dz = (k >> 2) & 1;
+    const MaskLeaf* nl = nz.probeConstLeaf(L.origin.offsetBy(8 * dx, 8 * dy, 8 * dz));
+    if (!nl) continue;
+    const int nx = dx ? 1 : 8, ny = dy ? 1 : 8, nzc = dz ? 1 : 8;
+    for (int x = 0; x < nx; ++x)
+      for (int y = 0; y < ny; ++y)
+        for (int z = 0; z < nzc; ++z)
+          if (nl->isValueOn(openvdb::Index(leafOffset(x, y, z))))
+            nzRow[z + 8 * dz][y + 8 * dy] |= uint16_t(1u << (x + 8 * dx));
+  }
+  int lo[3] = {8, 8, 8}, hi[3] = {-1, -1, -1};
+  uint8_t xBits = 0;
+  for (int z = 0; z < 8; ++z)
+    for (int y = 0; y < 8; ++y) {
+      const unsigned rr = unsigned(nzRow[z][y] | nzRow[z + 1][y] | nzRow[z][y + 1] | nzRow[z + 1][y + 1]);
+      const uint8_t c = uint8_t((rr | (rr >> 1)) & 0xFFu);
+      const uint8_t v = L.vRow[z * 8 + y];
+      NEBEL_CHECK((c & ~v) == 0, "cell without vertex at leaf {} row z={} y={}", L.origin.asVec3i().str(), z, y);
+      L.cRow[z * 8 + y] = c;
+      if (v) {
+        xBits |= v;
+        lo[1] = std::min(lo[1], y), hi[1] = std::max(hi[1], y);
+        lo[2] = std::min(lo[2], z), hi[2] = std::max(hi[2], z);
+      }
+    }
+  lo[0] = std::countr_zero(unsigned(xBits));
+  hi[0] = 31 - std::countl_zero(unsigned(xBits));
+  for (int a = 0; a < 3; ++a) L.lo[a] = L.origin[a] + lo[a], L.hi[a] = L.origin[a] + hi[a];
+}
+
+}  // namespace
+
 LatticeMesh meshFromDensityTree(const openvdb::FloatTree& density, const glm::dmat4& worldFromIndex) {
   LatticeMesh mesh;
   mesh.worldFromLattice = worldFromIndex;
@@ -164,62 +222,11 @@ LatticeMesh meshFromDensityTree(const openvdb::FloatTree& density, const glm::dm
   const size_t n = leafPtrs.size();
   std::vector<openvdb::Coord> origins(n);
   for (size_t i = 0; i < n; ++i) origins[i] = leafPtrs[i]->origin();
-  auto findLeaf = [&](const openvdb::Coord& o) -> int32_t {
-    auto it = std::lower_bound(origins.begin(), origins.end(), o, originLess);
-    return (it != origins.end() && *it == o) ? int32_t(it - origins.begin()) : -1;
-  };
 
   // Per leaf: rows, neighbours, bbox.
   std::vector<LeafInfo> info(n);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t li = r.begin(); li != r.end(); ++li) {
-      LeafInfo& L = info[li];
-      const MaskLeaf& leaf = *leafPtrs[li];
-      L.origin = leaf.origin();
-      std::fill(std::begin(L.vRow), std::end(L.vRow), uint8_t(0));
-      for (int k = 0; k < 8; ++k)
-        L.nbr[k] = findLeaf(L.origin.offsetBy(8 * (k & 1), 8 * ((k >> 1) & 1), 8 * ((k >> 2) & 1)));
-      const auto& mask = leaf.getValueMask();
-      for (int x = 0; x < 8; ++x) {
-        uint64_t w = mask.template getWord<uint64_t>(x);  // bit y * 8 + z
-        while (w) {
-          const int b = std::countr_zero(w);
-          w &= w - 1;
-          L.vRow[(b & 7) * 8 + (b >> 3)] |= uint8_t(1u << x);
-        }
-      }
-      // nz on the 9^3 block origin + [0,8]^3: rows [z][y], bits x = 0..8.
-      uint16_t nzRow[9][9] = {};
-      for (int k = 0; k < 8; ++k) {
-        const int dx = k & 1, dy = (k >> 1) & 1, dz = (k >> 2) & 1;
-        const MaskLeaf* nl = nz.probeConstLeaf(L.origin.offsetBy(8 * dx, 8 * dy, 8 * dz));
-        if (!nl) continue;
-        const int nx = dx ? 1 : 8, ny = dy ? 1 : 8, nzc = dz ? 1 : 8;
-        for (int x = 0; x < nx; ++x)
-          for (int y = 0; y < ny; ++y)
-            for (int z = 0; z < nzc; ++z)
-              if (nl->isValueOn(openvdb::Index(leafOffset(x, y, z))))
-                nzRow[z + 8 * dz][y + 8 * dy] |= uint16_t(1u << (x + 8 * dx));
-      }
-      int lo[3] = {8, 8, 8}, hi[3] = {-1, -1, -1};
-      uint8_t xBits = 0;
-      for (int z = 0; z < 8; ++z)
-        for (int y = 0; y < 8; ++y) {
-          const unsigned rr = unsigned(nzRow[z][y] | nzRow[z + 1][y] | nzRow[z][y + 1] | nzRow[z + 1][y + 1]);
-          const uint8_t c = uint8_t((rr | (rr >> 1)) & 0xFFu);
-          const uint8_t v = L.vRow[z * 8 + y];
-          NEBEL_CHECK((c & ~v) == 0, "cell without vertex at leaf {} row z={} y={}", L.origin.asVec3i().str(), z, y);
-          L.cRow[z * 8 + y] = c;
-          if (v) {
-            xBits |= v;
-            lo[1] = std::min(lo[1], y), hi[1] = std::max(hi[1], y);
-            lo[2] = std::min(lo[2], z), hi[2] = std::max(hi[2], z);
-          }
-        }
-      lo[0] = std::countr_zero(unsigned(xBits));
-      hi[0] = 31 - std::countl_zero(unsigned(xBits));
-      for (int a = 0; a < 3; ++a) L.lo[a] = L.origin[a] + lo[a], L.hi[a] = L.origin[a] + hi[a];
-    }
+    for (size_t li = r.begin(); li != r.end(); ++li) describeLeaf(info[li], *leafPtrs[li], nz, origins);
   });
 
   int64_t lo[3], hi[3];
