@@ -2,6 +2,7 @@
 // mesh (and value policy) as a file's grid.
 #include "volume/procedural_volume.h"
 
+#include "core/enum_names.h"
 #include "core/error.h"
 #include "volume/cloudgen.h"
 #include "volume/pvm.h"
@@ -21,7 +22,7 @@ LatticeMesh proceduralCloudMesh(const VolumeDesc& desc) {
   spec.size = desc.procedural.size;
   CloudField field(spec);
   glm::ivec3 n = field.layout().dims;
-  checkGridBudget(n, fmt::format("procedural {} (size {})", desc.procedural.type, desc.procedural.size));
+  checkGridBudget(n, fmt::format("procedural {} (size {})", enumName(desc.procedural.type), desc.procedural.size));
   std::vector<float> values(size_t(n.x) * n.y * n.z);
   tbb::parallel_for(0, n.z, [&](int k) {
     for (int j = 0; j < n.y; ++j)
@@ -69,7 +70,7 @@ LatticeMesh loadSceneVolume(const VolumeDesc& desc) {
   }
   // The budget on the mesh's own lattice (the non-zero voxels' box and one point around it), for every
   // source: the loaders checked what they allocate before (a dense grid's voxels, a VDB's active box).
-  checkGridBudget(mesh.vertexDims, desc.procedural.enabled ? fmt::format("procedural {}", desc.procedural.type)
+  checkGridBudget(mesh.vertexDims, desc.procedural.enabled ? fmt::format("procedural {}", enumName(desc.procedural.type))
                                                             : desc.file.string());
   return mesh;
 }
