@@ -23,9 +23,10 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
     fail("{}: {} cells are more than one volume can hold (715 M)", desc.file.string(), mesh.cells.size());
   cellCount_ = uint32_t(mesh.cells.size());
   vertexDims_ = mesh.vertexDims;
-  if (vertexDims_.x > 2048 || vertexDims_.y > 2048 || vertexDims_.z > 1024)
-    fail("{}: the grid spans {}x{}x{} voxels; at most 2048x2048x1024 per volume", desc.file.string(), vertexDims_.x,
-         vertexDims_.y, vertexDims_.z);
+  // The loaders enforce the grid budget (checkGridBudget, src/volume) before voxelizing; the packed cell
+  // coordinates (11 + 11 + 10 bits) rely on it.
+  NEBEL_CHECK(vertexDims_.x <= 2048 && vertexDims_.y <= 2048 && vertexDims_.z <= 1024, "{}: a {}x{}x{} grid passed the budget",
+              label_, vertexDims_.x, vertexDims_.y, vertexDims_.z);
   worldFromLattice_ = mesh.worldFromLattice;
   latticeFromWorld_ = glm::inverse(worldFromLattice_);
   originWorld_ = glm::dvec3(worldFromLattice_[3]);
