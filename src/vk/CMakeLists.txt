@@ -6,4 +6,5 @@ add_library(nebel_vk STATIC
   swapchain.cpp
   submit.cpp
 )
-target_link_libraries(nebel_vk PUBLIC nebel_core Vulkan::Vulkan)
+# Pipelines are built from the embedded SPIR-V (glsl/: nebel::shaderCode).
+target_link_libraries(nebel_vk PUBLIC nebel_core Vulkan::Vulkan PRIVATE nebel_shaders)
