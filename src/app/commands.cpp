@@ -540,7 +540,7 @@ int runBench(const BenchOptions& o) {
 int runInfo(const std::string& file) {
   std::filesystem::path path(file);
   if (!std::filesystem::exists(path)) fail("{}: no such file", file);
-  if (std::filesystem::is_directory(path)) fail("{}: is a folder, not a file", file);
+  if (std::filesystem::is_directory(path)) fail("{}: is a directory, not a file", file);
   std::string ext = lowerExtension(path);
   if (ext == ".json") {
     SceneDesc s = loadScene(path);

@@ -222,7 +222,7 @@ TEST_F(Outputs, BadInputChecklistStep9) {
       // messages that named the wrong thing
       {"render", "{}", "--set a.b.c.d=1", "--set a.b.c.d=1: unknown key 'a'"},
       {"render", volume(""), "--set volumes.0.file='\"" + longName + ".vdb\"'", "volumes.0.file: a file or folder name is 304 bytes"},
-      {"info " + p("dir.json"), "", "", p("dir.json") + ": is a folder"},
+      {"info " + p("dir.json"), "", "", p("dir.json") + ": is a directory"},
       {"render", R"({"terrain": {"procedural": {"resolution": 17}}, "fog": {"thickness_map": "nan.exr"}})", "",
        "nan.exr: non-finite value (NaN or infinity) at pixel (1, 1)"},
       {"import " + p("tiny.pvm") + " -o " + p("t.vdb"), "", "", "tiny.pvm: bad PVM voxel scales"},
