@@ -137,6 +137,30 @@ TEST_F(Hostile, UserSizesAreCheckedAgainstTheDeviceBeforeAllocating) {
 // Issue 14 item 1: a thin height map is resampled to a bounded square (terrain_lod.h lodGridSize), not
 // to a square of its long side: an 8193x3 map (24 KB) took 9.4 GB and crashed in lavapipe. Bound: 1 GiB
 // peak resident (a 513^2 grid; measured below).
+// Issue 14 item 2: hundreds of volumes render (about 130 aborted in the pass timer, 200 took 6.3 GB):
+// pipelines are built once per description and shared (ctx.pipelines()), and volumes whose tables are
+// alike share one (copies of one cloud: one table). 200 copies at 16x12: exit 0, one table, and within
+// 512 MiB of memory (measured: 201 MB, 2.2 s; 6.3 GB before).
+TEST_F(Hostile, HundredsOfVolumesShareTablesAndPipelines) {
+  std::string list;
+  for (int i = 0; i < 200; ++i)
+    list += fmt::format(R"({}{{"procedural": {{"type": "cumulus", "seed": 3, "size": 8}},
+        "transform": {{"translate": [{}, 0, {}]}},
+        "emission": [[0, [0, 0, 0]], [1, [0.004, 0.003, 0.002]]], "absorption": [[0, 0], [1, 0.003]]}})",
+                        i ? ", " : "", 600.0 * (i % 20), -600.0 * (i / 20));
+  const fs::path s = write("many.json", R"({"image": {"width": 16, "height": 12}, "camera": {"position": [6000, 3000, 9000],
+      "look_at": [6000, 300, -3000], "far": 60000}, "volumes": [)" + list + "]}");
+  const Measured r = run("render " + s.string() + " -o " + (dir / "many.exr").string() + " --stats " +
+                         (dir / "many.json.stats").string() + " --quiet");
+  ASSERT_EQ(r.exitCode, 0) << r.output.substr(0, 4000);
+  EXPECT_EQ(r.output.find("validation"), std::string::npos) << r.output.substr(0, 4000);
+  EXPECT_TRUE(fs::exists(dir / "many.exr"));
+  std::ifstream in(dir / "many.json.stats");
+  const std::string stats((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(stats.find("\"tables\": 1"), std::string::npos) << stats.substr(0, 2000);
+  EXPECT_LT(r.peakRssBytes, 512.0 * double(1 << 20)) << "peak resident memory";
+}
+
 TEST_F(Hostile, ThinHeightMapsStayWithinMemory) {
   for (auto [w, h] : {std::pair{8193, 3}, std::pair{3, 8193}}) {
     std::string pgm = fmt::format("P5\n{} {}\n255\n", w, h);
