@@ -23,18 +23,19 @@ std::string messageOf(const std::function<void()>& f) {
 }
 
 // Hundreds of volumes make thousands of passes a frame; the timer took 512 and aborted ("too many
-// passes (512)", issue 14 item 2). 2,000 passes around a buffer fill each, two frames (the second
+// passes (512)", issue 14 item 2). 2,000 passes around a buffer fill each (disjoint ranges), two frames (the second
 // reuses the pools the first added): every pass comes back, in order, with a time >= 0.
 class PassTimerTest : public GpuTest {};
 TEST_F(PassTimerTest, TimesAnyNumberOfPassesAFrame) {
   vk::PassTimer timer(*ctx, 64);
-  vk::Buffer buffer(*ctx, 256, VK_BUFFER_USAGE_TRANSFER_DST_BIT, false, "fill");
+  // Each pass fills its own 16 bytes: no two fills write the same memory (no hazard for sync validation).
+  vk::Buffer buffer(*ctx, 2000 * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, false, "fill");
   for (int frame = 0; frame < 2; ++frame) {
     ctx->submitOnce([&](VkCommandBuffer cmd) {
       timer.reset(cmd);
       for (int i = 0; i < 2000; ++i) {
         timer.begin(cmd, "pass " + std::to_string(i % 7));
-        vkCmdFillBuffer(cmd, buffer.handle(), 0, 256, uint32_t(i));
+        vkCmdFillBuffer(cmd, buffer.handle(), VkDeviceSize(i) * 16, 16, uint32_t(i));
         timer.end(cmd);
       }
     });
