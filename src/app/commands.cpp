@@ -118,21 +118,6 @@ std::vector<LatticeMesh> loadMeshes(const SceneDesc& scene, bool verbose) {
 // the colour and depth targets (image.width x image.height) and a volume's pre-integration table
 // (built as RGBA32F; an axis beyond maxImageDimension3D is clamped by the Renderer, with a notice).
 // vk::Buffer and vk::Image check every allocation again, naming the allocation.
-void checkSceneFitsDevice(vk::Context& ctx, const SceneDesc& scene) {
-  const VkExtent3D target{uint32_t(scene.image.width), uint32_t(scene.image.height), 1};
-  const std::string size = fmt::format("--width/--height (image.width x image.height) {}x{}", target.width, target.height);
-  vk::checkImageFits(ctx, VK_IMAGE_TYPE_2D, kColorFormat, target,
-                     VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_SAMPLED_BIT,
-                     size + ", the colour target");
-  vk::checkImageFits(ctx, VK_IMAGE_TYPE_2D, kDepthFormat, target,
-                     VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, size + ", the depth target");
-  if (scene.volumes.empty()) return;
-  const glm::ivec3 t = glm::min(scene.quality.preintTable, glm::ivec3(int(std::min<uint32_t>(ctx.properties.limits.maxImageDimension3D, 1u << 30))));
-  vk::checkImageFits(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(t.x), uint32_t(t.y), uint32_t(t.z)},
-                     VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
-                     fmt::format("quality.preint_table [{}, {}, {}]", t.x, t.y, t.z));
-}
-
 void checkOutputName(const std::string& output) {
   std::string ext = lowerExtension(output);
   if (ext != ".exr" && ext != ".png") fail("{}: unknown image format '{}' (use .exr or .png)", output, ext);
@@ -211,7 +196,7 @@ void renderScene(const RenderOptions& o, const SceneDesc& scene, const std::stri
   co.device = o.common.device;
   co.verbose = o.common.verbose;
   vk::Context ctx(co);
-  checkSceneFitsDevice(ctx, scene);
+  Renderer::checkFitsDevice(ctx, scene, scene.image.width, scene.image.height);
   Renderer renderer(ctx, scene, scene.image.width, scene.image.height, meshes, std::move(terrain));
   meshes.clear();  // uploaded
   double setupMs = msSince(setupStart);
@@ -479,7 +464,7 @@ int runBench(const BenchOptions& o) {
   // One untimed frame first (pipelines warm, a cloud's radiance pass done), then `frames` timed ones.
   auto renderSetting = [&](const SceneDesc& scene) {
     Clock::time_point t0 = Clock::now();
-    checkSceneFitsDevice(ctx, scene);
+    Renderer::checkFitsDevice(ctx, scene, scene.image.width, scene.image.height);
     Renderer renderer(ctx, scene, scene.image.width, scene.image.height, meshes);
     Rendered r;
     r.setupMs = msSince(t0);

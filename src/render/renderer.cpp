@@ -73,10 +73,26 @@ vk::Image makeDepthTarget(vk::Context& ctx, int width, int height) {
 
 }  // namespace
 
+void Renderer::checkFitsDevice(vk::Context& ctx, const SceneDesc& scene, int width, int height) {
+  const VkExtent3D target{uint32_t(width), uint32_t(height), 1};
+  const std::string size = fmt::format("--width/--height (image.width x image.height) {}x{}", target.width, target.height);
+  vk::checkImageFits(ctx, VK_IMAGE_TYPE_2D, kColorFormat, target,
+                     VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_SAMPLED_BIT,
+                     size + ", the colour target");
+  vk::checkImageFits(ctx, VK_IMAGE_TYPE_2D, kDepthFormat, target,
+                     VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, size + ", the depth target");
+  if (scene.volumes.empty()) return;
+  const glm::ivec3 t = glm::min(scene.quality.preintTable, glm::ivec3(int(std::min<uint32_t>(ctx.properties.limits.maxImageDimension3D, 1u << 30))));
+  vk::checkImageFits(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(t.x), uint32_t(t.y), uint32_t(t.z)},
+                     VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                     fmt::format("quality.preint_table [{}, {}, {}]", t.x, t.y, t.z));
+}
+
 Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int height,
                    const std::vector<LatticeMesh>& meshes, std::shared_ptr<const TerrainData> terrain)
     : ctx_(ctx), scene_(scene), width_(width), height_(height), timer_(ctx, 512), submitter_(ctx) {
   NEBEL_CHECK(meshes.size() == scene.volumes.size(), "{} meshes for {} volumes", meshes.size(), scene.volumes.size());
+  checkFitsDevice(ctx, scene, width, height);  // every caller, nebel view's too
   color_ = makeColorTarget(ctx, width, height);
   depth_ = makeDepthTarget(ctx, width, height);
   frameUniforms_ = vk::Buffer(ctx, sizeof(gpu::FrameUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true, "frame");
@@ -171,6 +187,7 @@ Renderer::~Renderer() { vkDeviceWaitIdle(ctx_.device); }
 void Renderer::resize(int width, int height) {
   NEBEL_CHECK(width > 0 && height > 0, "resize to {}x{}", width, height);
   if (width == width_ && height == height_) return;
+  checkFitsDevice(ctx_, scene_, width, height);
   VK_CHECK(vkDeviceWaitIdle(ctx_.device));  // a present pass may still sample the old colour target
   vk::Image color = makeColorTarget(ctx_, width, height);
   vk::Image depth = makeDepthTarget(ctx_, width, height);

@@ -30,6 +30,10 @@ class Renderer {
   Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int height, const std::vector<LatticeMesh>& meshes = {},
            std::shared_ptr<const TerrainData> terrain = nullptr);
   ~Renderer();
+  // The targets and the table this scene needs at width x height against the device's limits, before
+  // anything is allocated: a UserError naming the key (--width/--height, quality.preint_table) and the
+  // limit. The constructor and resize call it; commands call it before loading the scene's data.
+  static void checkFitsDevice(vk::Context& ctx, const SceneDesc& scene, int width, int height);
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
