@@ -2,6 +2,7 @@
 // query pool holds, and every buffer and image checked against the device's limits before anything is
 // allocated (a UserError naming the allocation; no VkDeviceMemory, no validation message).
 #include "gpu_test.h"
+#include "tests/common/user_error.h"
 
 #include "core/error.h"
 #include "vk/resources.h"
@@ -12,15 +13,6 @@
 
 namespace nebel::test {
 namespace {
-
-std::string messageOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const UserError& e) {
-    return e.what();
-  }
-  return "<no UserError>";
-}
 
 // Hundreds of volumes make thousands of passes a frame; the timer took 512 and aborted ("too many
 // passes (512)", issue 14 item 2). 2,000 passes around a buffer fill each (disjoint ranges), two frames (the second

@@ -1,5 +1,6 @@
 // OpenVDB files: grid selection, bad files, value types, tiles, transforms, the value policy.
 #include "core/error.h"
+#include "tests/common/user_error.h"
 #include "volume/vdb_mesh.h"
 #include "volume/vdb_volume.h"
 
@@ -21,6 +22,7 @@ namespace nebel {
 namespace {
 
 namespace fs = std::filesystem;
+using test::messageOf;
 
 class VdbTest : public ::testing::Test {
  protected:
@@ -72,15 +74,6 @@ openvdb::Vec3SGrid::Ptr velocity() {
   v->setName("velocity");
   v->tree().setValue({1, 2, 3}, openvdb::Vec3s(1, 2, 3));
   return v;
-}
-
-std::string messageOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const UserError& e) {
-    return e.what();
-  }
-  return "<no UserError>";
 }
 
 std::map<std::tuple<int, int, int>, float> valuesByIndex(const LatticeMesh& m) {
