@@ -32,8 +32,6 @@ TetSource::TetSource(vk::Context& ctx) : ctx_(ctx) {
   *static_cast<uint32_t*>(count_.mapped()) = 0;
 }
 
-std::vector<uint32_t> TetSource::readDrawOrder() const { return {}; }
-
 // ---- Lattice
 
 LatticeSource::LatticeSource(vk::Context& ctx, const LatticeMesh& mesh, glm::dvec3 originWorld, const Options& options)

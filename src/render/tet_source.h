@@ -61,7 +61,7 @@ class TetSource {
   // Primitives of the last frame (read after its fence).
   uint32_t lastCount() const { return *static_cast<const uint32_t*>(count_.mapped()); }
   // The primitive ids of the last frame in drawing order (tests: the visibility order on the GPU).
-  virtual std::vector<uint32_t> readDrawOrder() const;
+  virtual std::vector<uint32_t> readDrawOrder() const = 0;
 
  protected:
   vk::Context& ctx_;
