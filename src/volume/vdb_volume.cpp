@@ -183,6 +183,30 @@ class StructureCheck {
   }
   void skipString() { skip(get<uint32_t>()); }
 
+  // OpenVDB reads a bool as the byte in the file and loads it as a bool, which is undefined behaviour
+  // unless the byte is 0 or 1 (tests/fuzz found a root tile whose active flag was 128): every byte that
+  // it reads into a bool is checked here.
+  static bool allBools(const unsigned char* p, uint64_t n) {
+    for (uint64_t i = 0; i < n; ++i)
+      if (p[i] > 1) return false;
+    return true;
+  }
+  void checkBools(uint64_t n, const std::string& what) {
+    const uint64_t at = pos_;
+    bool_buf_.resize(size_t(n));
+    read(bool_buf_.data(), n);
+    if (!allBools(bool_buf_.data(), n)) {
+      pos_ = at;  // the message names the first byte of the run
+      corrupt(fmt::format("{} (a byte other than 0 or 1)", what));
+    }
+  }
+  // The values of a bool or mask tree are bools; other trees' values are skipped.
+  bool boolValues() const { return layout_.leaf != Layout::Values; }
+  void skipValues(uint64_t bytes, const std::string& what) {
+    if (boolValues()) checkBools(bytes, what);
+    else skip(bytes);
+  }
+
   // MetaMap::readMeta: each entry is read by its type's reader, which for fixed-size types reads the
   // type's size whatever the entry's byte count says, so those must agree. Reports the grid's
   // is_saved_as_half_float entry (the last one wins, as in OpenVDB).
@@ -201,10 +225,12 @@ class StructureCheck {
       } else if (type != "string" && openvdb::Metadata::isRegisteredType(type)) {
         const uint32_t expected = openvdb::Metadata::createMetadata(type)->size();
         if (bytes != expected) corrupt(fmt::format("size {} of {} metadata '{}'", bytes, sanitize(type), sanitize(name)));
+        if (type == "bool") checkBools(1, fmt::format("bool metadata '{}'", sanitize(name)));
       }
       if (halfFlag && name == openvdb::GridBase::META_SAVE_HALF_FLOAT) {
         char b = 0;
         if (type != "bool" || bytes != 1) corrupt("is_saved_as_half_float metadata");
+        seek(start);
         read(&b, 1);
         if (b != 0 && b != 1) corrupt("is_saved_as_half_float metadata");
         *halfFlag = b;
@@ -316,10 +342,14 @@ class StructureCheck {
       half_ = half && layout.halfSize > 0;
       leafActive_.clear();
       (void)get<int32_t>();  // buffer count
-      skip(layout.valueSize);  // background
+      skipValues(layout.valueSize, "background");
       const uint32_t tiles = get<uint32_t>(), children = get<uint32_t>();
       if (uint64_t(tiles) * (13 + layout.valueSize) > left()) truncated();
-      skip(uint64_t(tiles) * (13 + layout.valueSize));
+      for (uint32_t t = 0; t < tiles; ++t) {  // origin, value, active flag (a bool in every tree)
+        skip(12);
+        skipValues(layout.valueSize, "root tile value");
+        checkBools(1, "root tile active flag");
+      }
       int childLog2 = 0;
       for (int l : layout.log2) childLog2 += l;
       std::array<int32_t, 3> prev{};
@@ -406,20 +436,20 @@ class StructureCheck {
     int8_t meta = 0;
     read(&meta, 1);
     const size_t vs = layout_.valueSize;
-    if (meta == 2 || meta == 4 || meta == 5) skip(meta == 5 ? 2 * vs : vs);
+    if (meta == 2 || meta == 4 || meta == 5) skipValues(meta == 5 ? 2 * vs : vs, "inactive value");
     if (meta == 3 || meta == 4 || meta == 5) skip(maskBytes);
     const uint64_t n = (compression_ & openvdb::io::COMPRESS_ACTIVE_MASK) && meta != 6 ? active : count;
     if (half_ && n == 0) return;  // HalfReader reads nothing for no values
     const uint64_t bytes = n * (half_ ? layout_.halfSize : vs);
     if (!(compression_ & (openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ZIP))) {
-      skip(bytes);
+      skipValues(bytes, "node values");
       return;
     }
     const int64_t chunk = get<int64_t>();
     if (chunk <= 0) {
       if (chunk == std::numeric_limits<int64_t>::min() || uint64_t(-chunk) != bytes)
         corrupt(fmt::format("uncompressed chunk size {} ({} expected)", chunk, bytes));
-      skip(bytes);
+      skipValues(bytes, "node values");
     } else {
       if (uint64_t(chunk) > left())
         corrupt(fmt::format("compressed chunk size {} ({} bytes left in the grid)", chunk, left()));
@@ -438,6 +468,7 @@ class StructureCheck {
         if (uncompress(out_buf_.data(), &unzipped, in_buf_.data(), uLong(chunk)) != Z_OK || unzipped != bytes)
           corrupt(fmt::format("zip chunk (does not decompress to {} bytes)", bytes));
       }
+      if (boolValues() && !allBools(out_buf_.data(), bytes)) corrupt("node values (a byte other than 0 or 1)");
     }
   }
 
@@ -452,6 +483,7 @@ class StructureCheck {
   bool half_ = false;
   std::vector<uint32_t> leafActive_;  // active voxels per leaf, in file order
   std::vector<unsigned char> in_buf_, out_buf_;  // one compressed chunk and its decompressed bytes
+  std::vector<unsigned char> bool_buf_;          // bytes read as bools
   std::vector<bool> checked_;
   std::map<std::string, bool> checkedByName_;
 };

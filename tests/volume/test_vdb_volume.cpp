@@ -425,6 +425,65 @@ TEST_F(VdbTest, LyingChunkSizesAreErrors) {
   EXPECT_NO_THROW(describeVdbFile(good));
 }
 
+// OpenVDB reads a bool as a byte of the file and loads it as a bool, undefined behaviour for a byte
+// other than 0 or 1 (tests/fuzz found a root tile's active flag of 128). Each kind of bool it reads
+// (a bool metadata entry of the file and of a grid, a root tile's active flag, a bool tree's tile
+// value), set to 128 in a valid file, is a clean error that says which.
+TEST_F(VdbTest, BytesReadAsBoolsMustBeZeroOrOne) {
+  auto density = blob();
+  density->insertMeta("flag", openvdb::BoolMetadata(true));
+  density->tree().addTile(3, openvdb::Coord(8192, 8192, 8192), 0.25f, false);  // a root tile
+  auto mask = openvdb::BoolGrid::create(false);
+  mask->setName("mask");
+  mask->tree().addTile(3, openvdb::Coord(-4096, 4096, 8192), true, false);
+  openvdb::MetaMap fileMeta;
+  fileMeta.insertMeta("file_flag", openvdb::BoolMetadata(true));
+  const fs::path good = dir_ / "bools.vdb";
+  {
+    openvdb::io::File f(good.string());
+    f.write({density, mask}, fileMeta);
+    f.close();
+  }
+  ASSERT_NO_THROW(describeVdbFile(good)) << messageOf([&] { describeVdbFile(good); });
+  std::string bytes;
+  {
+    std::ifstream in(good, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  auto le = [](std::initializer_list<int32_t> ints) {
+    std::string out;
+    for (int32_t i : ints) out.append(reinterpret_cast<const char*>(&i), 4);
+    return out;
+  };
+  const float quarter = 0.25f;
+  const std::string boolMeta = le({4}) + "bool" + le({1}) + "\x01";
+  struct Case {
+    std::string pattern;  // the bool is the pattern's last byte
+    std::string what;
+  };
+  const Case cases[] = {
+      {le({9}) + "file_flag" + boolMeta, "bool metadata 'file_flag'"},
+      {le({4}) + "flag" + boolMeta, "bool metadata 'flag'"},
+      {le({8192, 8192, 8192}) + std::string(reinterpret_cast<const char*>(&quarter), 4) + std::string(1, '\0'),
+       "root tile active flag"},
+      {le({-4096, 4096, 8192}) + "\x01", "root tile value"},
+  };
+  for (const Case& c : cases) {
+    const size_t at = bytes.find(c.pattern);
+    ASSERT_NE(at, std::string::npos) << c.what;
+    ASSERT_EQ(bytes.find(c.pattern, at + 1), std::string::npos) << c.what;
+    std::string bad = bytes;
+    bad[at + c.pattern.size() - 1] = char(0x80);
+    const fs::path p = writeBytes("bool128.vdb", bad);
+    const std::string m = messageOf([&] {
+      describeVdbFile(p);
+      loadVolumeMesh(desc(p));
+    });
+    EXPECT_NE(m.find(p.string() + ": corrupt OpenVDB file"), std::string::npos) << c.what << ": " << m;
+    EXPECT_NE(m.find(c.what + " (a byte other than 0 or 1)"), std::string::npos) << m;
+  }
+}
+
 TEST(VdbShared, BlenderFluidFile) {
   const fs::path p = fs::path(NEBEL_SHARED_DATA) / "vdb" / "fluid_data_0190.vdb";
   if (!fs::exists(p)) GTEST_SKIP() << p << " not present";
