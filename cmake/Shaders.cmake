@@ -9,7 +9,8 @@ function(nebel_add_shader_library target)
   set(includes "")
   foreach(entry IN LISTS ARG_SOURCES)
     # "name.frag" compiles that file; "variant.frag=name.frag:A=1,B=2" compiles name.frag with -DA=1
-    # -DB=2 under the name variant.frag (one source, several shaders: glsl/CMakeLists.txt).
+    # -DB=2 under the name variant.frag (one source, several shaders: glsl/CMakeLists.txt). A source
+    # is relative to the calling directory, or absolute (a generated file).
     set(defines)
     if(entry MATCHES "^([^=]+)=([^:]+):(.*)$")
       set(name ${CMAKE_MATCH_1})
@@ -22,14 +23,17 @@ function(nebel_add_shader_library target)
       set(src ${entry})
       get_filename_component(name ${src} NAME)
     endif()
+    if(NOT IS_ABSOLUTE ${src})
+      set(src ${CMAKE_CURRENT_SOURCE_DIR}/${src})
+    endif()
     string(MAKE_C_IDENTIFIER ${name} ident)
     set(header ${outDir}/${name}.h)
     add_custom_command(
       OUTPUT ${header}
       COMMAND Vulkan::glslangValidator --target-env vulkan1.3 -V --quiet
               -I${CMAKE_CURRENT_SOURCE_DIR} ${defines} --vn spv_${ident}
-              --depfile ${header}.d -o ${header} ${CMAKE_CURRENT_SOURCE_DIR}/${src}
-      DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${src}
+              --depfile ${header}.d -o ${header} ${src}
+      DEPENDS ${src}
       DEPFILE ${header}.d
       COMMENT "glslang ${name}"
       VERBATIM)

@@ -78,10 +78,10 @@ struct VolumeUniforms {
 #define NEBEL_EXPLICIT 16u      // with NEBEL_LOD: the per-frame list holds explicit tets (EXPLICIT_STRIDE uints
                                 // a tet: camera-relative vertices and their keys), e.g. preintegrated fog prisms
 
-// counts.w methods.
-#define NEBEL_METHOD_PREINTEGRATED 0u
-#define NEBEL_METHOD_EXACT 1u
-#define NEBEL_METHOD_PCP 2u
+// counts.w: what the volume's method asks of the passes before the raster (src/render/volume_raster.h
+// VolumeMethodRow).
+#define NEBEL_METHOD_UNORDERED 1u       // adds in any order (pcp): no sort keys
+#define NEBEL_METHOD_EXACT_SEGMENTS 2u  // every fan carries its tet: the fragment intersects its planes
 
 // Fan vertex mode (high bit of FanVertex.id): the fragment computes the segment exactly from the
 // tet's planes (the tet crosses the near plane, or method exact).

@@ -102,7 +102,7 @@ void main() {
   float s[4] = float[4](sv.x, sv.y, sv.z, sv.w);
   uint base = local * 5u;
   // Cloud fragments need the barycentrics (for g): every cloud fan is exact.
-  bool exactMethod = volume.counts.w == NEBEL_METHOD_EXACT || (volume.counts.z & NEBEL_CLOUD) != 0u;
+  bool exactMethod = (volume.counts.w & NEBEL_METHOD_EXACT_SEGMENTS) != 0u || (volume.counts.z & NEBEL_CLOUD) != 0u;
   float near = frame.depthRange.x;
   vec3 forward = frame.cameraForward.xyz;
   float depth[4];

@@ -86,7 +86,7 @@ void main() {
   first = subgroupBroadcastFirst(first) + subgroupExclusiveAdd(mine);
   for (uint p = 0u; p < 6u; ++p) {
     if ((mask & (1u << p)) == 0u) continue;
-    if (volume.counts.w != NEBEL_METHOD_PCP) keys[first] = tetKeys[p];  // pcp adds in any order: no sort, no keys
+    if ((volume.counts.w & NEBEL_METHOD_UNORDERED) == 0u) keys[first] = tetKeys[p];  // pcp: no sort, no keys
     ids[first] = (volume.counts.z & NEBEL_CELLS) != 0u ? cell : cell * 6u + p;
     ++first;
   }

@@ -1,12 +1,17 @@
-// The volume fragment stage, shared by the three methods (define NEBEL_RASTER before including):
-// obtain the segment of this pixel's ray in the tet (interpolated fan attributes, or exactly from the
-// tet's planes), clip it per fragment against the near plane and the opaque depth (terrain and ground
-// cut clouds, a camera inside a cloud sees it), then integrate: table, exact, or emission only.
-// NEBEL_RASTER is 0 (preintegrated), 1 (exact) or 2 (pcp): plain integers for the preprocessor.
+// The volume fragment stage, shared by every method: obtain the segment of this pixel's ray in the tet
+// (interpolated fan attributes, or exactly from the tet's planes), clip it per fragment against the near
+// plane and the opaque depth (terrain and ground cut clouds, a camera inside a cloud sees it), then
+// integrate it with the method.
+// A method is one file, glsl/volume_methods/<name>.glsl, included after this one (glsl/CMakeLists.txt
+// generates the fragment shader of each method for every tet source and primitive). It defines the
+// three functions declared below and whatever bindings it reads (preint: the table).
 // NEBEL_PRIMITIVE is 0 (one fragment per tet: Shirley-Tuchman fans) or 1 (one fragment per lattice
 // cell: the fragment splits its ray at the cell's Kuhn planes and integrates each tet's piece).
 // NEBEL_TET_SOURCE picks where the tets come from (volume_source.glsl; cells are the lattice's).
 #extension GL_GOOGLE_include_directive : require
+#ifndef NEBEL_PRIMITIVE
+#define NEBEL_PRIMITIVE 0
+#endif
 #include "shared.h"
 #include "volume_common.glsl"
 
@@ -21,9 +26,6 @@ layout(set = 0, binding = NEBEL_VOL_DEPTH) uniform sampler2D opaqueDepth;
 // Optics cloud: g per mesh vertex (rgb) from the radiance pass (for other volumes the source's
 // primitive buffer is bound here, never read: kCloud is off).
 layout(std430, set = 0, binding = NEBEL_VOL_RADIANCE) readonly buffer Radiance { vec4 radiance[]; };
-#if NEBEL_RASTER == 0
-layout(set = 0, binding = NEBEL_VOL_TABLE) uniform sampler3D preintTable;
-#endif
 
 // Specialization constant 0: the volume's media can exceed NEBEL_TABLE_MAX_TEXEL_DEPTH (the host
 // knows from rho's steepest slope and the longest tet edge); off, the exact fallback is compiled out,
@@ -134,84 +136,13 @@ bool tetSegment(uint tet, vec3 dir, out float tIn, out float tOut, out float sIn
   return true;
 }
 
-// Mean of e over s from a to b: exact for piecewise-linear e (trapezoids between the knots).
-vec3 emissionAt(float s) {
-  vec3 e;
-  float r;
-  nebelTransferAt(nebelUpperBound(s), s, e, r);
-  return e;
-}
-
-vec3 meanEmission(float a, float b) {
-  float lo = min(a, b), hi = max(a, b);
-  vec3 eLo = emissionAt(lo), eHi = emissionAt(hi);
-  if (!(hi - lo > 1e-7 * max(abs(hi), 1e-30))) return 0.5 * (eLo + eHi);
-  int last = nebelLowerBound(hi);  // knots [first, last) lie strictly inside (lo, hi)
-  vec3 sum = vec3(0.0);
-  float x0 = lo;
-  vec3 e0 = eLo;
-  for (int k = nebelUpperBound(lo); k < last; ++k) {
-    float x1 = nebelTransfer.knots[k].s;
-    vec3 e1 = nebelTransfer.knots[k].emission.rgb;
-    sum += 0.5 * (e0 + e1) * (x1 - x0);
-    x0 = x1;
-    e0 = e1;
-  }
-  sum += 0.5 * (e0 + eHi) * (hi - x0);
-  return sum / (hi - lo);
-}
-
-#ifndef NEBEL_PRIMITIVE
-#define NEBEL_PRIMITIVE 0
-#endif
-
+// The method (glsl/volume_methods/<name>.glsl):
 // One piece of a ray with s from s0 to s1 over len metres: (premultiplied radiance, optical depth).
-vec4 integratePiece(float s0, float s1, float len) {
-#if NEBEL_RASTER == 0
-  // Where the table cannot resolve the segment (its optical depth jumps between neighbouring scalar
-  // texels), integrate it exactly: a few fragments at opaque silhouettes pay, the rest look it up.
-  if (kTableFallback && len * volume.tableLimits.x > NEBEL_TABLE_MAX_TEXEL_DEPTH) return segmentIntegralExact(s0, s1, len);
-  vec3 tc = nebelPreintTexCoord(s0, s1, len, volume.tableRange.x, volume.tableRange.y, volume.tableRange.z,
-                                volume.tableRange.w, volume.tableSize.w, volume.tableSize.xyz);
-  vec4 seg = texture(preintTable, tc);
-  return vec4(seg.rgb, max(seg.a, 0.0));
-#elif NEBEL_RASTER == 1
-  return segmentIntegralExact(s0, s1, len);
-#else
-  return vec4(len * meanEmission(s0, s1), 0.0);  // PCP: emission only
-#endif
-}
-
-// One piece of a cloud ray: density f0 -> f1 and radiance g0 -> g1 over len metres.
-vec4 integrateCloud(float f0, float f1, vec3 g0, vec3 g1, float len) {
-  float k = volume.cloud.a;
-  vec3 albedo = volume.cloud.rgb;
-  f0 = max(f0, 0.0);
-  f1 = max(f1, 0.0);
-#if NEBEL_RASTER == 0
-  // The seed's trick: the table holds kappa(g) = g x rho_max pre-integrated at rho_max; the segment is
-  // stretched to l' = l x rho(f) / rho_max, rho(f) its mean extinction (the optical depth is exact).
-  // g is rgb: one lookup per channel (the table is linear in kappa, so channels are independent).
-  // Where the density changes by more than NEBEL_CLOUD_MAX_DEPTH_CHANGE in optical depth along the
-  // segment, the stretched uniform segment weights the emission too wrongly: integrate exactly.
-  if (kTableFallback && k * abs(f1 - f0) * len > NEBEL_CLOUD_MAX_DEPTH_CHANGE)
-    return cloudSegmentExact(f0, f1, g0, g1, len, k, albedo);
-  float tau = 0.5 * k * (f0 + f1) * len;
-  float lp = tau / volume.tableLimits.y;
-  vec3 c;
-  for (int ch = 0; ch < 3; ++ch) {
-    vec3 tc = nebelPreintTexCoord(g0[ch], g1[ch], lp, volume.tableRange.x, volume.tableRange.y, volume.tableRange.z,
-                                  volume.tableRange.w, volume.tableSize.w, volume.tableSize.xyz);
-    c[ch] = texture(preintTable, tc).r;
-  }
-  return vec4(albedo * c, tau);
-#elif NEBEL_RASTER == 1
-  return cloudSegmentExact(f0, f1, g0, g1, len, k, albedo);
-#else
-  // PCP: emission only, l x the exact mean of albedo x g x k f (linear x linear).
-  return vec4(len * k * albedo * (2.0 * g0 * f0 + g0 * f1 + g1 * f0 + 2.0 * g1 * f1) / 6.0, 0.0);
-#endif
-}
+vec4 integratePiece(float s0, float s1, float len);
+// One piece of a cloud ray (optics cloud): density f0 -> f1 and radiance g0 -> g1 over len metres.
+vec4 integrateCloud(float f0, float f1, vec3 g0, vec3 g1, float len);
+// The fragment's output from the radiance and optical depth of its pieces (the method's blend).
+vec4 fragmentColor(vec3 radiance, float tau);
 
 #if NEBEL_PRIMITIVE == 1
 // The scalar at cell-local u inside Kuhn tet (a0, a1, a2) (the tet where u[a0] >= u[a1] >= u[a2]):
@@ -294,11 +225,7 @@ void main() {
     radiance += exp(-tau) * piece.rgb;
     tau += piece.a;
   }
-#if NEBEL_RASTER == 2
-  outColor = vec4(radiance, 0.0);
-#else
-  outColor = vec4(radiance, alphaFromTau(tau));
-#endif
+  outColor = fragmentColor(radiance, tau);
 }
 #else
 void main() {
@@ -337,11 +264,7 @@ void main() {
   float len = (b - a) * metresPerDepth;
 
   vec4 seg = kCloud ? integrateCloud(s0, s1, mix(gf, gb, fa), mix(gf, gb, fb), len) : integratePiece(s0, s1, len);
-#if NEBEL_RASTER == 2
-  outColor = vec4(seg.rgb, 0.0);  // PCP: emission only, added
-#else
-  outColor = vec4(seg.rgb, alphaFromTau(seg.a));
-#endif
+  outColor = fragmentColor(seg.rgb, seg.a);
 }
 #endif  // NEBEL_PRIMITIVE
 

@@ -1,6 +1,7 @@
 // The one spelling of every scene enum: what scene files and --set accept, what messages, the bench's
-// rows and the viewer print. A table per enum lists {value, "name"} in the order messages list them;
-// enumName / parseEnum / enumNameList work on any enum that has a table.
+// rows and the viewer print. Each enum's table of {value, "name"} (in the order messages list them)
+// sits beside the enum in core/scene.h with its enumTable overload; enumName / parseEnum / enumNameList
+// work on any enum that has one.
 #pragma once
 
 #include "core/scene.h"
@@ -12,46 +13,6 @@
 #include <vector>
 
 namespace nebel {
-
-template <typename E>
-struct EnumName {
-  E value;
-  std::string_view name;
-};
-
-inline constexpr EnumName<Tonemap> kTonemapNames[] = {
-    {Tonemap::Aces, "aces"}, {Tonemap::Reinhard, "reinhard"}, {Tonemap::None, "none"}};
-inline constexpr EnumName<VolumeMethod> kVolumeMethodNames[] = {
-    {VolumeMethod::Preintegrated, "preintegrated"}, {VolumeMethod::Exact, "exact"}, {VolumeMethod::Pcp, "pcp"}};
-inline constexpr EnumName<VolumeOptics> kVolumeOpticsNames[] = {
-    {VolumeOptics::Emissive, "emissive"}, {VolumeOptics::Cloud, "cloud"}};
-inline constexpr EnumName<CloudType> kCloudTypeNames[] = {{CloudType::Cumulus, "cumulus"},
-                                                           {CloudType::Stratus, "stratus"},
-                                                           {CloudType::Cirrus, "cirrus"},
-                                                           {CloudType::Cumulonimbus, "cumulonimbus"}};
-inline constexpr EnumName<FogMethod> kFogMethodNames[] = {{FogMethod::Pcp, "pcp"},
-                                                           {FogMethod::PcpPrisms, "pcp_prisms"},
-                                                           {FogMethod::PcpMultipass, "pcp_multipass"},
-                                                           {FogMethod::Mip, "mip"},
-                                                           {FogMethod::Preintegrated, "preintegrated"}};
-inline constexpr EnumName<VolumePrimitive> kVolumePrimitiveNames[] = {
-    {VolumePrimitive::Tets, "tets"}, {VolumePrimitive::Cells, "cells"}};
-inline constexpr EnumName<PreintPrecision> kPreintPrecisionNames[] = {
-    {PreintPrecision::Float, "float"}, {PreintPrecision::Half, "half"}};
-inline constexpr EnumName<PreintLAxis> kPreintLAxisNames[] = {
-    {PreintLAxis::Log1p, "log1p"}, {PreintLAxis::Linear, "linear"}};
-inline constexpr EnumName<SortKey> kSortKeyNames[] = {{SortKey::Exact, "exact"}, {SortKey::Centroid, "centroid"}};
-
-// The table of E, found by overload (the argument only selects it). A new enum: a table and a line here.
-constexpr std::span<const EnumName<Tonemap>> enumTable(Tonemap) { return kTonemapNames; }
-constexpr std::span<const EnumName<VolumeMethod>> enumTable(VolumeMethod) { return kVolumeMethodNames; }
-constexpr std::span<const EnumName<VolumeOptics>> enumTable(VolumeOptics) { return kVolumeOpticsNames; }
-constexpr std::span<const EnumName<CloudType>> enumTable(CloudType) { return kCloudTypeNames; }
-constexpr std::span<const EnumName<FogMethod>> enumTable(FogMethod) { return kFogMethodNames; }
-constexpr std::span<const EnumName<VolumePrimitive>> enumTable(VolumePrimitive) { return kVolumePrimitiveNames; }
-constexpr std::span<const EnumName<PreintPrecision>> enumTable(PreintPrecision) { return kPreintPrecisionNames; }
-constexpr std::span<const EnumName<PreintLAxis>> enumTable(PreintLAxis) { return kPreintLAxisNames; }
-constexpr std::span<const EnumName<SortKey>> enumTable(SortKey) { return kSortKeyNames; }
 
 template <typename E>
 concept NamedEnum = requires(E e) { enumTable(e); };

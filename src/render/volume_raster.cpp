@@ -14,9 +14,10 @@ namespace {
 constexpr VkDeviceSize kMaxFanBytes = 80u << 20;  // one chunk's vertices: within lavapipe's 128 MiB storage range
 
 constexpr VolumeMethodRow kMethods[] = {
-    {VolumeMethod::Preintegrated, "preint", NEBEL_METHOD_PREINTEGRATED, true, true, vk::Blend::Premultiplied},
-    {VolumeMethod::Exact, "exact", NEBEL_METHOD_EXACT, false, true, vk::Blend::Premultiplied},
-    {VolumeMethod::Pcp, "pcp", NEBEL_METHOD_PCP, false, false, vk::Blend::Additive},
+    // method                    shader     table  ordered exactSegments blend
+    {VolumeMethod::Preintegrated, "preint", true, true, false, vk::Blend::Premultiplied},
+    {VolumeMethod::Exact, "exact", false, true, true, vk::Blend::Premultiplied},
+    {VolumeMethod::Pcp, "pcp", false, false, false, vk::Blend::Additive},
 };
 
 const char* sourceSuffix(TetSourceKind k) {
@@ -33,6 +34,10 @@ const VolumeMethodRow& volumeMethodRow(VolumeMethod m) {
   auto it = std::find_if(std::begin(kMethods), std::end(kMethods), [&](const VolumeMethodRow& r) { return r.method == m; });
   NEBEL_CHECK(it != std::end(kMethods), "volume method {} has no row", int(m));
   return *it;
+}
+
+uint32_t volumeMethodFlags(const VolumeMethodRow& row) {
+  return (row.ordered ? 0u : NEBEL_METHOD_UNORDERED) | (row.exactSegments ? NEBEL_METHOD_EXACT_SEGMENTS : 0u);
 }
 
 VolumeRaster::VolumeRaster(vk::Context& ctx, const VolumeRasterDesc& desc) : ctx_(ctx) {

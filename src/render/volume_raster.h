@@ -19,17 +19,20 @@ struct VolumeTargets {
   VkBuffer frameUniforms;
 };
 
-// One row per volume method: adding a method is a row here, its fragment shader (glsl/volume_<shader>.frag,
-// compiled per source in glsl/CMakeLists.txt) and its value and name in core/scene.h.
+// One row per volume method (kMethods in volume_raster.cpp). Adding a method touches three files: its
+// value and name in core/scene.h, its row there, and its integration in glsl/volume_methods/<shader>.glsl
+// (glsl/CMakeLists.txt compiles that for every source and primitive; docs/architecture.md).
 struct VolumeMethodRow {
   VolumeMethod method;
-  const char* shader;  // glsl/volume_<shader>.frag, glsl/volume_cells_<shader>.frag
-  uint32_t id;         // VolumeUniforms counts.w (glsl/shared.h NEBEL_METHOD_*)
+  const char* shader;  // glsl/volume_methods/<shader>.glsl
   bool table;          // integrates against the pre-integration table
   bool ordered;        // composites back to front (else emission adds in any order: no keys, no sort)
+  bool exactSegments;  // every fan carries its tet for the fragment to intersect (else only near-plane ones)
   vk::Blend blend;
 };
 const VolumeMethodRow& volumeMethodRow(VolumeMethod m);
+// VolumeUniforms counts.w for the method (glsl/shared.h NEBEL_METHOD_*).
+uint32_t volumeMethodFlags(const VolumeMethodRow& row);
 
 struct VolumeRasterDesc {
   TetSourceKind source = TetSourceKind::Lattice;

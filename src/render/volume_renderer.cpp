@@ -178,7 +178,7 @@ void VolumeRenderer::writeUniforms(const Camera& camera) {
       centroidKey_ ? float(double(maxKey_) / (glm::length(boundsCentre_ - camera.eye) + boundsRadius_ + 1e-30)) : 0.0f;
   u.eyeLattice = glm::vec4(glm::vec3(latticeFromWorld_ * glm::dvec4(camera.eye, 1.0)), keyPerMetre);
   u.vertexDims = glm::ivec4(vertexDims_, 0);
-  u.counts = glm::uvec4(cellCount_, maxKey_, flags_, volumeMethodRow(method_).id);
+  u.counts = glm::uvec4(cellCount_, maxKey_, flags_, volumeMethodFlags(volumeMethodRow(method_)));
   const PreintParams& p = preintParams();
   u.tableRange = glm::vec4(float(p.sMin), float(p.sMax), float(p.lMax), float(p.lScale));
   u.tableSize = glm::ivec4(p.resolution, int(p.axis));

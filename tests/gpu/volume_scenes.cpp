@@ -1,6 +1,7 @@
 // Small in-memory volume scenes for the GPU tests.
 #include "volume_scenes.h"
 
+#include "core/enum_names.h"
 #include "optics/reference.h"
 #include "volume/vdb_volume.h"
 
@@ -72,13 +73,13 @@ PixelBudget pixelBudget(VolumeMethod m) {
 }
 
 const char* methodName(VolumeMethod m) {
-  return m == VolumeMethod::Preintegrated ? "preintegrated" : m == VolumeMethod::Exact ? "exact" : "pcp";
+  return enumName(m).data();  // the table's names are string literals
 }
 
 std::vector<Variant> allVariants() {
   std::vector<Variant> v;
   for (VolumePrimitive p : {VolumePrimitive::Tets, VolumePrimitive::Cells})
-    for (VolumeMethod m : {VolumeMethod::Preintegrated, VolumeMethod::Exact, VolumeMethod::Pcp}) v.push_back({m, p});
+    for (const EnumName<VolumeMethod>& m : kVolumeMethodNames) v.push_back({m.value, p});  // every method
   return v;
 }
 

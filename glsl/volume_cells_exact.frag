@@ -1,7 +1,0 @@
-#version 460
-// Volume fragments, method exact, one fragment per lattice cell (see volume_raster.glsl).
-#extension GL_GOOGLE_include_directive : require
-#include "shared.h"
-#define NEBEL_RASTER 1
-#define NEBEL_PRIMITIVE 1
-#include "volume_raster.glsl"
