@@ -18,6 +18,7 @@
 #include <blosc.h>
 #include <zlib.h>
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -88,6 +89,14 @@ class StructureCheck {
     read(&hasGridOffsets, 1);
     char uuid[36];
     read(uuid, 36);
+    // OpenVDB parses the UUID with boost's formatted operator>>, which skips whitespace anywhere in it:
+    // a form feed inside shifts every later read by a byte (tests/fuzz: a 7 KB file then asked for a
+    // 1.9 GB descriptor name). Only the canonical form (8-4-4-4-12 hex digits) reads as 36 bytes.
+    for (int i = 0; i < 36; ++i) {
+      const bool dash = i == 8 || i == 13 || i == 18 || i == 23;
+      if (dash ? uuid[i] != '-' : !std::isxdigit(static_cast<unsigned char>(uuid[i])))
+        corrupt("file UUID (not 8-4-4-4-12 hex digits)");
+    }
     checkMetaMap(nullptr);
     if (!hasGridOffsets)
       fail("{}: OpenVDB file written as a stream (no grid offsets); nebel reads only files written with offsets",

@@ -10,6 +10,7 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/LevelSetSphere.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -482,6 +483,31 @@ TEST_F(VdbTest, BytesReadAsBoolsMustBeZeroOrOne) {
     EXPECT_NE(m.find(p.string() + ": corrupt OpenVDB file"), std::string::npos) << c.what << ": " << m;
     EXPECT_NE(m.find(c.what + " (a byte other than 0 or 1)"), std::string::npos) << m;
   }
+}
+
+// OpenVDB reads the file's UUID with a formatted stream operator that skips whitespace, so a form feed
+// inside it shifted every later read by one byte (tests/fuzz: 13 GB from a 7 KB file). Anything but
+// the canonical 8-4-4-4-12 hex digits is refused; the canonical form in either case is read.
+TEST_F(VdbTest, UuidMustBeCanonical) {
+  const fs::path good = write("uuid.vdb", {blob()});
+  std::string bytes;
+  {
+    std::ifstream in(good, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const size_t uuidAt = 8 + 4 + 4 + 4 + 1;  // magic, format version, library version, grid offsets flag
+  ASSERT_EQ(bytes[uuidAt + 8], '-');
+  for (const auto& [at, c] : std::initializer_list<std::pair<size_t, char>>{{20, '\x0c'}, {0, ' '}, {8, 'a'}, {35, 'g'}}) {
+    std::string bad = bytes;
+    bad[uuidAt + at] = c;
+    const fs::path p = writeBytes("bad-uuid.vdb", bad);
+    const std::string m = messageOf([&] { describeVdbFile(p); });
+    EXPECT_NE(m.find(p.string() + ": corrupt OpenVDB file (bad file UUID"), std::string::npos) << m;
+  }
+  std::string upper = bytes;
+  for (size_t i = 0; i < 36; ++i) upper[uuidAt + i] = char(std::toupper(static_cast<unsigned char>(upper[uuidAt + i])));
+  const fs::path p = writeBytes("upper-uuid.vdb", upper);
+  EXPECT_NO_THROW(loadVolumeMesh(desc(p))) << messageOf([&] { loadVolumeMesh(desc(p)); });
 }
 
 TEST(VdbShared, BlenderFluidFile) {
