@@ -527,6 +527,32 @@ def markdown(rows):
     return "\n".join(fmt_row(row, widths) for row in out)
 
 
+def summary(rows):
+    """Two compact tables (speed; error) with one row per cloud and distance."""
+    g = {}
+    for r in rows:
+        g.setdefault((int(r["size"]), float(r["distance_m"])), {})[r["renderer"]] = r
+    prims = [k for k in next(iter(g.values())) if k.startswith("nebel")] if g else []
+    speed = [["cloud", "tets", "camera", "covered", "VTK PT s/frame"] +
+             sum([[f"{p} s/frame", "VTK / " + p.split()[1]] for p in prims], [])]
+    err = [["cloud", "camera"] + [f"{k}: mean rel, mean ratio, max, rms" for k in ["VTK PT"] + prims +
+                                  ["reference in 8 bits"]]]
+    e = lambda r: "%.2g, %.4f, %.2g, %.2g" % (float(r["mean_rel"]), float(r["mean_ratio"]), float(r["max_abs"]),
+                                              float(r["rms"]))
+    for (n, d), by in sorted(g.items()):
+        v = by["VTK PT"]
+        speed.append([f"{n}^3", f"{int(v['tets']):,}", f"{d:.2f} m", f"{float(v['coverage']) * 100:.0f}%",
+                      "%.3f" % float(v["frame_s"])] +
+                     sum([["%.3f" % float(by[p]["frame_s"]), "%.2fx" % float(by[p]["vtk_over"])] for p in prims], []))
+        err.append([f"{n}^3", f"{d:.2f} m"] + [e(by[k]) for k in ["VTK PT"] + prims + ["reference in 8 bits"]])
+    out = []
+    for t in (speed, err):
+        t.insert(1, ["---"] * len(t[0]))
+        widths = [max(len(str(row[i])) for row in t) for i in range(len(t[0]))]
+        out.append("\n".join(fmt_row(row, widths) for row in t))
+    return "\n\n".join(out)
+
+
 def main():
     ap = argparse.ArgumentParser(description="nebel against VTK's projected tetrahedra (see the module docstring)")
     ap.add_argument("--sizes", default="32,48,64,96,128", help="cloud sizes n (n^3 voxels), comma-separated")
@@ -546,6 +572,7 @@ def main():
                     help="first wait (up to --wait-max s) for the 1-minute load average to fall below LOAD")
     ap.add_argument("--wait-max", type=float, default=1200.0)
     ap.add_argument("--vtk-model", action="store_true", help="only measure VTK's optical model on slabs")
+    ap.add_argument("--tables", metavar="CSV", help="only print the tables of an earlier run's bench_peers.csv")
     ap.add_argument("--vtk-worker", help=argparse.SUPPRESS)
     ap.add_argument("--vtk-model-worker", help=argparse.SUPPRESS)
     a = ap.parse_args()
@@ -554,6 +581,17 @@ def main():
         return vtk_bench(json.load(open(a.vtk_worker)))
     if a.vtk_model_worker:
         return vtk_model(json.load(open(a.vtk_model_worker)))
+    if a.tables:
+        rows = list(csv.DictReader(open(a.tables)))
+        for r in rows:
+            for k in ("size", "tets"):
+                r[k] = int(r[k])
+            for k in ("distance_m", "coverage"):
+                r[k] = float(r[k])
+            for k in ("frame_s", "first_s", "vtk_over", "mean_rel", "mean_ratio", "max_abs", "rms"):
+                r[k] = float(r[k]) if r[k] != "" else ""
+        log(summary(rows) + "\n\n" + markdown(rows))
+        return 0
     os.makedirs(a.out, exist_ok=True)
     if a.vtk_model:
         job = {"result": os.path.join(a.out, "vtk_model.json")}
@@ -661,7 +699,7 @@ def main():
               "%dx%d, fov %.0f deg, %d frames after the first, orbit %g deg a frame; %s"
               % (info.get("device", "?"), info.get("vtk", "?"), info.get("gl", "?"), info.get("msaa", 0),
                  a.width, a.height, FOV_Y, a.frames, a.orbit, machine))
-    table = markdown(rows)
+    table = summary(rows) + "\n\n" + markdown(rows)
     fields = ["size", "tets", "distance_m", "coverage", "renderer", "frame_s", "first_s", "vtk_over", "mean_rel",
               "mean_ratio", "max_abs", "rms", "setup_s", "all_frames_s", "width", "height", "frames", "orbit_deg"]
     with open(os.path.join(a.out, "bench_peers.csv"), "w", newline="") as f:
