@@ -15,8 +15,23 @@ double maxThickness(const HeightField& map, const FogLayerDesc& d) {
   return double(m) * d.thicknessScale;
 }
 
-HeightField thicknessOf(const FogLayerDesc& f, const HeightField& base) {
-  return f.procedural ? proceduralFogMap(base, f.seed, std::max(base.width, base.height)) : readHeightMap(f.thicknessMap);
+// A map and the scene keys that name it and its scale, for messages.
+struct MapKeys {
+  std::string map, scale;  // "terrain.height_map", "terrain.height_scale"
+};
+
+// Reads a height or thickness map and checks it at once, naming its key and file: before anything is
+// made from it (the procedural fog is generated from the terrain's map and blamed itself for a 1x1 one).
+HeightField readMap(const std::filesystem::path& file, const MapKeys& keys) {
+  HeightField map = readHeightMap(file);
+  // The map spans the terrain from its first to its last row and column.
+  if (map.width < 2 || map.height < 2)
+    fail("{}: {}: the map is {}x{} pixels; it needs at least 2x2", keys.map, file.string(), map.width, map.height);
+  return map;
+}
+
+HeightField thicknessOf(const FogLayerDesc& f, const HeightField& base, const MapKeys& keys) {
+  return f.procedural ? proceduralFogMap(base, f.seed, std::max(base.width, base.height)) : readMap(f.thicknessMap, keys);
 }
 
 }  // namespace
@@ -26,12 +41,12 @@ TerrainData loadTerrain(const SceneDesc& scene) {
   const TerrainDesc& terrain = scene.terrain;
   TerrainData data;
   data.heights = terrain.procedural ? proceduralTerrain(terrain.seed, terrain.proceduralResolution)
-                                    : readHeightMap(terrain.heightMap);
+                                    : readMap(terrain.heightMap, {"terrain.height_map", "terrain.height_scale"});
   // The ground fog: its roughness merged into the terrain's own LOD, its prisms on the terrain mesh.
   const bool ground = scene.fog.hasGround();
   HeightField fogMap;
   if (ground) {
-    fogMap = thicknessOf(scene.fog, data.heights);
+    fogMap = thicknessOf(scene.fog, data.heights, {"fog.thickness_map", "fog.thickness_scale"});
     FogLayerData g;
     g.name = "ground";
     g.thicknessMaxMetres = maxThickness(fogMap, scene.fog);
@@ -40,19 +55,21 @@ TerrainData loadTerrain(const SceneDesc& scene) {
   data.lod = std::make_unique<TerrainLod>(data.heights, ground ? &fogMap : nullptr, terrain, ground ? &scene.fog : nullptr);
   // Extra layers: each its own LOD over its base (the terrain's map or its own), spanning the terrain.
   if (scene.fog.enabled) {
-    for (const FogLayerDesc& d : scene.fog.layers) {
+    for (size_t i = 0; i < scene.fog.layers.size(); ++i) {
+      const FogLayerDesc& d = scene.fog.layers[i];
+      const std::string key = fmt::format("fog.layers.{}", i);
       FogLayerData l;
       l.name = d.name;
       TerrainDesc base = terrain;
       HeightField own;
       if (!d.baseIsTerrain) {
-        own = readHeightMap(d.baseHeightMap);
+        own = readMap(d.baseHeightMap, {key + ".base.height_map", key + ".base.height_scale"});
         base.heightMap = d.baseHeightMap;
         base.heightScale = d.baseHeightScale;
         base.procedural = false;
       }
       const HeightField& baseHeights = d.baseIsTerrain ? data.heights : own;
-      HeightField thickness = thicknessOf(d, baseHeights);
+      HeightField thickness = thicknessOf(d, baseHeights, {key + ".thickness_map", key + ".thickness_scale"});
       l.thicknessMaxMetres = maxThickness(thickness, d);
       l.lod = std::make_unique<TerrainLod>(baseHeights, &thickness, base, &d);
       data.fogLayers.push_back(std::move(l));

@@ -3,6 +3,7 @@
 // built from the maps directly (the renderer's results do not depend on where the terrain was loaded).
 #include "core/error.h"
 #include "terrain/terrain_data.h"
+#include "tests/common/user_error.h"
 
 #include <gtest/gtest.h>
 
@@ -122,4 +123,41 @@ TEST(TerrainData, MissingMapsAreNamed) {
   s.terrain.procedural = false;
   s.terrain.heightMap = fs::temp_directory_path() / "nebel-no-such-height-map.pgm";
   EXPECT_THROW(loadTerrain(s), UserError);
+}
+
+// Issue 14: a map is checked as it is read, the message naming its key and file. A 1x1 height map
+// under procedural fog was reported by the fog map generated from it ("procedural fog map: size 1 out
+// of range"); a layer's base and thickness maps are named by their index.
+TEST(TerrainData, MapsUnderTwoByTwoAreNamedByTheirKey) {
+  const fs::path one = writeFile("one.pgm", std::string("P5 1 1 255\n") + char(128));
+  const fs::path row = writeFile("row.pgm", std::string("P5 5 1 255\n") + std::string(5, char(128)));
+  SceneDesc s = proceduralScene();
+  s.terrain.procedural = false;
+  s.terrain.heightMap = one;
+  std::string m = test::messageOf([&] { loadTerrain(s); });
+  EXPECT_NE(m.find("terrain.height_map: " + one.string() + ": the map is 1x1 pixels; it needs at least 2x2"), std::string::npos) << m;
+  s.terrain.heightMap = row;
+  m = test::messageOf([&] { loadTerrain(s); });
+  EXPECT_NE(m.find("terrain.height_map: " + row.string() + ": the map is 5x1 pixels"), std::string::npos) << m;
+
+  s = proceduralScene();
+  s.fog.procedural = false;
+  s.fog.thicknessMap = one;
+  m = test::messageOf([&] { loadTerrain(s); });
+  EXPECT_NE(m.find("fog.thickness_map: " + one.string()), std::string::npos) << m;
+
+  s = proceduralScene();
+  FogLayerDesc l;
+  l.name = "sky";
+  l.thicknessMap = writeFile("fine.pgm", "P5 2 2 255\n" + std::string(4, char(9)));
+  l.baseIsTerrain = false;
+  l.baseHeightMap = row;
+  s.fog.layers = {l, l};
+  s.fog.layers[0].baseIsTerrain = true;
+  m = test::messageOf([&] { loadTerrain(s); });
+  EXPECT_NE(m.find("fog.layers.1.base.height_map: " + row.string()), std::string::npos) << m;
+  s.fog.layers[1].baseHeightMap = l.thicknessMap;
+  s.fog.layers[1].thicknessMap = one;
+  m = test::messageOf([&] { loadTerrain(s); });
+  EXPECT_NE(m.find("fog.layers.1.thickness_map: " + one.string()), std::string::npos) << m;
 }
