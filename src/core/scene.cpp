@@ -24,7 +24,6 @@ constexpr double kMaxRadiance = 1e9;      // colours, emission per metre
 constexpr double kMaxCoordinate = 1e9;    // camera points, translations (metres)
 constexpr double kMinScale = 1e-6, kMaxScale = 1e6;  // a transform's scale factors
 constexpr double kMaxFar = 1e7;           // camera.far (metres)
-constexpr double kMaxTerrainSize = 1e7;   // terrain.size extents (metres)
 constexpr double kMaxAnisotropy = 1e6;    // a transform's largest scale factor over its smallest
 
 // A JSON value for an error message: invalid UTF-8 replaced (never throws), long values shortened.
@@ -606,8 +605,8 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
       t.proceduralResolution = p.integer("resolution", 513, 17, 8193);
     }
     glm::dvec2 size = r.vector<2>("size", t.sizeMetres);
-    if (!(size.x > 0 && size.y > 0 && size.x <= kMaxTerrainSize && size.y <= kMaxTerrainSize))
-      r.invalid("size", fmt::format("both extents must be in (0, {:g}] metres, got [{}, {}]", kMaxTerrainSize, size.x, size.y));
+    if (!(size.x > 0 && size.y > 0 && size.x <= kMaxTerrainExtentMetres && size.y <= kMaxTerrainExtentMetres))
+      r.invalid("size", fmt::format("both extents must be in (0, {:g}] metres, got [{}, {}]", kMaxTerrainExtentMetres, size.x, size.y));
     t.sizeMetres = size;
     t.heightScale = r.numberIn("height_scale", t.heightScale, 0.0, 1e6, false, false);
     if (r.has("texture")) t.texture = r.file("texture", baseDir);

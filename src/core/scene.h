@@ -105,6 +105,11 @@ struct VolumeDesc {
   double densityScale = 1.0;      // s = densityScale x voxel value
 };
 
+// The terrain's extents in metres: terrain.size, and its maps' vertical extents (|value x height_scale|,
+// |thickness x thickness_scale|, checked as the maps are read): within them the float positions of the
+// terrain, its fog and the camera-relative GPU path stay finite and resolve the terrain.
+inline constexpr double kMaxTerrainExtentMetres = 1e7;
+
 // Terrain from a height map (docs/scene-format.md): elevation = value / maxval x heightScale metres;
 // the map spans sizeMetres in x and z, centred at the origin; column index along +x, row 0 on the -z edge.
 struct TerrainDesc {

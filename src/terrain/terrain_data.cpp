@@ -5,6 +5,7 @@
 #include "core/error.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace nebel {
 namespace {
@@ -22,16 +23,29 @@ struct MapKeys {
 
 // Reads a height or thickness map and checks it at once, naming its key and file: before anything is
 // made from it (the procedural fog is generated from the terrain's map and blamed itself for a 1x1 one).
-HeightField readMap(const std::filesystem::path& file, const MapKeys& keys) {
+// Its metres, |value| x scale, stay within kMaxTerrainExtentMetres, as terrain.size does: an EXR holds
+// any float, and heights of 3e38 x height_scale overflowed the float positions (the terrain vanished,
+// exit 0). PGM and PNG values are at most 1, so only their scale (at most 1e6) bounds them.
+HeightField readMap(const std::filesystem::path& file, double scale, const MapKeys& keys) {
   HeightField map = readHeightMap(file);
   // The map spans the terrain from its first to its last row and column.
   if (map.width < 2 || map.height < 2)
     fail("{}: {}: the map is {}x{} pixels; it needs at least 2x2", keys.map, file.string(), map.width, map.height);
+  size_t largest = 0;
+  for (size_t i = 1; i < map.values.size(); ++i)
+    if (std::abs(map.values[i]) > std::abs(map.values[largest])) largest = i;
+  const double metres = double(map.values[largest]) * scale;
+  if (std::abs(metres) > kMaxTerrainExtentMetres)
+    fail("{}: {}: value {:g} at pixel ({}, {}) x {} {:g} = {:g} m, outside [-{:g}, {:g}] m (the bound of terrain.size)",
+         keys.map, file.string(), map.values[largest], largest % size_t(map.width), largest / size_t(map.width),
+         keys.scale, scale, metres, kMaxTerrainExtentMetres, kMaxTerrainExtentMetres);
   return map;
 }
 
+// Procedural maps hold values in [0, 1]: within the bound at any scale the scene accepts.
 HeightField thicknessOf(const FogLayerDesc& f, const HeightField& base, const MapKeys& keys) {
-  return f.procedural ? proceduralFogMap(base, f.seed, std::max(base.width, base.height)) : readMap(f.thicknessMap, keys);
+  return f.procedural ? proceduralFogMap(base, f.seed, std::max(base.width, base.height))
+                      : readMap(f.thicknessMap, f.thicknessScale, keys);
 }
 
 }  // namespace
@@ -41,7 +55,7 @@ TerrainData loadTerrain(const SceneDesc& scene) {
   const TerrainDesc& terrain = scene.terrain;
   TerrainData data;
   data.heights = terrain.procedural ? proceduralTerrain(terrain.seed, terrain.proceduralResolution)
-                                    : readMap(terrain.heightMap, {"terrain.height_map", "terrain.height_scale"});
+                                    : readMap(terrain.heightMap, terrain.heightScale, {"terrain.height_map", "terrain.height_scale"});
   // The ground fog: its roughness merged into the terrain's own LOD, its prisms on the terrain mesh.
   const bool ground = scene.fog.hasGround();
   HeightField fogMap;
@@ -63,7 +77,7 @@ TerrainData loadTerrain(const SceneDesc& scene) {
       TerrainDesc base = terrain;
       HeightField own;
       if (!d.baseIsTerrain) {
-        own = readMap(d.baseHeightMap, {key + ".base.height_map", key + ".base.height_scale"});
+        own = readMap(d.baseHeightMap, d.baseHeightScale, {key + ".base.height_map", key + ".base.height_scale"});
         base.heightMap = d.baseHeightMap;
         base.heightScale = d.baseHeightScale;
         base.procedural = false;

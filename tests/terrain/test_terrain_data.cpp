@@ -2,6 +2,7 @@
 // LODs and thickness maxima; the texture as RGBA; bad files named; and the same meshes as a TerrainLod
 // built from the maps directly (the renderer's results do not depend on where the terrain was loaded).
 #include "core/error.h"
+#include "core/image_io.h"
 #include "terrain/terrain_data.h"
 #include "tests/common/user_error.h"
 
@@ -160,4 +161,57 @@ TEST(TerrainData, MapsUnderTwoByTwoAreNamedByTheirKey) {
   s.fog.layers[1].thicknessMap = one;
   m = test::messageOf([&] { loadTerrain(s); });
   EXPECT_NE(m.find("fog.layers.1.thickness_map: " + one.string()), std::string::npos) << m;
+}
+
+// Issue 14: a map's metres, |value| x its scale, within 1e7 m (as terrain.size), checked as it is read
+// and named by key, file and pixel. An EXR height map of 3e38 made the terrain vanish (exit 0); fog
+// thickness maps and a layer's base the same.
+TEST(TerrainData, MapsBeyondTenThousandKilometresAreNamedByTheirKey) {
+  auto exr = [](const std::string& name, float corner) {
+    ImageRGBA img;
+    img.width = 3;
+    img.height = 2;
+    img.pixels.assign(3 * 2 * 4, 1.0f);
+    img.pixels[4 * 4] = corner;  // pixel (1, 1)
+    const fs::path p = writeFile(name, "");
+    writeExr(p, img);
+    return p;
+  };
+  SceneDesc s = proceduralScene();
+  s.terrain.procedural = false;
+  s.terrain.heightScale = 1.0;
+  for (float v : {3e38f, -3e38f, 1.1e7f}) {
+    s.terrain.heightMap = exr("huge.exr", v);
+    const std::string m = test::messageOf([&] { loadTerrain(s); });
+    EXPECT_NE(m.find(fmt::format("terrain.height_map: {}: value {:g} at pixel (1, 1) x terrain.height_scale 1 = {:g} m, "
+                                 "outside [-1e+07, 1e+07] m",
+                                 s.terrain.heightMap.string(), v, double(v))),
+              std::string::npos)
+        << m;
+  }
+  s.terrain.heightMap = exr("edge.exr", -1e6f);
+  s.terrain.heightScale = 10.0;  // -1e7 m: on the bound
+  EXPECT_NO_THROW(loadTerrain(s));
+  s.terrain.heightScale = 10.5;
+  EXPECT_NE(test::messageOf([&] { loadTerrain(s); }).find("x terrain.height_scale 10.5 = -1.05e+07 m"), std::string::npos);
+
+  s = proceduralScene();
+  s.fog.procedural = false;
+  s.fog.thicknessMap = exr("thick.exr", 1e30f);
+  EXPECT_NE(test::messageOf([&] { loadTerrain(s); }).find("fog.thickness_map: " + s.fog.thicknessMap.string() + ": value 1e+30"),
+            std::string::npos);
+  s = proceduralScene();
+  FogLayerDesc l;
+  l.thicknessMap = exr("layer.exr", 2.0f);
+  l.thicknessScale = 1e6;  // 2e6 m
+  l.baseIsTerrain = false;
+  l.baseHeightMap = exr("base.exr", 2e36f);
+  s.fog.layers = {l};
+  EXPECT_NE(test::messageOf([&] { loadTerrain(s); }).find("fog.layers.0.base.height_map: " + l.baseHeightMap.string()),
+            std::string::npos);
+  s.fog.layers[0].baseHeightMap = l.thicknessMap;
+  s.fog.layers[0].thicknessScale = 1e7;  // 2e7 m
+  EXPECT_NE(test::messageOf([&] { loadTerrain(s); }).find("fog.layers.0.thickness_map: " + l.thicknessMap.string() +
+                                                         ": value 2 at pixel (1, 1) x fog.layers.0.thickness_scale 1e+07 = 2e+07 m"),
+            std::string::npos);
 }
