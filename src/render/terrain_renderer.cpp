@@ -204,6 +204,10 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, std::
 
   const TerrainTexture& tex = data_->texture;
   if (!tex.rgba.empty()) {
+    // Here the key and the file are known: vk::Image's own check would name only the allocation.
+    vk::checkImageFits(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R8G8B8A8_SRGB, {tex.width, tex.height, 1},
+                       VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
+                       fmt::format("terrain.texture: {}", scene.terrain.texture.string()));
     texture_ = vk::uploadImage2D(ctx, VK_FORMAT_R8G8B8A8_SRGB, tex.width, tex.height, tex.rgba.data(), tex.rgba.size(),
                                  "terrain texture");
   } else {

@@ -126,12 +126,13 @@ TEST_F(Hostile, UserSizesAreCheckedAgainstTheDeviceBeforeAllocating) {
       "camera": {"position": [0, 300, 900], "look_at": [0, 0, 0]}, "terrain": {"procedural": {"resolution": 129}}})");
   expectRefused(run("render " + terrain.string() + o, "NEBEL_LIMIT_MEMORY_ALLOCATION_SIZE=20000"),
                 {"buffer 'terrain': needs ", "bytes in one allocation", "allows at most 20000 bytes (maxMemoryAllocationSize)"});
-  // A 16385x1 texture: beyond maxImageDimension2D (without the check: an invalid image, exit 0).
+  // A 16385x1 texture: beyond maxImageDimension2D (without the check: an invalid image, exit 0), named
+  // by its key and file (vk::Image's own check named only the allocation, "image 'terrain texture'").
   std::vector<uint8_t> row(16385 * 3, 128);
   nebel::writePng8(dir / "wide.png", 16385, 1, row, 3);
   const fs::path t = write("t.json", R"({"image": {"width": 16, "height": 12}, "camera": {"position": [0, 300, 900], "look_at": [0, 0, 0]},
       "terrain": {"procedural": {"resolution": 17}, "texture": "wide.png"}})");
-  expectRefused(run("render " + t.string() + o, limit), {"terrain texture", "16385x1", "maxImageDimension2D"});
+  expectRefused(run("render " + t.string() + o, limit), {"terrain.texture: " + (dir / "wide.png").string() + ": an image of 16385x1 texels", "allows at most 16384 a side (maxImageDimension2D)"});
 }
 
 // Issue 14 item 1: a thin height map is resampled to a bounded square (terrain_lod.h lodGridSize), not
