@@ -50,36 +50,65 @@ inline float scaled(double v, double scale) {
 
 inline int leafOffset(int x, int y, int z) { return (x << 6) | (y << 3) | z; }
 
+// What the value policy needs of the active values: the largest finite one (>= 0) and how many are +Inf.
+struct ActiveValues {
+  double maxFinite = 0.0;
+  uint64_t positiveInfinities = 0;
+};
+
 template <class TreeT>
-double maxFiniteActive(openvdb::tree::LeafManager<TreeT>& leaves) {
+ActiveValues scanActive(openvdb::tree::LeafManager<TreeT>& leaves) {
   using ValueT = typename TreeT::ValueType;
   return tbb::parallel_reduce(
-      tbb::blocked_range<size_t>(0, leaves.leafCount()), 0.0,
-      [&](const tbb::blocked_range<size_t>& r, double m) {
+      tbb::blocked_range<size_t>(0, leaves.leafCount()), ActiveValues{},
+      [&](const tbb::blocked_range<size_t>& r, ActiveValues a) {
         for (size_t i = r.begin(); i != r.end(); ++i) {
           const auto& leaf = leaves.leaf(i);
           const ValueT* data = leaf.buffer().data();
           for (auto it = leaf.getValueMask().beginOn(); it; ++it) {
             const double v = double(data[it.pos()]);
-            if (std::isfinite(v) && v > m) m = v;
+            if (std::isfinite(v) && v > a.maxFinite) a.maxFinite = v;
+            if (v == std::numeric_limits<double>::infinity()) ++a.positiveInfinities;
           }
         }
-        return m;
+        return a;
       },
-      [](double a, double b) { return std::max(a, b); });
+      [](ActiveValues a, const ActiveValues& b) {
+        a.maxFinite = std::max(a.maxFinite, b.maxFinite);
+        a.positiveInfinities += b.positiveInfinities;
+        return a;
+      });
+}
+
+// +Inf stands for the largest finite value, except where it cannot: in a grid saved as half float it
+// is a value beyond half's 65504 that OpenVDB wrote as +Inf (setSaveFloatAsHalf; read back, the decoded
+// floats are +Inf and the policy made them the largest value that did fit, a silently wrong image), and
+// with no finite value above 0 it would become 0 (the volume rendered empty).
+void checkInfinities(const ActiveValues& a, bool savedAsHalf, const std::string& what) {
+  if (a.positiveInfinities == 0) return;
+  if (savedAsHalf)
+    fail("{}: +Inf in {} active voxel(s) of a grid saved as half float: values above 65504 do not fit a half and "
+         "were saved as +Inf (save the grid as float)",
+         what, a.positiveInfinities);
+  if (!(a.maxFinite > 0.0))
+    fail("{}: +Inf in {} active voxel(s) and no finite value above 0: +Inf stands for the largest finite value, and "
+         "there is none",
+         what, a.positiveInfinities);
 }
 
 // Voxelizes active tiles, applies the value policy and the scale in place (inactive voxels -> 0,
 // voxels that end up 0 -> inactive), and returns the float tree (the same tree for float grids).
 template <class GridT>
-openvdb::FloatTree::Ptr prepareDensity(GridT& grid, double scale) {
+openvdb::FloatTree::Ptr prepareDensity(GridT& grid, double scale, const std::string& what) {
   using TreeT = typename GridT::TreeType;
   using ValueT = typename TreeT::ValueType;
   if (grid.getGridClass() == openvdb::GRID_LEVEL_SET) openvdb::tools::sdfToFogVolume(grid);
   TreeT& tree = grid.tree();
   tree.voxelizeActiveTiles(true);
   openvdb::tree::LeafManager<TreeT> leaves(tree);
-  const double maxFinite = maxFiniteActive(leaves);
+  const ActiveValues active = scanActive(leaves);
+  checkInfinities(active, grid.saveFloatAsHalf(), what);
+  const double maxFinite = active.maxFinite;
   leaves.foreach([&](typename TreeT::LeafNodeType& leaf, size_t) {
     ValueT* data = leaf.buffer().data();
     for (openvdb::Index i = 0; i < TreeT::LeafNodeType::SIZE; ++i) {
@@ -316,14 +345,14 @@ LatticeMesh consumeGrid(openvdb::FloatGrid& grid, double densityScale, const glm
   checkScale(densityScale, what);
   checkActiveBox(grid, what);
   const glm::dmat4 world = worldFromFile * worldFromIndexOf(grid.transform(), what);
-  return meshFromDensityTree(*prepareDensity(grid, densityScale), world);
+  return meshFromDensityTree(*prepareDensity(grid, densityScale, what), world);
 }
 
 LatticeMesh consumeGrid(openvdb::DoubleGrid& grid, double densityScale, const glm::dmat4& worldFromFile, const std::string& what) {
   checkScale(densityScale, what);
   checkActiveBox(grid, what);
   const glm::dmat4 world = worldFromFile * worldFromIndexOf(grid.transform(), what);
-  return meshFromDensityTree(*prepareDensity(grid, densityScale), world);
+  return meshFromDensityTree(*prepareDensity(grid, densityScale, what), world);
 }
 
 }  // namespace detail

@@ -7,7 +7,9 @@
 //   - only active voxels carry values: everything outside the active set is 0, whatever the grid's
 //     background value says (inactive voxels inside leaves are 0 too); active tiles count as voxels;
 //   - NaN -> 0, negative (including -Inf) -> 0, +Inf -> the largest finite value present among the
-//     active values (0 if there is none); then s = densityScale x value, clamped to FLT_MAX;
+//     active values; then s = densityScale x value, clamped to FLT_MAX. +Inf is an error (UserError
+//     naming the file and grid) where nothing can stand for it: in a grid saved as half float (values
+//     above 65504 were saved as +Inf), and when no active value is finite and above 0;
 //   - afterwards every value is finite and >= 0.
 // Level-set grids (class "level set") are first converted to fog volumes with
 // openvdb::tools::sdfToFogVolume: 0 outside, rising linearly from 0 at the zero crossing to 1 at the

@@ -302,6 +302,41 @@ TEST_F(VdbTest, ValuePolicyAndBackgroundAndScale) {
   EXPECT_NE(messageOf([&] { loadVolumeMesh(d); }).find("density scale"), std::string::npos);
 }
 
+// Issue 14: +Inf stands for the largest finite value (above), but not where it cannot: a grid saved
+// as half float (OpenVDB's setSaveFloatAsHalf) stores values above 65504 as +Inf, which the policy made
+// the largest value that fitted (a silently wrong image), or 0 when every value overflowed (empty); a
+// grid whose only values above 0 are +Inf rendered empty. Both are errors naming the file and grid.
+TEST_F(VdbTest, InfinitiesWithoutAFiniteValueToStandForAreErrors) {
+  auto grid = [](float big, float small) {
+    auto g = openvdb::FloatGrid::create(0.0f);
+    g->setName("density");
+    g->tree().setValue({0, 0, 0}, big);
+    g->tree().setValue({1, 0, 0}, small);
+    return g;
+  };
+  auto half = grid(1e5f, 100.0f);
+  half->setSaveFloatAsHalf(true);
+  const fs::path h = write("half.vdb", {half});
+  const auto summary = describeVdbFile(h).at(0);
+  EXPECT_TRUE(std::isinf(summary.maxValue)) << "the file holds +Inf: " << summary.maxValue;
+  EXPECT_NE(messageOf([&] { loadVolumeMesh(desc(h)); })
+                .find(h.string() + ": grid 'density': +Inf in 1 active voxel(s) of a grid saved as half float: values "
+                                   "above 65504 do not fit a half"),
+            std::string::npos)
+      << messageOf([&] { loadVolumeMesh(desc(h)); });
+  // The same values as float, and as half within its range, load.
+  EXPECT_FLOAT_EQ(loadVolumeMesh(desc(write("float.vdb", {grid(1e5f, 100.0f)}))).maxValue(), 1e5f);
+  auto fits = grid(6e4f, 100.0f);
+  fits->setSaveFloatAsHalf(true);
+  EXPECT_NEAR(loadVolumeMesh(desc(write("fits.vdb", {fits}))).maxValue(), 6e4f, 32.0f);
+  // Only +Inf above 0 (a NaN and a negative value beside it): nothing for it to stand for.
+  const fs::path inf = write("inf.vdb", {grid(INFINITY, -1.0f)});
+  EXPECT_NE(messageOf([&] { loadVolumeMesh(desc(inf)); })
+                .find(inf.string() + ": grid 'density': +Inf in 1 active voxel(s) and no finite value above 0"),
+            std::string::npos)
+      << messageOf([&] { loadVolumeMesh(desc(inf)); });
+}
+
 TEST_F(VdbTest, LevelSetBecomesFog) {
   auto ls = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(5.0f, openvdb::Vec3f(0.0f), 1.0f, 3.0f);
   ls->setName("density");
