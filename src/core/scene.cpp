@@ -207,7 +207,11 @@ PiecewiseLinear<Value> readTransfer(const Reader& r, const char* key, ReadValue 
   if (!v.is_array() || v.empty()) r.invalid(key, "must be a non-empty array of [s, value] pairs");
   for (const json& knot : v) {
     if (!knot.is_array() || knot.size() != 2) r.invalid(key, fmt::format("each knot must be [s, value], got {}", show(knot)));
-    float s = float(r.asNumber(knot[0], key));
+    const double position = r.asNumber(knot[0], key);
+    // float(1e39) is +Inf: the reference aborted on it, the GPU rendered nothing.
+    if (std::abs(position) > kMaxVolumeScalar)
+      r.invalid(key, fmt::format("knot positions must be in [-{0:g}, {0:g}], got {1}", kMaxVolumeScalar, position));
+    float s = float(position);
     if (!tf.knots.empty() && !(s > tf.knots.back()))
       r.invalid(key, fmt::format("knot positions must increase strictly, got {} after {}", s, tf.knots.back()));
     tf.knots.push_back(s);
@@ -293,7 +297,7 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
       r.invalid("emission", "a volume with \"optics\": \"cloud\" takes its emission from the sun and sky (see \"albedo\")");
     if (r.has("absorption") && !r.raw("absorption").is_number())
       r.invalid("absorption", "with \"optics\": \"cloud\" must be a number: extinction per metre per unit density");
-    vol.cloudExtinction = r.numberIn("absorption", vol.cloudExtinction, 0.0, 1e9, true, true);
+    vol.cloudExtinction = r.numberIn("absorption", vol.cloudExtinction, 0.0, kMaxExtinctionPerMetre, true, true);
     glm::dvec3 a = r.vector<3>("albedo", glm::dvec3(1.0));
     if (a.x < 0 || a.y < 0 || a.z < 0 || a.x > 1 || a.y > 1 || a.z > 1) r.invalid("albedo", "components must be in [0, 1]");
     vol.albedo = glm::vec3(a);
@@ -319,7 +323,8 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
     if (r.has("absorption")) {
       vol.absorption = readTransfer<float>(r, "absorption", [&](const json& c) {
         double v = r.asNumber(c, "absorption");
-        if (v < 0 || v > 1e9) r.invalid("absorption", fmt::format("values must be in [0, 1e9] per metre, got {}", v));
+        if (v < 0 || v > kMaxExtinctionPerMetre)
+          r.invalid("absorption", fmt::format("values must be in [0, {:g}] per metre, got {}", kMaxExtinctionPerMetre, v));
         return float(v);
       });
     } else {

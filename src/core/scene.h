@@ -87,6 +87,12 @@ struct ProceduralCloudDesc {
   int size = 64;  // voxels along the longest axis
 };
 
+// A volume's scalars s (transfer-function knot positions) within [-kMaxVolumeScalar, kMaxVolumeScalar]:
+// the GPU path's float arithmetic adds and subtracts two of them (2e38 < FLT_MAX, 3.4e38).
+inline constexpr double kMaxVolumeScalar = 1e38;
+// The largest extinction per metre: an emissive volume's absorption values, a cloud's absorption.
+inline constexpr double kMaxExtinctionPerMetre = 1e9;
+
 struct VolumeDesc {
   std::filesystem::path file;  // absolute (resolved against the scene file's folder); empty when procedural
   ProceduralCloudDesc procedural;

@@ -352,12 +352,19 @@ TEST(Scene, ValuesBeyondTheFloatPathAreRejectedNamingKeyAndRange) {
       {R"({"terrain": {"procedural": {}, "size": [1e300, 10]}})", "terrain.size: both extents must be in (0, 1e+07]"},
       {R"({"volumes": [{"file": "a.vdb", "emission": [[0, [0, 0, 0]], [1, [1e20, 0, 0]]]}]})",
        "volumes.0.emission: values must be in [0, 1e+09]"},
+      // knot positions beyond float (1e39 was +Inf: the reference aborted, the GPU drew nothing) and
+      // pairs whose difference overflows it (-3e38 and 3e38: the GPU's interpolation lost the knots)
+      {R"({"volumes": [{"file": "a.vdb", "emission": [[0, [0, 0, 0]], [1e39, [1, 1, 1]]]}]})",
+       "volumes.0.emission: knot positions must be in [-1e+38, 1e+38], got 1e+39"},
+      {R"({"volumes": [{"file": "a.vdb", "absorption": [[-3e38, 0], [3e38, 1]]}]})",
+       "volumes.0.absorption: knot positions must be in [-1e+38, 1e+38], got -3e+38"},
   };
   for (const Case& c : cases) {
     std::string e = errorOf(c.scene);
     EXPECT_NE(e.find(c.mustContain), std::string::npos) << c.scene << ": " << e;
   }
   EXPECT_EQ(errorOf(R"({"camera": {"far": 1e7}, "image": {"background": [1e9, 0, 0]}})"), "");
+  EXPECT_EQ(errorOf(R"({"volumes": [{"file": "a.vdb", "absorption": [[-1e38, 0], [1e38, 1e9]]}]})"), "");
 }
 
 // Messages that used to blame the wrong thing: a --set that creates keys names the option, not the
