@@ -87,8 +87,10 @@ struct ProceduralCloudDesc {
   int size = 64;  // voxels along the longest axis
 };
 
-// A volume's scalars s (transfer-function knot positions) within [-kMaxVolumeScalar, kMaxVolumeScalar]:
-// the GPU path's float arithmetic adds and subtracts two of them (2e38 < FLT_MAX, 3.4e38).
+// A volume's scalars s (transfer-function knot positions, density_scale x voxel values) within
+// [-kMaxVolumeScalar, kMaxVolumeScalar]: the GPU path's float arithmetic adds and subtracts two of them
+// (2e38 < FLT_MAX, 3.4e38) and interpolates between them with room left for rounding. A knot beyond
+// it is an error of the scene, a value beyond it one of the volume's loader.
 inline constexpr double kMaxVolumeScalar = 1e38;
 // The largest extinction per metre: an emissive volume's absorption values, a cloud's absorption.
 inline constexpr double kMaxExtinctionPerMetre = 1e9;

@@ -109,6 +109,12 @@ openvdb::FloatTree::Ptr prepareDensity(GridT& grid, double scale, const std::str
   const ActiveValues active = scanActive(leaves);
   checkInfinities(active, grid.saveFloatAsHalf(), what);
   const double maxFinite = active.maxFinite;
+  // The scalars within kMaxVolumeScalar (core/scene.h), like the knots: beyond, the float path's sums
+  // of two scalars overflow (values of 3e38 made pcp's pixels +Inf). A PVM's and a procedural cloud's
+  // values are at most 1, so density_scale (at most 1e12) bounds them.
+  if (maxFinite * scale > kMaxVolumeScalar)
+    fail("{}: its largest value {:g} x density_scale {:g} = {:g}; s = density_scale x value must be at most {:g}", what,
+         maxFinite, scale, maxFinite * scale, kMaxVolumeScalar);
   leaves.foreach([&](typename TreeT::LeafNodeType& leaf, size_t) {
     ValueT* data = leaf.buffer().data();
     for (openvdb::Index i = 0; i < TreeT::LeafNodeType::SIZE; ++i) {

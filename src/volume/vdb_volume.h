@@ -7,7 +7,9 @@
 //   - only active voxels carry values: everything outside the active set is 0, whatever the grid's
 //     background value says (inactive voxels inside leaves are 0 too); active tiles count as voxels;
 //   - NaN -> 0, negative (including -Inf) -> 0, +Inf -> the largest finite value present among the
-//     active values; then s = densityScale x value, clamped to FLT_MAX. +Inf is an error (UserError
+//     active values; then s = densityScale x value, at most kMaxVolumeScalar (1e38, core/scene.h;
+//     beyond, a UserError naming the file and grid; the dense overload clamps to FLT_MAX, for values
+//     that never reach it: a PVM's and a procedural cloud's). +Inf is an error (UserError
 //     naming the file and grid) where nothing can stand for it: in a grid saved as half float (values
 //     above 65504 were saved as +Inf), and when no active value is finite and above 0;
 //   - afterwards every value is finite and >= 0.

@@ -132,11 +132,11 @@ TEST_F(VdbTest, DoubleGridWorks) {
   auto d = openvdb::DoubleGrid::create(0.0);
   d->setName("density");
   d->tree().setValue({5, 6, 7}, 0.25);
-  d->tree().setValue({6, 6, 7}, 1e300);  // beyond float: clamped to FLT_MAX
+  d->tree().setValue({6, 6, 7}, 1e37);  // to float (beyond 1e38: an error, ScalarsBeyondTheFloatPathAreErrors)
   const LatticeMesh mesh = loadVolumeMesh(desc(write("d.vdb", {d})));
   const auto values = valuesByIndex(mesh);
   EXPECT_EQ(values.at({5, 6, 7}), 0.25f);
-  EXPECT_EQ(values.at({6, 6, 7}), FLT_MAX);
+  EXPECT_EQ(values.at({6, 6, 7}), float(1e37));
   EXPECT_EQ(mesh.cells.size(), 12u);
 }
 
@@ -335,6 +335,32 @@ TEST_F(VdbTest, InfinitiesWithoutAFiniteValueToStandForAreErrors) {
                 .find(inf.string() + ": grid 'density': +Inf in 1 active voxel(s) and no finite value above 0"),
             std::string::npos)
       << messageOf([&] { loadVolumeMesh(desc(inf)); });
+}
+
+// Issue 14: s = density_scale x value at most 1e38 (kMaxVolumeScalar), an error naming the file, the
+// grid and the product: values of 3e38 made the GPU's pcp pixels +Inf (the float sums of two scalars
+// overflow), and density_scale x value beyond float was clamped to FLT_MAX silently. On the bound, a
+// volume loads (tests/gpu ExtremePixels.ScalarsNearTheBound renders it against the reference).
+TEST_F(VdbTest, ScalarsBeyondTheFloatPathAreErrors) {
+  auto grid = [](double value) {
+    auto g = openvdb::DoubleGrid::create(0.0);
+    g->setName("density");
+    g->tree().setValue({0, 0, 0}, value);
+    g->tree().setValue({1, 0, 0}, 0.5 * value);
+    return g;
+  };
+  const fs::path huge = write("huge.vdb", {grid(3e38)});
+  EXPECT_NE(messageOf([&] { loadVolumeMesh(desc(huge)); })
+                .find(huge.string() + ": grid 'density': its largest value 3e+38 x density_scale 1 = 3e+38; s = "
+                                      "density_scale x value must be at most 1e+38"),
+            std::string::npos)
+      << messageOf([&] { loadVolumeMesh(desc(huge)); });
+  VolumeDesc scaled = desc(write("scaled.vdb", {grid(1e27)}));
+  scaled.densityScale = 1e12;
+  EXPECT_NE(messageOf([&] { loadVolumeMesh(scaled); }).find("1e+27 x density_scale 1e+12 = 1e+39"), std::string::npos);
+  EXPECT_NE(messageOf([&] { loadVolumeMesh(desc(write("double.vdb", {grid(1e300)}))); }).find("= 1e+300"), std::string::npos);
+  scaled.densityScale = 1e11;
+  EXPECT_FLOAT_EQ(loadVolumeMesh(scaled).maxValue(), 1e38f);
 }
 
 TEST_F(VdbTest, LevelSetBecomesFog) {
