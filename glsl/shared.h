@@ -55,7 +55,9 @@ struct VolumeUniforms {
   vec4 tableRange;      // pre-integration table: sMin, sMax, lMax, lScale (optics/preint.h)
   ivec4 tableSize;      // nSf, nSb, nL, axis
   vec4 tableLimits;     // x: max |d rho / ds| x one Sf texel's span (extinction change per texel, per metre);
-                        // y: optics cloud: rho_max, the extinction the table was pre-integrated for
+                        // y: optics cloud: rho_max, the extinction the table was pre-integrated for;
+                        // z, w: 1 / u and u, the unit of the scalars the fans carry (s / u, interpolated by
+                        // the rasteriser; volume_classify.comp): a power of two, 1 up to values of 2^64
   vec4 cloud;           // optics cloud: rgb albedo, a = k (rho(f) = k x f per metre)
 };
 

@@ -38,11 +38,14 @@ float orient(vec2 a, vec2 b, vec2 c) { return cross2(b - a, c - a); }
 void emit(uint slot, vec4 clip, vec3 attr, uint id) { fans[slot] = FanVertex(clip, attr, id); }
 
 // Attributes of a fan vertex whose ray enters at `front` with value sf and leaves at `back` with sb.
+// The scalars in the unit tableLimits.w (a power of two: exact): the rasteriser's plane setup
+// multiplies an attribute's differences by pixel distances, which overflowed for values near 1e38
+// (lavapipe: pcp and preintegrated fans off by 100x).
 vec3 fanAttr(float sf, float sb, vec3 front, vec3 back) {
   float ratio = dot(front, frame.cameraForward.xyz) / dot(back, frame.cameraForward.xyz);
-  return vec3(sf, sb * ratio, ratio);
+  return vec3(sf * volume.tableLimits.z, sb * ratio * volume.tableLimits.z, ratio);
 }
-vec3 silhouetteAttr(float s) { return vec3(s, s, 1.0); }
+vec3 silhouetteAttr(float s) { return vec3(s * volume.tableLimits.z, s * volume.tableLimits.z, 1.0); }
 
 void emitNothing(uint base) {
   for (uint k = 0u; k < 5u; ++k) emit(base + k, vec4(0.0, 0.0, 0.0, 1.0), vec3(0.0), 0u);

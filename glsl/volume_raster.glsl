@@ -249,10 +249,11 @@ void main() {
     if (!tetSegment(inId & ~NEBEL_FAN_EXACT, dir, tIn, tOut, sf, sb)) discard;
   } else {
     // The fan lies on the tet's front faces (clip w = planar depth); the back values are exact too.
-    sf = inFront;
+    // Its scalars are in the unit tableLimits.w (volume_classify.comp fanAttr).
+    sf = inFront * volume.tableLimits.w;
     tIn = 1.0 / gl_FragCoord.w;
     tOut = max(1.0 / (inBack.y * gl_FragCoord.w), tIn);
-    sb = inBack.x / inBack.y;
+    sb = inBack.x / inBack.y * volume.tableLimits.w;
   }
   // Clip to [near, opaque surface]: fractions of the segment, then the scalar there (linear in t).
   float tFar = min(planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r), frame.depthRange.y);

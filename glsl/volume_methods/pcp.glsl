@@ -2,7 +2,8 @@
 // its mean emission, so tets are drawn in any order (no keys, no sort) and blended additively.
 // Included after volume_raster.glsl.
 
-// Mean of e over s from a to b: exact for piecewise-linear e (trapezoids between the knots).
+// Mean of e over s from a to b: exact for piecewise-linear e (trapezoids between the knots, each
+// weighted by its share of [a, b]: e (up to 1e9) times an interval of s (up to 2e38) overflows float).
 vec3 emissionAt(float s) {
   vec3 e;
   float r;
@@ -13,20 +14,20 @@ vec3 emissionAt(float s) {
 vec3 meanEmission(float a, float b) {
   float lo = min(a, b), hi = max(a, b);
   vec3 eLo = emissionAt(lo), eHi = emissionAt(hi);
-  if (!(hi - lo > 1e-7 * max(abs(hi), 1e-30))) return 0.5 * (eLo + eHi);
+  float span = hi - lo;
+  if (!(span > 1e-7 * max(abs(hi), 1e-30))) return 0.5 * (eLo + eHi);
   int last = nebelLowerBound(hi);  // knots [first, last) lie strictly inside (lo, hi)
-  vec3 sum = vec3(0.0);
+  vec3 mean = vec3(0.0);
   float x0 = lo;
   vec3 e0 = eLo;
   for (int k = nebelUpperBound(lo); k < last; ++k) {
     float x1 = nebelTransfer.knots[k].s;
     vec3 e1 = nebelTransfer.knots[k].emission.rgb;
-    sum += 0.5 * (e0 + e1) * (x1 - x0);
+    mean += 0.5 * (e0 + e1) * ((x1 - x0) / span);
     x0 = x1;
     e0 = e1;
   }
-  sum += 0.5 * (e0 + eHi) * (hi - x0);
-  return sum / (hi - lo);
+  return mean + 0.5 * (e0 + eHi) * ((hi - x0) / span);
 }
 
 vec4 integratePiece(float s0, float s1, float len) { return vec4(len * meanEmission(s0, s1), 0.0); }

@@ -74,6 +74,9 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
     absorption.knots = {0.0f, float(gMax)};
     absorption.values = {float(rhoMax), float(rhoMax)};
   }
+  // The fans' scalars at most 2^64 (glsl/shared.h tableLimits.w), in a power-of-two unit: scaled exactly.
+  const float valueMax = (whole ? *whole : mesh).maxValue();
+  if (valueMax > 0x1p64f) fanUnit_ = std::ldexp(1.0f, std::ilogb(valueMax) - 63);
   // The longest segment: a cell's diagonal, or with LOD a root cube's (the coarsest tets).
   double sMax = radiance_ ? radiance_->gMax() : std::max<double>((whole ? *whole : mesh).maxValue(), 1e-30);
   double lMax = mesh.maxTetEdgeMetres() * (lod_ ? double(lod_->rootSize()) : 1.0);
@@ -183,7 +186,7 @@ void VolumeRenderer::writeUniforms(const Camera& camera) {
   u.tableRange = glm::vec4(float(p.sMin), float(p.sMax), float(p.lMax), float(p.lScale));
   u.tableSize = glm::ivec4(p.resolution, int(p.axis));
   u.tableLimits = glm::vec4(float(table_ ? table_->rhoSlopePerTexel : 0.0), float(radiance_ ? radiance_->rhoMax() : 0.0),
-                            0.0f, 0.0f);
+                            1.0f / fanUnit_, fanUnit_);
   u.cloud = glm::vec4(radiance_ ? radiance_->albedo() : glm::vec3(1.0f),
                       float(radiance_ ? radiance_->extinctionPerDensity() : 0.0));
   uniforms_.write(&u, 1);

@@ -97,6 +97,7 @@ class VolumeRenderer {
   bool cells_ = false;       // quality.primitive cells: a primitive stands for 6 tets
   uint32_t maxKey_ = 0;
   uint32_t flags_ = 0;       // VolumeUniforms counts.z
+  float fanUnit_ = 1.0f;     // VolumeUniforms tableLimits.w: the fans carry s / fanUnit_
   glm::dmat4 worldFromLattice_{1.0};
   glm::dmat4 latticeFromWorld_{1.0};
   glm::dvec3 originWorld_{0.0};

@@ -153,6 +153,23 @@ TEST_P(ExtremePixels, SliverAndNearZeroVolumeTets) {
   }
 }
 
+// Scalars at their bound (issue 14, kMaxVolumeScalar 1e38: density_scale x value, knot positions)
+// with emission at its cap, 1e9 per metre: values up to 0.9e38, knots up to 1e38 (one ramp, and knots
+// inside the values' range, where pcp's mean emission sums trapezoids). The float path's sums and
+// differences of two scalars stay finite; pcp weighted each trapezoid by its interval of s before
+// dividing by the segment's (1e9 x 1e38: +Inf, and every pixel of the volume non-finite).
+TEST_P(ExtremePixels, ScalarsNearTheBound) {
+  LatticeMesh mesh = boxMesh({6, 6, 6}, 0.2, [](int x, int y, int z) { return 1e38f * checker(x, y, z); });
+  SceneDesc s = scene({2.0, 1.5, 2.5}, {0.5, 0.5, 0.5}, 1e9f, 2.0f);
+  s.volumes[0].emission.knots = {0.0f, 1e38f};
+  s.volumes[0].absorption.knots = {0.0f, 1e38f};
+  expectWithinBudget("scalar-1e38-ramp", s, mesh);
+  s.volumes[0].emission.knots = {0.0f, 0.55e38f, 0.7e38f, 1e38f};
+  s.volumes[0].emission.values = {glm::vec3(0.0f), glm::vec3(1e9f, 2e8f, 5e8f), glm::vec3(3e8f, 1e9f, 1e8f),
+                                  glm::vec3(6e8f, 4e8f, 1e9f)};
+  expectWithinBudget("scalar-1e38-knots", s, mesh);
+}
+
 INSTANTIATE_TEST_SUITE_P(Methods, ExtremePixels, ::testing::ValuesIn(test::allVariants()),
                          [](const ::testing::TestParamInfo<Variant>& i) { return test::variantName(i.param); });
 
