@@ -105,7 +105,7 @@ std::vector<LatticeMesh> loadMeshes(const SceneDesc& scene, bool verbose) {
   std::vector<LatticeMesh> meshes;
   for (const VolumeDesc& v : scene.volumes) {
     Clock::time_point t0 = Clock::now();
-    meshes.push_back(loadSceneVolume(v));
+    meshes.push_back(loadSceneVolume(v, meshes.size()));
     if (verbose)
       std::fprintf(stderr, "nebel: %s grid '%s': %zu cells, %zu tets, %zu vertices in %.0f ms\n",
                    v.procedural.enabled ? fmt::format("procedural {}", enumName(v.procedural.type)).c_str() : v.file.c_str(), v.grid.c_str(), meshes.back().cells.size(), meshes.back().tetCount(), meshes.back().values.size(),

@@ -92,7 +92,9 @@ struct ProceduralCloudDesc {
 // (2e38 < FLT_MAX, 3.4e38) and interpolates between them with room left for rounding. A knot beyond
 // it is an error of the scene, a value beyond it one of the volume's loader.
 inline constexpr double kMaxVolumeScalar = 1e38;
-// The largest extinction per metre: an emissive volume's absorption values, a cloud's absorption.
+// The largest extinction per metre: an emissive volume's absorption values, a cloud's absorption and
+// its absorption x its largest density (checked once the volume is loaded): the float path squares it
+// (optics.glsl's equal-depth cuts), 1e18, and multiplies it by segments of up to ~1e11 m.
 inline constexpr double kMaxExtinctionPerMetre = 1e9;
 
 struct VolumeDesc {

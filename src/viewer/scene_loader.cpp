@@ -88,7 +88,7 @@ void Loader::work(BuildJob job) {
       Camera::fromDesc(d->desc.camera, std::max(job.width, 1), std::max(job.height, 1));  // validates
       for (size_t i = 0; i < d->desc.volumes.size(); ++i) {
         setStatus(fmt::format("meshing volume {}/{}", i + 1, d->desc.volumes.size()));
-        d->meshes.push_back(loadSceneVolume(d->desc.volumes[i]));
+        d->meshes.push_back(loadSceneVolume(d->desc.volumes[i], i));
         glm::dvec3 lo, hi;
         d->meshes.back().worldBounds(lo, hi);
         addBounds(*d, lo, hi);

@@ -60,7 +60,7 @@ LatticeMesh pvmMesh(const VolumeDesc& desc) {
 
 }  // namespace
 
-LatticeMesh loadSceneVolume(const VolumeDesc& desc) {
+LatticeMesh loadSceneVolume(const VolumeDesc& desc, size_t index) {
   LatticeMesh mesh;
   if (desc.procedural.enabled) {
     mesh = proceduralCloudMesh(desc);
@@ -70,8 +70,17 @@ LatticeMesh loadSceneVolume(const VolumeDesc& desc) {
   }
   // The budget on the mesh's own lattice (the non-zero voxels' box and one point around it), for every
   // source: the loaders checked what they allocate before (a dense grid's voxels, a VDB's active box).
-  checkGridBudget(mesh.vertexDims, desc.procedural.enabled ? fmt::format("procedural {}", enumName(desc.procedural.type))
-                                                            : desc.file.string());
+  const std::string what = desc.procedural.enabled ? fmt::format("procedural {}", enumName(desc.procedural.type))
+                                                    : desc.file.string();
+  checkGridBudget(mesh.vertexDims, what);
+  // A cloud's extinction k f is the renderers' product, not a number of the scene: bounded as an
+  // emissive volume's absorption is (density_scale 1e12 gave 8e10 per metre; the reference's image
+  // broke into speckles and float's squares of it overflow beyond 1e19).
+  const double rhoMax = desc.cloudExtinction * double(mesh.maxValue());
+  if (desc.optics == VolumeOptics::Cloud && rhoMax > kMaxExtinctionPerMetre)
+    fail("volumes.{} ({}): optics cloud: its largest extinction, absorption {:g} x the largest density {:g} (density_scale "
+         "{:g} x value), is {:g} per metre; at most {:g}",
+         index, what, desc.cloudExtinction, mesh.maxValue(), desc.densityScale, rhoMax, kMaxExtinctionPerMetre);
   return mesh;
 }
 

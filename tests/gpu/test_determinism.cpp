@@ -31,7 +31,7 @@ TEST_F(Determinism, TwoRenderersGiveIdenticalImages) {
                                "terrain.procedural.resolution=65"});
   ASSERT_TRUE(scene.terrain.enabled);
   std::vector<LatticeMesh> meshes;
-  for (const VolumeDesc& v : scene.volumes) meshes.push_back(loadSceneVolume(v));
+  for (const VolumeDesc& v : scene.volumes) meshes.push_back(loadSceneVolume(v, meshes.size()));
   ASSERT_EQ(meshes.size(), 1u);
   FrameStats s1, s2;
   const ImageRGBA a = test::renderGpu(*ctx, scene, &s1, meshes);
@@ -62,7 +62,7 @@ TEST_F(Determinism, ResizedRendererGivesTheImageOfAFreshOne) {
                               {"volumes.0.procedural.size=16", "terrain.procedural.resolution=65"});
   ASSERT_EQ(scene.fog.method, FogMethod::Pcp);
   std::vector<LatticeMesh> meshes;
-  for (const VolumeDesc& v : scene.volumes) meshes.push_back(loadSceneVolume(v));
+  for (const VolumeDesc& v : scene.volumes) meshes.push_back(loadSceneVolume(v, meshes.size()));
   auto fresh = [&](int w, int h) {
     SceneDesc s = scene;
     s.image.width = w;

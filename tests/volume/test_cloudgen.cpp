@@ -1,7 +1,9 @@
 // Procedural clouds: determinism, value range, base at y = 0, extents, per-type density levels, the
 // written file.
 #include "core/error.h"
+#include "tests/common/user_error.h"
 #include "volume/cloudgen.h"
+#include "volume/procedural_volume.h"
 #include "volume/vdb_volume.h"
 #include "volume/vdb_write.h"
 
@@ -169,6 +171,33 @@ TEST(CloudGen, WritesFile) {
   EXPECT_EQ(entries, 1u);
   std::error_code ec;
   fs::remove_all(dir, ec);
+}
+
+// Issue 14: a cloud's largest extinction, absorption x the largest density (density_scale x value),
+// at most 1e9 per metre like an emissive volume's absorption, checked once the volume is loaded and
+// named by its index: density_scale 1e12 gave 7e10 per metre (the reference's image broke into
+// speckles, and float's squares of it overflow beyond 1e19). An emissive volume's extinction is its
+// absorption's values, bounded at parse, whatever density_scale.
+TEST(CloudGen, SceneCloudExtinctionIsBounded) {
+  VolumeDesc d;
+  d.procedural.enabled = true;
+  d.procedural.size = 8;
+  d.optics = VolumeOptics::Cloud;
+  d.cloudExtinction = 0.08;
+  const float densest = loadSceneVolume(d, 0).maxValue();
+  EXPECT_GT(densest, 0.5f);
+  d.densityScale = 1e12;
+  const std::string m = test::messageOf([&] { loadSceneVolume(d, 3); });
+  EXPECT_NE(m.find(fmt::format("volumes.3 (procedural cumulus): optics cloud: its largest extinction, absorption 0.08 x the "
+                               "largest density {:g} (density_scale 1e+12 x value), is {:g} per metre; at most 1e+09",
+                               1e12f * densest, 0.08 * double(1e12f * densest))),
+            std::string::npos)
+      << m;
+  d.densityScale = 0.99e9 / 0.08 / densest;
+  EXPECT_NO_THROW(loadSceneVolume(d, 3));
+  d.densityScale = 1e12;
+  d.optics = VolumeOptics::Emissive;
+  EXPECT_NO_THROW(loadSceneVolume(d, 3));
 }
 
 }  // namespace
