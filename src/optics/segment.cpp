@@ -356,9 +356,11 @@ SegmentResult integrateCloudSegment(double ff, double fb, const glm::dvec3& gf, 
   const double depth = 0.5 * l * (ra + rb);
   out.opticalDepth = depth;
   if (!(depth > 0.0)) return out;
-  // Emission albedo x g x rho: w = rho, v = g, albedo as the tint; at most 1e6 sub-intervals.
+  // Emission albedo x g x rho: w = rho, v = g, albedo as the tint. Sub-intervals of depth
+  // kSegmentMaxSubDepth however deep the segment (the stop below ends it after ~60): a cap of 1e6 made
+  // each too deep for its quadrature beyond a depth of 2e6 (a cloud of 8e7 per metre rendered speckled).
   const EqualDepthPiece<double, glm::dvec3> piece{
-      l, ra, rb, depth, double(int(std::min(std::ceil(depth / kSegmentMaxSubDepth), 1e6))), ra, rb, gf, gb, albedo,
+      l, ra, rb, depth, std::ceil(depth / kSegmentMaxSubDepth), ra, rb, gf, gb, albedo,
       0.0, std::numeric_limits<double>::infinity(), /*pairwise=*/false, /*productFirstCut=*/true};
   // exp(-60) ~ 1e-26: nothing behind can change a channel.
   integrateEqualDepthPiece(piece, kGlCloud, [](double, double tau, double) { return tau > 60.0; }, out.radiance);

@@ -206,9 +206,11 @@ TEST(SegmentFloat, MatchesOracle) {
 
 // Cloud segments (optics cloud): emission albedo x g x rho(f), rho = k f.
 TEST(CloudSegment, ConstantRadianceGivesOneMinusTransmittanceForAnyDensityRamp) {
-  // d/ds exp(-tau) = -rho exp(-tau): with g constant the integral is g (1 - exp(-tau)) exactly.
+  // d/ds exp(-tau) = -rho exp(-tau): with g constant the integral is g (1 - exp(-tau)) exactly. Up to
+  // 1e20 (1e9 per metre, the bound of a cloud's extinction, over ~1e11 m): beyond 2e6 the sub-intervals
+  // were capped at 1e6, each then too deep for its quadrature (a dense cloud's reference image speckled).
   const glm::dvec3 albedo(0.9, 0.8, 0.7), g(1.5, 1.2, 0.9);
-  for (double depth : {1e-7, 1e-3, 0.5, 3.0, 40.0, 1e4}) {
+  for (double depth : {1e-7, 1e-3, 0.5, 3.0, 40.0, 1e4, 1e7, 1e10, 1e20}) {
     for (auto [ff, fb] : {std::pair{1.0, 1.0}, std::pair{0.0, 1.0}, std::pair{1.0, 0.05}}) {
       double l = 2.0, k = depth / (0.5 * l * (ff + fb));
       SegmentResult r = integrateCloudSegment(ff, fb, g, g, l, k, albedo);
