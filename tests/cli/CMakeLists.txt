@@ -22,5 +22,5 @@ nebel_add_cli_test(test_limits pixel SLOW_DEFINE NEBEL_LIMITS_SLOW)
 # after an error or a signal; the step-9 rows of the bad-input checklist.
 nebel_add_cli_test(test_outputs pixel)
 # Step 9 hostile input through the CLI (device limits, many volumes, thin maps, grid budget, scene files,
-# patterns), each bounded in time and peak memory; the per-frame memory soak is slow.
+# patterns, the float range), each bounded in time and peak memory; the per-frame memory soak is slow.
 nebel_add_cli_test(test_hostile pixel SLOW_DEFINE NEBEL_HOSTILE_SLOW)

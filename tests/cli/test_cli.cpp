@@ -377,10 +377,12 @@ TEST_F(Cli, BadInputChecklist) {
   small.pixels.assign(4 * 3 * 4, 0.5f);
   nebel::writeExr(dir / "small.exr", small);
   nebel::writePng8(dir / "small.png", 4, 3, std::vector<uint8_t>(4 * 3, 100), 1);
+  small.pixels.assign(4 * 3 * 4, 3e38f);
+  nebel::writeExr(dir / "huge.exr", small);
+  nebel::writePng8(dir / "wide.png", 16385, 1, std::vector<uint8_t>(16385, 100), 1);
   const std::string vdb = readBytes(dir / "cloud.vdb"), exr = readBytes(dir / "small.exr"), png = readBytes(dir / "small.png");
-  fs::remove(dir / "cloud.vdb");
-  fs::remove(dir / "small.exr");
-  fs::remove(dir / "small.png");
+  const std::string hugeExr = readBytes(dir / "huge.exr"), widePng = readBytes(dir / "wide.png");
+  for (const char* made : {"cloud.vdb", "small.exr", "small.png", "huge.exr", "wide.png"}) fs::remove(dir / made);
   const fs::path vec3 = fs::path(NEBEL_SOURCE_DIR) / "tests/fuzz/corpus/fuzz_vdb/valid-double-and-vec3.vdb";
   auto hostile = [](const char* name) { return (fs::path(NEBEL_SOURCE_DIR) / "tests/fuzz/corpus/fuzz_vdb" / name).string(); };
 
@@ -406,6 +408,9 @@ TEST_F(Cli, BadInputChecklist) {
       {"header.pvm", "PVM\n3 x 2\n1\n"},
       {"absurd.pvm", "PVM\n100000 100000 100000\n1\n"},
       {"short.pvm", "PVM\n3 2 2\n1\n\x01\x02\x03"},
+      {"huge.exr", hugeExr},
+      {"one.pgm", "P5\n1 1\n255\n\x01"},
+      {"wide.png", widePng},
   };
   std::vector<std::string> keep;
   for (const Input& in : inputs) {
@@ -463,6 +468,17 @@ TEST_F(Cli, BadInputChecklist) {
       {R"({"volumes": [{"procedural": {"size": 8}}], "quality": {"preint_table": [1024, 1024, 1024]}})", "",
        "quality.preint_table"},
       {"{}", "-o " + (dir / "o.exr").string() + " --width 16384 --height 16384", "--width/--height"},  // 4 GiB
+      {R"({"terrain": {"procedural": {"resolution": 17}, "texture": "wide.png"}})", "", "terrain.texture"},
+      // issue 14, the float range (more cases: tests/cli/test_hostile.cpp)
+      {terrainScene("huge.exr"), "", "terrain.height_map"},
+      {fogScene("huge.exr"), "", "fog.thickness_map"},
+      {R"({"terrain": {"height_map": "one.pgm"}, "fog": {"procedural": {}}})", "", "terrain.height_map"},
+      {volumeScene(hostile("hostile-half-float-inf.vdb")), "", "saved as half float"},
+      {volumeScene(hostile("hostile-values-3e38.vdb")), "", "must be at most 1e+38"},
+      {R"({"volumes": [{"procedural": {"size": 8}, "emission": [[0, [0, 0, 0]], [1e39, [1, 1, 1]]]}]})", "",
+       "volumes.0.emission: knot positions"},
+      {R"({"sun": {}, "volumes": [{"procedural": {"size": 8}, "optics": "cloud", "density_scale": 1e12}]})", "",
+       "volumes.0 (procedural cumulus): optics cloud: its largest extinction"},
       // scene JSON
       {"{\"comment\": " + std::string(100000, '['), "", "nesting deeper"},
       {R"({"image": {"width": 8, "width": 9}})", "", "duplicate key 'width'"},

@@ -1,9 +1,9 @@
 // Step 9 (issue 14), hostile input as an outside pass meets it through the CLI: sizes the user sets
 // checked against the device before anything is allocated (naming the key and the limit), thin height
-// maps, the grid budget of tiny VDB files, scene files that never end and {frame} patterns
-// of any width. Each case also bounds the process's peak resident memory, the symptom the issue found
-// (gigabytes from kilobyte inputs), and runs under `timeout`, so that a regression fails instead of
-// taking the machine. (NEBEL_HOSTILE_SLOW, test_hostile_slow, label slow: the per-frame memory soak.)
+// maps, the grid budget of tiny VDB files, scene files that never end, {frame} patterns of any width
+// and values beyond the renderers' float range. Each case also bounds the process's peak resident
+// memory, the symptom the issue found (gigabytes from kilobyte inputs), and runs under `timeout`, so
+// that a regression fails instead of taking the machine. (NEBEL_HOSTILE_SLOW, test_hostile_slow, label slow: the per-frame memory soak.)
 #include "core/image_io.h"
 #include "run_nebel.h"
 
@@ -237,6 +237,54 @@ TEST_F(Hostile, FramePatternsAreBounded) {
     SCOPED_TRACE(pattern.substr(0, 40));
     expectRefused(run("render " + s.string() + " -o " + (dir / "o{frame}.exr").string() + " --quiet"),
                   {"s.json", "volumes.0.file"}, 256.0);
+  }
+}
+
+// Issue 14, the float range: values that overflow the renderers' float arithmetic are refused
+// by every command that reads them, naming the key or the file and the bound, never an image that is
+// silently wrong (a terrain that vanished, an empty or clamped half-float volume) or +Inf pixels (pcp on
+// values of 3e38: an error that named no volume).
+// The bounds: terrain maps' metres within 1e7 (as terrain.size), maps of at least 2x2 named by their
+// key, a volume's scalars (density_scale x value, knot positions) within 1e38, a cloud's extinction
+// within 1e9 per metre, and +Inf only where a finite value stands for it (not in a half-float grid).
+TEST_F(Hostile, ValuesBeyondTheFloatRangeAreRefusedNamingTheKeyOrFile) {
+  nebel::ImageRGBA huge;
+  huge.width = 4;
+  huge.height = 4;
+  huge.pixels.assign(4 * 4 * 4, 3e38f);
+  nebel::writeExr(dir / "huge.exr", huge);
+  write("one.pgm", std::string("P5 1 1 255\n") + char(100));
+  const std::string camera = R"("image": {"width": 16, "height": 12}, "camera": {"position": [0, 300, 900], "look_at": [0, 0, 0]})";
+  auto terrain = [&](const std::string& keys) { return "{" + camera + ", " + keys + "}"; };
+  auto volume = [&](const std::string& v) { return "{" + camera + R"(, "sun": {}, "volumes": [)" + v + "]}"; };
+  struct Case {
+    std::string scene;
+    std::vector<std::string> mustContain;
+    bool volumes;  // nebel reference reads it too (it renders volumes only)
+  } cases[] = {
+      {terrain(R"("terrain": {"height_map": "huge.exr", "height_scale": 1})"),
+       {"terrain.height_map: " + (dir / "huge.exr").string() + ": value 3e+38 at pixel (0, 0) x terrain.height_scale 1",
+        "outside [-1e+07, 1e+07] m"},
+       false},
+      {terrain(R"("terrain": {"procedural": {"resolution": 17}}, "fog": {"thickness_map": "huge.exr"})"),
+       {"fog.thickness_map: " + (dir / "huge.exr").string(), "outside [-1e+07, 1e+07] m"}, false},
+      {terrain(R"("terrain": {"height_map": "one.pgm"}, "fog": {"procedural": {}})"),
+       {"terrain.height_map: " + (dir / "one.pgm").string() + ": the map is 1x1 pixels; it needs at least 2x2"}, false},
+      {volume(R"({"file": ")" + (kCorpus / "hostile-half-float-inf.vdb").string() + R"("})"),
+       {"hostile-half-float-inf.vdb: grid 'density': +Inf in 4 active voxel(s) of a grid saved as half float"}, true},
+      {volume(R"({"file": ")" + (kCorpus / "hostile-values-3e38.vdb").string() + R"(", "method": "pcp"})"),
+       {"hostile-values-3e38.vdb: grid 'density': its largest value 3e+38 x density_scale 1", "at most 1e+38"}, true},
+      {volume(R"({"procedural": {"size": 8}, "optics": "cloud", "absorption": 0.08, "density_scale": 1e12})"),
+       {"volumes.0 (procedural cumulus): optics cloud: its largest extinction", "per metre; at most 1e+09"}, true},
+      {volume(R"({"procedural": {"size": 8}, "emission": [[0, [0, 0, 0]], [1e39, [1, 1, 1]]]})"),
+       {"volumes.0.emission: knot positions must be in [-1e+38, 1e+38], got 1e+39"}, true},
+  };
+  const std::string o = " -o " + (dir / "o.exr").string();
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.mustContain.front());
+    const std::string scene = write("s.json", c.scene).string();
+    expectRefused(run("render " + scene + o + " --quiet"), c.mustContain);
+    if (c.volumes) expectRefused(run("reference " + scene + o), c.mustContain);
   }
 }
 
