@@ -101,6 +101,23 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const HomogeneousMedium& medium
 
 VolumeRenderer::~VolumeRenderer() { vkDeviceWaitIdle(ctx_.device); }
 
+// A half table's texels hold at most 65504: beyond, the blit from the float table saturated them and the
+// image was silently too dark (emission 1e9: 1.1e6 where the float table gives 3.2e9). A segment's
+// radiance is at most the largest emission x the longest segment, and at most e / rho where the
+// absorption is rho or more everywhere (a cloud's stand-in: g x rho_max over rho_max, so g).
+void VolumeRenderer::checkFitsHalf(const TransferRGB& emission, const TransferScalar& absorption, double lMaxMetres) const {
+  constexpr double kMaxHalf = 65504.0;
+  const glm::vec3 e = emission.maxValue();
+  const double eMax = std::max({double(e.x), double(e.y), double(e.z)});
+  double rhoMin = absorption.empty() ? 0.0 : double(absorption.values.front());
+  for (float r : absorption.values) rhoMin = std::min(rhoMin, double(r));
+  const double radianceMax = eMax * std::min(lMaxMetres, rhoMin > 0.0 ? 1.0 / rhoMin : lMaxMetres);
+  if (radianceMax > kMaxHalf)
+    fail("{}: quality.preint_precision \"half\": the table's radiance reaches {:.3g} (emission up to {:.3g} per metre over "
+         "segments up to {:.3g} m), beyond half's {:g} (use \"float\")",
+         label_, radianceMax, eMax, lMaxMetres, kMaxHalf);
+}
+
 void VolumeRenderer::setUpStages(const TransferRGB& emission, const TransferScalar& absorption, double sMax,
                                  double lMaxMetres, const QualityDesc& quality, bool opaqueDepth, bool cells,
                                  PreintTableCache* tables) {
@@ -114,6 +131,7 @@ void VolumeRenderer::setUpStages(const TransferRGB& emission, const TransferScal
   tableSampler_ = vk::Sampler(ctx_, VK_FILTER_LINEAR);
   depthSampler_ = vk::Sampler(ctx_, VK_FILTER_NEAREST);
   const VolumeMethodRow& method = volumeMethodRow(method_);
+  if (method.table && quality.preintPrecision == PreintPrecision::Half) checkFitsHalf(emission, absorption, lMaxMetres);
   bool builtTable = false;
   if (method.table && tables) {
     table_ = tables->get(ctx_, emission, absorption, transfer_.handle(), 0.0, sMax, lMaxMetres, quality, builtTable);

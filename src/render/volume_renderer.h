@@ -85,6 +85,8 @@ class VolumeRenderer {
   // The table (method preintegrated), the raster stage and the byte count, once the source is made.
   void setUpStages(const TransferRGB& emission, const TransferScalar& absorption, double sMax, double lMaxMetres,
                    const QualityDesc& quality, bool opaqueDepth, bool cells, PreintTableCache* tables);
+  // UserError naming the volume and quality.preint_precision when a half table cannot hold its radiance.
+  void checkFitsHalf(const TransferRGB& emission, const TransferScalar& absorption, double lMaxMetres) const;
   void writeUniforms(const Camera& camera);
 
   vk::Context& ctx_;

@@ -256,11 +256,13 @@ TEST_F(Hostile, ValuesBeyondTheFloatRangeAreRefusedNamingTheKeyOrFile) {
   write("one.pgm", std::string("P5 1 1 255\n") + char(100));
   const std::string camera = R"("image": {"width": 16, "height": 12}, "camera": {"position": [0, 300, 900], "look_at": [0, 0, 0]})";
   auto terrain = [&](const std::string& keys) { return "{" + camera + ", " + keys + "}"; };
-  auto volume = [&](const std::string& v) { return "{" + camera + R"(, "sun": {}, "volumes": [)" + v + "]}"; };
+  auto volume = [&](const std::string& v, const std::string& more = "") {
+    return "{" + camera + R"(, "sun": {}, "volumes": [)" + v + "]" + more + "}";
+  };
   struct Case {
     std::string scene;
     std::vector<std::string> mustContain;
-    bool volumes;  // nebel reference reads it too (it renders volumes only)
+    bool reference;  // nebel reference refuses it too (it renders volumes only, without tables)
   } cases[] = {
       {terrain(R"("terrain": {"height_map": "huge.exr", "height_scale": 1})"),
        {"terrain.height_map: " + (dir / "huge.exr").string() + ": value 3e+38 at pixel (0, 0) x terrain.height_scale 1",
@@ -278,13 +280,18 @@ TEST_F(Hostile, ValuesBeyondTheFloatRangeAreRefusedNamingTheKeyOrFile) {
        {"volumes.0 (procedural cumulus): optics cloud: its largest extinction", "per metre; at most 1e+09"}, true},
       {volume(R"({"procedural": {"size": 8}, "emission": [[0, [0, 0, 0]], [1e39, [1, 1, 1]]]})"),
        {"volumes.0.emission: knot positions must be in [-1e+38, 1e+38], got 1e+39"}, true},
+      // A half table's texels hold at most 65504: emission 1e9 saturated them (1.1e6 for 3.2e9). The
+      // reference has no table.
+      {volume(R"({"procedural": {"size": 8}, "emission": [[0, [0, 0, 0]], [1, [1e9, 1e9, 1e9]]]})",
+              R"(, "quality": {"preint_precision": "half"})"),
+       {"a procedural volume: quality.preint_precision \"half\": the table's radiance reaches", "beyond half's 65504"}, false},
   };
   const std::string o = " -o " + (dir / "o.exr").string();
   for (const Case& c : cases) {
     SCOPED_TRACE(c.mustContain.front());
     const std::string scene = write("s.json", c.scene).string();
     expectRefused(run("render " + scene + o + " --quiet"), c.mustContain);
-    if (c.volumes) expectRefused(run("reference " + scene + o), c.mustContain);
+    if (c.reference) expectRefused(run("reference " + scene + o), c.mustContain);
   }
 }
 
