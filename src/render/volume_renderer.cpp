@@ -78,7 +78,7 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   const float valueMax = (whole ? *whole : mesh).maxValue();
   if (valueMax > 0x1p64f) fanUnit_ = std::ldexp(1.0f, std::ilogb(valueMax) - 63);
   // The longest segment: a cell's diagonal, or with LOD a root cube's (the coarsest tets).
-  double sMax = radiance_ ? radiance_->gMax() : std::max<double>((whole ? *whole : mesh).maxValue(), 1e-30);
+  double sMax = radiance_ ? radiance_->gMax() : std::max<double>(valueMax, 1e-30);
   double lMax = mesh.maxTetEdgeMetres() * (lod_ ? double(lod_->rootSize()) : 1.0);
   setUpStages(emission, absorption, sMax, lMax, quality, opaqueDepth, cells_, tables);
 }

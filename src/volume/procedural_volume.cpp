@@ -74,13 +74,16 @@ LatticeMesh loadSceneVolume(const VolumeDesc& desc, size_t index) {
                                                     : desc.file.string();
   checkGridBudget(mesh.vertexDims, what);
   // A cloud's extinction k f is the renderers' product, not a number of the scene: bounded as an
-  // emissive volume's absorption is (density_scale 1e12 gave 8e10 per metre; the reference's image
-  // broke into speckles and float's squares of it overflow beyond 1e19).
-  const double rhoMax = desc.cloudExtinction * double(mesh.maxValue());
-  if (desc.optics == VolumeOptics::Cloud && rhoMax > kMaxExtinctionPerMetre)
-    fail("volumes.{} ({}): optics cloud: its largest extinction, absorption {:g} x the largest density {:g} (density_scale "
-         "{:g} x value), is {:g} per metre; at most {:g}",
-         index, what, desc.cloudExtinction, mesh.maxValue(), desc.densityScale, rhoMax, kMaxExtinctionPerMetre);
+  // emissive volume's absorption is (density_scale 1e12 gave 7e10 per metre; the reference's image
+  // broke into speckles, and float's squares of it overflow beyond 1e19).
+  if (desc.optics == VolumeOptics::Cloud) {
+    const float densest = mesh.maxValue();
+    const double rhoMax = desc.cloudExtinction * double(densest);
+    if (rhoMax > kMaxExtinctionPerMetre)
+      fail("volumes.{} ({}): optics cloud: its largest extinction, absorption {:g} x the largest density {:g} "
+           "(density_scale {:g} x value), is {:g} per metre; at most {:g}",
+           index, what, desc.cloudExtinction, densest, desc.densityScale, rhoMax, kMaxExtinctionPerMetre);
+  }
   return mesh;
 }
 
