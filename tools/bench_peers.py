@@ -74,7 +74,11 @@ def kuhn_corners():
 
 
 def log(*a):
-    print(*a, flush=True)
+    try:
+        print(*a, flush=True)
+    except BrokenPipeError:  # the output piped into head
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        sys.exit(0)
 
 
 def load_average():
@@ -369,7 +373,7 @@ def vtk_bench(job):
         times.append(time.perf_counter() - t0)
         if frame == 0:
             first = vtk_grab(rw)
-            clip = cam.GetClippingRange()
+    clip = cam.GetClippingRange()
     last = vtk_grab(rw)
     np.save(job["first"], first)
     np.save(job["last"], last)
@@ -660,6 +664,11 @@ def main():
                 sys.exit("bench_peers: VTK's grid has %d tets, %d points" % (vr["tets"], vr["points"]))
             if abs(vr["clipping"][0] - NEAR) > 1e-9 or abs(vr["clipping"][1] - FAR) > 1e-9:
                 sys.exit("bench_peers: VTK changed the clipping range to %s" % vr["clipping"])
+            # nebel's last camera (Camera::orbit: position turned about look_at, right-handed about up = +y).
+            t = math.radians(a.orbit * a.frames)
+            nebel_last = np.array(CENTRE) + dist * np.array([math.sin(t), 0.0, math.cos(t)])
+            if np.abs(np.array(vr["position_last"]) - nebel_last).max() > 1e-6 * dist:
+                sys.exit("bench_peers: VTK's last camera is at %s, nebel's at %s" % (vr["position_last"], nebel_last))
             info["gl"], info["vtk"], info["msaa"] = vr["gl"], vr["vtk"], vr["msaa"]
             vimg = np.load(job["first"])
             write_png(os.path.join(a.out, tag + "_vtk.png"), vimg)
