@@ -27,10 +27,12 @@ What is the same on both sides:
   wall time of every frame it renders, the first included (src/app/commands.cpp renderFrames; each frame
   waits for the GPU), so nebel is run twice, with 1 frame and with 1 + FRAMES frames, and its time a frame
   after the first is ((1 + FRAMES) x frame_ms(1 + FRAMES) - frame_ms(1)) / FRAMES. VTK: each frame is
-  Render() then WaitForCompletion() (glFinish), timed one by one; the first frame is reported apart
-  (it maps the scalars to colours, compiles the shaders and allocates the float framebuffer).
+  Render() then WaitForCompletion() (glFinish), timed one by one; its first Render() is reported apart
+  (it maps the scalars to colours, compiles the shaders and allocates the float framebuffer, and can
+  leave the tets out), the start view is rendered again for the image, and the orbit's FRAMES frames
+  after it are averaged.
 
-Errors: both renderers' first frame (the scene's camera) against `nebel reference` of the same scene, on
+Errors: both renderers' image of the start view (the scene's camera) against `nebel reference` of the same scene, on
 linear radiance RGB (nebel: float EXR; VTK: its 8-bit window, /255, so quantised to 1/255 = 0.0039;
 VTK writes the colour values unchanged, no gamma). mean rel: the mean over the pixels the cloud covers
 (reference alpha >= 0.01) of sum|x - ref| / sum ref (sums over R, G, B); mean ratio: sum x / sum ref
@@ -43,7 +45,6 @@ import json
 import math
 import os
 import re
-import shutil
 import subprocess
 import sys
 import time
