@@ -84,7 +84,7 @@ class Hostile : public nebel::test::TempFolderTest {
   }
 };
 
-const char* kSmall = R"({"image": {"width": 32, "height": 24, "background": [0.25, 0.5, 0.75]},
+[[maybe_unused]] const char* kSmall = R"({"image": {"width": 32, "height": 24, "background": [0.25, 0.5, 0.75]},
   "camera": {"position": [0, 2, 8], "look_at": [0, 0, 0]}, "ground": {"albedo": [0.5, 0.5, 0.5]}, "sky": {}})";
 
 std::string cloudScene(int volumes, const std::string& extra = "") {
