@@ -75,10 +75,6 @@ struct VolumeUniforms {
 #define NEBEL_ZERO_IS_EMPTY 1u  // e(0) = rho(0) = 0: tets whose four values are 0 are skipped
 #define NEBEL_CELLS 2u          // primitive "cells": one sorted primitive per lattice cell, not per tet
 #define NEBEL_CLOUD 4u          // optics cloud: emission albedo x g x rho(f) from the radiance buffer
-#define NEBEL_LOD 8u            // quality.lod_error > 0: tets come from the hierarchy's per-frame list
-                                // (binding "cells": LOD_STRIDE uints a tet), already in drawing order
-#define NEBEL_EXPLICIT 16u      // with NEBEL_LOD: the per-frame list holds explicit tets (EXPLICIT_STRIDE uints
-                                // a tet: camera-relative vertices and their keys), e.g. preintegrated fog prisms
 
 // counts.w: what the volume's method asks of the passes before the raster (src/render/volume_raster.h
 // VolumeMethodRow).

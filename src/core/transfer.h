@@ -30,6 +30,11 @@ struct PiecewiseLinear {
     for (const T& v : values) m = glm::max(m, v);
     return m;
   }
+  T minValue() const {
+    T m = values.empty() ? T(0) : values.front();
+    for (const T& v : values) m = glm::min(m, v);
+    return m;
+  }
 };
 
 using TransferRGB = PiecewiseLinear<glm::vec3>;

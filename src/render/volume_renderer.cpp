@@ -109,8 +109,7 @@ void VolumeRenderer::checkFitsHalf(const TransferRGB& emission, const TransferSc
   constexpr double kMaxHalf = 65504.0;
   const glm::vec3 e = emission.maxValue();
   const double eMax = std::max({double(e.x), double(e.y), double(e.z)});
-  double rhoMin = absorption.empty() ? 0.0 : double(absorption.values.front());
-  for (float r : absorption.values) rhoMin = std::min(rhoMin, double(r));
+  const double rhoMin = absorption.minValue();
   const double radianceMax = eMax * std::min(lMaxMetres, rhoMin > 0.0 ? 1.0 / rhoMin : lMaxMetres);
   if (radianceMax > kMaxHalf)
     fail("{}: quality.preint_precision \"half\": the table's radiance reaches {:.3g} (emission up to {:.3g} per metre over "

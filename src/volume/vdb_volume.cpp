@@ -229,20 +229,20 @@ class StructureCheck {
       const uint32_t bytes = get<uint32_t>();
       if (bytes > left()) truncated();
       const uint64_t start = pos_;
+      int boolValue = -1;  // a bool entry's value (checked to be 0 or 1)
       if (type == "__delayedload") {
         checkDelayedLoad(bytes);
       } else if (type != "string" && openvdb::Metadata::isRegisteredType(type)) {
         const uint32_t expected = openvdb::Metadata::createMetadata(type)->size();
         if (bytes != expected) corrupt(fmt::format("size {} of {} metadata '{}'", bytes, sanitize(type), sanitize(name)));
-        if (type == "bool") checkBools(1, fmt::format("bool metadata '{}'", sanitize(name)));
+        if (type == "bool") {
+          checkBools(1, fmt::format("bool metadata '{}'", sanitize(name)));
+          boolValue = bool_buf_[0];
+        }
       }
       if (halfFlag && name == openvdb::GridBase::META_SAVE_HALF_FLOAT) {
-        char b = 0;
-        if (type != "bool" || bytes != 1) corrupt("is_saved_as_half_float metadata");
-        seek(start);
-        read(&b, 1);
-        if (b != 0 && b != 1) corrupt("is_saved_as_half_float metadata");
-        *halfFlag = b;
+        if (boolValue < 0) corrupt("is_saved_as_half_float metadata");
+        *halfFlag = boolValue;
       }
       seek(start);
       skip(bytes);

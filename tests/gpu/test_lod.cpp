@@ -9,6 +9,7 @@
 #include "gpu_test.h"
 #include "volume_scenes.h"
 
+#include "core/enum_names.h"
 #include "optics/lighting.h"
 #include "optics/reference.h"
 #include "render/volume_renderer.h"
@@ -73,7 +74,7 @@ TEST_F(Lod, FineCutMatchesTheReferenceOfTheLeafField) {
       double budget = m == VolumeMethod::Exact ? 1e-3 : 2.0 / 255.0;
       Result full = renderAndCompare(*ctx, lodScene(m, 0.0), mesh, budget);
       Result lod = renderAndCompare(*ctx, lodScene(m, 1e-6), mesh, budget, /*leafDiagonals=*/true);
-      const char* name = m == VolumeMethod::Exact ? "exact" : m == VolumeMethod::Pcp ? "pcp" : "preintegrated";
+      const char* name = enumName(m).data();  // the table's names are string literals
       std::printf("%s, %s: full %llu tets (max %.2e, %zu px over), lod 1e-6 px %llu tets (max %.2e rms %.2e, %zu px over)\n",
                   separable ? "separable" : "blob", name, (unsigned long long)full.tets, full.diff.maxAbs, full.diff.pixelsOver, (unsigned long long)lod.tets,
                   lod.diff.maxAbs, lod.diff.rms, lod.diff.pixelsOver);
