@@ -11,7 +11,8 @@ list(APPEND shaders
 
 # Volume methods: one file each in volume_methods/ (the functions glsl/volume_raster.glsl declares).
 # Each becomes the fragment shader volume_<method>.frag (tets of the lattice), _lod.frag and
-# _explicit.frag (the other sources) and volume_cells_<method>.frag (cells), the names
+# _explicit.frag (the other sources), volume_cells_<method>.frag (cells) and volume_bricks_<method>.frag
+# (bricks), the names
 # src/render/volume_raster.cpp asks for.
 file(GLOB methods CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/volume_methods/*.glsl)
 list(SORT methods)
@@ -32,7 +33,8 @@ foreach(file IN LISTS methods)
     ${frag}  # volume_${method}.frag
     volume_${method}_lod.frag=${frag}:NEBEL_TET_SOURCE=1
     volume_${method}_explicit.frag=${frag}:NEBEL_TET_SOURCE=2
-    volume_cells_${method}.frag=${frag}:NEBEL_PRIMITIVE=1)
+    volume_cells_${method}.frag=${frag}:NEBEL_PRIMITIVE=1
+    volume_bricks_${method}.frag=${frag}:NEBEL_PRIMITIVE=2,NEBEL_TET_SOURCE=3)
 endforeach()
 
 nebel_add_shader_library(nebel_shaders SOURCES ${shaders})

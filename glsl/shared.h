@@ -74,6 +74,7 @@ struct VolumeUniforms {
 // counts.z flags.
 #define NEBEL_ZERO_IS_EMPTY 1u  // e(0) = rho(0) = 0: tets whose four values are 0 are skipped
 #define NEBEL_CELLS 2u          // primitive "cells": one sorted primitive per lattice cell, not per tet
+                                // (or "bricks": one per brick of cells)
 #define NEBEL_CLOUD 4u          // optics cloud: emission albedo x g x rho(f) from the radiance buffer
 
 // counts.w: what the volume's method asks of the passes before the raster (src/render/volume_raster.h
@@ -108,16 +109,21 @@ struct VolumeVertex {
 #define NEBEL_VOL_RADIANCE 10  // optics cloud: vec4 per vertex (rgb g, a = sun transmittance)
 #define NEBEL_VOL_TABLE 11     // sampler3D: the pre-integration table (method preintegrated)
 #define NEBEL_VOL_ARGS 12      // VolumeIndirectArgs
-#define NEBEL_VOL_BINDINGS 13
+#define NEBEL_VOL_GRID 13      // sampler3D: bricks source, the lattice's values and their coarser levels
+                               // stacked along z (src/render/brick_source.h)
+#define NEBEL_VOL_BINDINGS 14
 
 // Where a volume's primitives come from (NEBEL_TET_SOURCE of the classify and raster shaders).
 #define NEBEL_SOURCE_LATTICE 0   // the lattice mesh: culled, keyed and sorted on the GPU every frame
 #define NEBEL_SOURCE_LOD 1       // the hierarchy's cut, selected on the CPU, in its BSP order
 #define NEBEL_SOURCE_EXPLICIT 2  // tets the caller lists each frame in drawing order (preintegrated fog)
+#define NEBEL_SOURCE_BRICKS 3    // bricks of lattice cells, chosen and ordered on the CPU (primitive bricks)
 
 #define NEBEL_CELL_STRIDE 9u      // lattice: 8 corner vertex indices, then x | y << 11 | z << 22
 #define NEBEL_LOD_STRIDE 8u       // LOD: 4 packed lattice points, then their 4 values as float bits
 #define NEBEL_EXPLICIT_STRIDE 20u // explicit: 4 vec4 (camera-relative xyz, w = s), then 4 unique vertex keys
+#define NEBEL_BRICK_STRIDE 4u     // bricks: its cells [lo, hi) at its level (packed like cells), the level,
+                                  // the level's first z in the grid image
 #define NEBEL_VOLUME_LOCAL_SIZE 64  // local_size_x of the cull, args and classify passes
 #define NEBEL_MAX_CHUNKS 64       // a frame's primitives are classified and drawn in at most this many chunks
 
@@ -135,6 +141,12 @@ struct CellVertex {
   uint cellCoord;  // packed lattice coordinate of corner 0
   uint cellIndex;  // index into the cells buffer (optics cloud: the fragment fetches the corners' g)
   uint pad1, pad2;
+};
+
+// Classify output, primitive "bricks": 8 silhouette slots a brick.
+struct BrickVertex {
+  vec4 clip;
+  uvec4 brick;  // the brick's record (NEBEL_BRICK_STRIDE): lo, hi, level, z offset
 };
 
 // The args pass's output: per chunk a classify dispatch and an indexed draw of its fans.

@@ -5,8 +5,10 @@
 // A method is one file, glsl/volume_methods/<name>.glsl, included after this one (glsl/CMakeLists.txt
 // generates the fragment shader of each method for every tet source and primitive). It defines the
 // three functions declared below and whatever bindings it reads (preint: the table).
-// NEBEL_PRIMITIVE is 0 (one fragment per tet: Shirley-Tuchman fans) or 1 (one fragment per lattice
-// cell: the fragment splits its ray at the cell's Kuhn planes and integrates each tet's piece).
+// NEBEL_PRIMITIVE is 0 (one fragment per tet: Shirley-Tuchman fans), 1 (one fragment per lattice
+// cell: the fragment splits its ray at the cell's Kuhn planes and integrates each tet's piece) or 2 (one
+// fragment per brick of cells: the fragment walks its ray through the brick's cells and integrates each
+// as 1 does; src/render/brick_source.h).
 // NEBEL_TET_SOURCE picks where the tets come from (volume_source.glsl; cells are the lattice's).
 #extension GL_GOOGLE_include_directive : require
 #ifndef NEBEL_PRIMITIVE
@@ -34,7 +36,10 @@ layout(constant_id = 0) const bool kTableFallback = false;
 // Specialization constant 1: optics cloud (NEBEL_CLOUD): emission albedo x g x rho(f), rho = k f.
 layout(constant_id = 1) const bool kCloud = false;
 
-#if NEBEL_PRIMITIVE == 1
+#if NEBEL_PRIMITIVE == 2
+layout(location = 0) flat in uvec4 inBrick;  // its cells [lo, hi) at its level, the level, its z in the grid
+layout(set = 0, binding = NEBEL_VOL_GRID) uniform sampler3D grid;
+#elif NEBEL_PRIMITIVE == 1
 layout(location = 0) flat in vec4 inValuesLo;  // the cell's corner values 0..3
 layout(location = 1) flat in vec4 inValuesHi;  // 4..7
 layout(location = 2) flat in uint inCell;      // its packed lattice coordinate
@@ -46,6 +51,7 @@ layout(location = 2) flat in uint inId;
 #endif
 layout(location = 0) out vec4 outColor;
 
+#if NEBEL_PRIMITIVE == 0
 
 // Orders a face's vertices by their keys, so that both tets sharing the face compute its plane from
 // the same numbers in the same order: bitwise the same normal (up to the exact negation that orients
@@ -136,6 +142,8 @@ bool tetSegment(uint tet, vec3 dir, out float tIn, out float tOut, out float sIn
   return true;
 }
 
+#endif  // NEBEL_PRIMITIVE == 0
+
 // The method (glsl/volume_methods/<name>.glsl):
 // One piece of a ray with s from s0 to s1 over len metres: (premultiplied radiance, optical depth).
 vec4 integratePiece(float s0, float s1, float len);
@@ -144,34 +152,75 @@ vec4 integrateCloud(float f0, float f1, vec3 g0, vec3 g1, float len);
 // The fragment's output from the radiance and optical depth of its pieces (the method's blend).
 vec4 fragmentColor(vec3 radiance, float tau);
 
-#if NEBEL_PRIMITIVE == 1
-// The scalar at cell-local u inside Kuhn tet (a0, a1, a2) (the tet where u[a0] >= u[a1] >= u[a2]):
-// linear interpolation along the tet's path 0 -> e_a0 -> e_a0 + e_a1 -> 7 (Freudenthal). Written with
-// selects, not array indexing: llvmpipe emulates a dynamically indexed local array lane by lane.
-float kuhnValue(float s0, float s1, float s2, float s3, float s4, float s5, float s6, float s7, vec3 u, ivec3 a) {
+#if NEBEL_PRIMITIVE >= 1
+// A cell's 8 corners, corner k at cell + (k & 1, (k >> 1) & 1, (k >> 2) & 1): x the scalar (or the
+// density f), yzw a lit cloud's g (unused otherwise: the compiler drops it with kCloud off).
+struct CellCorners {
+  vec4 c0, c1, c2, c3, c4, c5, c6, c7;
+};
+
+// The field at cell-local u (clamped to the cell), inside the Kuhn tet that holds it (axes by decreasing
+// coordinate, a0 >= a1 >= a2): linear along the tet's path 0 -> e_a0 -> e_a0 + e_a1 -> 7 (Freudenthal).
+// On a Kuhn plane both tets give the same value (the field is continuous), so a point needs no piece
+// to say which tet it belongs to. Written with selects, not array indexing: llvmpipe emulates a
+// dynamically indexed local array lane by lane.
+vec4 kuhnValue(CellCorners k, vec3 u) {
   u = clamp(u, 0.0, 1.0);
-  float sc1 = a.x == 0 ? s1 : (a.x == 1 ? s2 : s4);  // corner e_a0
-  float sc2 = a.z == 0 ? s6 : (a.z == 1 ? s5 : s3);  // corner 7 - e_a2
-  float u0 = a.x == 0 ? u.x : (a.x == 1 ? u.y : u.z);
-  float u1 = a.y == 0 ? u.x : (a.y == 1 ? u.y : u.z);
-  float u2 = a.z == 0 ? u.x : (a.z == 1 ? u.y : u.z);
-  return s0 + (sc1 - s0) * u0 + (sc2 - sc1) * u1 + (s7 - sc2) * u2;
+  bool xy = u.x >= u.y, xz = u.x >= u.z, yz = u.y >= u.z;
+  // The largest coordinate's axis a0 and the smallest's a2 (ties alike everywhere: >=).
+  int a0 = xy ? (xz ? 0 : 2) : (yz ? 1 : 2);
+  int a2 = xy ? (yz ? 2 : 1) : (xz ? 2 : 0);
+  float u0 = max(max(u.x, u.y), u.z), u2 = min(min(u.x, u.y), u.z);
+  float u1 = u.x + u.y + u.z - u0 - u2;
+  vec4 sc1 = a0 == 0 ? k.c1 : (a0 == 1 ? k.c2 : k.c4);  // corner e_a0
+  vec4 sc2 = a2 == 0 ? k.c6 : (a2 == 1 ? k.c5 : k.c3);  // corner 7 - e_a2
+  return k.c0 + (sc1 - k.c0) * u0 + (sc2 - sc1) * u1 + (k.c7 - sc2) * u2;
 }
 
-// The Kuhn tet of cell-local point u: axes by decreasing coordinate.
-ivec3 kuhnTet(vec3 u) {
-  return u.x >= u.y ? (u.y >= u.z ? ivec3(0, 1, 2) : (u.x >= u.z ? ivec3(0, 2, 1) : ivec3(2, 0, 1)))
-                    : (u.x >= u.z ? ivec3(1, 0, 2) : (u.y >= u.z ? ivec3(1, 2, 0) : ivec3(2, 1, 0)));
+// The ray o + t d in one cell's local lattice coordinates (affine: t is the planar depth) from t = a to
+// t = b, cut at the Kuhn planes u_i = u_j and each tet's piece integrated, front to back onto
+// (radiance, tau). `va` is the field at t = a (kuhnValue there); returns the field at t = b, the next
+// cell's entry value (the field is continuous across cells).
+vec4 integrateCell(CellCorners k, vec3 o, vec3 d, float a, float b, vec4 va, float metresPerDepth, inout vec3 radiance,
+                   inout float tau) {
+  // Crossings of the planes o_i + t d_i = o_j + t d_j; those outside (a, b) move to b.
+  vec3 dd = vec3(d.x - d.y, d.x - d.z, d.y - d.z), od = vec3(o.y - o.x, o.z - o.x, o.z - o.y);
+  vec3 tc = od / mix(dd, vec3(1e-30), equal(dd, vec3(0.0)));
+  tc = mix(vec3(b), tc, bvec3(uvec3(greaterThan(tc, vec3(a))) & uvec3(lessThan(tc, vec3(b)))));
+  float c0 = min(min(tc.x, tc.y), tc.z), c2 = max(max(tc.x, tc.y), tc.z);
+  float c1 = max(min(tc.x, tc.y), min(max(tc.x, tc.y), tc.z));  // the median
+  float cuts[5] = float[5](a, c0, c1, c2, b);
+  // Front to back through the pieces; the transmittance from the summed optical depth.
+  vec4 v0 = va;
+  for (int i = 0; i < 4; ++i) {
+    float ta = cuts[i], tb = cuts[i + 1];
+    if (!(tb > ta)) continue;
+    vec4 v1 = kuhnValue(k, o + tb * d);
+    vec4 piece = kCloud ? integrateCloud(v0.x, v1.x, v0.yzw, v1.yzw, (tb - ta) * metresPerDepth)
+                        : integratePiece(v0.x, v1.x, (tb - ta) * metresPerDepth);
+    radiance += exp(-tau) * piece.rgb;
+    tau += piece.a;
+    v0 = v1;
+  }
+  return v0;
 }
+#endif
 
+#if NEBEL_PRIMITIVE == 1
 void main() {
   vec3 dir = pixelRay();  // planar depth t: point = t dir
   float metresPerDepth = length(dir);
-  float s0 = inValuesLo.x, s1 = inValuesLo.y, s2 = inValuesLo.z, s3 = inValuesLo.w;
-  float s4 = inValuesHi.x, s5 = inValuesHi.y, s6 = inValuesHi.z, s7 = inValuesHi.w;
-  vec3 g[8];  // optics cloud: the corners' radiance
-  if (kCloud) {
-    for (uint k = 0u; k < 8u; ++k) g[k] = radiance[cells[inCellIndex * NEBEL_CELL_STRIDE + k]].rgb;
+  CellCorners k;
+  k.c0.x = inValuesLo.x, k.c1.x = inValuesLo.y, k.c2.x = inValuesLo.z, k.c3.x = inValuesLo.w;
+  k.c4.x = inValuesHi.x, k.c5.x = inValuesHi.y, k.c6.x = inValuesHi.z, k.c7.x = inValuesHi.w;
+  if (kCloud) {  // the corners' radiance
+    uint at = inCellIndex * NEBEL_CELL_STRIDE;
+    k.c0.yzw = radiance[cells[at]].rgb, k.c1.yzw = radiance[cells[at + 1u]].rgb;
+    k.c2.yzw = radiance[cells[at + 2u]].rgb, k.c3.yzw = radiance[cells[at + 3u]].rgb;
+    k.c4.yzw = radiance[cells[at + 4u]].rgb, k.c5.yzw = radiance[cells[at + 5u]].rgb;
+    k.c6.yzw = radiance[cells[at + 6u]].rgb, k.c7.yzw = radiance[cells[at + 7u]].rgb;
+  } else {
+    k.c0.yzw = k.c1.yzw = k.c2.yzw = k.c3.yzw = k.c4.yzw = k.c5.yzw = k.c6.yzw = k.c7.yzw = vec3(0.0);
   }
   // The ray in the cell's local lattice coordinates (affine: the parameter t is the same).
   vec3 o = volume.eyeLattice.xyz - vec3(unpackCell(inCell));
@@ -195,37 +244,109 @@ void main() {
   float a = max(max(max(lo3.x, lo3.y), lo3.z), frame.depthRange.x);
   float b = min(min(min(hi3.x, hi3.y), hi3.z), tFar);
   if (!(b > a)) discard;
-  // Cut at the Kuhn planes u_i = u_j (o_i + t d_i = o_j + t d_j); crossings outside (a, b) move to b.
-  vec3 dd = vec3(d.x - d.y, d.x - d.z, d.y - d.z), od = vec3(o.y - o.x, o.z - o.x, o.z - o.y);
-  vec3 tc = od / mix(dd, vec3(1e-30), equal(dd, vec3(0.0)));
-  tc = mix(vec3(b), tc, bvec3(uvec3(greaterThan(tc, vec3(a))) & uvec3(lessThan(tc, vec3(b)))));
-  float c0 = min(min(tc.x, tc.y), tc.z), c2 = max(max(tc.x, tc.y), tc.z);
-  float c1 = max(min(tc.x, tc.y), min(max(tc.x, tc.y), tc.z));  // the median
-  float cuts[5] = float[5](a, c0, c1, c2, b);
-  // Front to back through the pieces; the transmittance from the summed optical depth.
   vec3 radiance = vec3(0.0);
   float tau = 0.0;
-  for (int i = 0; i < 4; ++i) {
-    float ta = cuts[i], tb = cuts[i + 1];
-    if (!(tb > ta)) continue;
-    ivec3 ax = kuhnTet(o + (0.5 * (ta + tb)) * d);
-    vec3 ua = o + ta * d, ub = o + tb * d;
-    float fa = kuhnValue(s0, s1, s2, s3, s4, s5, s6, s7, ua, ax), fb = kuhnValue(s0, s1, s2, s3, s4, s5, s6, s7, ub, ax);
-    vec4 piece;
-    if (kCloud) {
-      vec3 ga, gb;
-      for (int ch = 0; ch < 3; ++ch) {
-        ga[ch] = kuhnValue(g[0][ch], g[1][ch], g[2][ch], g[3][ch], g[4][ch], g[5][ch], g[6][ch], g[7][ch], ua, ax);
-        gb[ch] = kuhnValue(g[0][ch], g[1][ch], g[2][ch], g[3][ch], g[4][ch], g[5][ch], g[6][ch], g[7][ch], ub, ax);
-      }
-      piece = integrateCloud(fa, fb, ga, gb, (tb - ta) * metresPerDepth);
-    } else {
-      piece = integratePiece(fa, fb, (tb - ta) * metresPerDepth);
-    }
-    radiance += exp(-tau) * piece.rgb;
-    tau += piece.a;
-  }
+  integrateCell(k, o, d, a, b, kuhnValue(k, o + a * d), metresPerDepth, radiance, tau);
   outColor = fragmentColor(radiance, tau);
+}
+#elif NEBEL_PRIMITIVE == 2
+// A walk stops once the optical depth in front exceeds this: the rest of the brick's segment would add
+// at most exp(-10) = 4.5e-5 of its radiance (within the exact method's 1e-3 for radiance up to ~20; what
+// lies behind the brick is attenuated by its alpha as ever).
+const float kStopDepth = 10.0;
+
+// Lattice point p of the brick's level: its value from the grid image (the level's slice starts at z0)
+// and, for a lit cloud, g at the full-resolution point p << shift (the radiance pass lights every point).
+vec4 brickCorner(ivec3 p, int z0, int shift) {
+  float f = texelFetch(grid, ivec3(p.x, p.y, p.z + z0), 0).r;
+  if (!kCloud) return vec4(f, 0.0, 0.0, 0.0);
+  ivec3 q = min(p << shift, volume.vertexDims.xyz - 1);
+  return vec4(f, radiance[q.x + volume.vertexDims.x * (q.y + volume.vertexDims.y * q.z)].rgb);
+}
+
+void main() {
+  vec3 dir = pixelRay();  // planar depth t: point = t dir
+  float metresPerDepth = length(dir);
+  int z0 = int(inBrick.w);
+  float scale = exp2(-float(inBrick.z));  // cells of the brick's level a lattice cell (exact)
+  ivec3 lo = unpackCell(inBrick.x), hi = unpackCell(inBrick.y);
+  // The ray in the level's lattice coordinates (affine: the parameter t is the same).
+  vec3 o = volume.eyeLattice.xyz * scale;
+  vec3 d = (mat3(volume.latticeFromRel) * dir) * scale;
+  vec3 safe = mix(d, vec3(1e-30), equal(d, vec3(0.0)));
+  vec3 t0 = (vec3(lo) - o) / safe, t1 = (vec3(hi) - o) / safe;  // crossings of the box's faces
+  // An eye in a face plane of the box sees that face edge-on, and the face's crossing is rounding
+  // noise: the side the ray leans to takes it (the positive side when it does not lean), so of two
+  // bricks sharing the plane exactly one takes a ray inside it, and the silhouettes, one pixel wider
+  // than the boxes, make sure both see the pixel. The field is continuous across the face: which one
+  // takes it does not change the integral.
+  float eps = kEdgeOnPlane * max(length(o), 1.0);
+  bvec3 onLo = lessThanEqual(abs(o - vec3(lo)), vec3(eps)), onHi = lessThanEqual(abs(vec3(hi) - o), vec3(eps));
+  bvec3 rising = greaterThanEqual(d, vec3(0.0));
+  if (any(bvec3(uvec3(onLo) & uvec3(not(rising)))) || any(bvec3(uvec3(onHi) & uvec3(rising)))) discard;
+  t0 = mix(t0, vec3(-1e30), onLo);
+  t1 = mix(t1, vec3(-1e30), onHi);
+  vec3 lo3 = min(t0, t1), hi3 = max(t0, t1);
+  float tFar = min(planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r), frame.depthRange.y);
+  float a = max(max(max(lo3.x, lo3.y), lo3.z), frame.depthRange.x);
+  float b = min(min(min(hi3.x, hi3.y), hi3.z), tFar);
+  if (!(b > a)) discard;
+
+  // Walk the cells front to back (Amanatides & Woo 1987), each crossing computed from its plane.
+  ivec3 c = clamp(ivec3(floor(o + a * d)), lo, hi - 1);
+  ivec3 stepDir = ivec3(greaterThan(safe, vec3(0.0))) * 2 - 1;
+  ivec3 ahead = max(stepDir, ivec3(0));  // the face a cell is left through: c + ahead along each axis
+  vec3 tNext = (vec3(c + ahead) - o) / safe;
+  ivec3 extent = hi - lo;
+  int maxCells = extent.x + extent.y + extent.z;  // a ray meets at most this many cells of the box
+  vec3 light = vec3(0.0);  // premultiplied radiance of the pieces so far
+  float tau = 0.0;
+  float t = a;
+  int shift = int(inBrick.z);
+  CellCorners k;
+  k.c0 = brickCorner(c, z0, shift), k.c1 = brickCorner(c + ivec3(1, 0, 0), z0, shift);
+  k.c2 = brickCorner(c + ivec3(0, 1, 0), z0, shift), k.c3 = brickCorner(c + ivec3(1, 1, 0), z0, shift);
+  k.c4 = brickCorner(c + ivec3(0, 0, 1), z0, shift), k.c5 = brickCorner(c + ivec3(1, 0, 1), z0, shift);
+  k.c6 = brickCorner(c + ivec3(0, 1, 1), z0, shift), k.c7 = brickCorner(c + ivec3(1, 1, 1), z0, shift);
+  vec4 v = kuhnValue(k, o - vec3(c) + a * d);  // the field where the ray enters
+  for (int n = 0; n < maxCells; ++n) {
+    float tExit = min(min(tNext.x, tNext.y), tNext.z);
+    float tb = min(tExit, b);
+    if (tb > t) {
+      vec3 oc = o - vec3(c);
+      // A cell whose 8 corners are 0 is not in the mesh (lattice_mesh.h): nothing to integrate.
+      bool empty = all(equal(vec4(k.c0.x, k.c1.x, k.c2.x, k.c3.x), vec4(0.0))) &&
+                   all(equal(vec4(k.c4.x, k.c5.x, k.c6.x, k.c7.x), vec4(0.0)));
+      v = empty ? kuhnValue(k, oc + tb * d) : integrateCell(k, oc, d, t, tb, v, metresPerDepth, light, tau);
+      t = tb;
+    }
+    if (tExit >= b || tau > kStopDepth) break;
+    // Into the next cell along the axis crossed first; it shares 4 corners with this one (the face
+    // between them) and fetches the 4 of its far face.
+    int axis = tNext.x == tExit ? 0 : (tNext.y == tExit ? 1 : 2);
+    ivec3 eA = ivec3(equal(ivec3(axis), ivec3(0, 1, 2)));
+    c += eA * stepDir;
+    tNext = mix(tNext, (vec3(c + ahead) - o) / safe, bvec3(eA));
+    if (any(lessThan(c, lo)) || any(greaterThanEqual(c, hi))) break;
+    bool far = (axis == 0 ? stepDir.x : (axis == 1 ? stepDir.y : stepDir.z)) > 0;
+    ivec3 eB = axis == 0 ? ivec3(0, 1, 0) : ivec3(1, 0, 0), eC = axis == 2 ? ivec3(0, 1, 0) : ivec3(0, 0, 1);
+    ivec3 base = c + (far ? eA : ivec3(0));
+    vec4 f0 = brickCorner(base, z0, shift), f1 = brickCorner(base + eB, z0, shift);
+    vec4 f2 = brickCorner(base + eC, z0, shift), f3 = brickCorner(base + eB + eC, z0, shift);
+    CellCorners m;  // corner k of the new cell: fetched where k's bit `axis` is the far side, else the old k ^ e_axis
+    if (axis == 0) {
+      m.c0 = far ? k.c1 : f0; m.c1 = far ? f0 : k.c0; m.c2 = far ? k.c3 : f1; m.c3 = far ? f1 : k.c2;
+      m.c4 = far ? k.c5 : f2; m.c5 = far ? f2 : k.c4; m.c6 = far ? k.c7 : f3; m.c7 = far ? f3 : k.c6;
+    } else if (axis == 1) {
+      m.c0 = far ? k.c2 : f0; m.c1 = far ? k.c3 : f1; m.c2 = far ? f0 : k.c0; m.c3 = far ? f1 : k.c1;
+      m.c4 = far ? k.c6 : f2; m.c5 = far ? k.c7 : f3; m.c6 = far ? f2 : k.c4; m.c7 = far ? f3 : k.c5;
+    } else {
+      m.c0 = far ? k.c4 : f0; m.c1 = far ? k.c5 : f1; m.c2 = far ? k.c6 : f2; m.c3 = far ? k.c7 : f3;
+      m.c4 = far ? f0 : k.c0; m.c5 = far ? f1 : k.c1; m.c6 = far ? f2 : k.c2; m.c7 = far ? f3 : k.c3;
+    }
+    k = m;
+  }
+  outColor = fragmentColor(light, tau);
 }
 #else
 void main() {

@@ -14,9 +14,13 @@ layout(std430, set = 0, binding = NEBEL_VOL_VERTICES) readonly buffer Vertices {
 layout(std430, set = 0, binding = NEBEL_VOL_PRIMS) readonly buffer Cells { uint cells[]; };
 #elif NEBEL_TET_SOURCE == NEBEL_SOURCE_LOD
 layout(std430, set = 0, binding = NEBEL_VOL_PRIMS) readonly buffer LodTets { uint lodTets[]; };
-#else
+#elif NEBEL_TET_SOURCE == NEBEL_SOURCE_EXPLICIT
 layout(std430, set = 0, binding = NEBEL_VOL_PRIMS) readonly buffer ExplicitTets { uint explicitTets[]; };
+#else  // bricks: NEBEL_BRICK_STRIDE uints a brick; their cells' values in the grid image
+layout(std430, set = 0, binding = NEBEL_VOL_PRIMS) readonly buffer Bricks { uint bricks[]; };
 #endif
+
+#if NEBEL_TET_SOURCE != NEBEL_SOURCE_BRICKS
 
 // Tet `tet` of this source: its vertices (camera-relative), their values, a unique key per vertex (its
 // mesh index, its packed lattice point, or the caller's key: the same vertex in two tets has the same
@@ -54,5 +58,6 @@ void loadTet(uint tet, out vec3 v[4], out vec4 sv, out uint key[4], out uvec4 in
   }
 #endif
 }
+#endif  // a tet source
 
 #endif

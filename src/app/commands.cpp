@@ -403,17 +403,25 @@ std::vector<BenchSetting> benchSettings(const SceneDesc& scene) {
     std::vector<std::string> sorted = allMethod(VolumeMethod::Pcp) ? preint : std::vector<std::string>{};
     if (scene.quality.sortKey == SortKey::Exact) {
       const std::string centroid = choose("quality.sort_key", SortKey::Centroid);
-      out.push_back({choose("sort_key", SortKey::Centroid), joined(sorted, {centroid, "quality.lod_error=0"})});
       // Equal cells' centre distances are an exact order (equal circumspheres: the power distance),
-      // so with cells the centroid key only shows with tets.
-      if (scene.quality.primitive == VolumePrimitive::Cells)
+      // so with cells the centroid key only shows with tets; bricks have their octree's order.
+      if (scene.quality.primitive == VolumePrimitive::Tets)
+        out.push_back({choose("sort_key", SortKey::Centroid), joined(sorted, {centroid, "quality.lod_error=0"})});
+      else
         out.push_back({choose("sort_key", SortKey::Centroid) + "+" + std::string(enumName(VolumePrimitive::Tets)),
                        joined(sorted, {centroid, "quality.lod_error=0",
                                        choose("quality.primitive", VolumePrimitive::Tets)})});
     }
-    const VolumePrimitive other =
-        scene.quality.primitive == VolumePrimitive::Tets ? VolumePrimitive::Cells : VolumePrimitive::Tets;
-    out.push_back({choose("primitive", other), {choose("quality.primitive", other)}});
+    for (const EnumName<VolumePrimitive>& p : kVolumePrimitiveNames)
+      if (p.value != scene.quality.primitive) out.push_back({choose("primitive", p.value), {choose("quality.primitive", p.value)}});
+    // The bricks' knobs, with every volume drawn as bricks.
+    const std::string bricks = choose("quality.primitive", VolumePrimitive::Bricks);
+    for (int n : {4, 8, 16})
+      if (n != scene.quality.brickSize)
+        out.push_back({fmt::format("brick_size={}", n), {bricks, fmt::format("quality.brick_size={}", n)}});
+    for (double px : {0.1, 0.5, 2.0})
+      if (px != scene.quality.brickLodPixels)
+        out.push_back({fmt::format("brick_lod={}", px), {bricks, fmt::format("quality.brick_lod={}", px)}});
   }
   if (scene.terrain.enabled) {
     std::vector<std::string> finer = {

@@ -332,7 +332,10 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
       vol.absorption.values = {0.0f};
     }
   }
-  vol.method = r.choice("method", vol.method);
+  // The default is the fastest method within the pixel budgets on the shipped scenes (nebel bench,
+  // docs/scene-format.md): a lit cloud's 3 table lookups a piece cost more than its closed form and
+  // miss the budget on the cumulus; an emissive volume's table beats the exact knot walk.
+  vol.method = r.choice("method", vol.optics == VolumeOptics::Cloud ? VolumeMethod::Exact : vol.method);
   if (r.has("series")) {
     Reader t = child(r, "series", {"first", "last"});
     vol.series = true;
@@ -373,6 +376,8 @@ void readFogLayer(const Reader& r, const std::filesystem::path& baseDir, FogLaye
 void readQuality(const Reader& r, QualityDesc& q) {
   q.lodErrorPixels = r.numberIn("lod_error", 0.0, 0.0, 1e6, false, false);
   q.primitive = r.choice("primitive", q.primitive);
+  q.brickSize = int(r.integer("brick_size", q.brickSize, 2, 64));
+  q.brickLodPixels = r.numberIn("brick_lod", q.brickLodPixels, 0.0, 1e6, false, false);
   if (r.has("preint_table")) {
     glm::dvec3 t = r.vector<3>("preint_table", glm::dvec3(q.preintTable));
     for (int i = 0; i < 3; ++i)
@@ -685,7 +690,8 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
   }
   if (root.has("quality"))
     readQuality(child(root, "quality",
-                      {"preint_table", "primitive", "lod_error", "preint_precision", "preint_l_axis", "sort_key"}),
+                      {"preint_table", "primitive", "lod_error", "preint_precision", "preint_l_axis", "sort_key", "brick_size",
+                       "brick_lod"}),
                 scene.quality);
   return scene;
 }

@@ -187,11 +187,12 @@ struct HazeDesc {
   double seaLevelMetres = 0.0;                       // the height where the coefficients are `rayleigh`
 };
 
-// What the volume passes sort and rasterise: one Shirley-Tuchman fan per tet (the seed's method) or
-// one silhouette per lattice cell whose fragments integrate through the cell's 6 tets.
-enum class VolumePrimitive { Tets, Cells };
+// What the volume passes sort and rasterise: one Shirley-Tuchman fan per tet (the seed's method), one
+// silhouette per lattice cell whose fragments integrate through the cell's 6 tets, or one silhouette
+// per brick of cells whose fragments walk the ray through its cells (src/render/brick_source.h).
+enum class VolumePrimitive { Tets, Cells, Bricks };
 constexpr EnumName<VolumePrimitive> kVolumePrimitiveNames[] = {
-    {VolumePrimitive::Tets, "tets"}, {VolumePrimitive::Cells, "cells"}};
+    {VolumePrimitive::Tets, "tets"}, {VolumePrimitive::Cells, "cells"}, {VolumePrimitive::Bricks, "bricks"}};
 constexpr auto enumTable(VolumePrimitive) { return std::span(kVolumePrimitiveNames); }
 
 // The pre-integration table's texels: RGBA32F (float) or RGBA16F (half: half the memory and texture
@@ -217,11 +218,17 @@ struct QualityDesc {
   PreintPrecision preintPrecision = PreintPrecision::Float;
   PreintLAxis preintLAxis = PreintLAxis::Log1p;
   SortKey sortKey = SortKey::Exact;
-  VolumePrimitive primitive = VolumePrimitive::Tets;
+  VolumePrimitive primitive = VolumePrimitive::Bricks;
   // Volumes' level of detail: the screen-space error in pixels the tetrahedral hierarchy may make
   // (src/volume/tet_hierarchy.h); 0 = the full-resolution lattice mesh (GPU-sorted). Above 0 the
   // volume draws the hierarchy's view-dependent cut, one fan per tet, in its BSP order.
   double lodErrorPixels = 0.0;
+  // Primitive bricks: cells a brick along each axis, and its level of detail: a brick is drawn at the
+  // coarsest level of the field's mip chain whose interpolation error (relative to the volume's largest
+  // value) times its cells' projected size is at most this many pixels (0: the full resolution
+  // everywhere; src/render/brick_source.h).
+  int brickSize = 8;
+  double brickLodPixels = 0.0;
 };
 
 struct SceneDesc {

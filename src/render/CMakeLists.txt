@@ -3,6 +3,7 @@ add_library(nebel_render STATIC
   renderer.cpp
   volume_renderer.cpp
   tet_source.cpp
+  brick_source.cpp
   volume_raster.cpp
   preint_table.cpp
   radiance_pass.cpp

@@ -18,6 +18,7 @@ static_assert(offsetof(VolumeUniforms, eyeLattice) == 128);
 // std430: a vec3 followed by a uint packs into 16 bytes; arrays of these structs have no padding.
 static_assert(sizeof(FanVertex) == 32 && offsetof(FanVertex, id) == 28, "FanVertex layout must match glsl/shared.h");
 static_assert(sizeof(CellVertex) == 64 && offsetof(CellVertex, cellCoord) == 48 && offsetof(CellVertex, cellIndex) == 52);
+static_assert(sizeof(BrickVertex) == 32 && offsetof(BrickVertex, brick) == 16);
 static_assert(sizeof(VolumeDispatchArgs) == 16 && sizeof(VolumeDrawArgs) == 32);
 static_assert(offsetof(VolumeIndirectArgs, draws) == NEBEL_MAX_CHUNKS * 16);
 static_assert(sizeof(VolumeArgsPush) == 12 && sizeof(VolumeClassifyPush) == 8);

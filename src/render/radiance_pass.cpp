@@ -51,7 +51,8 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
     // The hierarchy's tets have lattice points for vertices: g at every point of the grid.
     size_t points = grid.values.size(), range = ctx_.properties.limits.maxStorageBufferRange;
     if (points * sizeof(gpu::VolumeVertex) > range)
-      fail("{}: a lit cloud with quality.lod_error needs g at all {} lattice points; at most {} (maxStorageBufferRange "
+      fail("{}: a lit cloud with quality.lod_error or primitive \"bricks\" needs g at all {} lattice points; at most {} "
+           "(maxStorageBufferRange "
            "{} bytes)",
            label, points, range / sizeof(gpu::VolumeVertex), range);
     std::vector<gpu::VolumeVertex> dense(lit_ ? points : 0);

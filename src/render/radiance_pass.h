@@ -17,7 +17,8 @@ namespace nebel {
 class RadiancePass {
  public:
   // `mesh`: what this volume draws (a slab, or all of `whole`); `latticePoints`: g at every lattice
-  // point of the grid (the LOD's tets have lattice points for vertices) instead of at the mesh vertices.
+  // point of the grid (the LOD's tets and the bricks have lattice points for vertices) instead of at the
+  // mesh vertices.
   RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const LatticeMesh& whole, const LightingParams& lighting,
                bool latticePoints, glm::dvec3 originWorld, const std::string& label);
 

@@ -139,7 +139,7 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     table = glm::min(table, glm::ivec3(maxImage3D));
   }
   // A mesh beyond one storage buffer (16 B a vertex, 36 B a cell, 4 B a tet's sort key: VolumeRenderer)
-  // is drawn as slabs; with LOD the mesh is not uploaded, so it never needs them.
+  // is drawn as slabs; with LOD or bricks the mesh is not uploaded, so it never needs them.
   const size_t range = ctx.properties.limits.maxStorageBufferRange;
   const size_t maxVertices = range / 16, maxCells = range / 36;
   for (size_t i = 0; i < meshes.size(); ++i) {
@@ -151,7 +151,7 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     mesh.worldBounds(lo, hi);
     DrawnVolume d{i, 0.5 * (lo + hi), {0, std::max(mesh.vertexDims.z - 1, 1)}, glm::inverse(mesh.worldFromLattice)};
     std::vector<LatticeSlab> slabs{d.slab};
-    if (!(scene_.quality.lodErrorPixels > 0.0)) {
+    if (!(scene_.quality.lodErrorPixels > 0.0) && scene_.quality.primitive != VolumePrimitive::Bricks) {
       try {
         slabs = planSlabs(mesh, maxVertices, maxCells);
       } catch (const UserError& e) {

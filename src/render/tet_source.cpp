@@ -22,6 +22,7 @@ const vk::BindingTypes& volumeBindingTypes() {
     t[NEBEL_VOL_UNIFORMS] = U;
     t[NEBEL_VOL_DEPTH] = T;
     t[NEBEL_VOL_TABLE] = T;
+    t[NEBEL_VOL_GRID] = T;
     return t;
   }();
   return types;

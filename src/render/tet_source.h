@@ -35,6 +35,7 @@ enum class TetSourceKind : uint32_t {
   Lattice = NEBEL_SOURCE_LATTICE,
   Lod = NEBEL_SOURCE_LOD,
   Explicit = NEBEL_SOURCE_EXPLICIT,
+  Bricks = NEBEL_SOURCE_BRICKS,
 };
 
 // What the sources share: the count of this frame's primitives (host-visible: the CPU sources write

@@ -24,6 +24,7 @@ const char* sourceSuffix(TetSourceKind k) {
   switch (k) {
     case TetSourceKind::Lod: return "_lod";
     case TetSourceKind::Explicit: return "_explicit";
+    case TetSourceKind::Bricks: return "_bricks";
     default: return "";
   }
 }
@@ -41,13 +42,16 @@ uint32_t volumeMethodFlags(const VolumeMethodRow& row) {
 }
 
 VolumeRaster::VolumeRaster(vk::Context& ctx, const VolumeRasterDesc& desc) : ctx_(ctx) {
-  NEBEL_CHECK(!desc.cells || desc.source == TetSourceKind::Lattice, "{}: cells come from the lattice", desc.label);
-  if (desc.cells) {
+  const bool cells = desc.primitive == VolumePrimitive::Cells, bricks = desc.primitive == VolumePrimitive::Bricks;
+  NEBEL_CHECK(!cells || desc.source == TetSourceKind::Lattice, "{}: cells come from the lattice", desc.label);
+  NEBEL_CHECK(bricks == (desc.source == TetSourceKind::Bricks), "{}: bricks come from the bricks source", desc.label);
+  if (cells || bricks) {
     vertsPerPrim_ = 8;
     indicesPerPrim_ = 18;
   }
   const VolumeMethodRow& method = volumeMethodRow(desc.method);
-  const uint32_t vertexBytes = desc.cells ? sizeof(gpu::CellVertex) : sizeof(gpu::FanVertex);
+  const uint32_t vertexBytes =
+      cells ? sizeof(gpu::CellVertex) : (bricks ? sizeof(gpu::BrickVertex) : sizeof(gpu::FanVertex));
   const size_t primitives = std::max<uint32_t>(desc.capacity, 1);
   chunkTets_ = uint32_t(std::min<size_t>(primitives, kMaxFanBytes / (vertsPerPrim_ * vertexBytes)));
   chunkCount_ = uint32_t((primitives + chunkTets_ - 1) / chunkTets_);
@@ -57,11 +61,11 @@ VolumeRaster::VolumeRaster(vk::Context& ctx, const VolumeRasterDesc& desc) : ctx
   args_ = vk::Buffer(ctx, sizeof(gpu::VolumeIndirectArgs), storage | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, false, "args");
   fans_ = vk::Buffer(ctx, VkDeviceSize(chunkTets_) * vertsPerPrim_ * vertexBytes, storage | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT,
                      false, "fans");
-  // Tets: the fan around the thick vertex (slot 0). Cells: a fan over the silhouette's 8 slots.
+  // Tets: the fan around the thick vertex (slot 0). Cells and bricks: a fan over the silhouette's 8 slots.
   std::vector<uint32_t> indices(size_t(chunkTets_) * indicesPerPrim_);
   const uint32_t tetFan[12] = {0, 1, 2, 0, 2, 3, 0, 3, 4, 0, 4, 1};
   const uint32_t cellFan[18] = {0, 1, 2, 0, 2, 3, 0, 3, 4, 0, 4, 5, 0, 5, 6, 0, 6, 7};
-  const uint32_t* pattern = desc.cells ? cellFan : tetFan;
+  const uint32_t* pattern = vertsPerPrim_ == 8 ? cellFan : tetFan;
   for (uint32_t t = 0; t < chunkTets_; ++t)
     for (uint32_t k = 0; k < indicesPerPrim_; ++k) indices[size_t(t) * indicesPerPrim_ + k] = t * vertsPerPrim_ + pattern[k];
   fanIndices_ = vk::uploadBuffer(ctx, indices.data(), indices.size() * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT, "fan indices");
@@ -69,24 +73,32 @@ VolumeRaster::VolumeRaster(vk::Context& ctx, const VolumeRasterDesc& desc) : ctx
   const vk::BindingTypes& bindings = volumeBindingTypes();
   argsPipeline_ = &ctx.pipelines().compute("volume_args.comp", bindings, sizeof(gpu::VolumeArgsPush));
   std::string suffix = sourceSuffix(desc.source);
-  classify_ = &ctx.pipelines().compute(desc.cells ? "volume_classify_cells.comp" : "volume_classify" + suffix + ".comp",
-                                      bindings, sizeof(gpu::VolumeClassifyPush));
   vk::GraphicsPipelineDesc g;
-  g.vertexShader = desc.cells ? "volume_cells.vert" : "volume.vert";
-  g.fragmentShader = desc.cells ? std::string("volume_cells_") + method.shader + ".frag"
-                                : std::string("volume_") + method.shader + suffix + ".frag";
-  g.bindings = bindings;
-  g.vertexBindings = {{0, vertexBytes, VK_VERTEX_INPUT_RATE_VERTEX}};
-  if (desc.cells)
+  if (cells) {
+    classify_ = &ctx.pipelines().compute("volume_classify_cells.comp", bindings, sizeof(gpu::VolumeClassifyPush));
+    g.vertexShader = "volume_cells.vert";
+    g.fragmentShader = std::string("volume_cells_") + method.shader + ".frag";
     g.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::CellVertex, clip)},
                           {1, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::CellVertex, valuesLo)},
                           {2, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::CellVertex, valuesHi)},
                           {3, 0, VK_FORMAT_R32_UINT, offsetof(gpu::CellVertex, cellCoord)},
                           {4, 0, VK_FORMAT_R32_UINT, offsetof(gpu::CellVertex, cellIndex)}};
-  else
+  } else if (bricks) {
+    classify_ = &ctx.pipelines().compute("volume_classify_bricks.comp", bindings, sizeof(gpu::VolumeClassifyPush));
+    g.vertexShader = "volume_bricks.vert";
+    g.fragmentShader = std::string("volume_bricks_") + method.shader + ".frag";
+    g.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::BrickVertex, clip)},
+                          {1, 0, VK_FORMAT_R32G32B32A32_UINT, offsetof(gpu::BrickVertex, brick)}};
+  } else {
+    classify_ = &ctx.pipelines().compute("volume_classify" + suffix + ".comp", bindings, sizeof(gpu::VolumeClassifyPush));
+    g.vertexShader = "volume.vert";
+    g.fragmentShader = std::string("volume_") + method.shader + suffix + ".frag";
     g.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::FanVertex, clip)},
                           {1, 0, VK_FORMAT_R32G32B32_SFLOAT, offsetof(gpu::FanVertex, attr)},
                           {2, 0, VK_FORMAT_R32_UINT, offsetof(gpu::FanVertex, id)}};
+  }
+  g.bindings = bindings;
+  g.vertexBindings = {{0, vertexBytes, VK_VERTEX_INPUT_RATE_VERTEX}};
   g.colorFormat = kColorFormat;
   g.depthFormat = kDepthFormat;
   // With opaque surfaces, early rejection of fans whose front lies behind them; without, the test only

@@ -1,6 +1,6 @@
 // The raster stage every volume shares, whatever its source (tet_source.h): the args pass turns the
 // source's count into indirect arguments, then per chunk of primitives in drawing order the classify
-// pass writes their fans (Shirley-Tuchman fans of tets, or cell silhouettes) and one indexed indirect
+// pass writes their fans (Shirley-Tuchman fans of tets, or cell or brick silhouettes) and one indexed indirect
 // draw rasterises them with the method's fragment shader, composited into the colour target.
 #pragma once
 
@@ -36,7 +36,7 @@ uint32_t volumeMethodFlags(const VolumeMethodRow& row);
 
 struct VolumeRasterDesc {
   TetSourceKind source = TetSourceKind::Lattice;
-  bool cells = false;       // quality.primitive cells (lattice sources only)
+  VolumePrimitive primitive = VolumePrimitive::Tets;  // cells: lattice sources only; bricks: the bricks source
   VolumeMethod method = VolumeMethod::Preintegrated;
   uint32_t capacity = 1;    // primitives a frame at most
   bool opaqueDepth = false;  // the scene draws opaque surfaces: fans are depth-tested for early rejection
@@ -59,7 +59,7 @@ class VolumeRaster {
 
  private:
   vk::Context& ctx_;
-  uint32_t vertsPerPrim_ = 5;  // fan vertices a primitive: 5 (tet) or 8 (cell)
+  uint32_t vertsPerPrim_ = 5;  // fan vertices a primitive: 5 (tet) or 8 (cell, brick)
   uint32_t indicesPerPrim_ = 12;
   uint32_t chunkTets_ = 0;     // primitives per chunk
   uint32_t chunkCount_ = 0;

@@ -42,16 +42,21 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   const bool zeroIsEmpty = desc.emission.eval(0.0f) == glm::vec3(0.0f) && desc.absorption.eval(0.0f) == 0.0f;
   if (zeroIsEmpty) flags_ |= NEBEL_ZERO_IS_EMPTY;
   const bool lod = quality.lodErrorPixels > 0.0;
-  cells_ = quality.primitive == VolumePrimitive::Cells && !lod;  // LOD draws tets
-  if (cells_) flags_ |= NEBEL_CELLS;
+  // LOD draws tets.
+  primitive_ = lod ? VolumePrimitive::Tets : quality.primitive;
+  if (primitive_ != VolumePrimitive::Tets) flags_ |= NEBEL_CELLS;
 
   if (lod) {
     auto source = std::make_unique<LodSource>(ctx, mesh, quality.lodErrorPixels, zeroIsEmpty);
     lod_ = source.get();
     source_ = std::move(source);
+  } else if (primitive_ == VolumePrimitive::Bricks) {
+    auto source = std::make_unique<BrickSource>(ctx, mesh, quality.brickSize, quality.brickLodPixels, label_);
+    bricks_ = source.get();
+    source_ = std::move(source);
   } else {
     LatticeSource::Options o;
-    o.cells = cells_;
+    o.cells = primitive_ == VolumePrimitive::Cells;
     o.sorted = volumeMethodRow(method_).ordered;
     o.centroidKey = centroidKey_;
     o.maxKey = maxKey_;
@@ -65,7 +70,8 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   TransferScalar absorption = desc.absorption;
   if (desc.optics == VolumeOptics::Cloud) {
     NEBEL_CHECK(lighting != nullptr, "{}: a cloud volume needs its lighting", desc.file.string());
-    radiance_ = std::make_unique<RadiancePass>(ctx, mesh, whole ? *whole : mesh, *lighting, lod, originWorld_, label_);
+    radiance_ = std::make_unique<RadiancePass>(ctx, mesh, whole ? *whole : mesh, *lighting, lod || bricks_, originWorld_,
+                                               label_);
     notices_ = radiance_->notices();
     flags_ |= NEBEL_CLOUD;
     const double gMax = radiance_->gMax(), rhoMax = radiance_->rhoMax();
@@ -79,8 +85,10 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   if (valueMax > 0x1p64f) fanUnit_ = std::ldexp(1.0f, std::ilogb(valueMax) - 63);
   // The longest segment: a cell's diagonal, or with LOD a root cube's (the coarsest tets).
   double sMax = radiance_ ? radiance_->gMax() : std::max<double>(valueMax, 1e-30);
-  double lMax = mesh.maxTetEdgeMetres() * (lod_ ? double(lod_->rootSize()) : 1.0);
-  setUpStages(emission, absorption, sMax, lMax, quality, opaqueDepth, cells_, tables);
+  // Bricks of a coarser level: cells 2^level lattice cells across.
+  double lMax = mesh.maxTetEdgeMetres() *
+                (lod_ ? double(lod_->rootSize()) : (bricks_ ? std::ldexp(1.0, bricks_->imageLevels() - 1) : 1.0));
+  setUpStages(emission, absorption, sMax, lMax, quality, opaqueDepth, primitive_, tables);
 }
 
 VolumeRenderer::VolumeRenderer(vk::Context& ctx, const HomogeneousMedium& medium, const QualityDesc& quality,
@@ -96,7 +104,8 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const HomogeneousMedium& medium
   TransferScalar absorption;
   absorption.knots = {0.0f, 1.0f};
   absorption.values = {medium.absorption, medium.absorption};
-  setUpStages(emission, absorption, 1.0, medium.longestSegmentMetres, quality, opaqueDepth, false, nullptr);
+  setUpStages(emission, absorption, 1.0, medium.longestSegmentMetres, quality, opaqueDepth, VolumePrimitive::Tets,
+              nullptr);
 }
 
 VolumeRenderer::~VolumeRenderer() { vkDeviceWaitIdle(ctx_.device); }
@@ -118,8 +127,8 @@ void VolumeRenderer::checkFitsHalf(const TransferRGB& emission, const TransferSc
 }
 
 void VolumeRenderer::setUpStages(const TransferRGB& emission, const TransferScalar& absorption, double sMax,
-                                 double lMaxMetres, const QualityDesc& quality, bool opaqueDepth, bool cells,
-                                 PreintTableCache* tables) {
+                                 double lMaxMetres, const QualityDesc& quality, bool opaqueDepth,
+                                 VolumePrimitive primitive, PreintTableCache* tables) {
   GpuTransfer transfer = packTransferGpu(emission, absorption);
   if (transfer.knots.size() > kGpuMaxTransferKnots)
     fail("{}: the transfer functions have {} distinct knots; at most {}", label_, transfer.knots.size(),
@@ -142,7 +151,7 @@ void VolumeRenderer::setUpStages(const TransferRGB& emission, const TransferScal
 
   VolumeRasterDesc r;
   r.source = source_->kind();
-  r.cells = cells;
+  r.primitive = primitive;
   r.method = method_;
   r.capacity = source_->capacity();
   r.opaqueDepth = opaqueDepth;
@@ -183,8 +192,9 @@ std::vector<glm::vec4> VolumeRenderer::readRadiance() const {
 }
 
 uint32_t VolumeRenderer::lastVisibleTets() const {
+  if (bricks_) return bricks_->lastTets();  // a brick stands for 6 tets a non-empty cell
   uint32_t primitives = source_->lastCount();
-  return cells_ ? primitives * 6 : primitives;  // a cell stands for its 6 tets
+  return primitive_ == VolumePrimitive::Cells ? primitives * 6 : primitives;  // a cell stands for its 6 tets
 }
 
 void VolumeRenderer::writeUniforms(const Camera& camera) {

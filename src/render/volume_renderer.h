@@ -8,6 +8,7 @@
 #include "core/scene.h"
 #include "optics/lighting.h"
 #include "optics/preint.h"
+#include "render/brick_source.h"
 #include "render/preint_table.h"
 #include "render/radiance_pass.h"
 #include "render/tet_source.h"
@@ -84,7 +85,7 @@ class VolumeRenderer {
  private:
   // The table (method preintegrated), the raster stage and the byte count, once the source is made.
   void setUpStages(const TransferRGB& emission, const TransferScalar& absorption, double sMax, double lMaxMetres,
-                   const QualityDesc& quality, bool opaqueDepth, bool cells, PreintTableCache* tables);
+                   const QualityDesc& quality, bool opaqueDepth, VolumePrimitive primitive, PreintTableCache* tables);
   // UserError naming the volume and quality.preint_precision when a half table cannot hold its radiance.
   void checkFitsHalf(const TransferRGB& emission, const TransferScalar& absorption, double lMaxMetres) const;
   void writeUniforms(const Camera& camera);
@@ -96,7 +97,7 @@ class VolumeRenderer {
   std::vector<std::string> notices_;
   size_t tetCount_ = 0;
   uint32_t cellCount_ = 0;
-  bool cells_ = false;       // quality.primitive cells: a primitive stands for 6 tets
+  VolumePrimitive primitive_ = VolumePrimitive::Tets;  // what the raster stage draws (LOD: tets)
   uint32_t maxKey_ = 0;
   uint32_t flags_ = 0;       // VolumeUniforms counts.z
   float fanUnit_ = 1.0f;     // VolumeUniforms tableLimits.w: the fans carry s / fanUnit_
@@ -114,6 +115,7 @@ class VolumeRenderer {
   LodSource* lod_ = nullptr;            // source_ when it is the LOD's
   ExplicitSource* explicit_ = nullptr;  // source_ when it is an explicit list
   LatticeSource* lattice_ = nullptr;    // source_ when it is the lattice
+  BrickSource* bricks_ = nullptr;       // source_ when it is the bricks
   std::unique_ptr<RadiancePass> radiance_;  // optics cloud
   std::shared_ptr<const PreintTable> table_;  // method preintegrated (shared with like volumes)
   std::unique_ptr<VolumeRaster> raster_;

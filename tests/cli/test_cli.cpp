@@ -136,7 +136,7 @@ TEST_F(Cli, RendersTheBlenderSmokeByGridNameAndMatchesTheReference) {
   EXPECT_LE(maxErr, 1e-3);      // method exact: the pixel-test budget
   nlohmann::json st = nlohmann::json::parse(std::ifstream(dir / "st.json"));
   EXPECT_GT(st["tets"].get<int>(), 0);
-  EXPECT_TRUE(st["passes"].contains("sort"));
+  EXPECT_TRUE(st["passes"].contains("raster"));  // bricks, the default: no GPU sort
   Result missing = run("render " + s.string() + " -o " + (dir / "x.exr").string() + " --set volumes.0.grid=densty");
   EXPECT_EQ(missing.exitCode, 1);
   EXPECT_NE(missing.output.find("velocity"), std::string::npos) << missing.output;  // lists the grids there are
@@ -263,7 +263,7 @@ TEST_F(Cli, RendersTheStormSeriesOneImagePerStep) {
   EXPECT_GT(alphaSum("s_03.exr"), 1.0);  // later steps do
   nlohmann::json st = nlohmann::json::parse(std::ifstream(dir / "s_03.json"));
   EXPECT_TRUE(st["passes"].contains("radiance"));  // a lit cloud: the lighting pass ran
-  EXPECT_TRUE(st["passes"].contains("sort"));
+  EXPECT_TRUE(st["passes"].contains("raster"));
   // A bad pattern names the key.
   Result pat = run("render " + scene.string() + " -o " + (dir / "x_{frame}.png").string() +
                    " --set volumes.0.file=Storm-{frame:q}");
@@ -582,12 +582,13 @@ TEST_F(Cli, BenchSweepsTheKnobsAndErrorsBehave) {
     EXPECT_EQ(std::stoll(row.at("prisms")), 0) << row.at("setting");
     EXPECT_LE(std::stod(row.at("p99_err")), std::stod(row.at("max_err"))) << row.at("setting");
   }
-  // The sweep of this scene (pre-integrated, default table, no terrain): every knob it uses, once.
+  // The sweep of this scene (pre-integrated, default table, bricks, no terrain): every knob it uses, once.
   const std::vector<std::string> expected = {
-      "default",          "method=pcp",      "method=exact",      "table=16x16x8",   "table=32x32x16",
-      "table=64x64x32",   "table=256x256x128", "precision=half",  "l_axis=linear",   "lod_error=0.5",
-      "lod_error=1",      "lod_error=2",     "lod_error=4",       "lod_error=8",     "sort_key=centroid",
-      "primitive=cells"};
+      "default",         "method=pcp",        "method=exact",    "table=16x16x8",    "table=32x32x16",
+      "table=64x64x32",  "table=256x256x128", "precision=half",  "l_axis=linear",    "lod_error=0.5",
+      "lod_error=1",     "lod_error=2",       "lod_error=4",     "lod_error=8",      "sort_key=centroid+tets",
+      "primitive=tets",  "primitive=cells",   "brick_size=4",    "brick_size=16",    "brick_lod=0.1",
+      "brick_lod=0.5",   "brick_lod=2"};
   EXPECT_EQ(csv.rows.size(), expected.size());
   for (const std::string& name : expected) EXPECT_TRUE(bySetting.count(name)) << "no row for " << name;
   size_t progressLines = 0;

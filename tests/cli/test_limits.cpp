@@ -35,9 +35,10 @@ class Limits : public nebel::test::TempFolderTest {
 };
 
 // A procedural cumulus (1.5 km across, 62.5 m voxels at size 24), seen from the side at mid height: the
-// eye's lattice z lies inside the volume's z range, so slabs on both sides of it are drawn.
+// eye's lattice z lies inside the volume's z range, so slabs on both sides of it are drawn. Drawn as
+// tets: the limits of the lattice mesh's buffers (primitive bricks uploads no mesh).
 std::string cloudScene(const std::string& volumeKeys, const std::string& camera = R"([4000, 400, 700])") {
-  return R"({"image": {"width": 64, "height": 48, "background": [0.1, 0.1, 0.1]},
+  return R"({"image": {"width": 64, "height": 48, "background": [0.1, 0.1, 0.1]}, "quality": {"primitive": "tets"},
              "camera": {"position": )" + camera + R"(, "look_at": [700, 400, 700], "fov_y_deg": 40, "far": 20000},
              "volumes": [{"procedural": {"type": "cumulus", "seed": 5, "size": 24}, )" + volumeKeys + "}]}";
 }

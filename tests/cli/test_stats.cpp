@@ -67,9 +67,10 @@ TEST_F(Stats, AGroundAloneMakesNoVolumeFogOrTerrainWork) {
 // A preintegrated volume makes one table and sorts; pcp (emission adds in any order) neither; no sun
 // and an emissive volume: no radiance pass.
 TEST_F(Stats, AVolumeMakesItsTableAndSortOnlyWhereItsMethodNeedsThem) {
-  nlohmann::json pre = statsOf("pre", std::string(kGround) + ", " + volume("preintegrated"));
-  nlohmann::json pcp = statsOf("pcp", std::string(kGround) + ", " + volume("pcp"));
-  nlohmann::json exact = statsOf("exact", std::string(kGround) + ", " + volume("exact"));
+  const std::string tets = R"(, "quality": {"primitive": "tets"})";  // the lattice source: cull and sort
+  nlohmann::json pre = statsOf("pre", std::string(kGround) + ", " + volume("preintegrated") + tets);
+  nlohmann::json pcp = statsOf("pcp", std::string(kGround) + ", " + volume("pcp") + tets);
+  nlohmann::json exact = statsOf("exact", std::string(kGround) + ", " + volume("exact") + tets);
   EXPECT_EQ(pre["tables"], 1);
   EXPECT_TRUE(holds(pre, "preint table"));
   for (const char* pass : {"cull", "sort", "classify", "raster"}) EXPECT_TRUE(hasPass(pre, pass)) << pass;
@@ -86,6 +87,16 @@ TEST_F(Stats, AVolumeMakesItsTableAndSortOnlyWhereItsMethodNeedsThem) {
   EXPECT_TRUE(hasPass(exact, "sort"));
   EXPECT_FALSE(hasPass(pre, "radiance"));
   EXPECT_GT(pre["tets"].get<double>(), 0.0);
+  // Bricks (the default): ordered on the CPU, so no cull, sort or their buffers; the value grid instead
+  // of the mesh. Its tets are those of the bricks in view (culled by brick, not by tet).
+  nlohmann::json bricks = statsOf("bricks", std::string(kGround) + ", " + volume("preintegrated"));
+  for (const char* pass : {"cull", "sort"}) EXPECT_FALSE(hasPass(bricks, pass)) << pass;
+  for (const char* pass : {"classify", "raster"}) EXPECT_TRUE(hasPass(bricks, pass)) << pass;
+  for (const char* allocation : {"keys", "ids", "vertices", "cells", "radix keys scratch"})
+    EXPECT_FALSE(holds(bricks, allocation)) << allocation;
+  EXPECT_TRUE(holds(bricks, "brick grid"));
+  EXPECT_GE(bricks["tets"].get<double>(), pre["tets"].get<double>());
+  EXPECT_LE(bricks["tets"].get<double>(), bricks["mesh_tets"].get<double>());
 }
 
 // A cloud is lit (the radiance pass, its density image and uniforms) only when a sun or the sky lights

@@ -15,6 +15,7 @@
 #include "gpu_test.h"
 #include "volume_scenes.h"
 
+#include "core/enum_names.h"
 #include "optics/lighting.h"
 #include "optics/reference.h"
 #include "render/volume_renderer.h"
@@ -60,8 +61,16 @@ ImageRGBA renderCloud(vk::Context& ctx, const SceneDesc& scene, const LatticeMes
   Renderer r(ctx, scene, scene.image.width, scene.image.height, meshes);
   r.renderFrame(scene.camera, stats);
   std::vector<glm::vec4> rad = r.volume(0).readRadiance();
-  g.resize(rad.size());
-  for (size_t i = 0; i < rad.size(); ++i) g[i] = glm::vec3(rad[i]);
+  g.resize(mesh.values.size());
+  if (rad.size() == mesh.values.size()) {
+    for (size_t i = 0; i < rad.size(); ++i) g[i] = glm::vec3(rad[i]);
+  } else {  // bricks: g at every lattice point (x fastest); the reference takes it per mesh vertex
+    const glm::ivec3 n = mesh.vertexDims;
+    for (size_t v = 0; v < g.size(); ++v) {
+      const glm::ivec3 p = mesh.vertexLattice[v];
+      g[v] = glm::vec3(rad.at(size_t(p.x) + size_t(n.x) * (size_t(p.y) + size_t(n.y) * size_t(p.z))));
+    }
+  }
   ImageRGBA img = r.readback();
   test::dumpImage(img);
   return img;
@@ -157,8 +166,7 @@ TEST_P(CloudPixels, NoiseCloudAgainstReference) {
   ImageRGBA expected = ref.render();
   double budget = GetParam().method == VolumeMethod::Exact ? 1e-3 : 2.0 / 255.0;
   test::ImageDiff d = test::compareImages(gpu, expected, budget, /*withAlpha=*/true, /*relative=*/true);
-  std::string label = std::string("cloud-") + name(GetParam().method) +
-                      (GetParam().primitive == VolumePrimitive::Cells ? "-cells" : "-tets");
+  std::string label = std::string("cloud-") + name(GetParam().method) + "-" + std::string(enumName(GetParam().primitive));
   std::printf("%-28s max %.2e rms %.2e tets %llu\n", label.c_str(), d.maxAbs, d.rms, (unsigned long long)stats.tets);
   EXPECT_EQ(d.nonFinite, 0u);
   EXPECT_LE(d.maxAbs, budget) << d.pixelsOver << " pixels over";
@@ -172,16 +180,16 @@ TEST_P(CloudPixels, NoiseCloudAgainstReference) {
   if (HasFailure()) test::writeDiff(label, gpu, expected);
 }
 
-INSTANTIATE_TEST_SUITE_P(Methods, CloudPixels,
-                         ::testing::Values(CloudVariant{VolumeMethod::Preintegrated, VolumePrimitive::Tets},
-                                           CloudVariant{VolumeMethod::Exact, VolumePrimitive::Tets},
-                                           CloudVariant{VolumeMethod::Pcp, VolumePrimitive::Tets},
-                                           CloudVariant{VolumeMethod::Preintegrated, VolumePrimitive::Cells},
-                                           CloudVariant{VolumeMethod::Exact, VolumePrimitive::Cells},
-                                           CloudVariant{VolumeMethod::Pcp, VolumePrimitive::Cells}),
+std::vector<CloudVariant> cloudVariants() {
+  std::vector<CloudVariant> v;
+  for (const EnumName<VolumePrimitive>& p : kVolumePrimitiveNames)
+    for (const EnumName<VolumeMethod>& m : kVolumeMethodNames) v.push_back({m.value, p.value});
+  return v;
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, CloudPixels, ::testing::ValuesIn(cloudVariants()),
                          [](const ::testing::TestParamInfo<CloudVariant>& i) {
-                           return std::string(name(i.param.method)) +
-                                  (i.param.primitive == VolumePrimitive::Cells ? "_cells" : "_tets");
+                           return std::string(name(i.param.method)) + "_" + std::string(enumName(i.param.primitive));
                          });
 
 TEST_F(Cloud, EndToEndAgainstReferenceWithItsOwnLighting) {

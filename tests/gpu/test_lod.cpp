@@ -179,3 +179,56 @@ TEST_F(Lod, DenseRadiancePassMatchesCpuGrid) {
   std::printf("dense radiance: max diff %.2e of %.3f\n", maxDiff, gMax);
   EXPECT_LE(maxDiff, 1e-3 * gMax);
 }
+
+// Primitive bricks with quality.brick_lod: a brick is drawn at the coarsest level of the field's mip
+// chain whose cells project to at most brick_lod pixels (src/render/brick_source.h). Against the
+// reference of the full-resolution field: 0 is exact; larger values draw fewer cells and err more.
+TEST_F(Lod, BrickLodTradesCellsForAccuracy) {
+  LatticeMesh mesh = blobMesh();
+  uint64_t previous = ~uint64_t(0);
+  double previousRms = -1.0;
+  uint64_t tets[5];
+  int i = 0;
+  for (double px : {0.0, 2.0, 4.0, 8.0, 16.0}) {
+    SceneDesc s = lodScene(VolumeMethod::Exact, 0.0);
+    s.quality.primitive = VolumePrimitive::Bricks;
+    s.quality.brickLodPixels = px;
+    Result r = renderAndCompare(*ctx, s, mesh, 1e-3);
+    std::printf("blob brick_lod %5.2f px: %7llu tets, max %.2e rms %.2e, %zu px over 1e-3\n", px, (unsigned long long)r.tets,
+                r.diff.maxAbs, r.diff.rms, r.diff.pixelsOver);
+    EXPECT_EQ(r.diff.nonFinite, 0u);
+    if (px == 0.0) {
+      EXPECT_LE(r.diff.maxAbs, 1e-3);  // the full-resolution field: the exact method's budget
+    } else {
+      EXPECT_LE(r.tets, previous) << px;        // a coarser level draws fewer cells
+      EXPECT_GE(r.diff.rms, previousRms) << px;  // and errs more
+    }
+    previous = r.tets;
+    previousRms = r.diff.rms;
+    tets[i++] = r.tets;
+  }
+  // Measured (64x48, cells ~5 px across at level 0): 50,574 tets up to 4 px (no coarser level is
+  // small enough), 11,034 at 8 px (rms 1.7e-2), 7,554 at 16 px (the root level of this 32^3 blob).
+  EXPECT_LT(tets[4] * 4, tets[0]);
+}
+
+TEST_F(Lod, BrickLodMakesADistantCloudCostItsScreenSize) {
+  LatticeMesh mesh = blobMesh();
+  glm::dvec3 centre(1.55), dir = glm::normalize(glm::dvec3(2.0, 1.4, 2.8));
+  uint64_t tets[2];
+  for (int i = 0; i < 2; ++i) {
+    SceneDesc s = lodScene(VolumeMethod::Preintegrated, 0.0, centre + (i == 0 ? 4.0 : 16.0) * dir);
+    s.camera.lookAt = centre;
+    s.quality.primitive = VolumePrimitive::Bricks;
+    s.quality.brickLodPixels = 1.0;
+    FrameStats stats;
+    std::vector<LatticeMesh> meshes{mesh};
+    ImageRGBA img = test::renderGpu(*ctx, s, &stats, meshes);
+    tets[i] = stats.tets;
+    for (float v : img.pixels) ASSERT_TRUE(std::isfinite(v));
+  }
+  std::printf("bricks, brick_lod 1: near %llu tets, 4x farther %llu tets\n", (unsigned long long)tets[0],
+              (unsigned long long)tets[1]);
+  // 4x farther: a quarter of the size in pixels, drawn at its root level (measured 50,604 -> 7,554).
+  EXPECT_LT(tets[1] * 4, tets[0]);
+}

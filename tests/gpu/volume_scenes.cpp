@@ -37,6 +37,9 @@ SceneDesc volumeScene(glm::dvec3 eye, glm::dvec3 centre, TransferRGB emission, T
   v.absorption = std::move(absorption);
   v.method = method;
   s.volumes.push_back(v);
+  // The seed's primitive unless a test asks for another (the scene default is bricks): the tests of the
+  // lattice source (its sort, its slabs) go through here.
+  s.quality.primitive = VolumePrimitive::Tets;
   return s;
 }
 
@@ -78,13 +81,13 @@ const char* methodName(VolumeMethod m) {
 
 std::vector<Variant> allVariants() {
   std::vector<Variant> v;
-  for (VolumePrimitive p : {VolumePrimitive::Tets, VolumePrimitive::Cells})
-    for (const EnumName<VolumeMethod>& m : kVolumeMethodNames) v.push_back({m.value, p});  // every method
+  for (const EnumName<VolumePrimitive>& p : kVolumePrimitiveNames)
+    for (const EnumName<VolumeMethod>& m : kVolumeMethodNames) v.push_back({m.value, p.value});  // every method
   return v;
 }
 
 std::string variantName(const Variant& v) {
-  return std::string(methodName(v.method)) + (v.primitive == VolumePrimitive::Cells ? "_cells" : "_tets");
+  return std::string(methodName(v.method)) + "_" + std::string(enumName(v.primitive));
 }
 
 ReferenceComparison renderAgainstReference(vk::Context& ctx, const SceneDesc& scene, const std::vector<LatticeMesh>& meshes,

@@ -39,7 +39,7 @@ struct PixelBudget {
 PixelBudget pixelBudget(VolumeMethod m);
 const char* methodName(VolumeMethod m);
 
-// A method and a primitive: the six ways a volume is drawn, for parameterised pixel tests.
+// A method and a primitive: every way a volume is drawn, for parameterised pixel tests.
 struct Variant {
   VolumeMethod method;
   VolumePrimitive primitive;
