@@ -183,7 +183,9 @@ vec4 kuhnValue(CellCorners k, vec3 u) {
 // cell's entry value (the field is continuous across cells).
 vec4 integrateCell(CellCorners k, vec3 o, vec3 d, float a, float b, vec4 va, float metresPerDepth, inout vec3 radiance,
                    inout float tau) {
-  // Crossings of the planes o_i + t d_i = o_j + t d_j; those outside (a, b) move to b.
+  // Crossings of the planes o_i + t d_i = o_j + t d_j; those outside (a, b) move to b. (Divided per cell:
+  // a product with the ray's inverse differences moved cuts by an ulp and cost 2e-3 relative on a pixel
+  // of ExtremePixels.ScalarsNearTheBound, for no measurable speed.)
   vec3 dd = vec3(d.x - d.y, d.x - d.z, d.y - d.z), od = vec3(o.y - o.x, o.z - o.x, o.z - o.y);
   vec3 tc = od / mix(dd, vec3(1e-30), equal(dd, vec3(0.0)));
   tc = mix(vec3(b), tc, bvec3(uvec3(greaterThan(tc, vec3(a))) & uvec3(lessThan(tc, vec3(b)))));
@@ -273,7 +275,9 @@ void main() {
   // The ray in the level's lattice coordinates (affine: the parameter t is the same).
   vec3 o = volume.eyeLattice.xyz * scale;
   vec3 d = (mat3(volume.latticeFromRel) * dir) * scale;
-  vec3 safe = mix(d, vec3(1e-30), equal(d, vec3(0.0)));
+  // A component below 1e-30 moves the ray by less than 1e-23 cells over any depth: as 1e-30, so that
+  // the crossings divided by it stay finite.
+  vec3 safe = mix(d, vec3(1e-30), lessThan(abs(d), vec3(1e-30)));
   vec3 t0 = (vec3(lo) - o) / safe, t1 = (vec3(hi) - o) / safe;  // crossings of the box's faces
   // An eye in a face plane of the box sees that face edge-on, and the face's crossing is rounding
   // noise: the side the ray leans to takes it (the positive side when it does not lean), so of two

@@ -237,8 +237,12 @@ def nebel_reference(nebel, scene, out):
 
 
 def nebel_render(nebel, scene, prim, frames, orbit, out_dir, tag):
-    """Frame 1 alone (its image is the error's), then 1 + frames; the time a frame after the first."""
-    common = ["--quiet", "--set", f"quality.primitive={prim}"]
+    """Frame 1 alone (its image is the error's), then 1 + frames; the time a frame after the first.
+    `prim`: a quality.primitive value, optionally with quality keys: "bricks+brick_lod=0.5+brick_size=16"."""
+    name, *keys = prim.split("+")
+    common = ["--quiet", "--set", f"quality.primitive={name}"]
+    for k in keys:
+        common += ["--set", f"quality.{k}"]
     img = os.path.join(out_dir, f"{tag}.exr")
     s1, sn = os.path.join(out_dir, f"{tag}-1.json"), os.path.join(out_dir, f"{tag}-n.json")
     run([nebel, "render", scene, "-o", img, "--frames", "1", "--stats", s1] + common)
@@ -568,7 +572,9 @@ def main():
     ap.add_argument("--orbit", type=float, default=45.0, help="degrees a frame (default 45)")
     ap.add_argument("--width", type=int, default=512)
     ap.add_argument("--height", type=int, default=512)
-    ap.add_argument("--primitives", default="tets,cells", help="nebel quality.primitive values (tets: the default)")
+    ap.add_argument("--primitives", default="bricks,cells",
+                    help="nebel quality.primitive values, each optionally with quality keys after + "
+                         "(bricks+brick_lod=0.5; bricks: the default)")
     ap.add_argument("--msaa", type=int, default=0, help="VTK window multisamples (VTK's default is 4; nebel has none)")
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "bench_peers"), help="work and output folder")
     ap.add_argument("--nebel", default=os.environ.get("NEBEL", os.path.join(ROOT, "build", "nebel")))

@@ -303,7 +303,7 @@ TEST_F(Hostile, ValuesBeyondTheFloatRangeAreRefusedNamingTheKeyOrFile) {
 // driver noise; the leak gives 4 GB) of 200 frames. Under a 4 GB address space (a normal run needs
 // under 1), so a leak fails the run instead of taking the machine's memory.
 TEST_F(Hostile, PeakMemoryIsFlatOverThousandsOfFrames) {
-  for (const char* primitive : {"tets", "cells"}) {
+  for (const char* primitive : {"tets", "cells", "bricks"}) {
     SCOPED_TRACE(primitive);
     const fs::path c = write("c.json", cloudScene(1));
     auto peak = [&](int frames) {
