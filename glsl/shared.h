@@ -111,7 +111,9 @@ struct VolumeVertex {
 #define NEBEL_VOL_ARGS 12      // VolumeIndirectArgs
 #define NEBEL_VOL_GRID 13      // sampler3D: bricks source, the lattice's values and their coarser levels
                                // stacked along z (src/render/brick_source.h)
-#define NEBEL_VOL_BINDINGS 14
+#define NEBEL_VOL_RADIANCE_GRID 14  // sampler3D: bricks of a lit cloud, g at every lattice point (a copy
+                                    // of the radiance buffer; a texel fetch costs lavapipe less than a load)
+#define NEBEL_VOL_BINDINGS 15
 
 // Where a volume's primitives come from (NEBEL_TET_SOURCE of the classify and raster shaders).
 #define NEBEL_SOURCE_LATTICE 0   // the lattice mesh: culled, keyed and sorted on the GPU every frame

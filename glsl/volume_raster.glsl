@@ -39,6 +39,7 @@ layout(constant_id = 1) const bool kCloud = false;
 #if NEBEL_PRIMITIVE == 2
 layout(location = 0) flat in uvec4 inBrick;  // its cells [lo, hi) at its level, the level, its z in the grid
 layout(set = 0, binding = NEBEL_VOL_GRID) uniform sampler3D grid;
+layout(set = 0, binding = NEBEL_VOL_RADIANCE_GRID) uniform sampler3D radianceGrid;  // optics cloud: g
 #elif NEBEL_PRIMITIVE == 1
 layout(location = 0) flat in vec4 inValuesLo;  // the cell's corner values 0..3
 layout(location = 1) flat in vec4 inValuesHi;  // 4..7
@@ -258,12 +259,14 @@ void main() {
 const float kStopDepth = 10.0;
 
 // Lattice point p of the brick's level: its value from the grid image (the level's slice starts at z0)
-// and, for a lit cloud, g at the full-resolution point p << shift (the radiance pass lights every point).
+// and, for a lit cloud, g at the full-resolution point p << shift (the radiance pass lights every point;
+// its buffer copied into an image: on lavapipe a texel fetch costs much less than a buffer load, 28 against
+// 47 ms for the default scene's cumulus).
 vec4 brickCorner(ivec3 p, int z0, int shift) {
   float f = texelFetch(grid, ivec3(p.x, p.y, p.z + z0), 0).r;
   if (!kCloud) return vec4(f, 0.0, 0.0, 0.0);
   ivec3 q = min(p << shift, volume.vertexDims.xyz - 1);
-  return vec4(f, radiance[q.x + volume.vertexDims.x * (q.y + volume.vertexDims.y * q.z)].rgb);
+  return vec4(f, texelFetch(radianceGrid, q, 0).rgb);
 }
 
 void main() {

@@ -416,7 +416,7 @@ std::vector<BenchSetting> benchSettings(const SceneDesc& scene) {
       if (p.value != scene.quality.primitive) out.push_back({choose("primitive", p.value), {choose("quality.primitive", p.value)}});
     // The bricks' knobs, with every volume drawn as bricks.
     const std::string bricks = choose("quality.primitive", VolumePrimitive::Bricks);
-    for (int n : {4, 8, 16})
+    for (int n : {4, 8, 16, 32, 64})
       if (n != scene.quality.brickSize)
         out.push_back({fmt::format("brick_size={}", n), {bricks, fmt::format("quality.brick_size={}", n)}});
     for (double px : {0.1, 0.5, 2.0})

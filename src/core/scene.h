@@ -227,7 +227,7 @@ struct QualityDesc {
   // coarsest level of the field's mip chain whose interpolation error (relative to the volume's largest
   // value) times its cells' projected size is at most this many pixels (0: the full resolution
   // everywhere; src/render/brick_source.h).
-  int brickSize = 16;
+  int brickSize = 32;
   double brickLodPixels = 0.0;
 };
 

@@ -71,7 +71,11 @@ BrickSource::BrickSource(vk::Context& ctx, const LatticeMesh& mesh, int brickSiz
   levels_[0].cells = points - 1;
   occupied.emplace_back(size_t(levels_[0].cells.x) * size_t(levels_[0].cells.y) * size_t(levels_[0].cells.z), uint8_t(0));
   for (const LatticeCell& c : mesh.cells) occupied[0][indexOf(c.cell, levels_[0].cells)] = 1;
-  while (glm::any(glm::greaterThan(levels_.back().cells, glm::ivec3(B)))) {
+  // Up to the level where one brick holds the grid (the octree's root), and with LOD on beyond it to
+  // kMaxImageLevels levels (a volume smaller than a brick still has coarser levels).
+  while (glm::any(glm::greaterThan(levels_.back().cells, glm::ivec3(B))) ||
+         (lodPixels_ > 0.0 && int(levels_.size()) < kMaxImageLevels &&
+          glm::any(glm::greaterThan(levels_.back().cells, glm::ivec3(1))))) {
     const Level& fine = levels_.back();
     Level coarse;
     coarse.cells = (fine.cells + 1) / 2;
@@ -205,6 +209,8 @@ void BrickSource::measureLevelError(int level, const std::vector<float>& finer, 
 void BrickSource::bind(VolumeDescriptors& d) const {
   HostListSource::bind(d);
   d[NEBEL_VOL_GRID] = vk::Descriptor::sampledImage(sampler_.handle(), grid_.view());
+  // A lit cloud's g (VolumeRenderer binds it); others never read it (kCloud off): the grid stands in.
+  d[NEBEL_VOL_RADIANCE_GRID] = d[NEBEL_VOL_GRID];
 }
 
 void BrickSource::prepare(const Camera& camera) {

@@ -67,6 +67,7 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
       denseVertices_ = vk::uploadBuffer(ctx_, dense.data(), dense.size() * sizeof(gpu::VolumeVertex),
                                         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "dense vertices");
     vertexCount_ = uint32_t(points);
+    latticeDims_ = grid.dims;
   }
   radiance_ = vk::Buffer(ctx_, std::max<VkDeviceSize>(VkDeviceSize(vertexCount_) * 16, 16),
                          VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,

@@ -26,6 +26,8 @@ class RadiancePass {
   // buffer, the positions lit unless latticePoints.
   void record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer meshVertices);
   VkBuffer radiance() const { return radiance_.handle(); }
+  // latticePoints: the grid the radiance buffer covers (x fastest), else 0.
+  glm::ivec3 latticeDims() const { return latticeDims_; }
   // g (rgb) and the sun's transmittance per vertex, as the pass wrote them (empty before the first frame).
   std::vector<glm::vec4> read() const;
 
@@ -42,6 +44,7 @@ class RadiancePass {
   bool lit_ = false;  // a sun or a sky lights the cloud (else g = 0 and the pass is a clear)
   bool latticePoints_ = false;
   uint32_t vertexCount_ = 0;
+  glm::ivec3 latticeDims_{0};
   size_t densityBytes_ = 0;  // the full-resolution density grid, as counted before (4 bytes a lattice point)
   glm::vec3 albedo_{1.0f};
   double cloudK_ = 0.0;  // rho(f) = k f

@@ -23,6 +23,7 @@ const vk::BindingTypes& volumeBindingTypes() {
     t[NEBEL_VOL_DEPTH] = T;
     t[NEBEL_VOL_TABLE] = T;
     t[NEBEL_VOL_GRID] = T;
+    t[NEBEL_VOL_RADIANCE_GRID] = T;
     return t;
   }();
   return types;

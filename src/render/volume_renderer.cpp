@@ -74,6 +74,13 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
                                                label_);
     notices_ = radiance_->notices();
     flags_ |= NEBEL_CLOUD;
+    if (bricks_) {
+      const glm::ivec3 n = glm::max(radiance_->latticeDims(), glm::ivec3(1));
+      radianceGrid_ = vk::Image(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT,
+                                {uint32_t(n.x), uint32_t(n.y), uint32_t(n.z)},
+                                VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, VK_IMAGE_ASPECT_COLOR_BIT,
+                                "radiance grid");
+    }
     const double gMax = radiance_->gMax(), rhoMax = radiance_->rhoMax();
     emission.knots = {0.0f, float(gMax)};
     emission.values = {glm::vec3(0.0f), glm::vec3(float(gMax * rhoMax))};
@@ -164,7 +171,10 @@ void VolumeRenderer::setUpStages(const TransferRGB& emission, const TransferScal
 
   // A shared table counts for the volume that built it.
   gpuBytes_ = source_->gpuBytes() + transfer_.size() + raster_->gpuBytes() + (builtTable ? table_->bytes() : 0) +
-              (radiance_ ? radiance_->gpuBytes() : 0);
+              (radiance_ ? radiance_->gpuBytes() : 0) +
+              (radianceGrid_.handle() ? size_t(radianceGrid_.extent().width) * radianceGrid_.extent().height *
+                                            radianceGrid_.extent().depth * 16
+                                      : 0);
 }
 
 void VolumeRenderer::setExplicitTets(std::span<const ExplicitTet> tets) {
@@ -223,6 +233,19 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
                             vk::PassTimer& timer) {
   // 0. a lit cloud's radiance, in the first frame.
   if (radiance_) radiance_->record(cmd, timer, lattice_ ? lattice_->vertices() : VK_NULL_HANDLE);
+  if (radianceGrid_.handle() && !radianceGridCopied_) {  // bricks: g into its image, once (x fastest, like the image)
+    radianceGridCopied_ = true;
+    vk::imageBarrier(cmd, radianceGrid_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                     VK_PIPELINE_STAGE_2_NONE, 0, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageExtent = radianceGrid_.extent();
+    vkCmdCopyBufferToImage(cmd, radiance_->radiance(), radianceGrid_.handle(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1,
+                           &region);
+    vk::imageBarrier(cmd, radianceGrid_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+                     VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                     VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+  }
   source_->prepare(camera);  // before the descriptors: a CPU list's buffer may grow
   writeUniforms(camera);
   VolumeDescriptors d{};
@@ -236,6 +259,7 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
   // Volumes that are not lit clouds never read the radiance binding (kCloud off): their primitives stand in.
   d[NEBEL_VOL_RADIANCE] = radiance_ ? vk::Descriptor::storageBuffer(radiance_->radiance()) : d[NEBEL_VOL_PRIMS];
   if (table_) d[NEBEL_VOL_TABLE] = vk::Descriptor::sampledImage(tableSampler_.handle(), table_->image.view());
+  if (radianceGrid_.handle()) d[NEBEL_VOL_RADIANCE_GRID] = vk::Descriptor::sampledImage(depthSampler_.handle(), radianceGrid_.view());
   // 1-3. this frame's primitives in drawing order, and the indirect arguments from their count.
   source_->record(cmd, d, timer, passPrefix_, [&] { raster_->recordArgs(cmd, d); });
   // 4. classify and draw, chunk by chunk.

@@ -119,6 +119,8 @@ class VolumeRenderer {
   std::unique_ptr<RadiancePass> radiance_;  // optics cloud
   std::shared_ptr<const PreintTable> table_;  // method preintegrated (shared with like volumes)
   std::unique_ptr<VolumeRaster> raster_;
+  vk::Image radianceGrid_;  // bricks of a lit cloud: the radiance buffer as a 3D image (NEBEL_VOL_RADIANCE_GRID)
+  bool radianceGridCopied_ = false;
   vk::Buffer uniforms_;  // VolumeUniforms, host-visible
   vk::Buffer transfer_;
   vk::Sampler tableSampler_, depthSampler_;

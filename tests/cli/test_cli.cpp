@@ -587,8 +587,8 @@ TEST_F(Cli, BenchSweepsTheKnobsAndErrorsBehave) {
       "default",         "method=pcp",        "method=exact",    "table=16x16x8",    "table=32x32x16",
       "table=64x64x32",  "table=256x256x128", "precision=half",  "l_axis=linear",    "lod_error=0.5",
       "lod_error=1",     "lod_error=2",       "lod_error=4",     "lod_error=8",      "sort_key=centroid+tets",
-      "primitive=tets",  "primitive=cells",   "brick_size=4",    "brick_size=8",     "brick_lod=0.1",
-      "brick_lod=0.5",   "brick_lod=2"};
+      "primitive=tets",  "primitive=cells",   "brick_size=4",    "brick_size=8",     "brick_size=16",
+      "brick_size=64",   "brick_lod=0.1",     "brick_lod=0.5",   "brick_lod=2"};
   EXPECT_EQ(csv.rows.size(), expected.size());
   for (const std::string& name : expected) EXPECT_TRUE(bySetting.count(name)) << "no row for " << name;
   size_t progressLines = 0;

@@ -207,8 +207,9 @@ TEST_F(Lod, BrickLodTradesCellsForAccuracy) {
     previousRms = r.diff.rms;
     tets[i++] = r.tets;
   }
-  // Measured (64x48, cells ~5 px across at level 0): 50,574 tets up to 4 px (no coarser level is
-  // small enough), 11,034 at 8 px (rms 1.7e-2), 7,554 at 16 px (the root level of this 32^3 blob).
+  // Measured (64x48, cells ~5 px across at level 0; the 32^3 blob is one brick of the default 32^3, so
+  // its level changes as a whole): 50,604 tets up to 2 px, 7,554 from 4 px on (rms 1.9e-2); with
+  // 8^3 bricks 50,574 up to 4 px, 11,034 at 8 px (rms 1.7e-2), 7,554 at 16 px.
   EXPECT_LT(tets[4] * 4, tets[0]);
 }
 
@@ -229,6 +230,6 @@ TEST_F(Lod, BrickLodMakesADistantCloudCostItsScreenSize) {
   }
   std::printf("bricks, brick_lod 1: near %llu tets, 4x farther %llu tets\n", (unsigned long long)tets[0],
               (unsigned long long)tets[1]);
-  // 4x farther: a quarter of the size in pixels, drawn at its root level (measured 50,604 -> 7,554).
+  // 4x farther: a quarter of the size in pixels, drawn at a coarse level (measured 50,604 -> 1,230).
   EXPECT_LT(tets[1] * 4, tets[0]);
 }
