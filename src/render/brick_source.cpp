@@ -11,8 +11,8 @@
 namespace nebel {
 namespace {
 
-// The largest number of coarser levels the image holds beside the full-resolution field (a level-6
-// cell spans 64 lattice cells: far enough for a cloud a few pixels across).
+// The most levels the image holds, the full resolution (level 0) included: a level-6 cell spans 64
+// lattice cells, coarse enough for a cloud a few pixels across.
 constexpr int kMaxImageLevels = 7;
 
 size_t indexOf(glm::ivec3 p, glm::ivec3 dims) {
@@ -117,7 +117,8 @@ BrickSource::BrickSource(vk::Context& ctx, const LatticeMesh& mesh, int brickSiz
   // The image: the field, and with LOD its coarser levels, stacked along z (each padded to level 0's x, y).
   const uint32_t maxSide = ctx.properties.limits.maxImageDimension3D;
   if (uint32_t(points.x) > maxSide || uint32_t(points.y) > maxSide || uint32_t(points.z) > maxSide)
-    fail("{}: quality.primitive \"bricks\": the {}x{}x{} lattice exceeds maxImageDimension3D {} of {}; use \"cells\"", label_,
+    fail("{}: quality.primitive \"bricks\": the {}x{}x{} lattice exceeds maxImageDimension3D {} of {} (the renderer draws "
+         "such a volume as cells)", label_,
          points.x, points.y, points.z, maxSide, ctx.properties.deviceName);
   const int wanted = lodPixels_ > 0.0 ? std::min<int>(int(levels_.size()), kMaxImageLevels) : 1;
   int depth = 0;

@@ -150,28 +150,43 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     glm::dvec3 lo, hi;
     mesh.worldBounds(lo, hi);
     DrawnVolume d{i, 0.5 * (lo + hi), {0, std::max(mesh.vertexDims.z - 1, 1)}, glm::inverse(mesh.worldFromLattice)};
+    // Bricks hold the values in a 3D image (each axis within maxImageDimension3D) and a lit cloud's g at
+    // every lattice point (16 B a point in one storage buffer); a volume beyond either is drawn as cells.
+    QualityDesc quality = scene_.quality;
+    const std::string name = v.file.empty() ? "volumes." + std::to_string(i) : v.file.string();
+    if (quality.primitive == VolumePrimitive::Bricks && !(quality.lodErrorPixels > 0.0)) {
+      const uint32_t side = ctx.properties.limits.maxImageDimension3D;
+      const glm::ivec3 n = mesh.vertexDims;
+      const size_t points = size_t(n.x) * size_t(n.y) * size_t(n.z);
+      const char* why = uint32_t(std::max({n.x, n.y, n.z})) > side ? "exceeds maxImageDimension3D"
+                        : (lit && points * 16 > range)               ? "needs g at more lattice points than one storage buffer holds"
+                                                                      : nullptr;
+      if (why) {
+        notices_.push_back(fmt::format("{}: its {}x{}x{} lattice {} ({} texels a side, {} bytes): drawn as cells", name,
+                                       n.x, n.y, n.z, why, side, range));
+        quality.primitive = VolumePrimitive::Cells;
+      }
+    }
     std::vector<LatticeSlab> slabs{d.slab};
-    if (!(scene_.quality.lodErrorPixels > 0.0) && scene_.quality.primitive != VolumePrimitive::Bricks) {
+    if (!(quality.lodErrorPixels > 0.0) && quality.primitive != VolumePrimitive::Bricks) {
       try {
         slabs = planSlabs(mesh, maxVertices, maxCells);
       } catch (const UserError& e) {
-        fail("{}: {}", v.file.empty() ? std::string("volumes.") + std::to_string(i) : v.file.string(), e.what());
+        fail("{}: {}", name, e.what());
       }
     }
     if (slabs.size() > 1)
       notices_.push_back(fmt::format("{}: {} vertices and {} cells exceed one storage buffer ({} bytes): drawn as {} slabs",
-                                     v.file.empty() ? "volumes." + std::to_string(i) : v.file.string(),
+                                     name,
                                      mesh.values.size(), mesh.cells.size(), range, slabs.size()));
     for (const LatticeSlab& slab : slabs) {
       d.slab = slab;
       drawn_.push_back(d);
       if (slabs.size() == 1) {
-        volumes_.push_back(
-            std::make_unique<VolumeRenderer>(ctx, v, mesh, scene_.quality, opaqueSurfaces, lit, nullptr, &tables_));
+        volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, v, mesh, quality, opaqueSurfaces, lit, nullptr, &tables_));
       } else {
         LatticeMesh part = slabOf(mesh, slab);
-        volumes_.push_back(
-            std::make_unique<VolumeRenderer>(ctx, v, part, scene_.quality, opaqueSurfaces, lit, &mesh, &tables_));
+        volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, v, part, quality, opaqueSurfaces, lit, &mesh, &tables_));
       }
       if (&slab == &slabs.front())  // the slabs of one volume say the same
         notices_.insert(notices_.end(), volumes_.back()->notices().begin(), volumes_.back()->notices().end());

@@ -106,6 +106,41 @@ TEST_F(Limits, VolumeBeyondOneStorageBufferIsDrawnInSlabs) {
   }
 }
 
+// Primitive bricks needs the lattice in a 3D image and a lit cloud's g at every lattice point in one
+// storage buffer; a volume beyond either is drawn as cells (with a notice), and the image is the cells'
+// one: the same field, within 5e-3 of the bricks' own image (both exact; cells keep a few grazing pixels
+// off by up to 2.3e-3 here, the known defect of docs/architecture.md).
+TEST_F(Limits, BricksBeyondTheirLimitsAreDrawnAsCells) {
+  const std::string bricks = R"(--set quality.primitive="bricks" --set volumes.0.method="exact")";
+  struct Case {
+    std::string name, scene, env, why;
+  } cases[] = {
+      {"lit cloud, g beyond one storage buffer", withSun(cloudScene(kLit)), "NEBEL_LIMIT_STORAGE_BUFFER_RANGE=65536",
+       "needs g at more lattice points than one storage buffer holds"},
+      {"lattice beyond maxImageDimension3D", cloudScene(kEmissive), "NEBEL_LIMIT_IMAGE_DIMENSION_3D=16",
+       "exceeds maxImageDimension3D"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    Result whole = render(c.scene, "whole.exr", bricks + " --quiet");
+    ASSERT_EQ(whole.exitCode, 0) << whole.output;
+    Result limited = render(c.scene, "limited.exr", bricks + " --stats " + (dir / "st.json").string(), c.env);
+    ASSERT_EQ(limited.exitCode, 0) << limited.output;
+    nlohmann::json st = stats("st.json");
+    bool named = false;
+    for (const auto& n : st["notices"]) named = named || (n.get<std::string>().find(c.why) != std::string::npos &&
+                                                          n.get<std::string>().find("drawn as cells") != std::string::npos);
+    EXPECT_TRUE(named) << st.dump();
+    EXPECT_TRUE(st["device_bytes_by_name"].contains("cells")) << "the lattice mesh was uploaded";
+    EXPECT_FALSE(st["device_bytes_by_name"].contains("brick grid"));
+    nebel::ImageRGBA a = nebel::readExr(dir / "whole.exr"), b = nebel::readExr(dir / "limited.exr");
+    double maxValue = 0.0;
+    double diff = maxAbsDiff(a, b, &maxValue);
+    EXPECT_GT(maxValue, 0.15) << "the cloud is in view";
+    EXPECT_LE(diff, 5e-3 * std::max(maxValue, 1.0)) << "cells change the image by " << diff;
+  }
+}
+
 // One cell layer beyond a buffer cannot be split further: a clear error that says what to do.
 TEST_F(Limits, CellLayerBeyondOneStorageBufferIsACleanError) {
   Result r = render(cloudScene(kEmissive), "o.exr", "--quiet", "NEBEL_LIMIT_STORAGE_BUFFER_RANGE=1024");
