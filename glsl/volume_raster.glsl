@@ -260,7 +260,7 @@ const float kStopDepth = 10.0;
 
 // Lattice point p of the brick's level: its value from the grid image (the level's slice starts at z0)
 // and, for a lit cloud, g at the full-resolution point p << shift (the radiance pass lights every point;
-// its buffer copied into an image: on lavapipe a texel fetch costs much less than a buffer load, 28 against
+// its buffer copied into an image: on lavapipe a texel fetch costs much less than a buffer load, 31 against
 // 47 ms for the default scene's cumulus).
 vec4 brickCorner(ivec3 p, int z0, int shift) {
   float f = texelFetch(grid, ivec3(p.x, p.y, p.z + z0), 0).r;
