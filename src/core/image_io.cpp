@@ -21,6 +21,7 @@
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <system_error>
@@ -32,6 +33,9 @@ namespace {
 // or hostile header from triggering a huge allocation (and keeps width*height*4 well inside size_t/int
 // index arithmetic everywhere else).
 constexpr int64_t kMaxPixels = int64_t(1) << 28;
+// readExr: an image's RGBA float texels at most this many times its file's bytes, above the floor.
+constexpr uint64_t kMaxExrExpansion = 1 << 16;
+constexpr uint64_t kExrExpansionFloorBytes = uint64_t(64) << 20;
 
 std::filesystem::path tempPathFor(const std::filesystem::path& path) {
   // Same folder as the target so the final rename is atomic (no cross-device move).
@@ -223,6 +227,14 @@ ImageRGBA readExr(const std::filesystem::path& path) {
     if (width <= 0 || height <= 0) fail("{}: EXR has an empty data window", path.string());
     if (width * height > kMaxPixels)
       fail("{}: image too large ({}x{}, at most {} pixels)", path.string(), width, height, kMaxPixels);
+    // A data window the file cannot hold: a 366-byte header claiming 167 M pixels made the reader
+    // allocate 2.7 GB before reading a line (fuzz_heightmap). EXR's codecs expand at most ~1000:1
+    // (deflate; RLE 64:1, none 1:1), so an image of more than kMaxExrExpansion x the file's bytes in
+    // texels (beyond a floor that any real map stays under) is refused before its pixels are allocated.
+    const uint64_t fileBytes = uint64_t(std::filesystem::file_size(path));
+    const uint64_t texelBytes = uint64_t(width) * uint64_t(height) * 4 * sizeof(float);
+    if (texelBytes > std::max(fileBytes * kMaxExrExpansion, kExrExpansionFloorBytes))
+      fail("{}: EXR data window {}x{} is larger than a {}-byte file can hold", path.string(), width, height, fileBytes);
     const Imf::ChannelList& channels = header.channels();
     // A single-channel (R only) file is grey: G and B read as R (a height or fog map).
     const bool grey = channels.findChannel("R") && !channels.findChannel("G") && !channels.findChannel("B");

@@ -458,3 +458,19 @@ TEST(Tonemap, NonFiniteAndNegativeGiveFiniteBytes) {
 
 }  // namespace
 }  // namespace nebel
+
+// A 366-byte EXR (uncompressed) whose data window claims 167,772,163 x 1 pixels: the reader allocated
+// 2.7 GB before reading a line (CI's fuzz_heightmap). Refused from the header, naming the file.
+TEST(ImageIo, ExrDataWindowBeyondTheFileIsRefusedBeforeAllocating) {
+  const std::filesystem::path file =
+      std::filesystem::path(NEBEL_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_heightmap/oom-data-window-beyond-the-file";
+  ASSERT_TRUE(std::filesystem::exists(file));
+  try {
+    nebel::readExr(file);
+    FAIL() << "read";
+  } catch (const nebel::UserError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(file.string()), std::string::npos) << m;
+    EXPECT_NE(m.find("167772163x1 is larger than a 366-byte file can hold"), std::string::npos) << m;
+  }
+}
