@@ -13,10 +13,11 @@
 // cell below them) and nodes outside the frustum are skipped; a node is drawn at its level when its
 // error times its cells' projected size at its nearest point is at most quality.brick_lod pixels (as
 // quality.lod_error weighs the tet hierarchy's; level 0 always qualifies), else its children are
-// visited, farthest first. A smooth or distant cloud is drawn coarse, a detailed near one fine. The children of a
-// node are separated by its three mid planes, so visiting them in the order far ^ n (n = 0..7) is a
-// back-to-front order for any eye: the list is in exact visibility order, and bricks only meet on a ray
-// in that order. A brick's box is the bounding box of its non-empty cells, inside its octree cell.
+// visited, farthest first. A smooth or distant cloud is drawn coarse, a detailed near one fine. The
+// children of a node are separated by its three mid planes, so visiting them in the order far ^ n
+// (n = 0..7) is a back-to-front order for any eye: the list is in exact visibility order, and bricks
+// only meet on a ray in that order. A brick's box is the bounding box of its non-empty cells, inside its
+// octree cell.
 #pragma once
 
 #include "render/tet_source.h"
