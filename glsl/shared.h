@@ -74,7 +74,6 @@ struct VolumeUniforms {
 // counts.z flags.
 #define NEBEL_ZERO_IS_EMPTY 1u  // e(0) = rho(0) = 0: tets whose four values are 0 are skipped
 #define NEBEL_CELLS 2u          // primitive "cells": one sorted primitive per lattice cell, not per tet
-                                // (or "bricks": one per brick of cells)
 #define NEBEL_CLOUD 4u          // optics cloud: emission albedo x g x rho(f) from the radiance buffer
 
 // counts.w: what the volume's method asks of the passes before the raster (src/render/volume_raster.h

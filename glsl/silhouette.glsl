@@ -9,8 +9,7 @@
 float orient(vec2 a, vec2 b, vec2 c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); }
 
 // Writes the silhouette's n points to q, the last repeated into the unused slots (n = 0: nothing to
-// draw; 4: a near-plane box), and its depth (the
-// nearest corner's; 1 for a near-plane box). `dilate` widens the hull by that many pixels (each edge
+// draw; 4: a near-plane box), and its depth (the nearest corner's; 1 for a near-plane box). `dilate` widens the hull by that many pixels (each edge
 // moved outward; the vertices along their bisectors, at most 16 pixels): a fragment shader that decides
 // coverage itself from exact ray-box tests then sees every pixel whose ray touches the box, including
 // rays that run inside a face plane through the eye (on the image of that face's edge).

@@ -19,8 +19,6 @@ size_t indexOf(glm::ivec3 p, glm::ivec3 dims) {
   return size_t(p.x) + size_t(dims.x) * (size_t(p.y) + size_t(dims.y) * size_t(p.z));
 }
 
-uint32_t packCell(glm::ivec3 c) { return uint32_t(c.x) | uint32_t(c.y) << 11 | uint32_t(c.z) << 22; }
-
 // One full-weighting step along `axis`: dst[p] = (src[2p - 1] + 2 src[2p] + src[2p + 1]) / 4, zero
 // beyond the source (the field is zero outside its lattice box).
 std::vector<float> restrictAxis(const std::vector<float>& src, glm::ivec3 srcDims, int axis, int dstLen, glm::ivec3& dstDims) {
@@ -254,8 +252,8 @@ void BrickSource::visit(const View& view, int level, glm::ivec3 brick, uint32_t*
     draw = double(box.error) * cellMetres_ * scale * view.pixelsPerRadian / distance <= lodPixels_;
   }
   if (draw) {
-    out[size_t(n) * NEBEL_BRICK_STRIDE + 0] = packCell(lo);
-    out[size_t(n) * NEBEL_BRICK_STRIDE + 1] = packCell(hi);
+    out[size_t(n) * NEBEL_BRICK_STRIDE + 0] = packLattice(lo);
+    out[size_t(n) * NEBEL_BRICK_STRIDE + 1] = packLattice(hi);
     out[size_t(n) * NEBEL_BRICK_STRIDE + 2] = uint32_t(level);
     out[size_t(n) * NEBEL_BRICK_STRIDE + 3] = uint32_t(lv.zOffset);
     ++n;

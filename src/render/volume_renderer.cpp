@@ -44,7 +44,7 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   const bool lod = quality.lodErrorPixels > 0.0;
   // LOD draws tets.
   primitive_ = lod ? VolumePrimitive::Tets : quality.primitive;
-  if (primitive_ != VolumePrimitive::Tets) flags_ |= NEBEL_CELLS;
+  if (primitive_ == VolumePrimitive::Cells) flags_ |= NEBEL_CELLS;
 
   if (lod) {
     auto source = std::make_unique<LodSource>(ctx, mesh, quality.lodErrorPixels, zeroIsEmpty);

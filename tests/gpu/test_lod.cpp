@@ -14,7 +14,9 @@
 #include "optics/reference.h"
 #include "render/volume_renderer.h"
 
+#include <array>
 #include <cmath>
+#include <functional>
 
 using namespace nebel;
 using test::boxMesh;
@@ -61,6 +63,25 @@ Result renderAndCompare(vk::Context& ctx, const SceneDesc& s, const LatticeMesh&
   r.tets = stats.tets;
   if (r.diff.pixelsOver > 16) test::writeDiff("lod-" + std::to_string(s.quality.lodErrorPixels), gpu, ref);
   return r;
+}
+
+// Tets drawn with the blob seen from 4 m and from 16 m along one direction (every pixel finite);
+// `configure` sets the scene's quality.
+std::array<uint64_t, 2> tetsNearAndFar(vk::Context& ctx, const LatticeMesh& mesh, double lodError,
+                                       const std::function<void(SceneDesc&)>& configure) {
+  glm::dvec3 centre(1.55), dir = glm::normalize(glm::dvec3(2.0, 1.4, 2.8));
+  std::array<uint64_t, 2> tets{};
+  for (int i = 0; i < 2; ++i) {
+    SceneDesc s = lodScene(VolumeMethod::Preintegrated, lodError, centre + (i == 0 ? 4.0 : 16.0) * dir);
+    s.camera.lookAt = centre;
+    configure(s);
+    FrameStats stats;
+    std::vector<LatticeMesh> meshes{mesh};
+    ImageRGBA img = test::renderGpu(ctx, s, &stats, meshes);
+    tets[size_t(i)] = stats.tets;
+    for (float v : img.pixels) EXPECT_TRUE(std::isfinite(v));
+  }
+  return tets;
 }
 
 }  // namespace
@@ -117,18 +138,7 @@ TEST_F(Lod, ErrorKnobTradesTetsForAccuracy) {
 }
 
 TEST_F(Lod, DistantCloudCostsFewerTets) {
-  LatticeMesh mesh = blobMesh();
-  glm::dvec3 centre(1.55), dir = glm::normalize(glm::dvec3(2.0, 1.4, 2.8));
-  uint64_t tets[2];
-  for (int i = 0; i < 2; ++i) {
-    SceneDesc s = lodScene(VolumeMethod::Preintegrated, 1.0, centre + (i == 0 ? 4.0 : 16.0) * dir);
-    s.camera.lookAt = centre;
-    FrameStats stats;
-    std::vector<LatticeMesh> meshes{mesh};
-    ImageRGBA img = test::renderGpu(*ctx, s, &stats, meshes);
-    tets[i] = stats.tets;
-    for (float v : img.pixels) ASSERT_TRUE(std::isfinite(v));
-  }
+  const std::array<uint64_t, 2> tets = tetsNearAndFar(*ctx, blobMesh(), 1.0, [](SceneDesc&) {});
   std::printf("near %llu tets, 4x farther %llu tets\n", (unsigned long long)tets[0], (unsigned long long)tets[1]);
   EXPECT_LT(tets[1] * 3, tets[0]);
 }
@@ -214,20 +224,10 @@ TEST_F(Lod, BrickLodTradesCellsForAccuracy) {
 }
 
 TEST_F(Lod, BrickLodMakesADistantCloudCostItsScreenSize) {
-  LatticeMesh mesh = blobMesh();
-  glm::dvec3 centre(1.55), dir = glm::normalize(glm::dvec3(2.0, 1.4, 2.8));
-  uint64_t tets[2];
-  for (int i = 0; i < 2; ++i) {
-    SceneDesc s = lodScene(VolumeMethod::Preintegrated, 0.0, centre + (i == 0 ? 4.0 : 16.0) * dir);
-    s.camera.lookAt = centre;
+  const std::array<uint64_t, 2> tets = tetsNearAndFar(*ctx, blobMesh(), 0.0, [](SceneDesc& s) {
     s.quality.primitive = VolumePrimitive::Bricks;
     s.quality.brickLodPixels = 1.0;
-    FrameStats stats;
-    std::vector<LatticeMesh> meshes{mesh};
-    ImageRGBA img = test::renderGpu(*ctx, s, &stats, meshes);
-    tets[i] = stats.tets;
-    for (float v : img.pixels) ASSERT_TRUE(std::isfinite(v));
-  }
+  });
   std::printf("bricks, brick_lod 1: near %llu tets, 4x farther %llu tets\n", (unsigned long long)tets[0],
               (unsigned long long)tets[1]);
   // 4x farther: a quarter of the size in pixels, drawn at a coarse level (measured 50,604 -> 1,230).

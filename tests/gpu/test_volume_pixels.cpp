@@ -36,7 +36,8 @@ class VolumePixels : public test::GpuTest, public ::testing::WithParamInterface<
     std::vector<LatticeMesh> meshes{mesh};
     SceneDesc scene = sceneIn;
     scene.quality.primitive = GetParam().primitive;
-    std::string label = labelIn + (GetParam().primitive == VolumePrimitive::Tets ? "" : "-" + std::string(enumName(GetParam().primitive)));
+    std::string label = labelIn;
+    if (GetParam().primitive != VolumePrimitive::Tets) label.append("-").append(enumName(GetParam().primitive));
     test::PixelBudget b = test::pixelBudget(scene.volumes[0].method);
     if (maxOverride > 0.0) b.maxAbs = maxOverride;
     test::ReferenceComparison c = test::renderAgainstReference(*ctx, scene, meshes, b.maxAbs);
@@ -66,13 +67,21 @@ TEST_P(VolumePixels, LinearRamp) {
   expectMatchesReference("ramp", s, mesh);
 }
 
-TEST_P(VolumePixels, NoiseBlob) {
+// A 12^3 noise blob of 0.1 m voxels with its multi-knot transfer functions, seen from `eye`.
+struct NoiseBlobCase {
   LatticeMesh mesh = boxMesh({12, 12, 12}, 0.1, [](int x, int y, int z) { return test::noiseBlob(x, y, z, 5.5, 12.0); });
   TransferRGB e;
   TransferScalar rho;
-  test::noiseBlobTransfer(e, rho);
-  SceneDesc s = test::volumeScene({2.0, 1.5, 2.2}, {0.55, 0.55, 0.55}, e, rho, GetParam().method);
-  expectMatchesReference("noise-blob", s, mesh);
+  NoiseBlobCase() { test::noiseBlobTransfer(e, rho); }
+  glm::dvec3 centre() const { return glm::dvec3(mesh.worldFromLattice * glm::dvec4(6.5, 6.5, 6.5, 1.0)); }
+  SceneDesc scene(glm::dvec3 eye, glm::dvec3 lookAt, VolumeMethod m) const {
+    return test::volumeScene(eye, lookAt, e, rho, m);
+  }
+};
+
+TEST_P(VolumePixels, NoiseBlob) {
+  NoiseBlobCase blob;
+  expectMatchesReference("noise-blob", blob.scene({2.0, 1.5, 2.2}, {0.55, 0.55, 0.55}, GetParam().method), blob.mesh);
 }
 
 TEST_P(VolumePixels, CameraInsideTheVolume) {
@@ -106,22 +115,19 @@ TEST_P(VolumePixels, ThinAndOpaqueExtremes) {
 // two planes, at a lattice point inside it (three planes, the near plane cutting bricks), and at a
 // lattice point on its boundary. Bricks of odd size (3) as well.
 TEST_P(VolumePixels, EyeOnLatticePlanes) {
-  LatticeMesh mesh = boxMesh({12, 12, 12}, 0.1, [](int x, int y, int z) { return test::noiseBlob(x, y, z, 5.5, 12.0); });
-  TransferRGB e;
-  TransferScalar rho;
-  test::noiseBlobTransfer(e, rho);
-  const glm::dvec3 centre(mesh.worldFromLattice * glm::dvec4(6.5, 6.5, 6.5, 1.0));
+  NoiseBlobCase blob;
+  const glm::dvec3 centre = blob.centre();
   struct Eye {
     glm::dvec3 lattice;
     int brickSize;
   };
   for (const Eye& eye : {Eye{{4, 6, -5}, 2}, Eye{{6, 6, 6}, 2}, Eye{{6, 13, 4}, 2}, Eye{{3, 9, -6}, 3}, Eye{{6, 6, 6}, 3}}) {
-    const glm::dvec3 at(mesh.worldFromLattice * glm::dvec4(eye.lattice, 1.0));
+    const glm::dvec3 at(blob.mesh.worldFromLattice * glm::dvec4(eye.lattice, 1.0));
     const glm::dvec3 look = glm::length(at - centre) > 0.2 ? centre : centre + glm::dvec3(0.3, 0.1, 0.2);
-    SceneDesc s = test::volumeScene(at, look, e, rho, GetParam().method);
+    SceneDesc s = blob.scene(at, look, GetParam().method);
     s.quality.brickSize = eye.brickSize;
     expectMatchesReference(fmt::format("eye-{}-{}-{}-b{}", eye.lattice.x, eye.lattice.y, eye.lattice.z, eye.brickSize), s,
-                           mesh);
+                           blob.mesh);
   }
 }
 
@@ -131,20 +137,16 @@ TEST_P(VolumePixels, EyeOnLatticePlanes) {
 // are seen nearly edge-on far from the eye, and there up to 10 of the 3072 pixels exceed the budget
 // (max 2.3e-2 with exact tets, 1 pixel with exact cells; measured when bricks came, left for later).
 TEST_P(VolumePixels, OrderHoldsFromEverySide) {
-  LatticeMesh mesh = boxMesh({12, 12, 12}, 0.1, [](int x, int y, int z) { return test::noiseBlob(x, y, z, 5.5, 12.0); });
-  TransferRGB e;
-  TransferScalar rho;
-  test::noiseBlobTransfer(e, rho);
-  const glm::dvec3 centre(mesh.worldFromLattice * glm::dvec4(6.5, 6.5, 6.5, 1.0));
+  NoiseBlobCase blob;
+  const glm::dvec3 centre = blob.centre();
   for (int k = 0; k < 27; ++k) {
     glm::dvec3 dir(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
     if (dir == glm::dvec3(0.0)) continue;
     if (GetParam().primitive != VolumePrimitive::Bricks && (dir.x == 0.0 || dir.y == 0.0 || dir.z == 0.0)) continue;
-    SceneDesc s = test::volumeScene(centre + 2.2 * glm::normalize(dir) + glm::dvec3(0.013, 0.021, 0.017), centre, e, rho,
-                                    GetParam().method);
+    SceneDesc s = blob.scene(centre + 2.2 * glm::normalize(dir) + glm::dvec3(0.013, 0.021, 0.017), centre, GetParam().method);
     if (dir.x == 0.0 && dir.z == 0.0) s.camera.up = {1.0, 0.0, 0.0};
     s.quality.brickSize = 4;
-    expectMatchesReference(fmt::format("side-{}{}{}", dir.x, dir.y, dir.z), s, mesh);
+    expectMatchesReference(fmt::format("side-{}{}{}", dir.x, dir.y, dir.z), s, blob.mesh);
   }
 }
 
