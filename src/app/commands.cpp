@@ -2,6 +2,8 @@
 #include "app/commands.h"
 
 #include "app/outputs.h"
+#include "app/video.h"
+#include "core/animation.h"
 #include "core/camera.h"
 #include "core/enum_names.h"
 #include "core/error.h"
@@ -179,148 +181,306 @@ ImageRGBA readFinite(Renderer& renderer, const std::string& what) {
 
 namespace {
 
-// One scene (one step of a series): meshes, renderer, frames, image and stats.
-void renderScene(const RenderOptions& o, const SceneDesc& scene, const std::string& output, const std::string& statsFile,
-                 Clock::time_point setupStart) {
-  std::vector<LatticeMesh> meshes = loadMeshes(scene, o.common.verbose);
-  // The terrain's maps and LODs, like the meshes before the device (a bad map fails without one).
-  std::shared_ptr<const TerrainData> terrain;
-  if (scene.terrain.enabled) terrain = std::make_shared<const TerrainData>(loadTerrain(scene));
-  size_t meshTets = 0, meshBytes = 0;
-  for (const LatticeMesh& m : meshes) {
-    meshTets += m.tetCount();
-    meshBytes += m.cells.size() * sizeof(LatticeCell) + m.values.size() * (sizeof(float) + sizeof(glm::ivec3));
+// The statistics file of a run (docs/cli.md): the device, the frames' times by pass, what was drawn,
+// and the device memory held.
+nlohmann::ordered_json renderStats(const vk::Context& ctx, const Renderer& renderer, const SceneDesc& scene,
+                                   const std::string& sceneFile, int frames, const FrameRun& run, double setupMs,
+                                   size_t meshTets, size_t meshBytes) {
+  const FrameStats& stats = run.stats;
+  nlohmann::ordered_json j;
+  j["device"] = ctx.summary.name;
+  j["device_type"] = ctx.summary.type;
+  j["scene"] = sceneFile;
+  j["width"] = scene.image.width;
+  j["height"] = scene.image.height;
+  j["frames"] = frames;
+  j["frame_ms"] = run.frameMs;
+  j["setup_ms"] = setupMs;
+  nlohmann::ordered_json passes = nlohmann::ordered_json::object();
+  for (const auto& [name, ms] : run.passMs) passes[name] = ms;
+  j["passes"] = passes;
+  j["tets"] = stats.tets;
+  j["prisms"] = stats.prisms;
+  nlohmann::ordered_json layers = nlohmann::ordered_json::array();
+  for (const auto& [name, count] : stats.fogLayerPrisms) layers.push_back({{"name", name}, {"prisms", count}});
+  j["fog_layers"] = layers;
+  j["notices"] = renderer.notices();
+  j["lod_error_px"] = scene.quality.lodErrorPixels;
+  j["triangles"] = stats.triangles;
+  j["tets_per_s"] = run.frameMs > 0 ? double(stats.tets) / run.frameMs * 1e3 : 0.0;
+  if (stats.lodErrorMeasured)  // the last frame's terrain LOD against the full-resolution map
+    j["terrain_error_px"] = {{"max", stats.lodErrorMaxPixels}, {"mean", stats.lodErrorMeanPixels}};
+  j["mesh_tets"] = meshTets;
+  j["bytes_per_tet"] = meshTets ? double(renderer.volumeGpuBytes()) / double(meshTets) : 0.0;
+  j["cpu_mesh_bytes_per_tet"] = meshTets ? double(meshBytes) / double(meshTets) : 0.0;
+  j["volume_gpu_bytes"] = renderer.volumeGpuBytes();
+  // What the scene made on the device: pre-integration tables, and the device memory held after the
+  // frames (Buffer and Image allocations, total and by allocation name).
+  std::set<VkImage> tables;  // volumes alike share one
+  for (size_t i = 0; i < renderer.volumeCount(); ++i)
+    if (VkImage t = renderer.volume(i).preintTable().handle()) tables.insert(t);
+  j["tables"] = tables.size();
+  j["device_bytes"] = ctx.liveDeviceBytes();
+  nlohmann::ordered_json byName = nlohmann::ordered_json::object();
+  for (const auto& [name, bytes] : ctx.liveDeviceBytesByName()) byName[name] = bytes;
+  j["device_bytes_by_name"] = byName;
+  j["validation"] = ctx.validationEnabled();
+  return j;
+}
+
+// One image (or stats file) of a run: the frame it shows and the files it goes to ("" : none).
+struct RenderJob {
+  int frame = 0;      // the animation frame: its camera and (without `step`) its series files
+  int step = -1;      // a series step (the series' own images), or -1
+  std::string image;  // written after this frame; "" : not written (the frame only times)
+  std::string stats;
+};
+
+// What a run renders and writes (docs/cli.md, "Animations"):
+// - a scene with a time series and no animation options: one image per step, named by the series'
+//   frame numbers (a frame field required);
+// - else the frames of the animation (--frame-range, or 0 .. --frames - 1, or the camera path's
+//   length at --fps, or the one frame 0): each written when -o has a frame field, all into a video for
+//   .mp4 / .webm, else only the last.
+struct RenderPlan {
+  std::vector<RenderJob> jobs;
+  bool video = false;
+  bool single = false;   // one image, -o as given (no frame field): the last job's
+  std::string runStats;  // one stats file for the whole run ("" : per job, or none)
+};
+
+RenderPlan planRender(const RenderOptions& o, const SceneDesc& scene) {
+  RenderPlan plan;
+  const int steps = seriesSteps(scene);
+  const bool hasPath = !scene.cameraPath.keys.empty();
+  const bool animated = o.frames > 0 || !o.frameRange.empty() || hasPath;
+  plan.video = isVideoName(o.output);
+  if (steps > 0 && !animated && !plan.video) {
+    // A time series: one image (and stats file) per step, named by the {frame} field.
+    const std::optional<std::string> image = framePattern(o.output);
+    if (!image)
+      fail("-o {}: the scene is a time series of {} steps; put a frame field in the output name, e.g. "
+           "storm_{{frame:02}}.png (or storm_##.png, storm_%02d.png)", o.output, steps);
+    const std::optional<std::string> stats = o.statsFile.empty() ? std::nullopt : framePattern(o.statsFile);
+    if (!o.statsFile.empty() && !stats)
+      fail("--stats {}: the scene is a time series of {} steps; put a frame field in the stats name too, e.g. "
+           "storm_{{frame:02}}.json", o.statsFile, steps);
+    for (int step = 0; step < steps; ++step) {
+      const int frame = seriesFrame(scene, step);
+      const std::string at = fmt::format(" (series frame {})", frame);
+      plan.jobs.push_back({0, step, formatFrame(*image, frame, "-o" + at), stats ? formatFrame(*stats, frame, "--stats" + at) : ""});
+    }
+    return plan;
+  }
+  // The animation's frames.
+  int length = o.frames;
+  if (length == 0)
+    length = hasPath ? int(std::floor(std::max(0.0, pathDuration(scene.cameraPath)) * o.fps + 1e-9)) + 1 : 1;
+  constexpr int kMaxFrames = 1000000;
+  if (length > kMaxFrames)
+    fail("camera.path: {} s at --fps {} is {} frames (at most {})", pathDuration(scene.cameraPath), o.fps, length, kMaxFrames);
+  std::vector<int> frames;
+  if (o.frameRange.empty()) {
+    for (int f = 0; f < length; ++f) frames.push_back(f);
+  } else {
+    const FrameRange r = parseFrameRange(o.frameRange, "--frame-range");
+    if ((o.frames > 0 || hasPath) && r.last >= length)
+      fail("--frame-range {}: frame {} is beyond the animation, whose frames are 0..{} ({})", o.frameRange, r.last,
+           length - 1, o.frames > 0 ? "--frames" : fmt::format("camera.path at --fps {}", o.fps));
+    if ((int64_t(r.last) - r.first) / r.step >= kMaxFrames)
+      fail("--frame-range {}: more than {} frames", o.frameRange, kMaxFrames);
+    for (int f = r.first; f <= r.last; f += r.step) frames.push_back(f);
+  }
+  const std::optional<std::string> image = plan.video ? std::nullopt : framePattern(o.output);
+  const std::optional<std::string> stats = o.statsFile.empty() ? std::nullopt : framePattern(o.statsFile);
+  if (stats && !image && !plan.video)
+    fail("--stats {}: has a frame field, but -o {} has none (one image is written: give it one stats file)", o.statsFile,
+         o.output);
+  if (!stats) plan.runStats = o.statsFile;
+  plan.single = !image && !plan.video;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    RenderJob job{frames[i], -1, "", ""};
+    const std::string at = fmt::format(" (frame {})", frames[i]);
+    if (image) job.image = formatFrame(*image, frames[i], "-o" + at);
+    else if (i + 1 == frames.size() && !plan.video) job.image = o.output;
+    if (stats) job.stats = formatFrame(*stats, frames[i], "--stats" + at);
+    plan.jobs.push_back(job);
+  }
+  return plan;
+}
+
+// The volume files a job's scene reads: a series' step changes them, and with them the renderer.
+std::vector<std::string> volumeFiles(const SceneDesc& scene) {
+  std::vector<std::string> files;
+  for (const VolumeDesc& v : scene.volumes) files.push_back(v.file.string());
+  return files;
+}
+
+void renderPlan(const RenderOptions& o, const SceneDesc& scene, const RenderPlan& plan, Clock::time_point setupStart) {
+  const int width = scene.image.width, height = scene.image.height;
+  auto sceneOf = [&](const RenderJob& job) {
+    if (job.step >= 0) return sceneAtStep(scene, job.step);
+    return seriesSteps(scene) > 0 ? sceneAtFrame(scene, job.frame, o.fps) : scene;
+  };
+  // Every frame's camera first: a path that passes through its look_at fails before any work.
+  std::vector<CameraDesc> cameras;
+  for (const RenderJob& job : plan.jobs) {
+    cameras.push_back(cameraAtFrame(scene, job.frame, o.fps, o.orbitDeg));
+    try {
+      Camera::fromDesc(cameras.back(), width, height);
+    } catch (const UserError& e) {
+      fail("{}: frame {} (t = {:g} s): {}", o.scene, job.frame, job.frame / o.fps, e.what());
+    }
+  }
+  std::string ffmpeg = plan.video ? findFfmpeg("-o " + o.output) : "";
+  // Every output checked against the others and the inputs before the first frame. Frame files are
+  // each written whole when their frame is done (an animation stopped half way keeps its finished
+  // frames); the video, a single image and the run's stats file are renamed into place at the end.
+  std::vector<NamedPath> outputs;
+  for (const RenderJob& job : plan.jobs) {
+    const std::string at = job.step >= 0 ? fmt::format(" (series frame {})", seriesFrame(scene, job.step))
+                           : plan.single ? std::string()
+                                         : fmt::format(" (frame {})", job.frame);
+    if (!job.image.empty()) outputs.push_back({"-o" + at, job.image});
+    if (!job.stats.empty()) outputs.push_back({"--stats" + at, job.stats});
+  }
+  if (plan.video) outputs.push_back({"-o", o.output});
+  if (!plan.runStats.empty()) outputs.push_back({"--stats", plan.runStats});
+  std::vector<NamedPath> inputs = sceneInputs(scene);
+  checkOutputs(outputs, inputs);
+  // Staged now (each folder proven writable before any work), renamed at the end: the video, the run's
+  // stats, a single image, and a series' images (a series' steps land together, as one result).
+  OutputStage atEnd;
+  const std::string videoPath = plan.video ? atEnd.stage({"-o", o.output}).string() : "";
+  const std::string runStatsPath = plan.runStats.empty() ? "" : atEnd.stage({"--stats", plan.runStats}).string();
+  std::vector<std::string> stagedImage(plan.jobs.size()), stagedStats(plan.jobs.size());
+  for (size_t i = 0; i < plan.jobs.size(); ++i) {
+    const RenderJob& job = plan.jobs[i];
+    if (job.step < 0 && !plan.single) continue;
+    if (!job.image.empty()) stagedImage[i] = atEnd.stage({"-o", job.image}).string();
+    if (!job.stats.empty()) stagedStats[i] = atEnd.stage({"--stats", job.stats}).string();
+  }
+  if (!plan.single && !plan.jobs.empty() && plan.jobs[0].step < 0) {  // an animation's frame files
+    OutputStage probe;
+    if (!plan.jobs[0].image.empty()) probe.stage({"-o", plan.jobs[0].image});
+    if (!plan.jobs[0].stats.empty()) probe.stage({"--stats", plan.jobs[0].stats});
   }
 
+  // The terrain's maps and LODs once (no option changes them), before the device: a bad map fails
+  // without one.
+  std::shared_ptr<const TerrainData> terrain;
+  if (scene.terrain.enabled) terrain = std::make_shared<const TerrainData>(loadTerrain(scene));
   vk::ContextOptions co;
   co.device = o.common.device;
   co.verbose = o.common.verbose;
   vk::Context ctx(co);
-  Renderer::checkFitsDevice(ctx, scene, scene.image.width, scene.image.height);
-  Renderer renderer(ctx, scene, scene.image.width, scene.image.height, meshes, std::move(terrain));
-  meshes.clear();  // uploaded
-  double setupMs = msSince(setupStart);
-  if (!o.common.quiet)
-    for (const std::string& notice : renderer.notices()) std::fprintf(stderr, "nebel: %s\n", notice.c_str());
+  Renderer::checkFitsDevice(ctx, scene, width, height);
 
+  std::unique_ptr<VideoEncoder> encoder;
+  if (plan.video)
+    encoder = std::make_unique<VideoEncoder>(ffmpeg, videoPath, lowerExtension(o.output).substr(1), "-o " + o.output,
+                                             width, height, o.fps);
+  const DisplaySettings display{scene.image.exposureEv, scene.image.tonemap};
+  std::unique_ptr<Renderer> renderer;
+  std::vector<std::string> rendererFiles;
+  size_t meshTets = 0, meshBytes = 0;
+  double setupMs = 0.0;
+  FrameRun run;  // over the whole run: mean frame time and passes
+  std::map<std::string, double> passTotals;
+  std::vector<std::string> passOrder;
+  double totalMs = 0.0;
   Progress progress(!o.common.quiet);
-  FrameRun run = renderFrames(renderer, scene.camera, o.frames, o.orbitDeg, /*measureLodError=*/!statsFile.empty(), &progress);
-  const FrameStats& stats = run.stats;
-  ImageRGBA image = readFinite(renderer, o.scene);
-
-  if (ctx.validationMessageCount() > 0)
-    fail("{} Vulkan validation message(s) while rendering {}", ctx.validationMessageCount(), o.scene);
-
-  DisplaySettings display{scene.image.exposureEv, scene.image.tonemap};
-  writeImage(output, image, display);
-
-  if (!statsFile.empty()) {
-    nlohmann::ordered_json j;
-    j["device"] = ctx.summary.name;
-    j["device_type"] = ctx.summary.type;
-    j["scene"] = o.scene;
-    j["width"] = scene.image.width;
-    j["height"] = scene.image.height;
-    j["frames"] = o.frames;
-    j["frame_ms"] = run.frameMs;
-    j["setup_ms"] = setupMs;
-    nlohmann::ordered_json passes = nlohmann::ordered_json::object();
-    for (const auto& [name, ms] : run.passMs) passes[name] = ms;
-    j["passes"] = passes;
-    j["tets"] = stats.tets;
-    j["prisms"] = stats.prisms;
-    nlohmann::ordered_json layers = nlohmann::ordered_json::array();
-    for (const auto& [name, count] : stats.fogLayerPrisms) layers.push_back({{"name", name}, {"prisms", count}});
-    j["fog_layers"] = layers;
-    j["notices"] = renderer.notices();
-    j["lod_error_px"] = scene.quality.lodErrorPixels;
-    j["triangles"] = stats.triangles;
-    j["tets_per_s"] = run.frameMs > 0 ? double(stats.tets) / run.frameMs * 1e3 : 0.0;
-    if (stats.lodErrorMeasured)  // the last frame's terrain LOD against the full-resolution map
-      j["terrain_error_px"] = {{"max", stats.lodErrorMaxPixels}, {"mean", stats.lodErrorMeanPixels}};
-    j["mesh_tets"] = meshTets;
-    j["bytes_per_tet"] = meshTets ? double(renderer.volumeGpuBytes()) / double(meshTets) : 0.0;
-    j["cpu_mesh_bytes_per_tet"] = meshTets ? double(meshBytes) / double(meshTets) : 0.0;
-    j["volume_gpu_bytes"] = renderer.volumeGpuBytes();
-    // What the scene made on the device: pre-integration tables, and the device memory held after the
-    // frames (Buffer and Image allocations, total and by allocation name).
-    std::set<VkImage> tables;  // volumes alike share one
-    for (size_t i = 0; i < renderer.volumeCount(); ++i)
-      if (VkImage t = renderer.volume(i).preintTable().handle()) tables.insert(t);
-    j["tables"] = tables.size();
-    j["device_bytes"] = ctx.liveDeviceBytes();
-    nlohmann::ordered_json byName = nlohmann::ordered_json::object();
-    for (const auto& [name, bytes] : ctx.liveDeviceBytesByName()) byName[name] = bytes;
-    j["device_bytes_by_name"] = byName;
-    j["validation"] = ctx.validationEnabled();
-    writeTextAtomic(statsFile, j.dump(2) + "\n");
+  for (size_t i = 0; i < plan.jobs.size(); ++i) {
+    const RenderJob& job = plan.jobs[i];
+    const SceneDesc jobScene = sceneOf(job);
+    if (!renderer || volumeFiles(jobScene) != rendererFiles) {  // the first job, or a new series step
+      Clock::time_point t0 = i == 0 ? setupStart : Clock::now();
+      renderer.reset();
+      std::vector<LatticeMesh> meshes = loadMeshes(jobScene, o.common.verbose);
+      meshTets = meshBytes = 0;
+      for (const LatticeMesh& m : meshes) {
+        meshTets += m.tetCount();
+        meshBytes += m.cells.size() * sizeof(LatticeCell) + m.values.size() * (sizeof(float) + sizeof(glm::ivec3));
+      }
+      renderer = std::make_unique<Renderer>(ctx, jobScene, width, height, meshes, terrain);
+      rendererFiles = volumeFiles(jobScene);
+      setupMs = msSince(t0);
+      if (!o.common.quiet && i == 0)
+        for (const std::string& notice : renderer->notices()) std::fprintf(stderr, "nebel: %s\n", notice.c_str());
+    }
+    // The next frame's camera, when the same renderer draws it: its terrain LOD starts now.
+    const bool last = i + 1 == plan.jobs.size();
+    const CameraDesc* next = !last && plan.jobs[i + 1].step == job.step ? &cameras[i + 1] : nullptr;
+    FrameStats stats;
+    Clock::time_point t0 = Clock::now();
+    const bool measureLod = !job.stats.empty() || (last && !plan.runStats.empty());
+    renderer->renderFrame(cameras[i], stats, measureLod, next);
+    const double frameMs = msSince(t0);
+    totalMs += frameMs;
+    for (auto& [name, ms] : stats.passMs) {
+      if (!passTotals.count(name)) passOrder.push_back(name);
+      passTotals[name] += ms;
+    }
+    run.stats = stats;
+    const std::string what = job.step >= 0 ? fmt::format("{} (series frame {})", o.scene, seriesFrame(scene, job.step))
+                                           : fmt::format("{} (frame {})", o.scene, job.frame);
+    if (!job.image.empty() || encoder) {
+      ImageRGBA image = readFinite(*renderer, what);
+      if (encoder) encoder->addFrame(toDisplayBytes(image, display));
+      if (!job.image.empty()) {
+        if (stagedImage[i].empty()) {
+          OutputStage frameStage;  // written whole, then renamed into place
+          writeImage(frameStage.stage({"-o", job.image}), image, display);
+          frameStage.commit();
+        } else {
+          writeImage(stagedImage[i], image, display);
+        }
+      }
+    }
+    if (!job.stats.empty()) {
+      FrameRun one;
+      one.stats = stats;
+      one.frameMs = frameMs;
+      for (auto& [name, ms] : stats.passMs) one.passMs.push_back({name, ms});
+      const std::string text =
+          renderStats(ctx, *renderer, jobScene, o.scene, 1, one, setupMs, meshTets, meshBytes).dump(2) + "\n";
+      if (stagedStats[i].empty()) {
+        OutputStage frameStage;
+        writeTextAtomic(frameStage.stage({"--stats", job.stats}), text);
+        frameStage.commit();
+      } else {
+        writeTextAtomic(stagedStats[i], text);
+      }
+    }
+    if (ctx.validationMessageCount() > 0)
+      fail("{} Vulkan validation message(s) while rendering {}", ctx.validationMessageCount(), what);
+    if (!o.common.quiet && job.step >= 0)
+      std::fprintf(stderr, "nebel: step %zu/%zu -> %s\n", i + 1, plan.jobs.size(), job.image.c_str());
+    progress.update("frame", int(i + 1), int(plan.jobs.size()));
   }
+  run.frameMs = plan.jobs.empty() ? 0.0 : totalMs / double(plan.jobs.size());
+  for (const auto& name : passOrder) run.passMs.push_back({name, passTotals[name] / double(plan.jobs.size())});
+  if (encoder) encoder->finish();
+  if (!runStatsPath.empty())
+    writeTextAtomic(runStatsPath, renderStats(ctx, *renderer, sceneOf(plan.jobs.back()), o.scene, int(plan.jobs.size()), run,
+                                              setupMs, meshTets, meshBytes).dump(2) + "\n");
+  atEnd.commit();
   if (o.common.verbose) {
-    std::fprintf(stderr, "nebel: set-up %.1f ms, %.2f ms a frame over %d frame(s)\n", setupMs, run.frameMs, o.frames);
+    std::fprintf(stderr, "nebel: set-up %.1f ms, %.2f ms a frame over %zu frame(s)\n", setupMs, run.frameMs, plan.jobs.size());
     for (const auto& [name, ms] : run.passMs) std::fprintf(stderr, "nebel:   %-16s %8.3f ms GPU\n", name.c_str(), ms);
   }
 }
 
 }  // namespace
 
-namespace {
-
-// Every file `nebel render` writes, step by step (one step without a series): -o and --stats with
-// {frame} formatted, named for messages.
-std::vector<std::vector<NamedPath>> renderOutputs(const RenderOptions& o, const SceneDesc& scene) {
-  const int steps = seriesSteps(scene);
-  if (steps == 0) {
-    std::vector<NamedPath> one = {{"-o", o.output}};
-    if (!o.statsFile.empty()) one.push_back({"--stats", o.statsFile});
-    return {one};
-  }
-  // A time series: one image (and stats file) per step, named by the {frame} field.
-  if (o.output.find("{frame") == std::string::npos)
-    fail("-o {}: the scene is a time series of {} steps; put a {{frame}} field in the output name, e.g. "
-         "storm_{{frame:02}}.png", o.output, steps);
-  if (!o.statsFile.empty() && o.statsFile.find("{frame") == std::string::npos)
-    fail("--stats {}: the scene is a time series of {} steps; put a {{frame}} field in the stats name too, e.g. "
-         "storm_{{frame:02}}.json", o.statsFile, steps);
-  std::vector<std::vector<NamedPath>> out;
-  for (int step = 0; step < steps; ++step) {
-    const int frame = seriesFrame(scene, step);
-    const std::string at = fmt::format(" (series frame {})", frame);
-    std::vector<NamedPath> files = {{"-o" + at, formatFrame(o.output, frame, "-o")}};
-    if (!o.statsFile.empty()) files.push_back({"--stats" + at, formatFrame(o.statsFile, frame, "--stats")});
-    out.push_back(files);
-  }
-  return out;
-}
-
-}  // namespace
-
 int runRender(const RenderOptions& o) {
-  checkOutputName(o.output);
+  if (!isVideoName(o.output)) checkOutputName(o.output);
   if (!std::isfinite(o.orbitDeg) || std::abs(o.orbitDeg) > 360.0)
     fail("--orbit {}: must be a number of degrees in [-360, 360]", o.orbitDeg);
+  if (!(std::isfinite(o.fps) && o.fps > 0.0 && o.fps <= 1000.0)) fail("--fps {}: must be in (0, 1000]", o.fps);
   Clock::time_point setupStart = Clock::now();
   SceneDesc scene = loadSceneFor(o.scene, o.overrides, o.width, o.height);
-  // Every output of every step checked against the others and the inputs, and staged (its folder
-  // proven writable), before the first frame; all of them are renamed into place at the end.
-  const std::vector<std::vector<NamedPath>> steps = renderOutputs(o, scene);
-  std::vector<NamedPath> all;
-  for (const auto& files : steps) all.insert(all.end(), files.begin(), files.end());
-  checkOutputs(all, sceneInputs(scene));
-  OutputStage stage;
-  std::vector<std::pair<std::string, std::string>> staged;  // (image, stats) per step
-  for (const auto& files : steps)
-    staged.push_back({stage.stage(files[0]).string(), files.size() > 1 ? stage.stage(files[1]).string() : ""});
-  if (seriesSteps(scene) == 0) {
-    renderScene(o, scene, staged[0].first, staged[0].second, setupStart);
-  } else {
-    for (size_t step = 0; step < steps.size(); ++step) {
-      renderScene(o, sceneAtStep(scene, int(step)), staged[step].first, staged[step].second,
-                  step == 0 ? setupStart : Clock::now());
-      if (!o.common.quiet)
-        std::fprintf(stderr, "nebel: step %zu/%zu -> %s\n", step + 1, steps.size(), steps[step][0].path.c_str());
-    }
-  }
-  stage.commit();
+  renderPlan(o, scene, planRender(o, scene), setupStart);
   return 0;
 }
 

@@ -19,7 +19,9 @@ struct RenderOptions {
   std::string output;
   int width = 0;   // 0 = from the scene
   int height = 0;
-  int frames = 1;
+  int frames = 0;           // --frames; 0: not given (one frame, or the camera path's length)
+  std::string frameRange;   // --frame-range FIRST:LAST[:STEP]
+  double fps = 24.0;        // --fps: an animation frame's time is its number / fps
   double orbitDeg = 0.0;
   std::string statsFile;
   std::vector<std::string> overrides;

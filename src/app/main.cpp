@@ -21,17 +21,29 @@ int main(int argc, char** argv) {
   nebel::RenderOptions render;
   CLI::App* renderCmd = app.add_subcommand("render", "Render a scene file to an image (EXR: linear float; PNG: tone-mapped sRGB)");
   renderCmd->add_option("scene", render.scene, "Scene file (JSON)")->required();
-  renderCmd->add_option("-o,--output", render.output, "Output image, .exr or .png")->required();
+  renderCmd->add_option("-o,--output", render.output,
+                        "Output: image .exr or .png, a frame pattern (fly_{frame:04}.png, fly_####.exr, fly_%04d.png: every "
+                        "frame), or a video .mp4 / .webm (through ffmpeg)")->required();
   renderCmd->add_option("--width", render.width, "Override image.width")->check(CLI::Range(1, 16384));
   renderCmd->add_option("--height", render.height, "Override image.height")->check(CLI::Range(1, 16384));
-  renderCmd->add_option("--frames", render.frames, "Frames to render (the last is written)")->check(CLI::Range(1, 1000000));
+  renderCmd->add_option("--frames", render.frames,
+                        "Frames 0..N-1 (default: 1, or camera.path's length at --fps); all written with a frame pattern "
+                        "or a video, else the last")->check(CLI::Range(1, 1000000));
+  renderCmd->add_option("--frame-range", render.frameRange,
+                        "Only frames FIRST..LAST (inclusive), every STEP: FIRST:LAST[:STEP], e.g. 0:119 or 10:20:2 (a "
+                        "render farm's share; each frame is the same whatever range renders it)");
+  renderCmd->add_option("--fps", render.fps, "Frames a second: frame N is at time N / fps on camera.path and series")
+      ->capture_default_str();
   renderCmd->add_option("--orbit", render.orbitDeg, "Degrees the camera turns per frame about look_at, around up");
   renderCmd->add_option("--stats", render.statsFile, "Write frame statistics as JSON");
   renderCmd->add_option("--set", render.overrides, "Override a scene key: key.path=value (JSON value)");
   renderCmd->add_option("--device", render.common.device, "Vulkan device: index or name substring (see `nebel devices`)");
   renderCmd->add_flag("-v,--verbose", render.common.verbose, "Print the device and per-stage timings");
   renderCmd->add_flag("-q,--quiet", render.common.quiet, "No progress output");
-  renderCmd->footer("Example: nebel render scenes/default.json -o out.png --frames 10 --orbit 2 --stats stats.json");
+  renderCmd->footer(
+      "Examples: nebel render scenes/default.json -o out.png --frames 10 --orbit 2 --stats stats.json\n"
+      "          nebel render scenes/flythrough.json -o fly_####.png --frame-range 0:47\n"
+      "          nebel render scenes/flythrough.json -o fly.mp4");
 
   nebel::ViewOptions view;
   CLI::App* viewCmd = app.add_subcommand("view", "Show a scene in a window (same renderer as render; reloads the file when it changes)");
@@ -41,6 +53,8 @@ int main(int argc, char** argv) {
   viewCmd->add_option("--frames", view.frames, "Render this many frames, then exit")->check(CLI::Range(1, 1000000));
   viewCmd->add_option("--screenshot", view.screenshot, "Write the last frame (.png or .exr, as render -o) on exit");
   viewCmd->add_option("--camera-out", view.cameraOut, "Write the final camera and settings as JSON (with the --set keys for render)");
+  viewCmd->add_option("--path-out", view.pathOut,
+                      "Where K writes the scene with its camera path (default: beside the scene, <stem>.path.json)");
   viewCmd->add_option("--set", view.overrides, "Override a scene key: key.path=value (JSON value)");
   viewCmd->add_option("--device", view.common.device, "Vulkan device: index or name substring (see `nebel devices`)");
   viewCmd->add_flag("--no-overlay", view.noOverlay, "No Dear ImGui panel (the window title still shows the numbers)");
@@ -52,7 +66,8 @@ int main(int argc, char** argv) {
   viewCmd->add_option("--present-out", view.presentOut, "")->group("");
   viewCmd->footer(
       "Mouse: left drag orbit, middle or shift+left drag pan, wheel or right drag zoom. Keys: W A S D Q E fly (shift: faster),\n"
-      "F frame the scene, R reset the camera, G fog, C clouds, T terrain, M method, L quality, P screenshot, H help, Esc quit.\n"
+      "F frame the scene, R reset the camera, G fog, C clouds, T terrain, M method, L quality, P screenshot, H help, Esc quit,\n"
+      "K add the camera to the camera path (written to --path-out), J play the path.\n"
       "Example: nebel view scenes/default.json");
 
   nebel::ReferenceOptions ref;

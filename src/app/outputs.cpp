@@ -11,6 +11,9 @@
 #include <climits>
 #include <cstring>
 #include <fcntl.h>
+#include <map>
+#include <optional>
+#include <sys/stat.h>
 #include <system_error>
 #include <unistd.h>
 
@@ -42,12 +45,6 @@ fs::path resolved(const fs::path& p) {
   if (ec) return p.lexically_normal();
   fs::path canonical = fs::weakly_canonical(abs, ec);
   return ec ? abs.lexically_normal() : canonical;
-}
-
-bool sameFile(const fs::path& a, const fs::path& b) {
-  if (resolved(a) == resolved(b)) return true;
-  std::error_code ec;
-  return fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec) && !ec;
 }
 
 void checkOutputPath(const NamedPath& o) {
@@ -109,19 +106,36 @@ void checkOutputs(const std::vector<NamedPath>& outputs, const std::vector<Named
     }
   }
   for (const NamedPath& o : outputs) checkOutputPath(o);
-  for (size_t i = 0; i < outputs.size(); ++i)
-    for (size_t j = i + 1; j < outputs.size(); ++j)
-      if (sameFile(outputs[i].path, outputs[j].path))
-        fail("{}: the same file as {}", describe(outputs[j]), describe(outputs[i]));
-  for (const NamedPath& o : outputs)
-    for (const NamedPath& in : inputs)
-      if (sameFile(o.path, in.path))
-        fail("{}: would overwrite {} ({}), which is read as input", describe(o), in.what, in.path.string());
+  // Outputs against each other by resolved path and, where they exist, by inode (hard links): maps,
+  // so an animation's thousands of frame names cost n log n, not n^2 filesystem calls.
+  std::map<fs::path, size_t> byPath;
+  std::map<std::pair<dev_t, ino_t>, size_t> byInode;
+  auto inode = [](const fs::path& p) -> std::optional<std::pair<dev_t, ino_t>> {
+    struct stat st;
+    if (::stat(p.c_str(), &st) != 0) return std::nullopt;
+    return std::make_pair(st.st_dev, st.st_ino);
+  };
+  for (size_t j = 0; j < outputs.size(); ++j) {
+    auto [it, fresh] = byPath.emplace(resolved(outputs[j].path), j);
+    if (!fresh) fail("{}: the same file as {}", describe(outputs[j]), describe(outputs[it->second]));
+    if (auto id = inode(outputs[j].path)) {
+      auto [at, freshInode] = byInode.emplace(*id, j);
+      if (!freshInode) fail("{}: the same file as {}", describe(outputs[j]), describe(outputs[at->second]));
+    }
+  }
+  for (const NamedPath& in : inputs) {
+    auto it = byPath.find(resolved(in.path));
+    std::optional<std::pair<dev_t, ino_t>> id = inode(in.path);
+    auto at = id ? byInode.find(*id) : byInode.end();
+    const NamedPath* o = it != byPath.end() ? &outputs[it->second] : at != byInode.end() ? &outputs[at->second] : nullptr;
+    if (o) fail("{}: would overwrite {} ({}), which is read as input", describe(*o), in.what, in.path.string());
+  }
 }
 
 void checkViewOutputs(const std::string& screenshot, const std::string& cameraOut, const std::string& presentOut,
-                      const SceneDesc& scene) {
+                      const std::string& pathOut, const SceneDesc& scene) {
   std::vector<NamedPath> outputs;
+  if (!pathOut.empty()) outputs.push_back({"--path-out", pathOut});
   if (!screenshot.empty()) outputs.push_back({"--screenshot", screenshot});
   if (!cameraOut.empty()) outputs.push_back({"--camera-out", cameraOut});
   if (!presentOut.empty()) outputs.push_back({"--present-out", presentOut});

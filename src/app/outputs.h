@@ -51,6 +51,6 @@ class OutputStage {
 // `nebel view`: --screenshot and --camera-out against each other and the scene (the present-out test
 // hook too).
 void checkViewOutputs(const std::string& screenshot, const std::string& cameraOut, const std::string& presentOut,
-                      const SceneDesc& scene);
+                      const std::string& pathOut, const SceneDesc& scene);
 
 }  // namespace nebel

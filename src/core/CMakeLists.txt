@@ -4,6 +4,7 @@ add_library(nebel_core STATIC
   json_reader.cpp
   scene.cpp
   camera.cpp
+  animation.cpp
   image_io.cpp
   image_compare.cpp
   temp_files.cpp

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <numbers>
 #include <sstream>
 
 namespace nebel {
@@ -182,22 +183,67 @@ void readImage(const Reader& r, ImageDesc& img) {
   img.tonemap = r.choice("tonemap", img.tonemap);
 }
 
-void readCamera(const Reader& r, CameraDesc& cam) {
+// A look-at frame: look_at away from position, up not along the view.
+void checkLookAt(const Reader& r, const glm::dvec3& position, const glm::dvec3& lookAt, const glm::dvec3& up) {
+  glm::dvec3 view = lookAt - position;
+  if (glm::length(view) < 1e-12 * std::max(1.0, glm::length(position)))
+    r.invalid("look_at", "must differ from camera.position");
+  if (glm::length(up) == 0.0) r.invalid("up", "must not be the zero vector");
+  double s = glm::length(glm::cross(glm::normalize(view), glm::normalize(up)));
+  if (s < 1e-6) r.invalid("up", "must not be parallel to the view direction (look_at - position)");
+}
+
+void readCameraPath(const Reader& camera, const CameraDesc& cam, CameraPathDesc& path) {
+  Reader r = child(camera, "path", {"keys", "interpolation"});
+  path.interpolation = r.choice("interpolation", path.interpolation);
+  if (!r.has("keys") || !r.raw("keys").is_array() || r.raw("keys").empty())
+    fail("{}: {} needs \"keys\": a non-empty array of {{\"time\", \"position\", \"look_at\"}} objects",
+         r.whereSelf(), r.label());
+  const json& keys = r.raw("keys");
+  constexpr size_t kMaxKeys = 100000;
+  if (keys.size() > kMaxKeys) r.invalid("keys", fmt::format("at most {} keys, got {}", kMaxKeys, keys.size()));
+  for (size_t i = 0; i < keys.size(); ++i) {
+    const std::string idx = std::to_string(i);
+    Reader k(r.doc(), keys[i], r.childPointer("keys") + "/" + idx, r.childDotted("keys") + "." + idx,
+             {"time", "position", "look_at", "up", "fov_y_deg"});
+    for (const char* need : {"time", "position", "look_at"})
+      if (!k.has(need)) fail("{}: {} needs \"{}\"", k.whereSelf(), k.label(), need);
+    CameraKeyDesc key;
+    key.time = k.numberIn("time", 0.0, -1e7, 1e7, false, false);
+    if (!path.keys.empty() && !(key.time > path.keys.back().time))
+      k.invalid("time", fmt::format("key times must increase strictly, got {} after {}", key.time, path.keys.back().time));
+    key.position = k.point("position", glm::dvec3(0.0));
+    key.lookAt = k.point("look_at", glm::dvec3(0.0));
+    key.up = k.vector<3>("up", cam.up);
+    if (k.has("fov_y_deg")) key.fovYDeg = k.numberIn("fov_y_deg", 45.0, 0.0, 180.0, true, true);
+    checkLookAt(k, key.position, key.lookAt, key.up);
+    path.keys.push_back(key);
+  }
+}
+
+void readCamera(const Reader& r, CameraDesc& cam, CameraPathDesc& path) {
   cam.position = r.point("position", cam.position);
   cam.lookAt = r.point("look_at", cam.lookAt);
   cam.up = r.vector<3>("up", cam.up);
+  // One way to give the field of view: fov_y_deg (the default's), fov_x_deg, or a focal length.
+  const int given = int(r.has("fov_y_deg")) + int(r.has("fov_x_deg")) + int(r.has("focal_length_mm"));
+  if (given > 1)
+    fail("{}: 'camera' takes one of \"fov_y_deg\", \"fov_x_deg\" and \"focal_length_mm\", got {}", r.whereSelf(),
+         given);
   cam.fovYDeg = r.numberIn("fov_y_deg", cam.fovYDeg, 0.0, 180.0, true, true);
+  cam.fovXDeg = r.numberIn("fov_x_deg", 0.0, 0.0, 180.0, r.has("fov_x_deg"), true);
+  cam.focalLengthMm = r.numberIn("focal_length_mm", 0.0, 0.0, 1e6, r.has("focal_length_mm"), false);
+  for (const char* key : {"sensor_width_mm", "sensor_fit"})
+    if (r.has(key) && !r.has("focal_length_mm")) r.invalid(key, "applies with \"focal_length_mm\"");
+  cam.sensorWidthMm = r.numberIn("sensor_width_mm", cam.sensorWidthMm, 0.0, 1e6, true, false);
+  cam.sensorFit = r.choice("sensor_fit", cam.sensorFit);
   // Reversed-Z depth in float (core/camera.cpp) keeps volumes and ground apart up to this far.
   cam.nearMetres = r.numberIn("near", cam.nearMetres, 0.0, kMaxFar, true, false);
   cam.farMetres = r.numberIn("far", cam.farMetres, 0.0, kMaxFar, true, false);
   if (cam.nearMetres >= cam.farMetres)
     r.invalid("near", fmt::format("must be less than camera.far ({}), got {}", cam.farMetres, cam.nearMetres));
-  glm::dvec3 view = cam.lookAt - cam.position;
-  if (glm::length(view) < 1e-12 * std::max(1.0, glm::length(cam.position)))
-    r.invalid("look_at", "must differ from camera.position");
-  if (glm::length(cam.up) == 0.0) r.invalid("up", "must not be the zero vector");
-  double s = glm::length(glm::cross(glm::normalize(view), glm::normalize(cam.up)));
-  if (s < 1e-6) r.invalid("up", "must not be parallel to the view direction (look_at - position)");
+  checkLookAt(r, cam.position, cam.lookAt, cam.up);
+  if (r.has("path")) readCameraPath(r, cam, path);
 }
 
 template <typename Value, typename ReadValue>
@@ -291,13 +337,18 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
   }
   vol.grid = r.string("grid", vol.grid);
   vol.optics = r.choice("optics", vol.optics);
+  // rho is the medium's extinction ("extinction"; "absorption" is its older name, as in an emission-
+  // absorption medium, where the two are the same).
+  if (r.has("extinction") && r.has("absorption"))
+    r.invalid("absorption", "give one of \"extinction\" and \"absorption\" (its older name), not both");
+  const char* rhoKey = r.has("absorption") ? "absorption" : "extinction";
   if (vol.optics == VolumeOptics::Cloud) {
     // Cloud: the emission comes from the lighting; rho(f) is linear in f.
     if (r.has("emission"))
       r.invalid("emission", "a volume with \"optics\": \"cloud\" takes its emission from the sun and sky (see \"albedo\")");
-    if (r.has("absorption") && !r.raw("absorption").is_number())
-      r.invalid("absorption", "with \"optics\": \"cloud\" must be a number: extinction per metre per unit density");
-    vol.cloudExtinction = r.numberIn("absorption", vol.cloudExtinction, 0.0, kMaxExtinctionPerMetre, true, true);
+    if (r.has(rhoKey) && !r.raw(rhoKey).is_number())
+      r.invalid(rhoKey, "with \"optics\": \"cloud\" must be a number: extinction per metre per unit density");
+    vol.cloudExtinction = r.numberIn(rhoKey, vol.cloudExtinction, 0.0, kMaxExtinctionPerMetre, true, true);
     glm::dvec3 a = r.vector<3>("albedo", glm::dvec3(1.0));
     if (a.x < 0 || a.y < 0 || a.z < 0 || a.x > 1 || a.y > 1 || a.z > 1) r.invalid("albedo", "components must be in [0, 1]");
     vol.albedo = glm::vec3(a);
@@ -320,11 +371,11 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
       vol.emission.knots = {0.0f};
       vol.emission.values = {glm::vec3(0.0f)};
     }
-    if (r.has("absorption")) {
-      vol.absorption = readTransfer<float>(r, "absorption", [&](const json& c) {
-        double v = r.asNumber(c, "absorption");
+    if (r.has(rhoKey)) {
+      vol.absorption = readTransfer<float>(r, rhoKey, [&](const json& c) {
+        double v = r.asNumber(c, rhoKey);
         if (v < 0 || v > kMaxExtinctionPerMetre)
-          r.invalid("absorption", fmt::format("values must be in [0, {:g}] per metre, got {}", kMaxExtinctionPerMetre, v));
+          r.invalid(rhoKey, fmt::format("values must be in [0, {:g}] per metre, got {}", kMaxExtinctionPerMetre, v));
         return float(v);
       });
     } else {
@@ -337,10 +388,11 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
   // miss the budget on the cumulus; an emissive volume's table beats the exact knot walk.
   vol.method = r.choice("method", vol.optics == VolumeOptics::Cloud ? VolumeMethod::Exact : vol.method);
   if (r.has("series")) {
-    Reader t = child(r, "series", {"first", "last"});
+    Reader t = child(r, "series", {"first", "last", "fps"});
     vol.series = true;
     vol.seriesFirst = t.integer("first", 0, 0, 100000000);
     vol.seriesLast = t.integer("last", vol.seriesFirst, vol.seriesFirst, vol.seriesFirst + 99999);
+    if (t.has("fps")) vol.seriesFps = t.numberIn("fps", 0.0, 0.0, 1e4, true, false);
     std::string pattern = vol.file.string();
     if (vol.file.empty() || pattern.find("{frame") == std::string::npos)
       r.invalid("series", "needs a \"file\" with a {frame} field, e.g. \"Storm.pvm-t{frame:02}\"");
@@ -350,7 +402,22 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
       r.invalid("file", std::string(e.what()).substr(std::string("pattern: ").size()));
     }
   }
-  if (r.has("transform")) vol.worldFromFile = readTransform(r, "transform");
+  // world = transform x up_axis x units x file
+  glm::dmat4 fileToMetres(1.0);
+  if (r.has("units")) {
+    const double units = r.numberIn("units", 1.0, kMinScale, kMaxScale, false, false);
+    fileToMetres = glm::scale(glm::dmat4(1.0), glm::dvec3(units));
+  }
+  const std::string upAxis = r.string("up_axis", "y");
+  if (upAxis == "z") {  // (x, y, z) -> (x, z, -y): a rotation by -90 degrees about x
+    glm::dmat4 zUp(0.0);
+    zUp[0][0] = 1.0, zUp[1][2] = -1.0, zUp[2][1] = 1.0, zUp[3][3] = 1.0;  // columns: x -> x, y -> -z, z -> y
+    fileToMetres = zUp * fileToMetres;
+  } else if (upAxis != "y") {
+    r.invalid("up_axis", fmt::format("must be \"y\" (nebel's) or \"z\" (Blender, Houdini, Unreal), got {}", show(r.raw("up_axis"))));
+  }
+  vol.worldFromFile = r.has("transform") ? readTransform(r, "transform") * fileToMetres : fileToMetres;
+  if (r.has("units") && r.has("transform")) checkWellConditioned(r, "units", vol.worldFromFile);
   vol.densityScale = r.numberIn("density_scale", 1.0, 0.0, 1e12, false, false);
 }
 
@@ -391,6 +458,27 @@ void readQuality(const Reader& r, QualityDesc& q) {
 }
 
 }  // namespace
+
+void resolveFov(CameraDesc& camera, int width, int height) {
+  if (camera.fovXDeg <= 0.0 && camera.focalLengthMm <= 0.0) return;
+  const double aspect = double(std::max(width, 1)) / double(std::max(height, 1));
+  double tanX = 0.0, tanY = 0.0;  // tangents of the half angles; one of them set
+  std::string key = "camera.fov_x_deg";
+  if (camera.fovXDeg > 0.0) {
+    tanX = std::tan(glm::radians(camera.fovXDeg) * 0.5);
+  } else {
+    key = "camera.focal_length_mm";
+    const double half = camera.sensorWidthMm / (2.0 * camera.focalLengthMm);
+    const bool horizontal = camera.sensorFit == SensorFit::Horizontal ||
+                            (camera.sensorFit == SensorFit::Auto && width >= height);
+    (horizontal ? tanX : tanY) = half;
+  }
+  if (tanX > 0.0) tanY = tanX / aspect;
+  camera.fovYDeg = glm::degrees(2.0 * std::atan(tanY));
+  if (!(camera.fovYDeg > 1e-6 && camera.fovYDeg < 180.0 - 1e-6))
+    fail("{}: gives a vertical field of view of {} degrees for a {}x{} image, outside (0, 180)", key, camera.fovYDeg,
+         width, height);
+}
 
 glm::dvec3 scaleFactors(const glm::dmat4& affine) {
   // Cyclic Jacobi on the symmetric A = L^T L (L the linear part): its eigenvalues are the squared
@@ -560,9 +648,13 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
               {"image", "camera", "sky", "ground", "sun", "ambient", "volumes", "terrain", "fog", "haze", "quality", "comment"});
   if (root.has("image")) readImage(child(root, "image", {"width", "height", "background", "exposure_ev", "tonemap"}), scene.image);
   if (root.has("camera"))
-    readCamera(child(root, "camera", {"position", "look_at", "up", "fov_y_deg", "near", "far"}), scene.camera);
+    readCamera(child(root, "camera",
+                     {"position", "look_at", "up", "fov_y_deg", "fov_x_deg", "focal_length_mm", "sensor_width_mm",
+                      "sensor_fit", "near", "far", "path"}),
+               scene.camera, scene.cameraPath);
   else
-    readCamera(Reader(doc, json::object(), "/camera", "camera", {}), scene.camera);
+    readCamera(Reader(doc, json::object(), "/camera", "camera", {}), scene.camera, scene.cameraPath);
+  resolveFov(scene.camera, scene.image.width, scene.image.height);
   if (root.has("sky")) {
     Reader r = child(root, "sky", {"zenith", "horizon"});
     scene.sky.enabled = true;
@@ -579,13 +671,18 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     scene.ground.checkerMetres = r.numberIn("checker", 0.0, 0.0, 1e9, false, false);
   }
   if (root.has("sun")) {
-    Reader r = child(root, "sun", {"direction", "color", "intensity"});
+    Reader r = child(root, "sun", {"direction", "color", "intensity", "irradiance"});
     scene.sun.enabled = true;
     glm::dvec3 d = r.vector<3>("direction", glm::dvec3(scene.sun.direction));
     if (glm::length(d) == 0.0) r.invalid("direction", "must not be the zero vector");
     scene.sun.direction = glm::vec3(glm::normalize(d));
     scene.sun.color = r.color("color", scene.sun.color);
+    if (r.has("intensity") && r.has("irradiance"))
+      r.invalid("irradiance", "give one of \"intensity\" (E / pi) and \"irradiance\" (E), not both");
     scene.sun.intensity = float(r.numberIn("intensity", scene.sun.intensity, 0.0, 1e9, false, false));
+    // E on a surface facing the sun; a white Lambertian surface reflects radiance E / pi.
+    if (r.has("irradiance"))
+      scene.sun.intensity = float(r.numberIn("irradiance", 0.0, 0.0, 1e9, false, false) / std::numbers::pi);
   }
   if (root.has("ambient")) scene.ambient = root.color("ambient", scene.ambient);
   if (root.has("volumes")) {
@@ -594,8 +691,8 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     for (size_t i = 0; i < vols.size(); ++i) {
       std::string idx = std::to_string(i);
       Reader r(doc, vols[i], "/volumes/" + idx, "volumes." + idx,
-               {"file", "procedural", "grid", "optics", "emission", "absorption", "albedo", "method", "series", "transform",
-                "density_scale"});
+               {"file", "procedural", "grid", "optics", "emission", "extinction", "absorption", "albedo", "method", "series",
+                "transform", "up_axis", "units", "density_scale"});
       VolumeDesc v;
       readVolume(r, baseDir, v);
       scene.volumes.push_back(std::move(v));

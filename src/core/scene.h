@@ -28,13 +28,47 @@ struct ImageDesc {
   Tonemap tonemap = Tonemap::Aces;
 };
 
+// How a focal length meets the image (Blender's sensor fit): "auto" the sensor spans the image's longer
+// side, "horizontal" its width, "vertical" its height.
+enum class SensorFit { Auto, Horizontal, Vertical };
+constexpr EnumName<SensorFit> kSensorFitNames[] = {
+    {SensorFit::Auto, "auto"}, {SensorFit::Horizontal, "horizontal"}, {SensorFit::Vertical, "vertical"}};
+constexpr auto enumTable(SensorFit) { return std::span(kSensorFitNames); }
+
 struct CameraDesc {
   glm::dvec3 position{0.0, 2.0, 10.0};  // metres, world
   glm::dvec3 lookAt{0.0};
   glm::dvec3 up{0.0, 1.0, 0.0};
-  double fovYDeg = 45.0;  // vertical field of view
+  double fovYDeg = 45.0;  // vertical field of view (what the renderers read; resolveFov sets it)
   double nearMetres = 0.1;  // planar distance along the view axis
   double farMetres = 100000.0;
+  // The field of view as the scene gave it, when not as fov_y_deg (0: not given): the horizontal one,
+  // or a focal length over a sensor width (both mm). They depend on the image's aspect, so resolveFov
+  // turns them into fovYDeg once the image size is final.
+  double fovXDeg = 0.0;
+  double focalLengthMm = 0.0;
+  double sensorWidthMm = 36.0;
+  SensorFit sensorFit = SensorFit::Auto;
+};
+
+// Sets camera.fovYDeg from fov_x_deg or focal_length_mm for an image of width x height (no-op when the
+// scene gave fov_y_deg). UserError naming the key when the result leaves (0, 180) degrees.
+void resolveFov(CameraDesc& camera, int width, int height);
+
+// camera.path: keyframes the camera passes through at their times (seconds); a key's `up` and
+// `fovYDeg` default to the camera's (fovYDeg 0: the camera's, as resolved for the image).
+enum class PathInterpolation { Linear, CatmullRom };
+constexpr EnumName<PathInterpolation> kPathInterpolationNames[] = {
+    {PathInterpolation::Linear, "linear"}, {PathInterpolation::CatmullRom, "catmull_rom"}};
+constexpr auto enumTable(PathInterpolation) { return std::span(kPathInterpolationNames); }
+struct CameraKeyDesc {
+  double time = 0.0;
+  glm::dvec3 position{0.0}, lookAt{0.0}, up{0.0, 1.0, 0.0};
+  double fovYDeg = 0.0;  // 0: the camera's
+};
+struct CameraPathDesc {
+  std::vector<CameraKeyDesc> keys;  // times strictly increasing; empty: no path
+  PathInterpolation interpolation = PathInterpolation::CatmullRom;
 };
 
 // Sky gradient behind the scene, by the elevation of the view ray; absent: the background colour.
@@ -56,7 +90,9 @@ struct SunDesc {
   bool enabled = false;
   glm::vec3 direction{0.0f, 1.0f, 0.0f};  // unit, towards the sun
   glm::vec3 color{1.0f};
-  float intensity = 3.0f;  // irradiance scale: sun radiance reaching a surface facing it = color x intensity
+  // The radiance a white Lambertian surface facing the sun reflects, per unit colour: the irradiance E
+  // over pi ("intensity"; "irradiance" gives E itself, as Mitsuba's and Blender's suns take it).
+  float intensity = 3.0f;
 };
 
 enum class VolumeMethod { Preintegrated, Exact, Pcp };
@@ -111,7 +147,10 @@ struct VolumeDesc {
   // a {frame} field in fmt syntax (e.g. "Storm.pvm-t{frame:02}"), formatted with frame = first..last.
   bool series = false;
   int seriesFirst = 0, seriesLast = 0;
-  glm::dmat4 worldFromFile{1.0};  // "transform": world from the file's world space
+  double seriesFps = 0.0;  // "series.fps": steps per second of an animation (0: one step per frame)
+  // "transform" x "up_axis" x "units": world from the file's world space ("units": metres per file
+  // unit; "up_axis": "z" turns a Z-up file (Blender, Houdini, Unreal) into nebel's Y-up world).
+  glm::dmat4 worldFromFile{1.0};
   double densityScale = 1.0;      // s = densityScale x voxel value
 };
 
@@ -235,6 +274,7 @@ struct SceneDesc {
   std::filesystem::path file;  // the scene file ("" for scenes built in code)
   ImageDesc image;
   CameraDesc camera;
+  CameraPathDesc cameraPath;  // "camera.path"
   SkyDesc sky;
   GroundDesc ground;
   SunDesc sun;

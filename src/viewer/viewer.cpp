@@ -8,6 +8,7 @@
 
 #include "app/outputs.h"
 
+#include "core/animation.h"
 #include "core/error.h"
 #include "core/image_io.h"
 
@@ -51,7 +52,10 @@ Viewer::Viewer(const ViewOptions& o) : o_(o) {
   // The window's size: --width/--height, else the scene's image size (read here once, cheaply, so an
   // unreadable scene is an error before any window opens).
   SceneDesc first = loadScene(o.scene, o.overrides);
-  checkViewOutputs(o.screenshot, o.cameraOut, o.presentOut, first);  // no output onto an input
+  const fs::path scenePath(o.scene);
+  pathOut_ = !o.pathOut.empty() ? o.pathOut
+                                : (scenePath.parent_path() / (scenePath.stem().string() + ".path.json")).string();
+  checkViewOutputs(o.screenshot, o.cameraOut, o.presentOut, pathOut_, first);  // no output onto an input
   int w = o.width ? o.width : first.image.width;
   int h = o.height ? o.height : first.image.height;
   sceneName_ = fs::path(o.scene).filename().string();
@@ -142,6 +146,7 @@ void Viewer::collectBuild() {
   }
   if (r->parsed) {
     bool first = !data_;
+    if (first) path_ = r->data->desc.cameraPath;
     if (first || !sameCamera(data_->desc.camera, r->data->desc.camera)) {
       camera_.cam = r->data->desc.camera;  // a new camera in the file wins; else the view stays
       home_ = r->data->desc.camera;
@@ -275,6 +280,12 @@ void Viewer::renderScene(double dt) {
   if (down.count(GLFW_KEY_E)) fly.z += 1.0;
   if (down.count(GLFW_KEY_Q)) fly.z -= 1.0;
   camera_.fly(fly, dt, down.count(GLFW_KEY_LEFT_SHIFT) || down.count(GLFW_KEY_RIGHT_SHIFT));
+  if (playing_) {
+    camera_.cam = cameraOnPath(camera_.cam, path_, playTime_);
+    ++playFrame_;
+    playTime_ = script_.automated ? playFrame_ / 24.0 : playTime_ + dt;  // automated: nebel render's frame times
+    if (playTime_ > pathDuration(path_)) playing_ = false;  // the last frame shows the last key
+  }
   Clock::time_point t0 = Clock::now();
   try {
     renderer_->renderFrame(camera_.cam, stats_);

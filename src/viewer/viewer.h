@@ -18,6 +18,7 @@ struct ViewOptions {
   int frames = 0;  // > 0: render this many frames, then exit (automated runs)
   std::string screenshot;  // the last frame, .png or .exr, written like `nebel render -o`
   std::string cameraOut;   // the final camera and settings as JSON, with the --set keys that reproduce them
+  std::string pathOut;     // K writes the camera path here (default: beside the scene, <stem>.path.json)
   std::vector<std::string> overrides;  // --set key.path=value, as for render
   bool noOverlay = false;
   // Hidden, for tests: synthetic input per frame (viewer/script.h), from the command line or a file,

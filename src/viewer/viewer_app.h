@@ -33,6 +33,9 @@
 
 namespace nebel {
 
+// K's keys are this far apart in time (edit the written file's times to retime the path).
+inline constexpr double kPathKeySpacingSeconds = 2.0;
+
 // The keys, as H shows them.
 const std::vector<std::string>& viewerHelp();
 
@@ -66,6 +69,8 @@ class Viewer {
   void drawFrame(bool scene, bool capture);
   void renderScene(double dt);
   void writeShot();
+  void addPathKey();   // K: the camera as the path's next key, the scene with the path written out
+  void togglePlayback();  // J: play the path from its start (or stop)
   std::vector<std::string> overlayLines() const;
   void updateTitle(double now, bool force = false);
   nlohmann::ordered_json viewJson() const;
@@ -98,6 +103,13 @@ class Viewer {
 
   CameraControl camera_;
   CameraDesc home_;  // R: the scene file's camera
+  // The camera path: the scene file's at the first load, then K's keys; J plays it (automated runs
+  // advance 1/24 s a frame, so the result does not depend on timing).
+  CameraPathDesc path_;
+  std::string pathOut_;
+  bool playing_ = false;
+  double playTime_ = 0.0;
+  int playFrame_ = 0;
   FrameStats stats_;
   double frameMs_ = 0.0;  // smoothed wall time a frame
   int frame_ = 0;         // frames rendered

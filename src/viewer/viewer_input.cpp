@@ -42,6 +42,8 @@ void Viewer::onKey(int key, int action, int mods) {
       break;
     }
     case GLFW_KEY_L: settings_.quality = nextQuality(settings_.quality); break;
+    case GLFW_KEY_K: addPathKey(); break;
+    case GLFW_KEY_J: togglePlayback(); break;
     default: break;
   }
 }

@@ -2,6 +2,8 @@
 // end of a run (--screenshot, --present-out, --camera-out).
 #include "viewer/viewer_app.h"
 
+#include "core/animation.h"
+#include "core/enum_names.h"
 #include "core/error.h"
 #include "core/image_io.h"
 #include "core/tonemap.h"
@@ -9,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 
 namespace nebel {
 namespace {
@@ -32,6 +35,7 @@ const std::vector<std::string>& viewerHelp() {
       "M: method (pcp, preintegrated, exact)",
       "L: quality (scene, draft, fine)",
       "P: screenshot (PNG + EXR, as nebel render writes)",
+      "K: add the camera as a path key (writes <scene>.path.json)    J: play the path",
       "H: this help    Esc: quit",
   };
   return help;
@@ -53,6 +57,48 @@ nlohmann::ordered_json Viewer::viewJson() const {
   j["reproducible"] = complete;  // false: a toggle no --set key expresses (fog or terrain off)
   j["set"] = set;
   return j;
+}
+
+void Viewer::addPathKey() {
+  CameraKeyDesc key;
+  key.time = path_.keys.empty() ? 0.0 : path_.keys.back().time + kPathKeySpacingSeconds;
+  key.position = camera_.cam.position;
+  key.lookAt = camera_.cam.lookAt;
+  key.up = camera_.cam.up;
+  key.fovYDeg = camera_.cam.fovYDeg;
+  path_.keys.push_back(key);
+  // The scene file as it is on disk, its camera.path replaced: a scene `nebel render` animates.
+  try {
+    std::ifstream in(o_.scene, std::ios::binary);
+    nlohmann::ordered_json scene = nlohmann::ordered_json::parse(in);
+    auto vec3 = [](const glm::dvec3& v) { return nlohmann::ordered_json::array({v.x, v.y, v.z}); };
+    nlohmann::ordered_json keys = nlohmann::ordered_json::array();
+    for (const CameraKeyDesc& k : path_.keys) {
+      nlohmann::ordered_json j;
+      j["time"] = k.time;
+      j["position"] = vec3(k.position);
+      j["look_at"] = vec3(k.lookAt);
+      j["up"] = vec3(k.up);
+      j["fov_y_deg"] = k.fovYDeg > 0.0 ? k.fovYDeg : home_.fovYDeg;
+      keys.push_back(j);
+    }
+    scene["camera"]["path"] = {{"interpolation", std::string(enumName(path_.interpolation))}, {"keys", keys}};
+    writeTextAtomic(pathOut_, scene.dump(2) + "\n");
+    if (!o_.common.quiet)
+      std::fprintf(stderr, "nebel: camera path key %zu at %g s -> %s\n", path_.keys.size(), key.time, pathOut_.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "nebel: cannot write the camera path: %s\n", e.what());
+  }
+}
+
+void Viewer::togglePlayback() {
+  if (path_.keys.empty()) {
+    std::fprintf(stderr, "nebel: no camera path to play (K adds the camera as a key)\n");
+    return;
+  }
+  playing_ = !playing_;
+  playTime_ = 0.0;
+  playFrame_ = 0;
 }
 
 void Viewer::writeShot() {

@@ -24,3 +24,6 @@ nebel_add_cli_test(test_outputs pixel)
 # Step 9 hostile input through the CLI (device limits, many volumes, thin maps, grid budget, scene files,
 # patterns, the float range), each bounded in time and peak memory; the per-frame memory soak is slow.
 nebel_add_cli_test(test_hostile pixel SLOW_DEFINE NEBEL_HOSTILE_SLOW)
+# Step 13: animations (frame patterns, camera paths, series by time), frame ranges byte-identical to the
+# whole, video through ffmpeg (a stand-in everywhere, the real one where installed).
+nebel_add_cli_test(test_animation pixel)

@@ -191,3 +191,30 @@ TEST_F(Viewer, ClosesWhileMinimisedAndReportsBadScenes) {
   EXPECT_EQ(script.exitCode, 1);
   EXPECT_NE(script.output.find("unknown action 'jump'"), std::string::npos) << script.output;
 }
+
+// K adds the camera to the camera path and writes the scene with it (<stem>.path.json); J plays it.
+// Played in an automated run at nebel render's frame times (1/24 s a frame), the window's last frame
+// is `nebel render` of the written scene at that frame, and the keys are the cameras K saw.
+TEST_F(Viewer, KeysRecordACameraPathThatRenderPlays) {
+  write("s.json", kScene);
+  Result v = run(dir, "view s.json --width 64 --height 48 --frames 8 --screenshot shot.png --camera-out cam.json"
+                      " --events '1:key K; 2:drag left 32 24 44 20; 3:key K; 5:key J'", true);
+  ASSERT_EQ(v.exitCode, 0) << v.output;
+  EXPECT_EQ(v.output.find("validation"), std::string::npos) << v.output;
+  ASSERT_TRUE(fs::exists(dir / "s.path.json")) << v.output;
+  nlohmann::json scene = nlohmann::json::parse(std::ifstream(dir / "s.path.json"));
+  const nlohmann::json& keys = scene["camera"]["path"]["keys"];
+  ASSERT_EQ(keys.size(), 2u) << scene.dump();
+  EXPECT_EQ(keys[0]["time"], 0.0);
+  EXPECT_EQ(keys[1]["time"], 2.0);
+  EXPECT_EQ(keys[0]["position"], nlohmann::json({330, 120, 310}));  // the scene's camera, before the drag
+  EXPECT_NE(keys[1]["position"], keys[0]["position"]);
+  EXPECT_EQ(scene["terrain"], nlohmann::json::parse(kScene)["terrain"]);  // the rest of the scene as it was
+  // J at frame 5: frames 5, 6, 7 at t = 0, 1/24, 2/24; the last is frame 2 of the path at 24 fps.
+  Result r = run(dir, "render s.path.json -o ref.png --frame-range 2:2 --width 64 --height 48 --quiet", false);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_EQ(maxDifference(readPng8(dir / "shot.png"), readPng8(dir / "ref.png")), 0);
+  Result end = run(dir, "render s.path.json -o end.png --frame-range 48:48 --width 64 --height 48 --quiet", false);
+  ASSERT_EQ(end.exitCode, 0) << end.output;
+  EXPECT_GT(maxDifference(readPng8(dir / "shot.png"), readPng8(dir / "end.png")), 0);  // the path moves
+}
