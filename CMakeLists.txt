@@ -27,6 +27,7 @@ find_package(OpenEXR REQUIRED)
 find_package(PNG REQUIRED)
 find_package(TBB REQUIRED)
 find_package(OpenVDB REQUIRED)
+find_package(GDAL REQUIRED)  # GeoTIFF height maps (src/terrain/geotiff.h)
 find_package(Threads REQUIRED)
 
 include(Shaders)

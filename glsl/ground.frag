@@ -25,5 +25,8 @@ void main() {
     vec2 cell = floor(world / checker);
     if ((int(cell.x + cell.y) & 1) != 0) albedo *= 0.6;
   }
-  outColor = vec4(surfaceRadiance(frame, albedo, normalize(inNormal)), 0.0);
+  const int layer = int(frame.layer.x);
+  if (layer == NEBEL_LAYER_DISTANCE) outColor = vec4(t * length(dir), 0.0, 0.0, 0.0);
+  else if (layer != NEBEL_LAYER_FRAME) outColor = vec4(0.0);  // the haze does not reach the ground plane
+  else outColor = vec4(surfaceRadiance(frame, albedo, normalize(inNormal)), 0.0);
 }

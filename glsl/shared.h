@@ -36,7 +36,16 @@ struct FrameUniforms {
   vec4 ambient;           // rgb sky irradiance on surfaces
   vec4 ground;            // x = ground height - eye height, y = checker metres (0 = off), z = 1 when enabled
   vec4 hazeEye;           // haze (glsl/haze.glsl): rgb = extinction per metre at the eye, w = 1 / scale height (0 = off)
+  vec4 layer;             // x: what the opaque pass writes (render layers, Renderer::renderLayers): NEBEL_LAYER_*
 };
+
+// FrameUniforms.layer.x: the frame (0), or one of the opaque pass's render layers.
+#define NEBEL_LAYER_FRAME 0
+#define NEBEL_LAYER_HAZE_ALPHA 1     // the haze's 1 - T per channel in front of the surface (0: sky, ground)
+#define NEBEL_LAYER_HAZE_SCATTER 2   // the haze's in-scattered radiance S (1 - T)
+#define NEBEL_LAYER_DISTANCE 3       // R: the distance of the surface from the eye (metres; the sky: NEBEL_NO_SURFACE)
+#define NEBEL_LAYER_MEDIA_DEPTH 4    // the volume engine: each piece's radiance replaced by its distance x its opacity
+#define NEBEL_NO_SURFACE 1e10
 
 // Vertex of the opaque pass (ground plane now, terrain later): camera-relative position, normal, albedo.
 struct OpaqueVertex {

@@ -153,6 +153,13 @@ vec4 integrateCloud(float f0, float f1, vec3 g0, vec3 g1, float len);
 // The fragment's output from the radiance and optical depth of its pieces (the method's blend).
 vec4 fragmentColor(vec3 radiance, float tau);
 
+// The render layer of the media's depth (Renderer::renderLayers): a piece from planar depth ta to tb of
+// optical depth tau emits its distance from the eye (at its middle) x its opacity, so the blended
+// "radiance" is the transmittance-weighted depth's numerator, sum of d_i alpha_i T_i.
+vec3 mediaDepthWeight(float ta, float tb, float metresPerDepth, float tau) {
+  return vec3(0.5 * (ta + tb) * metresPerDepth * (1.0 - exp(-tau)));
+}
+
 #if NEBEL_PRIMITIVE >= 1
 // A cell's 8 corners, corner k at cell + (k & 1, (k >> 1) & 1, (k >> 2) & 1): x the scalar (or the
 // density f), yzw a lit cloud's g (unused otherwise: the compiler drops it with kCloud off).
@@ -201,6 +208,7 @@ vec4 integrateCell(CellCorners k, vec3 o, vec3 d, float a, float b, vec4 va, flo
     vec4 v1 = kuhnValue(k, o + tb * d);
     vec4 piece = kCloud ? integrateCloud(v0.x, v1.x, v0.yzw, v1.yzw, (tb - ta) * metresPerDepth)
                         : integratePiece(v0.x, v1.x, (tb - ta) * metresPerDepth);
+    if (int(frame.layer.x) == NEBEL_LAYER_MEDIA_DEPTH) piece.rgb = mediaDepthWeight(ta, tb, metresPerDepth, piece.a);
     radiance += exp(-tau) * piece.rgb;
     tau += piece.a;
     v0 = v1;
@@ -393,6 +401,7 @@ void main() {
   float len = (b - a) * metresPerDepth;
 
   vec4 seg = kCloud ? integrateCloud(s0, s1, mix(gf, gb, fa), mix(gf, gb, fb), len) : integratePiece(s0, s1, len);
+  if (int(frame.layer.x) == NEBEL_LAYER_MEDIA_DEPTH) seg.rgb = mediaDepthWeight(a, b, metresPerDepth, seg.a);
   outColor = fragmentColor(seg.rgb, seg.a);
 }
 #endif  // NEBEL_PRIMITIVE

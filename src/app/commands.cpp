@@ -12,9 +12,11 @@
 #include "core/scene.h"
 #include "core/temp_files.h"
 #include "core/tonemap.h"
+#include "core/version.h"
 #include "optics/reference.h"
 #include "render/renderer.h"
 #include "render/volume_renderer.h"
+#include "terrain/geotiff.h"
 #include "terrain/terrain_data.h"
 #include "vk/context.h"
 #include "vk/resources.h"
@@ -34,6 +36,8 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
+#include <tuple>
 #include <unistd.h>
 
 namespace nebel {
@@ -97,8 +101,10 @@ class Progress {
 // Scene set-up shared by render and reference: the scene with command-line sizes, and its meshes.
 SceneDesc loadSceneFor(const std::string& file, const std::vector<std::string>& overrides, int width, int height) {
   SceneDesc scene = loadScene(file, overrides);
+  resolveTerrainGeoreference(scene);  // a GeoTIFF's size and height scale, where the scene leaves them out
   if (width) scene.image.width = width;
   if (height) scene.image.height = height;
+  resolveFov(scene.camera, scene.image.width, scene.image.height);  // fov_x_deg, focal_length_mm at the final size
   Camera::fromDesc(scene.camera, scene.image.width, scene.image.height);  // validates before any heavy work
   return scene;
 }
@@ -309,6 +315,110 @@ RenderPlan planRender(const RenderOptions& o, const SceneDesc& scene) {
   return plan;
 }
 
+// --layers: the names asked for, in the order of kLayerNames ("all": every one). Checked against the
+// output (EXR only) and the scene (max-intensity fog is no compositing operation) before any work.
+constexpr const char* kLayerNames[] = {"beauty", "volumes", "fog", "haze", "surfaces", "depth", "transmittance"};
+
+std::set<std::string> parseLayers(const RenderOptions& o, const SceneDesc& scene) {
+  std::set<std::string> out;
+  if (o.layers.empty()) return out;
+  std::stringstream list(o.layers);
+  for (std::string name; std::getline(list, name, ',');) {
+    if (name == "all") {
+      out.insert(std::begin(kLayerNames), std::end(kLayerNames));
+      continue;
+    }
+    if (std::find_if(std::begin(kLayerNames), std::end(kLayerNames), [&](const char* n) { return name == n; }) ==
+        std::end(kLayerNames))
+      fail("--layers {}: unknown layer '{}' (layers: {}, or all)", o.layers, name, fmt::join(kLayerNames, ", "));
+    out.insert(name);
+  }
+  if (out.empty()) fail("--layers: name at least one layer ({}, or all)", fmt::join(kLayerNames, ", "));
+  if (lowerExtension(o.output) != ".exr")
+    fail("--layers {}: render layers are written as one multi-layer EXR a frame; -o {} is not .exr", o.layers, o.output);
+  if (scene.fog.enabled) {
+    std::vector<const FogLayerDesc*> layers;
+    if (scene.fog.hasGround()) layers.push_back(&scene.fog);
+    for (const FogLayerDesc& l : scene.fog.layers) layers.push_back(&l);
+    for (const FogLayerDesc* l : layers)
+      if (l->method == FogMethod::Mip)
+        fail("--layers: fog layer '{}' uses method \"mip\" (the maximum of the fog and what is behind it), which is "
+             "not composited over what is behind it and so is no layer; use a pcp method or preintegrated",
+             l->name.empty() ? "ground" : l->name);
+  }
+  return out;
+}
+
+// OpenEXR's camera (left-handed: x right, y up, z along the view) and NDC ((0, 0) the top left corner
+// of the image, (1, 1) the bottom right; z / w = 1), as Imath's row-vector matrices, row-major.
+std::pair<std::array<float, 16>, std::array<float, 16>> exrCameraMatrices(const Camera& c) {
+  glm::dmat4 cameraFromWorld(1.0);  // column-vector form, glm's [column][row]
+  const glm::dvec3 axes[3] = {c.right, c.up, c.forward};
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) cameraFromWorld[k][r] = axes[r][k];
+    cameraFromWorld[3][r] = -glm::dot(axes[r], c.eye);
+  }
+  const double tanX = c.tanHalfFovY * c.aspect, tanY = c.tanHalfFovY;
+  glm::dmat4 ndcFromCamera(0.0);
+  ndcFromCamera[0][0] = 0.5 / tanX;
+  ndcFromCamera[2][0] = 0.5;
+  ndcFromCamera[1][1] = -0.5 / tanY;
+  ndcFromCamera[2][1] = 0.5;
+  ndcFromCamera[2][2] = 1.0;
+  ndcFromCamera[2][3] = 1.0;
+  auto rowVector = [](const glm::dmat4& m) {  // Imath: p' = p M, so M is the transpose
+    std::array<float, 16> a;
+    for (int r = 0; r < 4; ++r)
+      for (int k = 0; k < 4; ++k) a[size_t(r * 4 + k)] = float(m[r][k]);
+    return a;
+  };
+  return {rowVector(cameraFromWorld), rowVector(ndcFromCamera * cameraFromWorld)};
+}
+
+// The frame and its layers as one EXR's channels: the beauty unprefixed (R, G, B, A), the others as
+// compositors name them (volumes.R ...; haze.AR, .AG, .AB its opacity per channel, haze.A their mean;
+// depth.Z; transmittance.R ...). docs/cli.md has the formula that recombines them.
+ExrLayers layerChannels(const ImageRGBA& beauty, const Renderer::Layers& l, const std::set<std::string>& names,
+                        const Camera& camera, const std::string& sceneFile) {
+  ExrLayers exr;
+  exr.width = beauty.width;
+  exr.height = beauty.height;
+  const size_t n = size_t(beauty.width) * size_t(beauty.height);
+  auto channel = [&](const std::string& name, const ImageRGBA& from, int c) {
+    std::vector<float>& v = exr.channels[name];
+    v.resize(n);
+    for (size_t i = 0; i < n; ++i) v[i] = from.pixels[i * 4 + size_t(c)];
+  };
+  auto rgba = [&](const std::string& prefix, const ImageRGBA& from) {
+    for (int c = 0; c < 4; ++c) channel(prefix + "RGBA"[c], from, c);
+  };
+  if (names.count("beauty")) rgba("", beauty);
+  if (names.count("volumes")) rgba("volumes.", l.volumes);
+  if (names.count("fog")) rgba("fog.", l.fog);
+  if (names.count("haze")) {
+    for (int c = 0; c < 3; ++c) channel(std::string("haze.") + "RGB"[c], l.hazeScatter, c);
+    channel("haze.A", l.hazeAlpha, 3);
+    for (int c = 0; c < 3; ++c) channel(std::string("haze.A") + "RGB"[c], l.hazeAlpha, c);
+  }
+  if (names.count("surfaces")) rgba("surfaces.", l.surfaces);
+  if (names.count("depth")) {
+    channel("depth.Z", l.distance, 0);
+    channel("depth.media", l.mediaDistance, 0);
+  }
+  if (names.count("transmittance"))
+    for (int c = 0; c < 3; ++c) {
+      std::vector<float>& v = exr.channels[std::string("transmittance.") + "RGB"[c]];
+      v.resize(n);
+      for (size_t i = 0; i < n; ++i)
+        v[i] = (1.0f - l.volumes.pixels[i * 4 + 3]) * (1.0f - l.fog.pixels[i * 4 + 3]) * (1.0f - l.hazeAlpha.pixels[i * 4 + size_t(c)]);
+    }
+  std::tie(exr.worldToCamera, exr.worldToNDC) = exrCameraMatrices(camera);
+  exr.strings["software"] = std::string("nebel ") + kVersion;
+  exr.strings["nebelScene"] = sceneFile;
+  exr.strings["comments"] = fmt::format("nebel {} render layers of {}", kVersion, sceneFile);
+  return exr;
+}
+
 // The volume files a job's scene reads: a series' step changes them, and with them the renderer.
 std::vector<std::string> volumeFiles(const SceneDesc& scene) {
   std::vector<std::string> files;
@@ -318,6 +428,8 @@ std::vector<std::string> volumeFiles(const SceneDesc& scene) {
 
 void renderPlan(const RenderOptions& o, const SceneDesc& scene, const RenderPlan& plan, Clock::time_point setupStart) {
   const int width = scene.image.width, height = scene.image.height;
+  const std::set<std::string> layers = parseLayers(o, scene);
+  if (!layers.empty() && plan.video) fail("--layers: -o {} is a video; layers are written as EXR frames", o.output);
   auto sceneOf = [&](const RenderJob& job) {
     if (job.step >= 0) return sceneAtStep(scene, job.step);
     return seriesSteps(scene) > 0 ? sceneAtFrame(scene, job.frame, o.fps) : scene;
@@ -428,12 +540,17 @@ void renderPlan(const RenderOptions& o, const SceneDesc& scene, const RenderPlan
       ImageRGBA image = readFinite(*renderer, what);
       if (encoder) encoder->addFrame(toDisplayBytes(image, display));
       if (!job.image.empty()) {
+        auto write = [&](const std::filesystem::path& path) {
+          if (layers.empty()) return writeImage(path, image, display);
+          const Renderer::Layers l = renderer->renderLayers();
+          writeExrLayers(path, layerChannels(image, l, layers, Camera::fromDesc(cameras[i], width, height), o.scene));
+        };
         if (stagedImage[i].empty()) {
           OutputStage frameStage;  // written whole, then renamed into place
-          writeImage(frameStage.stage({"-o", job.image}), image, display);
+          write(frameStage.stage({"-o", job.image}));
           frameStage.commit();
         } else {
-          writeImage(stagedImage[i], image, display);
+          write(stagedImage[i]);
         }
       }
     }

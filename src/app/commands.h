@@ -24,6 +24,7 @@ struct RenderOptions {
   double fps = 24.0;        // --fps: an animation frame's time is its number / fps
   double orbitDeg = 0.0;
   std::string statsFile;
+  std::string layers;       // --layers beauty,volumes,...|all: a multi-layer EXR a frame
   std::vector<std::string> overrides;
 };
 

@@ -5,6 +5,7 @@
 #include "core/error.h"
 #include "viewer/viewer.h"
 #include "core/temp_files.h"
+#include "core/version.h"
 #include "vk/vk.h"
 
 #include <CLI/CLI.hpp>
@@ -16,7 +17,7 @@ int main(int argc, char** argv) {
   nebel::installTempFileCleanup();  // an interrupted write leaves no temporary file
   CLI::App app{"nebel: real-time volumetric fog and clouds on Vulkan"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "nebel 0.1");
+  app.set_version_flag("--version", std::string("nebel ") + nebel::kVersion);
 
   nebel::RenderOptions render;
   CLI::App* renderCmd = app.add_subcommand("render", "Render a scene file to an image (EXR: linear float; PNG: tone-mapped sRGB)");
@@ -36,6 +37,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   renderCmd->add_option("--orbit", render.orbitDeg, "Degrees the camera turns per frame about look_at, around up");
   renderCmd->add_option("--stats", render.statsFile, "Write frame statistics as JSON");
+  renderCmd->add_option("--layers", render.layers,
+                        "Render layers into a multi-layer EXR: beauty,volumes,fog,haze,surfaces,depth,transmittance "
+                        "(any of them, comma-separated) or all");
   renderCmd->add_option("--set", render.overrides, "Override a scene key: key.path=value (JSON value)");
   renderCmd->add_option("--device", render.common.device, "Vulkan device: index or name substring (see `nebel devices`)");
   renderCmd->add_flag("-v,--verbose", render.common.verbose, "Print the device and per-stage timings");

@@ -11,7 +11,9 @@
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
+#include <ImfStandardAttributes.h>
 #include <ImfStdIO.h>
+#include <ImfStringAttribute.h>
 #include <png.h>
 #include <unistd.h>
 
@@ -215,6 +217,91 @@ void writeExr(const std::filesystem::path& path, const ImageRGBA& image) {
   }
   injectSignalInWrite();
   commitTemp(tmp, path);
+}
+
+void writeExrLayers(const std::filesystem::path& path, const ExrLayers& layers) {
+  NEBEL_CHECK(layers.width > 0 && layers.height > 0 && !layers.channels.empty(), "EXR layers {}x{}, {} channels",
+              layers.width, layers.height, layers.channels.size());
+  const size_t count = size_t(layers.width) * size_t(layers.height);
+  for (const auto& [name, values] : layers.channels)
+    NEBEL_CHECK(values.size() == count, "channel {}: {} values for {}x{}", name, values.size(), layers.width, layers.height);
+  const std::filesystem::path tmp = tempPathFor(path);
+  TrackedTemp tracked(tmp);
+  std::ofstream stream(tmp, std::ios::binary | std::ios::trunc);
+  if (!stream) fail("{}: cannot write image ({})", path.string(), std::strerror(errno));
+  auto matrix = [](const std::array<float, 16>& m) {
+    return Imath::M44f(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], m[12], m[13], m[14], m[15]);
+  };
+  try {
+    {
+      Imf::StdOFStream exrStream(stream, tmp.c_str());
+      Imf::Header header(layers.width, layers.height);
+      header.compression() = Imf::ZIP_COMPRESSION;
+      if (layers.worldToCamera) Imf::addWorldToCamera(header, matrix(*layers.worldToCamera));
+      if (layers.worldToNDC) Imf::addWorldToNDC(header, matrix(*layers.worldToNDC));
+      for (const auto& [name, value] : layers.strings) header.insert(name, Imf::StringAttribute(value));
+      Imf::FrameBuffer frame;
+      for (const auto& [name, values] : layers.channels) {
+        header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+        char* base = reinterpret_cast<char*>(const_cast<float*>(values.data()));
+        frame.insert(name, Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * size_t(layers.width)));
+      }
+      Imf::OutputFile file(exrStream, header);
+      file.setFrameBuffer(frame);
+      file.writePixels(layers.height);
+    }
+    stream.close();
+    if (!stream) fail("{}: cannot write image (write failed: {})", path.string(), std::strerror(errno));
+  } catch (const UserError&) {
+    removeQuietly(tmp);
+    throw;
+  } catch (const std::exception& e) {
+    if (stream.is_open()) stream.close();
+    removeQuietly(tmp);
+    fail("{}: cannot write EXR ({})", path.string(), e.what());
+  }
+  injectSignalInWrite();
+  commitTemp(tmp, path);
+}
+
+ExrLayers readExrLayers(const std::filesystem::path& path) {
+  try {
+    Imf::InputFile file(path.c_str());
+    const Imf::Header& header = file.header();
+    const Imath::Box2i dw = header.dataWindow();
+    ExrLayers out;
+    out.width = dw.max.x - dw.min.x + 1;
+    out.height = dw.max.y - dw.min.y + 1;
+    if (out.width <= 0 || out.height <= 0 || int64_t(out.width) * out.height > kMaxPixels)
+      fail("{}: EXR data window {}x{} out of range", path.string(), out.width, out.height);
+    const uint64_t fileBytes = uint64_t(std::filesystem::file_size(path));
+    Imf::FrameBuffer frame;
+    for (auto it = header.channels().begin(); it != header.channels().end(); ++it) {
+      const uint64_t texelBytes = uint64_t(out.width) * uint64_t(out.height) * sizeof(float) * (out.channels.size() + 1);
+      if (texelBytes > std::max(fileBytes * kMaxExrExpansion, kExrExpansionFloorBytes))
+        fail("{}: EXR channels of {}x{} are larger than a {}-byte file can hold", path.string(), out.width, out.height, fileBytes);
+      std::vector<float>& v = out.channels[it.name()];
+      v.assign(size_t(out.width) * size_t(out.height), 0.0f);
+      frame.insert(it.name(), Imf::Slice::Make(Imf::FLOAT, v.data(), dw, sizeof(float), sizeof(float) * size_t(out.width)));
+    }
+    file.setFrameBuffer(frame);
+    file.readPixels(dw.min.y, dw.max.y);
+    auto rows = [](const Imath::M44f& m) {
+      std::array<float, 16> a;
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) a[size_t(r * 4 + c)] = m[r][c];
+      return a;
+    };
+    if (Imf::hasWorldToCamera(header)) out.worldToCamera = rows(Imf::worldToCamera(header));
+    if (Imf::hasWorldToNDC(header)) out.worldToNDC = rows(Imf::worldToNDC(header));
+    for (auto it = header.begin(); it != header.end(); ++it)
+      if (const auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute())) out.strings[it.name()] = s->value();
+    return out;
+  } catch (const UserError&) {
+    throw;
+  } catch (const std::exception& e) {
+    fail("{}: cannot read EXR ({})", path.string(), e.what());
+  }
 }
 
 ImageRGBA readExr(const std::filesystem::path& path) {

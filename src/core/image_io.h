@@ -3,8 +3,12 @@
 // rename, so a failed or interrupted run never leaves a partial image under the real name.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
 #include <vector>
 
 namespace nebel {
@@ -25,6 +29,20 @@ struct ImageRGBA {
 // float32 R,G,B,A, ZIP compression. Throws UserError naming the path on any failure (leaving no temp
 // file behind).
 void writeExr(const std::filesystem::path& path, const ImageRGBA& image);
+
+// A multi-layer EXR (render layers): float32 channels by name ("R", "volumes.R", "depth.Z"), each
+// width x height values, row 0 at the top; ZIP compression. Header attributes: worldToCamera and
+// worldToNDC (OpenEXR's standard 4x4 matrices, row-vector convention as Imath's: p' = p M, given here
+// row-major) when set, and string attributes by name. Atomic like writeExr.
+struct ExrLayers {
+  int width = 0, height = 0;
+  std::map<std::string, std::vector<float>> channels;
+  std::optional<std::array<float, 16>> worldToCamera, worldToNDC;
+  std::map<std::string, std::string> strings;
+};
+void writeExrLayers(const std::filesystem::path& path, const ExrLayers& layers);
+// Every float/half channel of a scanline EXR and the attributes writeExrLayers writes (for tests and tools).
+ExrLayers readExrLayers(const std::filesystem::path& path);
 
 // Any scanline or tiled EXR with R,G,B channels (half, float or uint), or R alone (G and B then read as
 // R); a missing A reads as 1.

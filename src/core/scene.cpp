@@ -715,7 +715,9 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     if (!(size.x > 0 && size.y > 0 && size.x <= kMaxTerrainExtentMetres && size.y <= kMaxTerrainExtentMetres))
       r.invalid("size", fmt::format("both extents must be in (0, {:g}] metres, got [{}, {}]", kMaxTerrainExtentMetres, size.x, size.y));
     t.sizeMetres = size;
+    t.sizeGiven = r.has("size");
     t.heightScale = r.numberIn("height_scale", t.heightScale, 0.0, 1e6, false, false);
+    t.heightScaleGiven = r.has("height_scale");
     if (r.has("texture")) t.texture = r.file("texture", baseDir);
     t.albedo = r.color("albedo", t.albedo);
     if (r.has("lod")) {

@@ -166,6 +166,7 @@ struct TerrainDesc {
   std::filesystem::path heightMap;
   glm::dvec2 sizeMetres{1000.0, 1000.0};
   double heightScale = 100.0;
+  bool sizeGiven = false, heightScaleGiven = false;  // a GeoTIFF map implies them (terrain/geotiff.h)
   std::filesystem::path texture;  // optional colour texture (PPM/PNG); empty: albedo
   glm::vec3 albedo{0.35f, 0.33f, 0.3f};
   double lodRes = 10000.0;   // Röttger's resolution constant `res` (larger: finer)

@@ -219,6 +219,7 @@ void Renderer::resize(int width, int height) {
 void Renderer::renderFrame(const CameraDesc& cameraDesc, FrameStats& stats, bool measureLodError,
                            const CameraDesc* next) {
   Camera camera = Camera::fromDesc(cameraDesc, width_, height_);
+  lastCamera_ = cameraDesc;
   stats = FrameStats{};
   gpu::FrameUniforms f = frameUniforms(scene_, camera);
   frameUniforms_.write(&f, 1);
@@ -243,27 +244,27 @@ void Renderer::recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_WRITE_BIT,
                     VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_READ_BIT | VK_ACCESS_2_MEMORY_WRITE_BIT);
   // 1. opaque: sky (or background), ground plane and terrain, writing colour and reversed-Z depth.
-  opaquePass(cmd, camera, stats);
+  opaquePass(cmd, camera, stats, color_, glm::vec4(scene_.image.background, 0.0f));
   bool fog = terrain_ && terrain_->hasFog();
   if (fog || !volumes_.empty()) mediaBarrier(cmd);
   // 2. ground fog and fog layers: PCP adds emission along each pixel's path through the prisms;
   // preintegrated layers composite their prisms' tets back to front (the volume engine's passes).
-  if (fog) fogPass(cmd, camera);
+  if (fog) fogPass(cmd, camera, color_);
   // 3. volumes, farthest first: cull, sort, classify, rasterise, composited over the image so far.
-  if (!volumes_.empty()) volumePasses(cmd, camera);
+  if (!volumes_.empty()) volumePasses(cmd, camera, color_);
 }
 
-void Renderer::fogPass(VkCommandBuffer cmd, const Camera& camera) {
+void Renderer::fogPass(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, bool additive) {
   // The volumes' blending (and the preintegrated fog's) reads what the fog added.
-  if (terrain_->hasFogPassLayers()) {
+  if (additive && terrain_->hasFogPassLayers()) {
     timer_.begin(cmd, "fog");
-    terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), color_, depth_);
+    terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), target, depth_);
     timer_.end(cmd);
     vk::colorFeedbackBarrier(cmd);
   }
   // Preintegrated layers after the additive ones: they attenuate all of those, in front of them too
   // (docs/scene-format.md `fog.method`).
-  VolumeTargets targets{color_, depth_, frameUniforms_.handle()};
+  VolumeTargets targets{target, depth_, frameUniforms_.handle()};
   if (terrain_->recordPreintegratedFog(cmd, camera, targets, timer_)) vk::colorFeedbackBarrier(cmd);
 }
 
@@ -278,7 +279,7 @@ void Renderer::mediaBarrier(VkCommandBuffer cmd) {
   vk::colorFeedbackBarrier(cmd);
 }
 
-void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera) {
+void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target) {
   // Scene volumes farthest bounds centre first (overlapping volumes are not interleaved). The slabs of
   // one volume: by the number of cell layers between them and the eye, most first. Two slabs on one
   // side of the eye are then in visibility order, and no ray meets slabs on both sides.
@@ -298,7 +299,7 @@ void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera) {
     }
     return layersAway[a] > layersAway[b];
   });
-  VolumeTargets targets{color_, depth_, frameUniforms_.handle()};
+  VolumeTargets targets{target, depth_, frameUniforms_.handle()};
   for (size_t k : order) volumes_[k]->record(cmd, camera, targets, timer_);
 }
 
@@ -312,18 +313,19 @@ size_t Renderer::volumeGpuBytes() const {
   return bytes;
 }
 
-void Renderer::opaquePass(VkCommandBuffer cmd, const Camera&, FrameStats& stats) {
+void Renderer::opaquePass(VkCommandBuffer cmd, const Camera&, FrameStats& stats, const vk::Image& target,
+                          const glm::vec4& clearColor) {
   timer_.begin(cmd, "opaque");
   // The previous frame's contents are discarded (UNDEFINED); colour is cleared to the background.
-  vk::imageBarrier(cmd, color_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+  vk::imageBarrier(cmd, target, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
                    VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, 0, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
                    VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT);
   vk::imageBarrier(cmd, depth_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
                    VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, 0,
                    VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                    VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT);
-  VkClearColorValue clear{{scene_.image.background.r, scene_.image.background.g, scene_.image.background.b, 0.0f}};
-  vk::beginRendering(cmd, color_, &clear, depth_, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, true);
+  VkClearColorValue clear{{clearColor.r, clearColor.g, clearColor.b, clearColor.a}};
+  vk::beginRendering(cmd, target, &clear, depth_, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, true);
   std::vector<vk::Descriptor> frame = {vk::Descriptor::uniformBuffer(frameUniforms_.handle())};
   if (skyPipeline_) {
     vk::bindPipeline(ctx_, cmd, skyPipeline_, frame);
@@ -344,6 +346,10 @@ void Renderer::opaquePass(VkCommandBuffer cmd, const Camera&, FrameStats& stats)
 
 ImageRGBA Renderer::readback() {
   NEBEL_CHECK(colorWritten_, "readback before any frame");
+  return readTarget(color_);
+}
+
+ImageRGBA Renderer::readTarget(const vk::Image& target) {
   ImageRGBA img;
   img.width = width_;
   img.height = height_;
@@ -351,20 +357,91 @@ ImageRGBA Renderer::readback() {
   vk::Buffer staging(ctx_, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true, "readback");
   ctx_.submitOnce([&](VkCommandBuffer cmd) {
     // The last pass left the target as a colour attachment; copy it out after its writes.
-    vk::imageBarrier(cmd, color_, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+    vk::imageBarrier(cmd, target, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                      VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
                      VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);
     VkBufferImageCopy region{};
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     region.imageExtent = {uint32_t(width_), uint32_t(height_), 1};
-    vkCmdCopyImageToBuffer(cmd, color_.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, staging.handle(), 1, &region);
-    vk::imageBarrier(cmd, color_, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+    vkCmdCopyImageToBuffer(cmd, target.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, staging.handle(), 1, &region);
+    vk::imageBarrier(cmd, target, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
                      VK_PIPELINE_STAGE_2_COPY_BIT, 0, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
                      VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
   });
   img.pixels.resize(size_t(width_) * size_t(height_) * 4);
   std::memcpy(img.pixels.data(), staging.mapped(), bytes);
   return img;
+}
+
+Renderer::Layers Renderer::renderLayers() {
+  NEBEL_CHECK(colorWritten_, "renderLayers before any frame");
+  const Camera camera = Camera::fromDesc(lastCamera_, width_, height_);
+  if (!layerTarget_.handle()) layerTarget_ = makeColorTarget(ctx_, width_, height_);
+  const gpu::FrameUniforms frame = frameUniforms(scene_, camera);
+  // One layer: the opaque pass with the frame's uniforms changed by `adjust`, then `media` (fog or
+  // volumes) into the layer's target cleared to nothing, read back. Each waits for the last.
+  auto layer = [&](auto adjust, const glm::vec4& clear, auto media) {
+    gpu::FrameUniforms f = frame;
+    adjust(f);
+    frameUniforms_.write(&f, 1);
+    FrameStats ignored;
+    submitter_.submit([&](VkCommandBuffer cmd) {
+      timer_.reset(cmd);
+      vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_WRITE_BIT,
+                        VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_READ_BIT | VK_ACCESS_2_MEMORY_WRITE_BIT);
+      opaquePass(cmd, camera, ignored, layerTarget_, clear);
+      media(cmd);
+    });
+    submitter_.wait();
+    (void)timer_.read();
+    return readTarget(layerTarget_);
+  };
+  auto none = [](VkCommandBuffer) {};
+  auto same = [](gpu::FrameUniforms&) {};
+  // The media passes draw over a target cleared to nothing, after the opaque pass's depth.
+  auto clearedFor = [&](VkCommandBuffer cmd) {
+    mediaBarrier(cmd);
+    VkClearColorValue zero{{0.0f, 0.0f, 0.0f, 0.0f}};
+    vk::beginRendering(cmd, layerTarget_, &zero, depth_, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+    vkCmdEndRendering(cmd);
+    vk::colorFeedbackBarrier(cmd);
+  };
+  const bool haze = frame.hazeEye.w != 0.0f;
+  Layers out;
+  out.surfaces = layer([](gpu::FrameUniforms& f) { f.hazeEye = glm::vec4(0.0f); }, glm::vec4(scene_.image.background, 0.0f), none);
+  for (size_t i = 3; i < out.surfaces.pixels.size(); i += 4) out.surfaces.pixels[i] = 1.0f;
+  auto mode = [](int m) { return [m](gpu::FrameUniforms& f) { f.layer.x = float(m); }; };
+  const glm::vec4 nothing(0.0f);
+  if (haze) {
+    out.hazeAlpha = layer(mode(NEBEL_LAYER_HAZE_ALPHA), nothing, none);
+    out.hazeScatter = layer(mode(NEBEL_LAYER_HAZE_SCATTER), nothing, none);
+    for (size_t i = 0; i < out.hazeAlpha.pixels.size(); i += 4)
+      out.hazeAlpha.pixels[i + 3] = (out.hazeAlpha.pixels[i] + out.hazeAlpha.pixels[i + 1] + out.hazeAlpha.pixels[i + 2]) / 3.0f;
+  } else {
+    out.hazeAlpha = out.hazeScatter = ImageRGBA{width_, height_, std::vector<float>(size_t(width_) * size_t(height_) * 4, 0.0f)};
+  }
+  out.distance = layer(mode(NEBEL_LAYER_DISTANCE), glm::vec4(NEBEL_NO_SURFACE, 0.0f, 0.0f, 0.0f), none);
+  const bool fog = terrain_ && terrain_->hasFog();
+  out.fog = layer(same, nothing, [&](VkCommandBuffer cmd) {
+    clearedFor(cmd);
+    if (fog) fogPass(cmd, camera, layerTarget_);
+  });
+  out.volumes = layer(same, nothing, [&](VkCommandBuffer cmd) {
+    clearedFor(cmd);
+    if (!volumes_.empty()) volumePasses(cmd, camera, layerTarget_);
+  });
+  out.mediaDistance = layer(mode(NEBEL_LAYER_MEDIA_DEPTH), nothing, [&](VkCommandBuffer cmd) {
+    clearedFor(cmd);
+    if (fog) fogPass(cmd, camera, layerTarget_, /*additive=*/false);
+    if (!volumes_.empty()) volumePasses(cmd, camera, layerTarget_);
+  });
+  for (size_t i = 0; i < out.mediaDistance.pixels.size(); i += 4) {
+    float* p = &out.mediaDistance.pixels[i];
+    p[0] = p[3] > 0.0f ? p[0] / p[3] : float(NEBEL_NO_SURFACE);
+    p[1] = p[2] = 0.0f;
+  }
+  frameUniforms_.write(&frame, 1);
+  return out;
 }
 
 }  // namespace nebel

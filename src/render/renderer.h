@@ -44,6 +44,26 @@ class Renderer {
                    const CameraDesc* next = nullptr);
   // The colour target of the last frame: linear radiance, A = 1 - transmittance of the media.
   ImageRGBA readback();
+
+  // The last frame's render layers (`nebel render --layers`), each drawn again by the same passes into
+  // a target of its own, for the camera of the last renderFrame (its terrain LOD, volume order and
+  // uniforms; the colour target keeps the frame):
+  // each medium premultiplied over nothing, so that, per channel,
+  //   frame = volumes + (1 - volumes.a) (fog + (1 - fog.a) (hazeScatter + (1 - hazeAlpha) surfaces))
+  // within float rounding (tests/cli/test_workflows.cpp). A layer the scene has no medium for is empty.
+  struct Layers {
+    ImageRGBA surfaces;     // sky or background, ground plane, terrain, without haze; A = 1
+    ImageRGBA hazeScatter;  // RGB: the haze's in-scattered radiance S (1 - T) in front of the surface
+    ImageRGBA hazeAlpha;    // RGB: the haze's 1 - T per channel (its opacity); A: their mean
+    ImageRGBA fog;          // the fog layers (premultiplied RGBA: PCP adds light and hides nothing, A = 0)
+    ImageRGBA volumes;      // the volumes (premultiplied RGBA)
+    ImageRGBA distance;     // R: the distance of the first opaque surface from the eye, metres (sky: 1e10)
+    // R: the media's transmittance-weighted distance, sum d_i alpha_i T_i / (1 - T) over the volumes'
+    // and preintegrated fog's pieces (the haze and PCP fog, which hide nothing of their own here, aside);
+    // 1e10 where they are transparent. A: their opacity 1 - T.
+    ImageRGBA mediaDistance;
+  };
+  Layers renderLayers();
   // A new image size: remakes the colour and depth targets (and the terrain's fog target), nothing
   // else; the next frame is what a Renderer built at this size renders. No readback before it.
   void resize(int width, int height);
@@ -63,10 +83,12 @@ class Renderer {
 
  private:
   void recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats& stats);
-  void opaquePass(VkCommandBuffer cmd, const Camera& camera, FrameStats& stats);
+  void opaquePass(VkCommandBuffer cmd, const Camera& camera, FrameStats& stats, const vk::Image& target,
+                  const glm::vec4& clear);
   void mediaBarrier(VkCommandBuffer cmd);
-  void fogPass(VkCommandBuffer cmd, const Camera& camera);
-  void volumePasses(VkCommandBuffer cmd, const Camera& camera);
+  void fogPass(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, bool additive = true);
+  void volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target);
+  ImageRGBA readTarget(const vk::Image& target);
 
   vk::Context& ctx_;
   SceneDesc scene_;
@@ -91,6 +113,8 @@ class Renderer {
   vk::PassTimer timer_;
   vk::Submitter submitter_;  // the frame's command buffer and fence
   bool colorWritten_ = false;
+  CameraDesc lastCamera_;
+  vk::Image layerTarget_;  // renderLayers' target, made on its first call
 };
 
 }  // namespace nebel

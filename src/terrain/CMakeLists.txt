@@ -3,8 +3,9 @@
 add_library(nebel_terrain STATIC
   fog_prisms.cpp
   fog_tets.cpp
+  geotiff.cpp
   heightmap.cpp
   terrain_data.cpp
   terrain_lod.cpp
 )
-target_link_libraries(nebel_terrain PUBLIC nebel_core PRIVATE TBB::tbb)
+target_link_libraries(nebel_terrain PUBLIC nebel_core PRIVATE TBB::tbb GDAL::GDAL)

@@ -3,6 +3,7 @@
 
 #include "core/error.h"
 #include "core/image_io.h"
+#include "terrain/geotiff.h"
 
 #include <algorithm>
 #include <array>
@@ -143,6 +144,7 @@ void checkDims(const std::filesystem::path& path, int w, int h) {
 }  // namespace
 
 HeightField readHeightMap(const std::filesystem::path& path) {
+  if (isTiffFile(path)) return readGeoTiff(path);
   switch (sniff(path)) {
     case Kind::Pgm:
       return readPgm(path);
@@ -173,7 +175,7 @@ HeightField readHeightMap(const std::filesystem::path& path) {
     case Kind::Ppm:
       fail("{}: a colour PPM is not a height map (expected PGM P5, PNG or EXR)", name(path));
     default:
-      fail("{}: not a PGM (P5), PNG or EXR height map", name(path));
+      fail("{}: not a PGM (P5), PNG, EXR or GeoTIFF height map", name(path));
   }
 }
 

@@ -1,6 +1,7 @@
 // The loader's worker (see scene_loader.h): parse, mesh, wait for the device, build the Renderer.
 #include "viewer/scene_loader.h"
 
+#include "terrain/geotiff.h"
 #include "terrain/terrain_data.h"
 
 #include "core/camera.h"
@@ -85,6 +86,7 @@ void Loader::work(BuildJob job) {
     if (job.parse) {
       auto d = std::make_shared<SceneData>();
       d->desc = loadScene(job.file, job.overrides);
+      resolveTerrainGeoreference(d->desc);
       Camera::fromDesc(d->desc.camera, std::max(job.width, 1), std::max(job.height, 1));  // validates
       for (size_t i = 0; i < d->desc.volumes.size(); ++i) {
         setStatus(fmt::format("meshing volume {}/{}", i + 1, d->desc.volumes.size()));

@@ -25,5 +25,6 @@ nebel_add_cli_test(test_outputs pixel)
 # patterns, the float range), each bounded in time and peak memory; the per-frame memory soak is slow.
 nebel_add_cli_test(test_hostile pixel SLOW_DEFINE NEBEL_HOSTILE_SLOW)
 # Step 13: animations (frame patterns, camera paths, series by time), frame ranges byte-identical to the
-# whole, video through ffmpeg (a stand-in everywhere, the real one where installed).
-nebel_add_cli_test(test_animation pixel)
+# whole, video through ffmpeg (a stand-in everywhere, the real one where installed), GeoTIFF terrain.
+nebel_add_cli_test(test_workflows pixel)
+target_link_libraries(test_workflows PRIVATE GDAL::GDAL)

@@ -1,4 +1,5 @@
 # tests for src/terrain
 nebel_add_test(NAME test_terrain LABEL unit
   SOURCES test_fog_prisms.cpp test_fog_tets.cpp test_heightmap.cpp test_terrain_data.cpp test_terrain_lod.cpp
-  LIBS nebel_terrain)
+  test_geotiff.cpp
+  LIBS nebel_terrain GDAL::GDAL)

@@ -1,12 +1,18 @@
 // Step 13 through the nebel binary: animations (--frames with frame patterns, camera paths, --fps,
 // series steps by time), render-farm ranges (--frame-range: every frame byte-identical whatever range
-// renders it), video through ffmpeg (a stand-in ffmpeg everywhere, the real one where installed), and
-// the errors of each, which leave nothing behind.
+// renders it), video through ffmpeg (a stand-in ffmpeg everywhere, the real one where installed), a
+// GeoTIFF terrain, and the errors of each, which leave nothing behind.
 #include "core/image_io.h"
 #include "run_nebel.h"
 
+#include <gdal.h>
+#include <glm/glm.hpp>
+#include <ogr_srs_api.h>
+
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -45,9 +51,9 @@ std::string flight(const std::string& camera = kPathCamera) {
          camera + "}";
 }
 
-class Animation : public nebel::test::TempFolderTest {
+class Workflows : public nebel::test::TempFolderTest {
  protected:
-  Animation() : TempFolderTest("nebel-animation") {}
+  Workflows() : TempFolderTest("nebel-workflows") {}
   fs::path write(const std::string& name, const std::string& bytes) {
     fs::path p = dir / name;
     std::ofstream(p, std::ios::binary) << bytes;
@@ -65,7 +71,7 @@ class Animation : public nebel::test::TempFolderTest {
 
 // Each pattern style writes every frame 0..N-1 under its own numbering; without a pattern only the
 // last frame is written, and it is the pattern run's last frame byte for byte.
-TEST_F(Animation, FramePatternsWriteEveryFrame) {
+TEST_F(Workflows, FramePatternsWriteEveryFrame) {
   write("s.json", flight());
   struct Case {
     std::string output;
@@ -92,7 +98,7 @@ TEST_F(Animation, FramePatternsWriteEveryFrame) {
 // A render farm's share: frames of a range (with a step) equal the same frames of the whole
 // animation, byte for byte, with the path, an orbit, terrain LOD and fog and a lit cloud. Without
 // --frames the camera path's length decides: 2 s at 3 fps is frames 0..6.
-TEST_F(Animation, AFrameRangeRendersTheSameFramesAsTheWhole) {
+TEST_F(Workflows, AFrameRangeRendersTheSameFramesAsTheWhole) {
   write("s.json", flight());
   fs::create_directories(dir / "whole");
   fs::create_directories(dir / "part");
@@ -113,7 +119,7 @@ TEST_F(Animation, AFrameRangeRendersTheSameFramesAsTheWhole) {
 
 // A frame at a key's time is the still image of that key's camera, bit for bit (the path passes
 // through its keys, and a key without fov_y_deg takes the camera's).
-TEST_F(Animation, AFrameAtAKeyIsTheStillOfItsCamera) {
+TEST_F(Workflows, AFrameAtAKeyIsTheStillOfItsCamera) {
   write("s.json", flight());
   Result path = run("render " + p("s.json") + " -o " + p("k_#.exr") + " --fps 1 --quiet");
   ASSERT_EQ(path.exitCode, 0) << path.output;
@@ -126,7 +132,7 @@ TEST_F(Animation, AFrameAtAKeyIsTheStillOfItsCamera) {
 
 // With a series and an animation each frame takes the step of its time: 3 files at series.fps 2,
 // frames at 4 fps: steps 0 0 1 1 2 2 (held at the last after). Each frame equals the still of its file.
-TEST_F(Animation, SeriesStepsFollowTheFramesTime) {
+TEST_F(Workflows, SeriesStepsFollowTheFramesTime) {
   for (int i = 1; i <= 3; ++i) write("v" + std::to_string(i) + ".pvm", tinyPvm(60 * i));
   auto scene = [](const std::string& file) {
     return R"({"image": {"width": 16, "height": 12}, "camera": {"position": [0.5, 0.5, 4], "look_at": [0.5, 0.5, 0.5]},
@@ -154,7 +160,7 @@ TEST_F(Animation, SeriesStepsFollowTheFramesTime) {
 }
 
 // --stats with a frame field: one file a frame (frames = 1 each); without: one for the run.
-TEST_F(Animation, StatsPerFrameOrPerRun) {
+TEST_F(Workflows, StatsPerFrameOrPerRun) {
   write("s.json", flight());
   Result r = run("render " + p("s.json") + " -o " + p("f_#.png") + " --frames 3 --stats " + p("st_#.json") + " --quiet");
   ASSERT_EQ(r.exitCode, 0) << r.output;
@@ -172,7 +178,7 @@ TEST_F(Animation, StatsPerFrameOrPerRun) {
 
 // Video through a stand-in ffmpeg (NEBEL_FFMPEG): it receives every frame as raw 8-bit RGB at the
 // image size and rate asked for, and its output is renamed into place only when it succeeds.
-TEST_F(Animation, VideoFramesGoThroughFfmpeg) {
+TEST_F(Workflows, VideoFramesGoThroughFfmpeg) {
   write("s.json", flight());
   // Records its arguments, copies stdin to its output (the last argument); fails when asked to.
   write("ffmpeg", "#!/bin/sh\nfor a in \"$@\"; do echo \"$a\"; done > \"" + p("args.txt") +
@@ -204,7 +210,7 @@ TEST_F(Animation, VideoFramesGoThroughFfmpeg) {
 }
 
 // The real ffmpeg where it is installed: an MP4 and a WebM whose frame count and size ffprobe reads back.
-TEST_F(Animation, VideoWithTheRealFfmpeg) {
+TEST_F(Workflows, VideoWithTheRealFfmpeg) {
   if (nebel::test::runShell("command -v ffmpeg && command -v ffprobe").exitCode != 0)
     GTEST_SKIP() << "ffmpeg is not installed (apt-get install ffmpeg)";
   write("s.json", flight());
@@ -218,7 +224,7 @@ TEST_F(Animation, VideoWithTheRealFfmpeg) {
 }
 
 // Every error of the animation options: exit 1 naming the option or key, nothing written.
-TEST_F(Animation, BadAnimationOptionsNameTheProblemAndLeaveNothing) {
+TEST_F(Workflows, BadAnimationOptionsNameTheProblemAndLeaveNothing) {
   write("s.json", flight());
   // A key whose camera looks at itself.
   write("turn.json", flight(R"("camera": {"path": {"keys": [{"time": 0, "position": [0, 60, 240], "look_at": [0, 0, 0]},
@@ -244,7 +250,7 @@ TEST_F(Animation, BadAnimationOptionsNameTheProblemAndLeaveNothing) {
 }
 
 // The shipped fly-through (made small): its path is 6 s, frames 0..144 at 24 fps; a range of it renders.
-TEST_F(Animation, TheShippedFlythroughRendersAPartOfItsPath) {
+TEST_F(Workflows, TheShippedFlythroughRendersAPartOfItsPath) {
   const fs::path scene = fs::path(NEBEL_SOURCE_DIR) / "scenes" / "flythrough.json";
   const std::string small = " --width 32 --height 24 --set volumes.0.procedural.size=16 --set terrain.procedural.resolution=33";
   Result r = run("render " + scene.string() + " -o " + p("fly_####.png") + " --frame-range 0:144:72 --quiet" + small);
@@ -253,4 +259,215 @@ TEST_F(Animation, TheShippedFlythroughRendersAPartOfItsPath) {
   Result beyond = run("render " + scene.string() + " -o " + p("fly_####.png") + " --frame-range 140:145 --quiet" + small);
   EXPECT_EQ(beyond.exitCode, 1);
   EXPECT_NE(beyond.output.find("frames are 0..144"), std::string::npos) << beyond.output;
+}
+
+// A GeoTIFF DEM (metres, UTM, 20 m pixels, a void) as a terrain: the scene names only the file, and
+// the image is that of the same heights in an EXR with the size and height scale written out,
+// bit for bit (the georeference gives (65 - 1) x 20 m; height_scale is 1; the void takes the lowest).
+TEST_F(Workflows, AGeoTiffTerrainIsTheSameTerrainInMetres) {
+  const int n = 65;
+  std::vector<float> heights(size_t(n) * n);
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x)
+      heights[size_t(y) * n + x] = float(80.0 + 60.0 * std::sin(x * 0.21) * std::cos(y * 0.17) + 0.5 * x);
+  heights[size_t(20) * n + 30] = -9999.0f;  // a void
+  GDALAllRegister();
+  GDALDatasetH d = GDALCreate(GDALGetDriverByName("GTiff"), p("dem.tif").c_str(), n, n, 1, GDT_Float32, nullptr);
+  ASSERT_NE(d, nullptr);
+  double gt[6] = {600000.0, 20.0, 0.0, 4500000.0, 0.0, -20.0};
+  GDALSetGeoTransform(d, gt);
+  OGRSpatialReferenceH srs = OSRNewSpatialReference(nullptr);
+  OSRImportFromEPSG(srs, 32633);
+  GDALSetSpatialRef(d, srs);
+  OSRDestroySpatialReference(srs);
+  GDALSetRasterNoDataValue(GDALGetRasterBand(d, 1), -9999.0);
+  ASSERT_EQ(GDALRasterIO(GDALGetRasterBand(d, 1), GF_Write, 0, 0, n, n, heights.data(), n, n, GDT_Float32, 0, 0), CE_None);
+  GDALClose(d);
+  float lowest = 1e30f;
+  for (float h : heights)
+    if (h != -9999.0f) lowest = std::min(lowest, h);
+  heights[size_t(20) * n + 30] = lowest;
+  nebel::ImageRGBA exr;
+  exr.width = exr.height = n;
+  exr.pixels.resize(size_t(n) * n * 4);
+  for (size_t i = 0; i < heights.size(); ++i) exr.pixels[i * 4] = heights[i], exr.pixels[i * 4 + 3] = 1.0f;
+  nebel::writeExr(dir / "dem.exr", exr);
+  const std::string rest = R"(, "albedo": [0.4, 0.4, 0.3]}, "sky": {}, "sun": {"direction": [0.3, 1, 0.2]},
+    "image": {"width": 48, "height": 36}, "camera": {"position": [700, 500, 700], "look_at": [0, 80, 0], "far": 20000}})";
+  write("tif.json", R"({"terrain": {"height_map": "dem.tif")" + rest);
+  write("exr.json", R"({"terrain": {"height_map": "dem.exr", "size": [1280, 1280], "height_scale": 1)" + rest);
+  Result a = run("render " + p("tif.json") + " -o " + p("tif.exr") + " --quiet");
+  ASSERT_EQ(a.exitCode, 0) << a.output;
+  Result b = run("render " + p("exr.json") + " -o " + p("exr.exr") + " --quiet");
+  ASSERT_EQ(b.exitCode, 0) << b.output;
+  EXPECT_EQ(readBytes(dir / "tif.exr"), readBytes(dir / "exr.exr"));
+  // Without the conversion (the PGM default's 100 m per unit, a 1000 m square) the image differs.
+  write("wrong.json", R"({"terrain": {"height_map": "dem.exr")" + rest);
+  Result c = run("render " + p("wrong.json") + " -o " + p("wrong.exr") + " --quiet");
+  ASSERT_EQ(c.exitCode, 0) << c.output;
+  EXPECT_NE(readBytes(dir / "wrong.exr"), readBytes(dir / "exr.exr"));
+}
+
+namespace {
+
+// Every medium and surface at once: terrain under haze, PCP valley fog, a preintegrated fog deck, a lit
+// cloud, the sky.
+const char* kLayered = R"({"image": {"width": 48, "height": 36}, "sky": {},
+  "sun": {"direction": [0.4, 1, 0.3], "irradiance": 6},
+  "camera": {"position": [0, 60, 240], "look_at": [0, 30, 0], "far": 5000},
+  "terrain": {"procedural": {"seed": 3, "resolution": 65}, "size": [400, 400], "height_scale": 40},
+  "fog": {"procedural": {"seed": 2}, "thickness_scale": 10, "emission": [0.01, 0.01, 0.012],
+          "layers": [{"name": "deck", "procedural": {"seed": 5}, "displace": 20, "thickness_scale": 8,
+                      "method": "preintegrated", "absorption": 0.02, "emission": [0.01, 0.01, 0.01]}]},
+  "haze": {"density": 300},
+  "volumes": [{"procedural": {"type": "cumulus", "size": 16}, "optics": "cloud", "extinction": 0.05,
+               "transform": {"scale": 0.08, "translate": [0, 50, 0]}}]})";
+
+const std::vector<float>& channelOf(const nebel::ExrLayers& e, const std::string& name) {
+  static const std::vector<float> none;
+  auto it = e.channels.find(name);
+  EXPECT_NE(it, e.channels.end()) << "no channel " << name;
+  return it == e.channels.end() ? none : it->second;
+}
+
+}  // namespace
+
+// --layers all: each medium premultiplied over nothing; volumes over fog over haze (its opacity per
+// channel) over surfaces is the beauty within float rounding, and the beauty is `render -o`'s image bit
+// for bit. Every layer holds something in this scene, so a layer left empty fails.
+TEST_F(Workflows, RenderLayersRecombineToTheBeauty) {
+  write("s.json", kLayered);
+  Result r = run("render " + p("s.json") + " -o " + p("layers.exr") + " --layers all --quiet");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  Result plain = run("render " + p("s.json") + " -o " + p("plain.exr") + " --quiet");
+  ASSERT_EQ(plain.exitCode, 0) << plain.output;
+  nebel::ExrLayers e = nebel::readExrLayers(dir / "layers.exr");
+  std::set<std::string> names;
+  for (const auto& [name, v] : e.channels) names.insert(name);
+  EXPECT_EQ(names, (std::set<std::string>{"R", "G", "B", "A", "volumes.R", "volumes.G", "volumes.B", "volumes.A", "fog.R",
+                                          "fog.G", "fog.B", "fog.A", "haze.R", "haze.G", "haze.B", "haze.A", "haze.AR",
+                                          "haze.AG", "haze.AB", "surfaces.R", "surfaces.G", "surfaces.B", "surfaces.A",
+                                          "depth.Z", "depth.media", "transmittance.R", "transmittance.G",
+                                          "transmittance.B"}));
+  nebel::ImageRGBA beauty = nebel::readExr(dir / "plain.exr");
+  const size_t n = size_t(e.width) * size_t(e.height);
+  ASSERT_EQ(beauty.pixels.size(), n * 4);
+  double worst = 0.0;
+  const char* rgb[3] = {"R", "G", "B"};
+  for (int c = 0; c < 3; ++c) {
+    const std::string k = rgb[c];
+    const auto &b = channelOf(e, k), &v = channelOf(e, "volumes." + k), &va = channelOf(e, "volumes.A");
+    const auto &f = channelOf(e, "fog." + k), &fa = channelOf(e, "fog.A"), &h = channelOf(e, "haze." + k);
+    const auto &ha = channelOf(e, "haze.A" + k), &s = channelOf(e, "surfaces." + k), &t = channelOf(e, "transmittance." + k);
+    for (size_t i = 0; i < n; ++i) {
+      EXPECT_EQ(b[i], beauty.pixels[i * 4 + size_t(c)]) << "beauty differs from render -o at " << i;
+      const double rec = v[i] + (1.0 - va[i]) * (f[i] + (1.0 - fa[i]) * (h[i] + (1.0 - ha[i]) * s[i]));
+      worst = std::max(worst, std::abs(rec - b[i]) / std::max(double(b[i]), 1e-3));
+      // transmittance: everything's, so beauty = the media over nothing + transmittance x surfaces.
+      const double media = v[i] + (1.0 - va[i]) * (f[i] + (1.0 - fa[i]) * h[i]);
+      EXPECT_NEAR(media + t[i] * s[i], b[i], 1e-5 * std::max(double(b[i]), 1.0)) << i;
+    }
+  }
+  std::printf("layers against the beauty: max relative difference %.3g\n", worst);
+  EXPECT_LT(worst, 1e-5);  // float rounding of three blends: ~1e-7 relative each
+  for (const char* k : {"volumes.A", "fog.R", "fog.A", "haze.R", "haze.AB", "surfaces.G"}) {
+    const auto& v = channelOf(e, k);
+    EXPECT_GT(*std::max_element(v.begin(), v.end()), 0.01f) << k << " is empty";
+  }
+  // The layers asked for, and only those.
+  Result some = run("render " + p("s.json") + " -o " + p("some.exr") + " --layers volumes,depth --quiet");
+  ASSERT_EQ(some.exitCode, 0) << some.output;
+  std::set<std::string> few;
+  for (const auto& [name, v] : nebel::readExrLayers(dir / "some.exr").channels) few.insert(name);
+  EXPECT_EQ(few, (std::set<std::string>{"volumes.R", "volumes.G", "volumes.B", "volumes.A", "depth.Z", "depth.media"}));
+}
+
+// The header: OpenEXR's worldToCamera and worldToNDC put look_at at the image centre and a point on
+// the image's right edge at x = 1; the scene's name and nebel's version. depth.Z is the exact distance
+// of the ground plane per pixel; depth.media the transmittance-weighted distance of an opaque cube, by
+// quadrature of its field along the centre pixel's ray.
+TEST_F(Workflows, LayerHeadersAndDepthsMeetTheirClosedForms) {
+  // An 8^3 PVM of 255: a 2 m cube (voxels of 0.25 m) whose field ramps from 0 one voxel outside its
+  // outer voxel centres; extinction 50 per metre at s = 1.
+  std::string pvm = "PVM\n8 8 8\n1\n" + std::string(512, char(255));
+  write("cube.pvm", pvm);
+  write("s.json", R"({"image": {"width": 40, "height": 30}, "sky": {}, "ground": {"height": -3},
+    "camera": {"position": [0.875, 0.875, 6], "look_at": [0.875, 0.875, 0], "fov_y_deg": 40},
+    "volumes": [{"file": "cube.pvm", "emission": [[0, [0, 0, 0]], [1, [5, 5, 5]]], "extinction": [[0, 0], [1, 50]],
+                 "transform": {"scale": 0.25}}]})");
+  Result r = run("render " + p("s.json") + " -o " + p("l.exr") + " --layers depth,beauty --quiet");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  nebel::ExrLayers e = nebel::readExrLayers(dir / "l.exr");
+  ASSERT_TRUE(e.worldToCamera && e.worldToNDC);
+  EXPECT_NE(e.strings["nebelScene"].find("s.json"), std::string::npos);
+  EXPECT_NE(e.strings["software"].find("nebel"), std::string::npos);
+  auto ndc = [&](glm::dvec3 q) {  // Imath row vectors: [x y z 1] M
+    const auto& m = *e.worldToNDC;
+    double out[4];
+    for (int k = 0; k < 4; ++k) out[k] = q.x * m[0 * 4 + k] + q.y * m[1 * 4 + k] + q.z * m[2 * 4 + k] + m[3 * 4 + k];
+    return glm::dvec2(out[0] / out[3], out[1] / out[3]);
+  };
+  const glm::dvec2 centre = ndc({0.875, 0.875, 0.0});
+  EXPECT_NEAR(centre.x, 0.5, 1e-5);
+  EXPECT_NEAR(centre.y, 0.5, 1e-5);
+  const double tanY = std::tan(glm::radians(20.0)), tanX = tanY * 40.0 / 30.0;
+  const glm::dvec2 right = ndc({0.875 + 6.0 * tanX, 0.875 + 6.0 * tanY, 0.0});  // the top right corner
+  EXPECT_NEAR(right.x, 1.0, 1e-5);
+  EXPECT_NEAR(right.y, 0.0, 1e-5);
+  const auto& m = *e.worldToCamera;  // the eye to the origin, the view along +z
+  EXPECT_NEAR(0.875 * m[8] + 0.875 * m[9] + 0.0 * m[10] + m[14], 6.0, 1e-5);
+
+  // depth.Z: the ground plane y = -3 where rays reach it; the sky 1e10.
+  const auto& z = channelOf(e, "depth.Z");
+  int ground = 0;
+  for (int y = 0; y < e.height; ++y)
+    for (int x = 0; x < e.width; ++x) {
+      const double nx = 2.0 * (x + 0.5) / e.width - 1.0, ny = 1.0 - 2.0 * (y + 0.5) / e.height;
+      const glm::dvec3 dir(nx * tanX, ny * tanY, -1.0);  // camera axes are the world's here
+      const double zi = z[size_t(y) * size_t(e.width) + size_t(x)];
+      if (dir.y < 0.0) {
+        const double t = (-3.0 - 0.875) / dir.y;
+        EXPECT_NEAR(zi, t * glm::length(dir), 2e-5 * t * glm::length(dir)) << x << "," << y;
+        ++ground;
+      } else {
+        EXPECT_EQ(zi, 1e10f) << x << "," << y;
+      }
+    }
+  EXPECT_GT(ground, 100);
+  // depth.media at the centre pixel (x = y = 0.875 on the ray, inside the cube's x, y): the field is
+  // 0 at z = 2, 1 from z = 1.75 on, linear between (the ghost points outside are 0).
+  const double d = channelOf(e, "depth.media")[size_t(15) * 40 + 20];
+  double num = 0.0, tau = 0.0;
+  const int steps = 200000;
+  for (int i = 0; i < steps; ++i) {
+    const double zz = 2.0 - (i + 0.5) * (2.25 / steps), dz = 2.25 / steps;  // z from 2 to -0.25
+    const double s = zz > 1.75 ? (2.0 - zz) / 0.25 : zz >= 0.0 ? 1.0 : std::max(0.0, (zz + 0.25) / 0.25);
+    const double sigma = 50.0 * s;
+    num += (6.0 - zz) * sigma * std::exp(-tau) * dz;
+    tau += sigma * dz;
+  }
+  const double expect = num / (1.0 - std::exp(-tau));
+  std::printf("depth.media %.5f m against the quadrature's %.5f m\n", d, expect);
+  EXPECT_NEAR(d, expect, 0.01);  // the pieces are weighted at their middles: ~tau L / 12 a piece
+}
+
+TEST_F(Workflows, BadLayerOptionsAreErrors) {
+  write("s.json", kLayered);
+  write("mip.json", std::string(kLayered).replace(std::string(kLayered).find("\"method\": \"preintegrated\""), 25,
+                                                  "\"method\": \"mip\""));
+  struct Case {
+    std::string args, mustContain;
+  } cases[] = {
+      {"s.json -o l.png --layers all", "not .exr"},
+      {"s.json -o l.exr --layers volumes,clouds", "unknown layer 'clouds'"},
+      {"s.json -o l.mp4 --layers all", "--layers"},
+      {"mip.json -o l.exr --layers fog", "mip"},
+  };
+  for (const Case& c : cases) {
+    Result r = run("render " + p(c.args.substr(0, c.args.find(' '))) + c.args.substr(c.args.find(' ')) + " --quiet",
+                   "NEBEL_FFMPEG=/bin/true");
+    EXPECT_EQ(r.exitCode, 1) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.mustContain), std::string::npos) << c.args << "\n" << r.output;
+  }
+  EXPECT_EQ(files(), (std::set<std::string>{"s.json", "mip.json"}));
 }
