@@ -377,7 +377,7 @@ std::pair<std::array<float, 16>, std::array<float, 16>> exrCameraMatrices(const 
 
 // The frame and its layers as one EXR's channels: the beauty unprefixed (R, G, B, A), the others as
 // compositors name them (volumes.R ...; haze.AR, .AG, .AB its opacity per channel, haze.A their mean;
-// depth.Z; transmittance.R ...). docs/cli.md has the formula that recombines them.
+// depth.Z, depth.media; transmittance.R ...). The README has the formula that recombines them.
 ExrLayers layerChannels(const ImageRGBA& beauty, const Renderer::Layers& l, const std::set<std::string>& names,
                         const Camera& camera, const std::string& sceneFile) {
   ExrLayers exr;
@@ -543,6 +543,8 @@ void renderPlan(const RenderOptions& o, const SceneDesc& scene, const RenderPlan
         auto write = [&](const std::filesystem::path& path) {
           if (layers.empty()) return writeImage(path, image, display);
           const Renderer::Layers l = renderer->renderLayers();
+          for (const ImageRGBA* layer : {&l.surfaces, &l.hazeScatter, &l.hazeAlpha, &l.fog, &l.volumes, &l.distance, &l.mediaDistance})
+            checkFinite(*layer, what + " (render layers)");
           writeExrLayers(path, layerChannels(image, l, layers, Camera::fromDesc(cameras[i], width, height), o.scene));
         };
         if (stagedImage[i].empty()) {
@@ -829,6 +831,18 @@ int runInfo(const std::string& file) {
     std::printf("%s: PNG, %dx%d, %d channel(s)\n", file.c_str(), w, h, c);
     return 0;
   }
+  if (ext == ".tif" || ext == ".tiff") {
+    const GeoTiffInfo g = readGeoTiffInfo(path);
+    std::printf("%s: GeoTIFF, %dx%d, %s", file.c_str(), g.width, g.height, g.crs.empty() ? "no CRS" : g.crs.c_str());
+    if (g.georeferenced) {
+      std::printf(", pixels %g x %g %s", g.pixelX, g.pixelY, g.geographic ? "degrees" : "CRS units");
+      if (!g.geographic)
+        std::printf(": as a terrain %.6g x %.6g m", (g.width - 1) * g.pixelX * g.linearUnitMetres,
+                    (g.height - 1) * g.pixelY * g.linearUnitMetres);
+    }
+    std::printf("\n");
+    return 0;
+  }
   if (ext == ".vdb") {
     std::vector<GridSummary> grids = describeVdbFile(path);
     std::printf("%s: OpenVDB, %zu grid(s)\n", file.c_str(), grids.size());
@@ -842,7 +856,7 @@ int runInfo(const std::string& file) {
     }
     return 0;
   }
-  fail("{}: unknown file type '{}' (nebel info reads .json, .exr, .png, .vdb)", file, ext);
+  fail("{}: unknown file type '{}' (nebel info reads .json, .exr, .png, .vdb, .tif)", file, ext);
 }
 
 int runDevices() {
