@@ -24,3 +24,10 @@ add_subdirectory(terrain)
 add_subdirectory(viewer)
 add_subdirectory(gpu)
 add_subdirectory(cli)
+
+# The Python module (step 14): pytest on build/python, with the validation layer.
+if(NEBEL_PYTHON)
+  add_test(NAME Python.Module COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/tests/python)
+  set_tests_properties(Python.Module PROPERTIES LABELS pixel ENVIRONMENT
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;NEBEL_VALIDATION=1;XDG_RUNTIME_DIR=/tmp;NEBEL_BINARY=$<TARGET_FILE:nebel>;NEBEL_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+endif()

@@ -34,6 +34,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <set>
 #include <sstream>
@@ -723,26 +724,10 @@ std::string csvField(const std::string& v) {
 
 }  // namespace
 
-int runBench(const BenchOptions& o) {
-  if (lowerExtension(o.csv) != ".csv") fail("--csv {}: the output must be a .csv file", o.csv);
-  // The scene at a setting: the user's overrides, then the setting's; a series at its first step.
-  auto sceneWith = [&](const std::vector<std::string>& extra) {
-    SceneDesc s = loadSceneFor(o.scene, joined(o.overrides, extra), o.width, o.height);
-    return seriesSteps(s) > 0 ? sceneAtStep(s, 0) : s;
-  };
+std::vector<BenchRow> benchSweep(vk::Context& ctx, const std::function<SceneDesc(const std::vector<std::string>&)>& sceneWith,
+                                 const std::vector<LatticeMesh>& meshes, int frames, bool quiet, const std::string& what) {
   SceneDesc base = sceneWith({});
-  const NamedPath output{"--csv", o.csv};
-  checkOutputs({output}, sceneInputs(loadSceneFor(o.scene, o.overrides, o.width, o.height)));
-  OutputStage stage;
-  const std::filesystem::path staged = stage.stage(output);
   std::vector<BenchSetting> settings = benchSettings(base);
-  // No setting changes the volumes' data, so the meshes are loaded once.
-  std::vector<LatticeMesh> meshes = loadMeshes(base, o.common.verbose);
-
-  vk::ContextOptions co;
-  co.device = o.common.device;
-  co.verbose = o.common.verbose;
-  vk::Context ctx(co);
   struct Rendered {
     ImageRGBA image;
     FrameRun run;
@@ -756,8 +741,8 @@ int runBench(const BenchOptions& o) {
     Rendered r;
     r.setupMs = msSince(t0);
     renderFrames(renderer, scene.camera, 1, 0.0, false, nullptr);
-    r.run = renderFrames(renderer, scene.camera, o.frames, 0.0, false, nullptr);
-    r.image = readFinite(renderer, o.scene);
+    r.run = renderFrames(renderer, scene.camera, frames, 0.0, false, nullptr);
+    r.image = readFinite(renderer, what);
     return r;
   };
 
@@ -778,30 +763,67 @@ int runBench(const BenchOptions& o) {
     double maxRadiance = 0.0;
     for (size_t p = 0; p < image.pixels.size(); ++p)
       if (p % 4 != 3) maxRadiance = std::max(maxRadiance, double(image.pixels[p]));
-    if (!o.common.quiet)
+    if (!quiet)
       std::fprintf(stderr, "nebel bench: reference (%s%s%s) in %.0f ms\n", cpuReference ? "cpu" : "gpu, exact",
                    field.empty() ? "" : ", ", fmt::format("{}", fmt::join(field, ", ")).c_str(), msSince(t0));
     return references.emplace(field, std::make_pair(std::move(image), maxRadiance)).first->second;
   };
 
-  std::string csv = "setting,overrides,frame_ms,setup_ms,tets,prisms,triangles,max_err,rmse,p99_err,ref_max,reference\n";
+  std::vector<BenchRow> rows;
   for (size_t i = 0; i < settings.size(); ++i) {
     const BenchSetting& b = settings[i];
     const auto& [reference, refMax] = referenceFor(b.field);
     Rendered r = renderSetting(sceneWith(b.overrides));
     // Linear radiance (RGB): max and 99th percentile over pixels of the largest channel error, rms over channels.
     ImageDiff e = compareImages(r.image, reference);
-    std::string referenceName = std::string(cpuReference ? "cpu" : "gpu-exact") + (b.field.empty() ? "" : ";") +
-                                fmt::format("{}", fmt::join(b.field, ";"));
-    csv += fmt::format("{},{},{:.4f},{:.1f},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{}\n", csvField(b.name),
-                       csvField(fmt::format("{}", fmt::join(b.overrides, ";"))), r.run.frameMs, r.setupMs,
-                       r.run.stats.tets, r.run.stats.prisms, r.run.stats.triangles, e.maxAbs, e.rms, e.p99, refMax,
-                       csvField(referenceName));
-    if (!o.common.quiet)
+    BenchRow row;
+    row.setting = b.name;
+    row.overrides = b.overrides;
+    row.frameMs = r.run.frameMs;
+    row.setupMs = r.setupMs;
+    row.tets = r.run.stats.tets;
+    row.prisms = r.run.stats.prisms;
+    row.triangles = r.run.stats.triangles;
+    row.maxErr = e.maxAbs;
+    row.rmse = e.rms;
+    row.p99Err = e.p99;
+    row.refMax = refMax;
+    row.reference = std::string(cpuReference ? "cpu" : "gpu-exact") + (b.field.empty() ? "" : ";") +
+                    fmt::format("{}", fmt::join(b.field, ";"));
+    rows.push_back(row);
+    if (!quiet)
       std::fprintf(stderr, "nebel bench: [%zu/%zu] %-22s %9.2f ms  %9llu tets  %7llu prisms  max %.3g  rms %.3g  p99 %.3g\n",
                    i + 1, settings.size(), b.name.c_str(), r.run.frameMs, (unsigned long long)r.run.stats.tets,
                    (unsigned long long)r.run.stats.prisms, e.maxAbs, e.rms, e.p99);
   }
+  return rows;
+}
+
+int runBench(const BenchOptions& o) {
+  if (lowerExtension(o.csv) != ".csv") fail("--csv {}: the output must be a .csv file", o.csv);
+  // The scene at a setting: the user's overrides, then the setting's; a series at its first step.
+  auto sceneWith = [&](const std::vector<std::string>& extra) {
+    SceneDesc s = loadSceneFor(o.scene, joined(o.overrides, extra), o.width, o.height);
+    return seriesSteps(s) > 0 ? sceneAtStep(s, 0) : s;
+  };
+  SceneDesc base = sceneWith({});
+  const NamedPath output{"--csv", o.csv};
+  checkOutputs({output}, sceneInputs(loadSceneFor(o.scene, o.overrides, o.width, o.height)));
+  OutputStage stage;
+  const std::filesystem::path staged = stage.stage(output);
+  // No setting changes the volumes' data, so the meshes are loaded once.
+  std::vector<LatticeMesh> meshes = loadMeshes(base, o.common.verbose);
+
+  vk::ContextOptions co;
+  co.device = o.common.device;
+  co.verbose = o.common.verbose;
+  vk::Context ctx(co);
+  const std::vector<BenchRow> rows = benchSweep(ctx, sceneWith, meshes, o.frames, o.common.quiet, o.scene);
+  std::string csv = "setting,overrides,frame_ms,setup_ms,tets,prisms,triangles,max_err,rmse,p99_err,ref_max,reference\n";
+  for (const BenchRow& r : rows)
+    csv += fmt::format("{},{},{:.4f},{:.1f},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{}\n", csvField(r.setting),
+                       csvField(fmt::format("{}", fmt::join(r.overrides, ";"))), r.frameMs, r.setupMs, r.tets, r.prisms,
+                       r.triangles, r.maxErr, r.rmse, r.p99Err, r.refMax, csvField(r.reference));
   if (ctx.validationMessageCount() > 0)
     fail("{} Vulkan validation message(s) while benchmarking {}", ctx.validationMessageCount(), o.scene);
   writeTextAtomic(staged, csv);

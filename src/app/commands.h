@@ -1,11 +1,20 @@
 // The nebel subcommands; main.cpp parses the command line into these option structs.
 #pragma once
 
+#include "core/scene.h"
+#include "volume/lattice_mesh.h"
+
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
 namespace nebel {
+
+namespace vk {
+class Context;
+}
 
 struct CommonOptions {
   std::string device;  // --device NAME|INDEX
@@ -48,6 +57,21 @@ struct BenchOptions {
   int frames = 3;  // timed frames per setting (after one untimed frame)
   std::vector<std::string> overrides;
 };
+
+// One row of `nebel bench` (and nebel.bench in Python): a setting, its time and its error against the
+// reference (linear radiance).
+struct BenchRow {
+  std::string setting;
+  std::vector<std::string> overrides;
+  double frameMs = 0.0, setupMs = 0.0;
+  uint64_t tets = 0, prisms = 0, triangles = 0;
+  double maxErr = 0.0, rmse = 0.0, p99Err = 0.0, refMax = 0.0;
+  std::string reference;  // "cpu" or "gpu-exact", and the reference's own overrides
+};
+// The sweep of `nebel bench`: sceneWith(extra) is the scene with the setting's overrides applied;
+// `meshes` its volumes (no setting changes them); `what` names the scene in messages.
+std::vector<BenchRow> benchSweep(vk::Context& ctx, const std::function<SceneDesc(const std::vector<std::string>&)>& sceneWith,
+                                 const std::vector<LatticeMesh>& meshes, int frames, bool quiet, const std::string& what);
 
 // Shared by the subcommands and the viewer: a path's extension in lower case (".exr"), and a text
 // file written whole or not at all (a temporary file renamed over it; UserError naming the path).

@@ -25,6 +25,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
 #include <system_error>
 
@@ -179,8 +180,12 @@ std::string lowerExtension(const std::filesystem::path& path) {
 
 }  // namespace
 
-void writeExr(const std::filesystem::path& path, const ImageRGBA& image) {
-  checkImage(image);
+namespace {
+
+// An EXR written atomically (a temporary beside it, renamed over it): `describe` fills the header's
+// channels and attributes and the frame buffer that holds them; UserError naming the path otherwise.
+void writeExrAtomic(const std::filesystem::path& path, int width, int height,
+                    const std::function<void(Imf::Header&, Imf::FrameBuffer&)>& describe) {
   const std::filesystem::path tmp = tempPathFor(path);
   TrackedTemp tracked(tmp);
   std::ofstream stream(tmp, std::ios::binary | std::ios::trunc);
@@ -188,20 +193,13 @@ void writeExr(const std::filesystem::path& path, const ImageRGBA& image) {
   try {
     {
       Imf::StdOFStream exrStream(stream, tmp.c_str());
-      Imf::Header header(image.width, image.height);
+      Imf::Header header(width, height);
       header.compression() = Imf::ZIP_COMPRESSION;
-      for (const char* name : {"R", "G", "B", "A"}) header.channels().insert(name, Imf::Channel(Imf::FLOAT));
       Imf::FrameBuffer frame;
-      // OpenEXR wants a non-const base pointer for both directions; it only reads when writing.
-      char* base = reinterpret_cast<char*>(const_cast<float*>(image.pixels.data()));
-      const size_t xStride = 4 * sizeof(float);
-      const size_t yStride = xStride * size_t(image.width);
-      const char* names[] = {"R", "G", "B", "A"};
-      for (int c = 0; c < 4; ++c)
-        frame.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xStride, yStride));
+      describe(header, frame);
       Imf::OutputFile file(exrStream, header);
       file.setFrameBuffer(frame);
-      file.writePixels(image.height);
+      file.writePixels(height);
       // ~OutputFile writes the line-offset table and swallows errors, so the stream state checked
       // below is the only way to learn that this last write failed (e.g. disk full).
     }
@@ -219,49 +217,42 @@ void writeExr(const std::filesystem::path& path, const ImageRGBA& image) {
   commitTemp(tmp, path);
 }
 
+}  // namespace
+
+void writeExr(const std::filesystem::path& path, const ImageRGBA& image) {
+  checkImage(image);
+  writeExrAtomic(path, image.width, image.height, [&](Imf::Header& header, Imf::FrameBuffer& frame) {
+    // OpenEXR wants a non-const base pointer for both directions; it only reads when writing.
+    char* base = reinterpret_cast<char*>(const_cast<float*>(image.pixels.data()));
+    const size_t xStride = 4 * sizeof(float);
+    const size_t yStride = xStride * size_t(image.width);
+    const char* names[] = {"R", "G", "B", "A"};
+    for (int c = 0; c < 4; ++c) {
+      header.channels().insert(names[c], Imf::Channel(Imf::FLOAT));
+      frame.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xStride, yStride));
+    }
+  });
+}
+
 void writeExrLayers(const std::filesystem::path& path, const ExrLayers& layers) {
   NEBEL_CHECK(layers.width > 0 && layers.height > 0 && !layers.channels.empty(), "EXR layers {}x{}, {} channels",
               layers.width, layers.height, layers.channels.size());
   const size_t count = size_t(layers.width) * size_t(layers.height);
   for (const auto& [name, values] : layers.channels)
     NEBEL_CHECK(values.size() == count, "channel {}: {} values for {}x{}", name, values.size(), layers.width, layers.height);
-  const std::filesystem::path tmp = tempPathFor(path);
-  TrackedTemp tracked(tmp);
-  std::ofstream stream(tmp, std::ios::binary | std::ios::trunc);
-  if (!stream) fail("{}: cannot write image ({})", path.string(), std::strerror(errno));
   auto matrix = [](const std::array<float, 16>& m) {
     return Imath::M44f(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], m[12], m[13], m[14], m[15]);
   };
-  try {
-    {
-      Imf::StdOFStream exrStream(stream, tmp.c_str());
-      Imf::Header header(layers.width, layers.height);
-      header.compression() = Imf::ZIP_COMPRESSION;
-      if (layers.worldToCamera) Imf::addWorldToCamera(header, matrix(*layers.worldToCamera));
-      if (layers.worldToNDC) Imf::addWorldToNDC(header, matrix(*layers.worldToNDC));
-      for (const auto& [name, value] : layers.strings) header.insert(name, Imf::StringAttribute(value));
-      Imf::FrameBuffer frame;
-      for (const auto& [name, values] : layers.channels) {
-        header.channels().insert(name, Imf::Channel(Imf::FLOAT));
-        char* base = reinterpret_cast<char*>(const_cast<float*>(values.data()));
-        frame.insert(name, Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * size_t(layers.width)));
-      }
-      Imf::OutputFile file(exrStream, header);
-      file.setFrameBuffer(frame);
-      file.writePixels(layers.height);
+  writeExrAtomic(path, layers.width, layers.height, [&](Imf::Header& header, Imf::FrameBuffer& frame) {
+    if (layers.worldToCamera) Imf::addWorldToCamera(header, matrix(*layers.worldToCamera));
+    if (layers.worldToNDC) Imf::addWorldToNDC(header, matrix(*layers.worldToNDC));
+    for (const auto& [name, value] : layers.strings) header.insert(name, Imf::StringAttribute(value));
+    for (const auto& [name, values] : layers.channels) {
+      header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+      char* base = reinterpret_cast<char*>(const_cast<float*>(values.data()));
+      frame.insert(name, Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * size_t(layers.width)));
     }
-    stream.close();
-    if (!stream) fail("{}: cannot write image (write failed: {})", path.string(), std::strerror(errno));
-  } catch (const UserError&) {
-    removeQuietly(tmp);
-    throw;
-  } catch (const std::exception& e) {
-    if (stream.is_open()) stream.close();
-    removeQuietly(tmp);
-    fail("{}: cannot write EXR ({})", path.string(), e.what());
-  }
-  injectSignalInWrite();
-  commitTemp(tmp, path);
+  });
 }
 
 ExrLayers readExrLayers(const std::filesystem::path& path) {

@@ -324,10 +324,19 @@ glm::dmat4 readTransform(const Reader& parent, const char* key) {
   return glm::scale(m, scale);
 }
 
-void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDesc& vol) {
-  if (r.has("file") == r.has("procedural"))
-    fail("{}: {} needs exactly one of \"file\" and \"procedural\"", r.whereSelf(), r.label());
+void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDesc& vol, const ArrayVolumes* arrays) {
+  if (int(r.has("file")) + int(r.has("procedural")) + int(r.has("array")) != 1)
+    fail("{}: {} needs exactly one of \"file\" and \"procedural\"{}", r.whereSelf(), r.label(),
+         arrays ? " (or \"array\")" : "");
   if (r.has("file")) vol.file = r.file("file", baseDir);
+  if (r.has("array")) {
+    vol.arrayName = r.string("array", "");
+    auto it = arrays ? arrays->find(vol.arrayName) : ArrayVolumes::const_iterator();
+    if (!arrays || it == arrays->end())
+      r.invalid("array", fmt::format("no in-memory volume named {} (they come from nebel's Python module, "
+                                     "Scene.add_volume)", show(r.raw("array"))));
+    vol.array = it->second;
+  }
   if (r.has("procedural")) {
     Reader p = child(r, "procedural", {"type", "seed", "size"});
     vol.procedural.enabled = true;
@@ -640,7 +649,7 @@ void applyOverride(JsonDocument& doc, const std::string& fullAssignment) {
 }  // namespace
 
 SceneDesc parseScene(const std::string& text, const std::string& name, const std::filesystem::path& baseDir,
-                     const std::vector<std::string>& overrides) {
+                     const std::vector<std::string>& overrides, const ArrayVolumes* arrays) {
   JsonDocument doc = parseJson(text, name);
   for (const auto& o : overrides) applyOverride(doc, o);
   SceneDesc scene;
@@ -691,10 +700,10 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     for (size_t i = 0; i < vols.size(); ++i) {
       std::string idx = std::to_string(i);
       Reader r(doc, vols[i], "/volumes/" + idx, "volumes." + idx,
-               {"file", "procedural", "grid", "optics", "emission", "extinction", "absorption", "albedo", "method", "series",
-                "transform", "up_axis", "units", "density_scale"});
+               {"file", "procedural", "array", "grid", "optics", "emission", "extinction", "absorption", "albedo", "method",
+                "series", "transform", "up_axis", "units", "density_scale"});
       VolumeDesc v;
-      readVolume(r, baseDir, v);
+      readVolume(r, baseDir, v, arrays);
       scene.volumes.push_back(std::move(v));
     }
   }

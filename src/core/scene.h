@@ -9,6 +9,8 @@
 #include <glm/glm.hpp>
 #include <cstdint>
 #include <filesystem>
+#include <map>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -133,8 +135,20 @@ inline constexpr double kMaxVolumeScalar = 1e38;
 // (optics.glsl's equal-depth cuts), 1e18, and multiplies it by segments of up to ~1e11 m.
 inline constexpr double kMaxExtinctionPerMetre = 1e9;
 
+// A volume's voxels held in memory, not in a file (nebel's Python module: Volume.from_numpy; a scene
+// volume's "array" names one): values x fastest (value(i, j, k) = values[i + dims.x (j + dims.y k)]),
+// voxel (i, j, k) at fileFromIndex x (i, j, k) in the volume's own frame.
+struct ArrayVolume {
+  glm::ivec3 dims{0};
+  std::vector<float> values;
+  glm::dmat4 fileFromIndex{1.0};
+};
+using ArrayVolumes = std::map<std::string, std::shared_ptr<const ArrayVolume>>;
+
 struct VolumeDesc {
   std::filesystem::path file;  // absolute (resolved against the scene file's folder); empty when procedural
+  std::shared_ptr<const ArrayVolume> array;  // "array": voxels in memory (parseScene's `arrays`)
+  std::string arrayName;
   ProceduralCloudDesc procedural;
   std::string grid = "density";
   TransferRGB emission;        // e(s): RGB radiance per metre
@@ -309,7 +323,8 @@ inline constexpr size_t kMaxSceneFileBytes = size_t(16) << 20;
 SceneDesc loadScene(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
 
 // Same, from JSON text (`name` is used in messages; relative paths resolve against `baseDir`).
+// `arrays`: the in-memory volumes a volume's "array" key may name (none from a scene file).
 SceneDesc parseScene(const std::string& text, const std::string& name, const std::filesystem::path& baseDir,
-                     const std::vector<std::string>& overrides = {});
+                     const std::vector<std::string>& overrides = {}, const ArrayVolumes* arrays = nullptr);
 
 }  // namespace nebel

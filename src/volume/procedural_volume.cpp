@@ -64,6 +64,14 @@ LatticeMesh loadSceneVolume(const VolumeDesc& desc, size_t index) {
   LatticeMesh mesh;
   if (desc.procedural.enabled) {
     mesh = proceduralCloudMesh(desc);
+  } else if (desc.array) {
+    const ArrayVolume& a = *desc.array;
+    const std::string what = fmt::format("volumes.{} (array '{}')", index, desc.arrayName);
+    checkVoxelMap(a.fileFromIndex, desc.worldFromFile, what);
+    checkGridBudget(a.dims, what);
+    std::vector<float> values(a.values.size());
+    for (size_t i = 0; i < values.size(); ++i) values[i] = float(desc.densityScale) * a.values[i];
+    mesh = buildLatticeMesh(a.dims, values, desc.worldFromFile * a.fileFromIndex);
   } else {
     if (!std::filesystem::exists(desc.file)) fail("{}: no such file", desc.file.string());
     mesh = isPvmFile(desc.file) ? pvmMesh(desc) : loadVolumeMesh(desc);
@@ -71,7 +79,8 @@ LatticeMesh loadSceneVolume(const VolumeDesc& desc, size_t index) {
   // The budget on the mesh's own lattice (the non-zero voxels' box and one point around it), for every
   // source: the loaders checked what they allocate before (a dense grid's voxels, a VDB's active box).
   const std::string what = desc.procedural.enabled ? fmt::format("procedural {}", enumName(desc.procedural.type))
-                                                    : desc.file.string();
+                            : desc.array             ? fmt::format("array '{}'", desc.arrayName)
+                                                     : desc.file.string();
   checkGridBudget(mesh.vertexDims, what);
   // A cloud's extinction k f is the renderers' product, not a number of the scene: bounded as an
   // emissive volume's absorption is (density_scale 1e12 gave 7e10 per metre; the reference's image

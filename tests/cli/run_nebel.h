@@ -9,6 +9,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -36,6 +38,17 @@ inline Result runShell(const std::string& command) {
 inline std::string nebelEnvironment() {
   const char* env = std::getenv("NEBEL_VALIDATION");
   return std::string("XDG_RUNTIME_DIR=/tmp NEBEL_VALIDATION=") + (env && std::string(env) == "sync" ? "sync" : "1") + " ";
+}
+
+// `nebel ARGS` with the test environment (and `env`, "NAME=value ..."), from the current folder.
+inline Result runNebel(const std::string& args, const std::string& env = "") {
+  return runShell(nebelEnvironment() + env + " " + NEBEL_BINARY + " " + args);
+}
+
+// A file's bytes ("" when it cannot be read).
+inline std::string readBytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 // A fixture with a fresh folder for each test (removed after it): <tmp>/<prefix>-<pid>-<test name>.

@@ -21,9 +21,8 @@ namespace {
 
 using nebel::test::Result;
 
-Result run(const std::string& args, const std::string& env = "") {
-  return nebel::test::runShell(nebel::test::nebelEnvironment() + env + " " + NEBEL_BINARY + " " + args);
-}
+Result run(const std::string& args, const std::string& env = "") { return nebel::test::runNebel(args, env); }
+using nebel::test::readBytes;
 
 class Cli : public nebel::test::TempFolderTest {
  protected:
@@ -294,10 +293,6 @@ namespace {
 const char* kSmallDefault =
     " --width 32 --height 24 --set volumes.0.procedural.size=16 --set terrain.procedural.resolution=33";
 
-std::string readBytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
 
 // A copy of a PNG whose IHDR claims width x height (the chunk's CRC fixed, so libpng reads the header).
 std::string pngClaiming(std::string png, uint32_t width, uint32_t height) {

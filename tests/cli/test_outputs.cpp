@@ -19,14 +19,8 @@ using nebel::test::Result;
 
 namespace {
 
-Result run(const std::string& args, const std::string& env = "") {
-  return nebel::test::runShell(nebel::test::nebelEnvironment() + env + " " + NEBEL_BINARY + " " + args);
-}
-
-std::string readBytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+Result run(const std::string& args, const std::string& env = "") { return nebel::test::runNebel(args, env); }
+using nebel::test::readBytes;
 
 // A 2x2x2 8-bit PVM (Röttger's format): the smallest volume file.
 std::string tinyPvm(int value) { return "PVM\n2 2 2\n1\n" + std::string(8, char(value)); }
