@@ -87,6 +87,8 @@ void Loader::work(BuildJob job) {
       auto d = std::make_shared<SceneData>();
       d->desc = loadScene(job.file, job.overrides);
       resolveTerrainGeoreference(d->desc);
+      // fov_x_deg / focal_length_mm for the window's aspect when it loads (a resize keeps the vertical angle).
+      resolveFov(d->desc.camera, std::max(job.width, 1), std::max(job.height, 1));
       Camera::fromDesc(d->desc.camera, std::max(job.width, 1), std::max(job.height, 1));  // validates
       for (size_t i = 0; i < d->desc.volumes.size(); ++i) {
         setStatus(fmt::format("meshing volume {}/{}", i + 1, d->desc.volumes.size()));
