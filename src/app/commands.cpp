@@ -81,20 +81,36 @@ using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 // Progress on stderr for longer work, only on a terminal.
+// For runs of several frames (animations, series), never a single render or --quiet: frames done, the
+// rate and the time left; on a terminal one line rewritten (after the first second), else one line a
+// frame (a log, a render farm's job output).
 class Progress {
  public:
-  explicit Progress(bool enabled) : enabled_(enabled && ::isatty(2)), start_(Clock::now()) {}
+  explicit Progress(bool enabled) : enabled_(enabled), tty_(::isatty(2)), start_(Clock::now()) {}
   void update(const char* what, int done, int total) {
-    if (!enabled_ || msSince(start_) < 1000.0) return;
-    std::fprintf(stderr, "\r%s %d/%d", what, done, total);
-    shown_ = true;
+    if (!enabled_ || total <= 1) return;
+    const double seconds = msSince(start_) / 1000.0;
+    const double rate = seconds > 0.0 ? done / seconds : 0.0;
+    const double left = rate > 0.0 ? (total - done) / rate : 0.0;
+    const std::string line = fmt::format("{} {}/{}, {:.2f} a second, {} left", what, done, total, rate, duration(left));
+    if (!tty_) {
+      std::fprintf(stderr, "nebel: %s\n", line.c_str());
+    } else if (seconds >= 1.0) {
+      std::fprintf(stderr, "\r%s\033[K", line.c_str());
+      shown_ = true;
+    }
   }
   ~Progress() {
     if (shown_) std::fprintf(stderr, "\r\033[K");
   }
 
  private:
-  bool enabled_;
+  static std::string duration(double s) {
+    if (s < 90.0) return fmt::format("{:.0f} s", s);
+    if (s < 5400.0) return fmt::format("{:.0f} min", s / 60.0);
+    return fmt::format("{:.1f} h", s / 3600.0);
+  }
+  bool enabled_, tty_;
   bool shown_ = false;
   Clock::time_point start_;
 };
@@ -279,10 +295,14 @@ RenderPlan planRender(const RenderOptions& o, const SceneDesc& scene) {
     }
     return plan;
   }
-  // The animation's frames.
+  // The animation's frames: --frames, else the path's length when every frame is written (a pattern,
+  // a video), else the one frame 0 (a still of the path's start).
   int length = o.frames;
+  const bool everyFrame = plan.video || framePattern(o.output).has_value();
   if (length == 0)
-    length = hasPath ? int(std::floor(std::max(0.0, pathDuration(scene.cameraPath)) * o.fps + 1e-9)) + 1 : 1;
+    length = hasPath && (everyFrame || !o.frameRange.empty())
+                 ? int(std::floor(std::max(0.0, pathDuration(scene.cameraPath)) * o.fps + 1e-9)) + 1
+                 : 1;
   constexpr int kMaxFrames = 1000000;
   if (length > kMaxFrames)
     fail("camera.path: {} s at --fps {} is {} frames (at most {})", pathDuration(scene.cameraPath), o.fps, length, kMaxFrames);
@@ -574,9 +594,7 @@ void renderPlan(const RenderOptions& o, const SceneDesc& scene, const RenderPlan
     }
     if (ctx.validationMessageCount() > 0)
       fail("{} Vulkan validation message(s) while rendering {}", ctx.validationMessageCount(), what);
-    if (!o.common.quiet && job.step >= 0)
-      std::fprintf(stderr, "nebel: step %zu/%zu -> %s\n", i + 1, plan.jobs.size(), job.image.c_str());
-    progress.update("frame", int(i + 1), int(plan.jobs.size()));
+    progress.update(job.step >= 0 ? "step" : "frame", int(i + 1), int(plan.jobs.size()));
   }
   run.frameMs = plan.jobs.empty() ? 0.0 : totalMs / double(plan.jobs.size());
   for (const auto& name : passOrder) run.passMs.push_back({name, passTotals[name] / double(plan.jobs.size())});

@@ -47,7 +47,8 @@ int main(int argc, char** argv) {
   renderCmd->footer(
       "Examples: nebel render scenes/default.json -o out.png --frames 10 --orbit 2 --stats stats.json\n"
       "          nebel render scenes/flythrough.json -o fly_####.png --frame-range 0:47\n"
-      "          nebel render scenes/flythrough.json -o fly.mp4");
+      "          nebel render scenes/flythrough.json -o fly.mp4\n"
+      "          nebel render scenes/default.json -o layers.exr --layers all");
 
   nebel::ViewOptions view;
   CLI::App* viewCmd = app.add_subcommand("view", "Show a scene in a window (same renderer as render; reloads the file when it changes)");

@@ -465,3 +465,24 @@ TEST_F(Workflows, BadLayerOptionsAreErrors) {
   }
   EXPECT_EQ(files(), (std::set<std::string>{"s.json", "mip.json"}));
 }
+
+// Progress: a line a frame when stderr is no terminal (with the rate and the time left), nothing with
+// --quiet, nothing for a single image; a path scene written to one image is frame 0, the path's start.
+TEST_F(Workflows, ProgressLinesAndAPathsStill) {
+  write("s.json", flight());
+  Result r = run("render " + p("s.json") + " -o " + p("f_#.png") + " --frames 3");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  for (int f = 1; f <= 3; ++f)
+    EXPECT_NE(r.output.find("nebel: frame " + std::to_string(f) + "/3, "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" a second, "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" left"), std::string::npos) << r.output;
+  Result quiet = run("render " + p("s.json") + " -o " + p("g_#.png") + " --frames 3 --quiet");
+  ASSERT_EQ(quiet.exitCode, 0);
+  EXPECT_EQ(quiet.output, "");
+  Result still = run("render " + p("s.json") + " -o " + p("still.exr"));
+  ASSERT_EQ(still.exitCode, 0) << still.output;
+  EXPECT_EQ(still.output.find("frame"), std::string::npos) << still.output;
+  Result first = run("render " + p("s.json") + " -o " + p("first_#.exr") + " --frame-range 0:0 --quiet");
+  ASSERT_EQ(first.exitCode, 0) << first.output;
+  EXPECT_EQ(readBytes(dir / "still.exr"), readBytes(dir / "first_0.exr"));
+}
