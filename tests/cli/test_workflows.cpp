@@ -486,3 +486,28 @@ TEST_F(Workflows, ProgressLinesAndAPathsStill) {
   ASSERT_EQ(first.exitCode, 0) << first.output;
   EXPECT_EQ(readBytes(dir / "still.exr"), readBytes(dir / "first_0.exr"));
 }
+
+// The shipped real-terrain scene: tools/dem_geotiff writes the USGS DEM Debian's matplotlib carries as a
+// GeoTIFF (EPSG:4326, int16 metres), and scenes/jacksboro.json renders it (made small).
+TEST_F(Workflows, TheShippedDemSceneRendersARealTerrain) {
+  const fs::path tool = fs::path(NEBEL_SOURCE_DIR) / "tools" / "dem_geotiff";
+  if (nebel::test::runShell("/usr/bin/python3 -c 'import osgeo.gdal, numpy' && test -f "
+                            "/usr/share/matplotlib/mpl-data/sample_data/jacksboro_fault_dem.npz").exitCode != 0)
+    GTEST_SKIP() << "python3-gdal or matplotlib's sample data is missing (tools/setup installs them)";
+  Result made = nebel::test::runShell("/usr/bin/python3 " + tool.string() + " " + p("dem.tif"));
+  ASSERT_EQ(made.exitCode, 0) << made.output;
+  Result info = run("info " + p("dem.tif"));
+  EXPECT_NE(info.output.find("403x344"), std::string::npos) << info.output;
+  const fs::path scene = fs::path(NEBEL_SOURCE_DIR) / "scenes" / "jacksboro.json";
+  Result r = run("render " + scene.string() + " -o " + p("j.png") + " --width 48 --height 36 --stats " + p("st.json") +
+                 " --set terrain.height_map=" + p("dem.tif") + " --set volumes.0.procedural.size=16 --quiet");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const std::string st = readBytes(dir / "st.json");
+  EXPECT_NE(st.find("\"triangles\": "), std::string::npos) << st;
+  EXPECT_EQ(st.find("\"triangles\": 0,"), std::string::npos) << st;  // the terrain's LOD mesh was drawn
+  // The heights as they are: the same scene with the file's heights halved by height_scale differs.
+  Result half = run("render " + scene.string() + " -o " + p("h.png") + " --width 48 --height 36 --set terrain.height_map=" +
+                    p("dem.tif") + " --set terrain.height_scale=0.5 --set volumes.0.procedural.size=16 --quiet");
+  ASSERT_EQ(half.exitCode, 0) << half.output;
+  EXPECT_NE(readBytes(dir / "j.png"), readBytes(dir / "h.png"));
+}
