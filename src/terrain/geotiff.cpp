@@ -33,19 +33,29 @@ struct DatasetCloser {
 };
 using Dataset = std::unique_ptr<void, DatasetCloser>;
 
+// A TIFF by GDAL's GTiff driver only; any other file by whichever of GDAL's raster drivers takes it.
 Dataset open(const std::filesystem::path& path) {
   registerGdal();
   CPLErrorReset();
-  const char* const drivers[] = {"GTiff", nullptr};
-  GDALDatasetH d = GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, drivers, nullptr, nullptr);
+  const bool tiff = isTiffFile(path);
+  const char* const gtiff[] = {"GTiff", nullptr};
+  GDALDatasetH d = GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, tiff ? gtiff : nullptr, nullptr, nullptr);
   if (!d) {
     const std::string why = CPLGetLastErrorMsg();
-    fail("{}: not a readable GeoTIFF{}{}", path.string(), why.empty() ? "" : ": ", why);
+    fail("{}: not a readable {}{}{}", path.string(), tiff ? "GeoTIFF" : "raster (no GDAL driver reads it)",
+         why.empty() ? "" : ": ", why);
   }
   return Dataset(d);
 }
 
 }  // namespace
+
+bool isGdalRaster(const std::filesystem::path& path) {
+  registerGdal();
+  CPLErrorReset();
+  GDALDriverH driver = GDALIdentifyDriverEx(path.c_str(), GDAL_OF_RASTER, nullptr, nullptr);
+  return driver != nullptr;
+}
 
 bool isTiffFile(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -55,6 +65,17 @@ bool isTiffFile(const std::filesystem::path& path) {
   const bool le = m[0] == 'I' && m[1] == 'I' && (m[2] == 42 || m[2] == 43) && m[3] == 0;
   const bool be = m[0] == 'M' && m[1] == 'M' && m[2] == 0 && (m[3] == 42 || m[3] == 43);
   return le || be;
+}
+
+bool isGeoreferencedMap(const std::filesystem::path& path) {
+  if (isTiffFile(path)) return true;
+  std::ifstream in(path, std::ios::binary);
+  unsigned char m[4] = {};
+  in.read(reinterpret_cast<char*>(m), 4);
+  if (in.gcount() == 0) return false;
+  const bool own = (m[0] == 'P' && (m[1] == '5' || m[1] == '6')) || (m[0] == 0x89 && m[1] == 'P' && m[2] == 'N') ||
+                   (m[0] == 0x76 && m[1] == 0x2f && m[2] == 0x31 && m[3] == 0x01);  // PGM/PPM, PNG, EXR
+  return !own && isGdalRaster(path);
 }
 
 GeoTiffInfo readGeoTiffInfo(const std::filesystem::path& path) {
@@ -107,7 +128,7 @@ HeightField readGeoTiff(const std::filesystem::path& path) {
 
 void resolveTerrainGeoreference(SceneDesc& scene) {
   TerrainDesc& t = scene.terrain;
-  if (!t.enabled || t.procedural || t.heightMap.empty() || !isTiffFile(t.heightMap)) return;
+  if (!t.enabled || t.procedural || t.heightMap.empty() || !isGeoreferencedMap(t.heightMap)) return;
   if (!t.heightScaleGiven) t.heightScale = 1.0;
   if (t.sizeGiven) return;
   const GeoTiffInfo info = readGeoTiffInfo(t.heightMap);

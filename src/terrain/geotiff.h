@@ -13,6 +13,10 @@ namespace nebel {
 
 // A TIFF or BigTIFF by its magic bytes (II*\0, MM\0*, II+\0, MM\0+).
 bool isTiffFile(const std::filesystem::path& path);
+// A raster one of GDAL's drivers identifies (ESRI ASCII grids, ERDAS .img, SRTM .hgt, netCDF, ...).
+bool isGdalRaster(const std::filesystem::path& path);
+// A height map read through GDAL (a TIFF, or a file none of nebel's own readers takes, PGM, PNG, EXR).
+bool isGeoreferencedMap(const std::filesystem::path& path);
 
 // What the header says, without reading the raster.
 struct GeoTiffInfo {
@@ -25,7 +29,8 @@ struct GeoTiffInfo {
 };
 GeoTiffInfo readGeoTiffInfo(const std::filesystem::path& path);
 
-// Band 1 as float, values as they are (metres; not normalised). Voids (the band's nodata value, and
+// Band 1 as float, values as they are (metres; not normalised); any format GDAL reads (a TIFF only by
+// its GTiff driver). Voids (the band's nodata value, and
 // NaN) take the lowest valid elevation; a file with no valid pixel is an error. UserError naming the
 // file for anything GDAL cannot read.
 HeightField readGeoTiff(const std::filesystem::path& path);

@@ -175,7 +175,9 @@ HeightField readHeightMap(const std::filesystem::path& path) {
     case Kind::Ppm:
       fail("{}: a colour PPM is not a height map (expected PGM P5, PNG or EXR)", name(path));
     default:
-      fail("{}: not a PGM (P5), PNG, EXR or GeoTIFF height map", name(path));
+      // Any other raster GDAL reads: ESRI ASCII grids, ERDAS Imagine, SRTM .hgt, netCDF, ...
+      if (isGdalRaster(path)) return readGeoTiff(path);
+      fail("{}: not a PGM (P5), PNG, EXR, GeoTIFF or other GDAL raster height map", name(path));
   }
 }
 

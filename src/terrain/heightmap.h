@@ -5,7 +5,8 @@
 //   PNG     1..16-bit grey, or the first channel of a colour PNG                        -> [0,1]
 //   EXR     the R channel as float, used as-is (NOT normalised): with heightScale = 1 an EXR holds
 //           metres directly; negative values and values above 1 are kept.
-//   TIFF    a GeoTIFF through GDAL (terrain/geotiff.h): band 1 as float, as-is (metres), voids filled.
+//   TIFF    a GeoTIFF through GDAL (terrain/geotiff.h): band 1 as float, as-is (metres), voids filled;
+//   other   any raster another of GDAL's drivers identifies, the same way.
 // Every problem (missing file, not a PGM/PNG/EXR, 0x0, more than 2^28 pixels, maxval 0 or > 65535,
 // truncated body) is a nebel::UserError naming the file. Sizes are computed in 64 bits and checked
 // before anything is allocated.

@@ -143,3 +143,27 @@ TEST(GeoTiff, ABrokenTiffNamesTheFile) {
   EXPECT_NE(e.find("GeoTIFF"), std::string::npos) << e;
   fs::remove(p);
 }
+
+// Any raster GDAL reads: an ESRI ASCII grid (metres, no CRS: its units taken as metres), voids filled,
+// sized by its cell size; a file no reader takes names the file.
+TEST(GeoTiff, OtherGdalRastersAreHeightMapsToo) {
+  fs::path p = scratch("grid.asc");
+  std::ofstream(p) << "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 25\nNODATA_value -9999\n"
+                      "10 20 30\n40 -9999 60\n";
+  EXPECT_FALSE(isTiffFile(p));
+  EXPECT_TRUE(isGeoreferencedMap(p));
+  HeightField f = readHeightMap(p);
+  ASSERT_EQ(f.width, 3);
+  ASSERT_EQ(f.height, 2);
+  EXPECT_EQ(f.values, (std::vector<float>{10, 20, 30, 40, 10, 60}));
+  SceneDesc s = terrainScene(p);
+  resolveTerrainGeoreference(s);
+  EXPECT_EQ(s.terrain.sizeMetres, glm::dvec2(50, 25));
+  EXPECT_EQ(s.terrain.heightScale, 1.0);
+  fs::path junk = scratch("junk.map");
+  std::ofstream(junk) << "garbage data here";
+  EXPECT_FALSE(isGeoreferencedMap(junk));
+  EXPECT_NE(errorOf([&] { readHeightMap(junk); }).find(junk.string()), std::string::npos);
+  fs::remove(p);
+  fs::remove(junk);
+}
