@@ -209,6 +209,7 @@ void Renderer::resize(int width, int height) {
   if (terrain_) terrain_->resize(width, height);
   color_ = std::move(color);
   depth_ = std::move(depth);
+  layerTarget_ = vk::Image();  // renderLayers makes one of the new size
   width_ = width;
   height_ = height;
   scene_.image.width = width;
