@@ -148,36 +148,51 @@ void checkOutputName(const std::string& output) {
   if (ext != ".exr" && ext != ".png") fail("{}: unknown image format '{}' (use .exr or .png)", output, ext);
 }
 
-// The frame loop shared by render and bench: `frames` frames from `start`, turning orbitDeg a frame.
+// Frames' times: the last frame's stats, the mean wall time a frame and the mean GPU ms a frame by pass.
 struct FrameRun {
   FrameStats stats;  // the last frame's
   std::vector<std::pair<std::string, double>> passMs;  // mean GPU ms a frame per pass, in frame order
   double frameMs = 0.0;                                // mean wall time a frame
 };
 
-FrameRun renderFrames(Renderer& renderer, const CameraDesc& start, int frames, double orbitDeg, bool measureLodError,
-                      Progress* progress) {
-  FrameRun run;
-  std::map<std::string, double> passTotals;
-  std::vector<std::string> passOrder;
-  double totalMs = 0.0;
-  CameraDesc camera = start;
-  for (int frame = 0; frame < frames; ++frame) {
-    if (frame > 0 && orbitDeg != 0.0) camera = Camera::orbit(camera, orbitDeg);
-    Clock::time_point t0 = Clock::now();
-    bool last = frame + 1 == frames;
-    CameraDesc next = orbitDeg != 0.0 ? Camera::orbit(camera, orbitDeg) : camera;
-    renderer.renderFrame(camera, run.stats, measureLodError && last, last ? nullptr : &next);
-    totalMs += msSince(t0);
-    for (auto& [name, ms] : run.stats.passMs) {
-      if (!passTotals.count(name)) passOrder.push_back(name);
-      passTotals[name] += ms;
+// Adds frames up into a FrameRun (render's whole run or one frame of it, bench's timed frames).
+class FrameTimes {
+ public:
+  void add(const FrameStats& stats, double wallMs) {
+    last_ = stats;
+    totalMs_ += wallMs;
+    ++frames_;
+    for (const auto& [name, ms] : stats.passMs) {
+      if (!passTotals_.count(name)) passOrder_.push_back(name);
+      passTotals_[name] += ms;
     }
-    if (progress) progress->update("frame", frame + 1, frames);
   }
-  run.frameMs = totalMs / frames;
-  for (const auto& name : passOrder) run.passMs.push_back({name, passTotals[name] / frames});
-  return run;
+  FrameRun run() const {
+    FrameRun r;
+    r.stats = last_;
+    r.frameMs = frames_ ? totalMs_ / frames_ : 0.0;
+    for (const auto& name : passOrder_) r.passMs.push_back({name, passTotals_.at(name) / frames_});
+    return r;
+  }
+
+ private:
+  FrameStats last_;
+  double totalMs_ = 0.0;
+  int frames_ = 0;
+  std::map<std::string, double> passTotals_;
+  std::vector<std::string> passOrder_;
+};
+
+// Bench's frame loop: `frames` frames of one camera (each but the last telling the renderer the next).
+FrameRun renderFrames(Renderer& renderer, const CameraDesc& camera, int frames) {
+  FrameTimes times;
+  for (int frame = 0; frame < frames; ++frame) {
+    FrameStats stats;
+    Clock::time_point t0 = Clock::now();
+    renderer.renderFrame(camera, stats, false, frame + 1 == frames ? nullptr : &camera);
+    times.add(stats, msSince(t0));
+  }
+  return times.run();
 }
 
 // A non-finite pixel means a value of the scene overflowed float on the way (the load-time ranges of
@@ -427,12 +442,7 @@ ExrLayers layerChannels(const ImageRGBA& beauty, const Renderer::Layers& l, cons
     channel("depth.media", l.mediaDistance, 0);
   }
   if (names.count("transmittance"))
-    for (int c = 0; c < 3; ++c) {
-      std::vector<float>& v = exr.channels[std::string("transmittance.") + "RGB"[c]];
-      v.resize(n);
-      for (size_t i = 0; i < n; ++i)
-        v[i] = (1.0f - l.volumes.pixels[i * 4 + 3]) * (1.0f - l.fog.pixels[i * 4 + 3]) * (1.0f - l.hazeAlpha.pixels[i * 4 + size_t(c)]);
-    }
+    for (int c = 0; c < 3; ++c) channel(std::string("transmittance.") + "RGB"[c], l.transmittance, c);
   std::tie(exr.worldToCamera, exr.worldToNDC) = exrCameraMatrices(camera);
   exr.strings["software"] = std::string("nebel ") + kVersion;
   exr.strings["nebelScene"] = sceneFile;
@@ -518,10 +528,7 @@ void renderPlan(const RenderOptions& o, const SceneDesc& scene, const RenderPlan
   std::vector<std::string> rendererFiles;
   size_t meshTets = 0, meshBytes = 0;
   double setupMs = 0.0;
-  FrameRun run;  // over the whole run: mean frame time and passes
-  std::map<std::string, double> passTotals;
-  std::vector<std::string> passOrder;
-  double totalMs = 0.0;
+  FrameTimes runTimes;  // over the whole run
   Progress progress(!o.common.quiet);
   for (size_t i = 0; i < plan.jobs.size(); ++i) {
     const RenderJob& job = plan.jobs[i];
@@ -549,12 +556,7 @@ void renderPlan(const RenderOptions& o, const SceneDesc& scene, const RenderPlan
     const bool measureLod = !job.stats.empty() || (last && !plan.runStats.empty());
     renderer->renderFrame(cameras[i], stats, measureLod, next);
     const double frameMs = msSince(t0);
-    totalMs += frameMs;
-    for (auto& [name, ms] : stats.passMs) {
-      if (!passTotals.count(name)) passOrder.push_back(name);
-      passTotals[name] += ms;
-    }
-    run.stats = stats;
+    runTimes.add(stats, frameMs);
     const std::string what = job.step >= 0 ? fmt::format("{} (series frame {})", o.scene, seriesFrame(scene, job.step))
                                            : fmt::format("{} (frame {})", o.scene, job.frame);
     if (!job.image.empty() || encoder) {
@@ -564,7 +566,8 @@ void renderPlan(const RenderOptions& o, const SceneDesc& scene, const RenderPlan
         auto write = [&](const std::filesystem::path& path) {
           if (layers.empty()) return writeImage(path, image, display);
           const Renderer::Layers l = renderer->renderLayers();
-          for (const ImageRGBA* layer : {&l.surfaces, &l.hazeScatter, &l.hazeAlpha, &l.fog, &l.volumes, &l.distance, &l.mediaDistance})
+          for (const ImageRGBA* layer :
+               {&l.surfaces, &l.hazeScatter, &l.hazeAlpha, &l.fog, &l.volumes, &l.distance, &l.mediaDistance, &l.transmittance})
             checkFinite(*layer, what + " (render layers)");
           writeExrLayers(path, layerChannels(image, l, layers, Camera::fromDesc(cameras[i], width, height), o.scene));
         };
@@ -578,12 +581,10 @@ void renderPlan(const RenderOptions& o, const SceneDesc& scene, const RenderPlan
       }
     }
     if (!job.stats.empty()) {
-      FrameRun one;
-      one.stats = stats;
-      one.frameMs = frameMs;
-      for (auto& [name, ms] : stats.passMs) one.passMs.push_back({name, ms});
+      FrameTimes one;
+      one.add(stats, frameMs);
       const std::string text =
-          renderStats(ctx, *renderer, jobScene, o.scene, 1, one, setupMs, meshTets, meshBytes).dump(2) + "\n";
+          renderStats(ctx, *renderer, jobScene, o.scene, 1, one.run(), setupMs, meshTets, meshBytes).dump(2) + "\n";
       if (stagedStats[i].empty()) {
         OutputStage frameStage;
         writeTextAtomic(frameStage.stage({"--stats", job.stats}), text);
@@ -596,8 +597,7 @@ void renderPlan(const RenderOptions& o, const SceneDesc& scene, const RenderPlan
       fail("{} Vulkan validation message(s) while rendering {}", ctx.validationMessageCount(), what);
     progress.update(job.step >= 0 ? "step" : "frame", int(i + 1), int(plan.jobs.size()));
   }
-  run.frameMs = plan.jobs.empty() ? 0.0 : totalMs / double(plan.jobs.size());
-  for (const auto& name : passOrder) run.passMs.push_back({name, passTotals[name] / double(plan.jobs.size())});
+  const FrameRun run = runTimes.run();
   if (encoder) encoder->finish();
   if (!runStatsPath.empty())
     writeTextAtomic(runStatsPath, renderStats(ctx, *renderer, sceneOf(plan.jobs.back()), o.scene, int(plan.jobs.size()), run,
@@ -758,8 +758,8 @@ std::vector<BenchRow> benchSweep(vk::Context& ctx, const std::function<SceneDesc
     Renderer renderer(ctx, scene, scene.image.width, scene.image.height, meshes);
     Rendered r;
     r.setupMs = msSince(t0);
-    renderFrames(renderer, scene.camera, 1, 0.0, false, nullptr);
-    r.run = renderFrames(renderer, scene.camera, frames, 0.0, false, nullptr);
+    renderFrames(renderer, scene.camera, 1);
+    r.run = renderFrames(renderer, scene.camera, frames);
     r.image = readFinite(renderer, what);
     return r;
   };

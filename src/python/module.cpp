@@ -356,13 +356,7 @@ struct PyRenderer {
     d["surfaces"] = toNumpy(l.surfaces);
     d["depth"] = toNumpy(l.distance, 1).attr("reshape")(l.distance.height, l.distance.width);
     d["depth_media"] = toNumpy(l.mediaDistance, 1).attr("reshape")(l.mediaDistance.height, l.mediaDistance.width);
-    py::array_t<float> t({py::ssize_t(beauty.height), py::ssize_t(beauty.width), py::ssize_t(3)});
-    float* tp = t.mutable_data();
-    for (size_t i = 0; i < size_t(beauty.width) * size_t(beauty.height); ++i)
-      for (int c = 0; c < 3; ++c)
-        tp[i * 3 + size_t(c)] = (1.0f - l.volumes.pixels[i * 4 + 3]) * (1.0f - l.fog.pixels[i * 4 + 3]) *
-                                (1.0f - l.hazeAlpha.pixels[i * 4 + size_t(c)]);
-    d["transmittance"] = t;
+    d["transmittance"] = toNumpy(l.transmittance, 3);
     return d;
   }
 

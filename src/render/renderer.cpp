@@ -436,6 +436,12 @@ Renderer::Layers Renderer::renderLayers() {
     if (fog) fogPass(cmd, camera, layerTarget_, /*additive=*/false);
     if (!volumes_.empty()) volumePasses(cmd, camera, layerTarget_);
   });
+  out.transmittance = out.surfaces;
+  for (size_t i = 0; i < out.transmittance.pixels.size(); i += 4)
+    for (size_t c = 0; c < 4; ++c)
+      out.transmittance.pixels[i + c] = c == 3 ? 1.0f
+                                               : (1.0f - out.volumes.pixels[i + 3]) * (1.0f - out.fog.pixels[i + 3]) *
+                                                     (1.0f - out.hazeAlpha.pixels[i + c]);
   for (size_t i = 0; i < out.mediaDistance.pixels.size(); i += 4) {
     float* p = &out.mediaDistance.pixels[i];
     p[0] = p[3] > 0.0f ? p[0] / p[3] : float(NEBEL_NO_SURFACE);

@@ -62,6 +62,9 @@ class Renderer {
     // and preintegrated fog's pieces (the haze and PCP fog, which hide nothing of their own here, aside);
     // 1e10 where they are transparent. A: their opacity 1 - T.
     ImageRGBA mediaDistance;
+    // RGB: everything's transmittance per channel, (1 - volumes.a) (1 - fog.a) (1 - hazeAlpha), so
+    // frame = the media over nothing + transmittance x surfaces.
+    ImageRGBA transmittance;
   };
   Layers renderLayers();
   // A new image size: remakes the colour and depth targets (and the terrain's fog target), nothing
