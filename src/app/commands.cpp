@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/image_compare.h"
 #include "core/image_io.h"
+#include "core/progress.h"
 #include "core/scene.h"
 #include "core/temp_files.h"
 #include "core/tonemap.h"
@@ -79,41 +80,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
-
-// Progress on stderr for longer work, only on a terminal.
-// For runs of several frames (animations, series), never a single render or --quiet: frames done, the
-// rate and the time left; on a terminal one line rewritten (after the first second), else one line a
-// frame (a log, a render farm's job output).
-class Progress {
- public:
-  explicit Progress(bool enabled) : enabled_(enabled), tty_(::isatty(2)), start_(Clock::now()) {}
-  void update(const char* what, int done, int total) {
-    if (!enabled_ || total <= 1) return;
-    const double seconds = msSince(start_) / 1000.0;
-    const double rate = seconds > 0.0 ? done / seconds : 0.0;
-    const double left = rate > 0.0 ? (total - done) / rate : 0.0;
-    const std::string line = fmt::format("{} {}/{}, {:.2f} a second, {} left", what, done, total, rate, duration(left));
-    if (!tty_) {
-      std::fprintf(stderr, "nebel: %s\n", line.c_str());
-    } else if (seconds >= 1.0) {
-      std::fprintf(stderr, "\r%s\033[K", line.c_str());
-      shown_ = true;
-    }
-  }
-  ~Progress() {
-    if (shown_) std::fprintf(stderr, "\r\033[K");
-  }
-
- private:
-  static std::string duration(double s) {
-    if (s < 90.0) return fmt::format("{:.0f} s", s);
-    if (s < 5400.0) return fmt::format("{:.0f} min", s / 60.0);
-    return fmt::format("{:.1f} h", s / 3600.0);
-  }
-  bool enabled_, tty_;
-  bool shown_ = false;
-  Clock::time_point start_;
-};
 
 // Scene set-up shared by render and reference: the scene with command-line sizes, and its meshes.
 SceneDesc loadSceneFor(const std::string& file, const std::vector<std::string>& overrides, int width, int height) {
@@ -529,7 +495,9 @@ void renderPlan(const RenderOptions& o, const SceneDesc& scene, const RenderPlan
   size_t meshTets = 0, meshBytes = 0;
   double setupMs = 0.0;
   FrameTimes runTimes;  // over the whole run
-  Progress progress(!o.common.quiet);
+  // Several frames (an animation, a series): a line a frame, or one rewritten line on a terminal.
+  Progress progress("nebel", !plan.jobs.empty() && plan.jobs[0].step >= 0 ? "step" : "frame", int64_t(plan.jobs.size()),
+                    !o.common.quiet);
   for (size_t i = 0; i < plan.jobs.size(); ++i) {
     const RenderJob& job = plan.jobs[i];
     const SceneDesc jobScene = sceneOf(job);
@@ -595,7 +563,7 @@ void renderPlan(const RenderOptions& o, const SceneDesc& scene, const RenderPlan
     }
     if (ctx.validationMessageCount() > 0)
       fail("{} Vulkan validation message(s) while rendering {}", ctx.validationMessageCount(), what);
-    progress.update(job.step >= 0 ? "step" : "frame", int(i + 1), int(plan.jobs.size()));
+    progress.advance();
   }
   const FrameRun run = runTimes.run();
   if (encoder) encoder->finish();
@@ -631,7 +599,10 @@ int runReference(const ReferenceOptions& o) {
   const std::filesystem::path staged = stage.stage(output);
   std::vector<LatticeMesh> meshes = loadMeshes(scene, o.common.verbose);
   Clock::time_point t0 = Clock::now();
-  ImageRGBA image = renderReference(scene, meshes);
+  ImageRGBA image = [&] {  // the progress line cleared before the messages after it
+    Progress progress("nebel reference", "row", scene.image.height, !o.common.quiet, Progress::Lines::EachTenth);
+    return renderReference(scene, meshes, &progress);
+  }();
   checkFinite(image, o.scene);
   if (o.common.verbose) std::fprintf(stderr, "nebel: reference in %.0f ms\n", msSince(t0));
   writeImage(staged, image, DisplaySettings{scene.image.exposureEv, scene.image.tonemap});
@@ -777,7 +748,11 @@ std::vector<BenchRow> benchSweep(vk::Context& ctx, const std::function<SceneDesc
     if (it != references.end()) return it->second;
     SceneDesc refScene = sceneWith(joined(field, exactOverrides));
     Clock::time_point t0 = Clock::now();
-    ImageRGBA image = cpuReference ? renderReference(refScene, meshes) : renderSetting(refScene).image;
+    ImageRGBA image = [&] {
+      if (!cpuReference) return renderSetting(refScene).image;
+      Progress progress("nebel bench: reference", "row", refScene.image.height, !quiet, Progress::Lines::EachTenth);
+      return renderReference(refScene, meshes, &progress);
+    }();
     double maxRadiance = 0.0;
     for (size_t p = 0; p < image.pixels.size(); ++p)
       if (p % 4 != 3) maxRadiance = std::max(maxRadiance, double(image.pixels[p]));
@@ -788,6 +763,7 @@ std::vector<BenchRow> benchSweep(vk::Context& ctx, const std::function<SceneDesc
   };
 
   std::vector<BenchRow> rows;
+  Progress progress("nebel bench", "setting", int64_t(settings.size()), false);  // for its status: a line a setting below
   for (size_t i = 0; i < settings.size(); ++i) {
     const BenchSetting& b = settings[i];
     const auto& [reference, refMax] = referenceFor(b.field);
@@ -810,9 +786,9 @@ std::vector<BenchRow> benchSweep(vk::Context& ctx, const std::function<SceneDesc
                     fmt::format("{}", fmt::join(b.field, ";"));
     rows.push_back(row);
     if (!quiet)
-      std::fprintf(stderr, "nebel bench: [%zu/%zu] %-22s %9.2f ms  %9llu tets  %7llu prisms  max %.3g  rms %.3g  p99 %.3g\n",
-                   i + 1, settings.size(), b.name.c_str(), r.run.frameMs, (unsigned long long)r.run.stats.tets,
-                   (unsigned long long)r.run.stats.prisms, e.maxAbs, e.rms, e.p99);
+      std::fprintf(stderr, "nebel bench: [%s] %-22s %9.2f ms  %9llu tets  %7llu prisms  max %.3g  rms %.3g  p99 %.3g\n",
+                   progress.status(int64_t(i + 1), false).c_str(), b.name.c_str(), r.run.frameMs,
+                   (unsigned long long)r.run.stats.tets, (unsigned long long)r.run.stats.prisms, e.maxAbs, e.rms, e.p99);
   }
   return rows;
 }

@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
   refCmd->add_option("--height", ref.height, "Override image.height")->check(CLI::Range(1, 16384));
   refCmd->add_option("--set", ref.overrides, "Override a scene key: key.path=value (JSON value)");
   refCmd->add_flag("-v,--verbose", ref.common.verbose, "Print timings");
-  refCmd->add_flag("-q,--quiet", ref.common.quiet, "No progress output (accepted as by render)");
+  refCmd->add_flag("-q,--quiet", ref.common.quiet, "No progress output");
 
   nebel::BenchOptions bench;
   CLI::App* benchCmd = app.add_subcommand("bench", "Render a scene at a sweep of quality settings; time and error against the reference per setting, as CSV");
@@ -127,7 +127,7 @@ int main(int argc, char** argv) {
   mkcloudCmd->add_option("--size", mkcloud.size, "Voxels along the longest axis")->check(CLI::Range(8, 1024))->capture_default_str();
   mkcloudCmd->add_option("-o,--output", mkcloud.output, "Output OpenVDB file (.vdb)")->required();
   mkcloudCmd->add_option("--grid", mkcloud.grid, "Grid name in the output")->capture_default_str();
-  mkcloudCmd->add_flag("-q,--quiet", mkcloud.quiet, "No summary output");
+  mkcloudCmd->add_flag("-q,--quiet", mkcloud.quiet, "No progress or summary output");
   mkcloudCmd->footer("Example: nebel mkcloud --type cumulus --seed 7 --size 256 -o cumulus.vdb");
 
   CLI::App* devicesCmd = app.add_subcommand("devices", "List the Vulkan devices");

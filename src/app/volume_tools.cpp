@@ -4,6 +4,7 @@
 #include "app/commands.h"
 #include "app/outputs.h"
 #include "core/error.h"
+#include "core/progress.h"
 #include "volume/cloudgen.h"
 #include "volume/pvm.h"
 
@@ -47,7 +48,10 @@ int runMkcloud(const MkcloudOptions& o) {
   spec.type = parseCloudType(o.type);
   spec.seed = o.seed;
   spec.size = o.size;
-  const CloudResult r = writeCloudVdb(spec, o.output, o.grid);
+  const CloudResult r = [&] {  // voxel layers done, the rate and the time left; cleared before the summary
+    Progress progress("nebel mkcloud", "voxel layer", cloudLayout(spec).dims.z, !o.quiet, Progress::Lines::EachTenth);
+    return writeCloudVdb(spec, o.output, o.grid, &progress);
+  }();
   if (!o.quiet) {
     const CloudLayout& l = r.layout;
     std::printf("%s\n",

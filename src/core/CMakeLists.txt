@@ -9,6 +9,7 @@ add_library(nebel_core STATIC
   image_compare.cpp
   temp_files.cpp
   tonemap.cpp
+  progress.cpp
 )
 target_include_directories(nebel_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR})
 target_link_libraries(nebel_core PUBLIC glm::glm fmt::fmt nlohmann_json::nlohmann_json

@@ -206,7 +206,7 @@ glm::dvec4 ReferenceRenderer::tracePixel(const Camera& camera, double x, double 
   return glm::dvec4(media.radiance + T * behind, alphaFromTau(media.opticalDepth));
 }
 
-ImageRGBA ReferenceRenderer::render() const {
+ImageRGBA ReferenceRenderer::render(Progress* progress) const {
   const int w = scene_.image.width, h = scene_.image.height;
   const Camera camera = Camera::fromDesc(scene_.camera, w, h);
   ImageRGBA img;
@@ -219,12 +219,13 @@ ImageRGBA ReferenceRenderer::render() const {
       float* px = img.at(i, j);
       for (int k = 0; k < 4; ++k) px[k] = float(c[k]);
     }
+    if (progress) progress->advance();
   });
   return img;
 }
 
-ImageRGBA renderReference(const SceneDesc& scene, const std::vector<LatticeMesh>& meshes) {
-  return ReferenceRenderer(scene, meshes).render();
+ImageRGBA renderReference(const SceneDesc& scene, const std::vector<LatticeMesh>& meshes, Progress* progress) {
+  return ReferenceRenderer(scene, meshes).render(progress);
 }
 
 }  // namespace nebel

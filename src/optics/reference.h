@@ -19,6 +19,7 @@
 
 #include "core/camera.h"
 #include "core/image_io.h"
+#include "core/progress.h"
 #include "core/scene.h"
 #include "optics/segment.h"
 #include "volume/lattice_mesh.h"
@@ -54,8 +55,8 @@ class ReferenceRenderer {
   SegmentResult traceMedia(const glm::dvec3& eye, const glm::dvec3& dir, double t0, double t1) const;
   // One pixel sample at image point (x, y) in pixels: (rgb, alpha).
   glm::dvec4 tracePixel(const Camera& camera, double x, double y) const;
-  // The whole image (TBB over rows).
-  ImageRGBA render() const;
+  // The whole image (TBB over rows); `progress`, where given, counts the rows (its total: the height).
+  ImageRGBA render(Progress* progress = nullptr) const;
 
  private:
   struct Volume {
@@ -79,6 +80,6 @@ class ReferenceRenderer {
 };
 
 using ReferenceImage = ImageRGBA;  // rgba in ImageRGBA::pixels (w x h x 4, row 0 at the top)
-ImageRGBA renderReference(const SceneDesc& scene, const std::vector<LatticeMesh>& meshes);
+ImageRGBA renderReference(const SceneDesc& scene, const std::vector<LatticeMesh>& meshes, Progress* progress = nullptr);
 
 }  // namespace nebel

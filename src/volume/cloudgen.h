@@ -20,6 +20,7 @@
 #pragma once
 
 #include "core/enum_names.h"
+#include "core/progress.h"
 
 #include <glm/glm.hpp>
 
@@ -98,7 +99,9 @@ struct CloudResult {
 
 // `nebel mkcloud`: generates the cloud and writes an OpenVDB file with one FloatGrid `grid` (class fog
 // volume, values in [0, 1], zero voxels inactive; metadata cloud_type, cloud_seed), atomically (temporary
-// file + rename; nothing left on error). Implemented in vdb_write.cpp.
-CloudResult writeCloudVdb(const CloudSpec& spec, const std::filesystem::path& out, const std::string& grid = "density");
+// file + rename; nothing left on error). `progress` (optional) counts the voxel layers along z, of
+// cloudLayout(spec).dims.z. Implemented in vdb_write.cpp.
+CloudResult writeCloudVdb(const CloudSpec& spec, const std::filesystem::path& out, const std::string& grid = "density",
+                          Progress* progress = nullptr);
 
 }  // namespace nebel

@@ -39,7 +39,7 @@ struct FillStats {
 
 // Fills `tree` with value(i, j, k) for 0 <= (i, j, k) < dims; zeros stay inactive background.
 template <typename F>
-FillStats fillTree(openvdb::FloatTree& tree, const glm::ivec3& dims, const F& value) {
+FillStats fillTree(openvdb::FloatTree& tree, const glm::ivec3& dims, const F& value, Progress* progress = nullptr) {
   constexpr int D = int(LeafT::DIM);
   const int64_t bx = (dims.x + D - 1) / D, by = (dims.y + D - 1) / D, bz = (dims.z + D - 1) / D;
   FillStats stats;
@@ -77,6 +77,7 @@ FillStats fillTree(openvdb::FloatTree& tree, const glm::ivec3& dims, const F& va
       acc.addLeaf(leaf);  // the tree owns it now
       leaf = nullptr;
     }
+    if (progress) progress->advance(std::min<int64_t>(D, dims.z - kb * D));
   }
   if (stats.active == 0) stats.minValue = 0.0f;
   return stats;
@@ -114,10 +115,11 @@ openvdb::FloatGrid::Ptr gridFromPvm(const DenseVolume& volume, const std::string
   return grid;
 }
 
-openvdb::FloatGrid::Ptr gridFromCloud(const CloudField& field, const std::string& name, CloudResult* result) {
+openvdb::FloatGrid::Ptr gridFromCloud(const CloudField& field, const std::string& name, CloudResult* result,
+                                      Progress* progress) {
   auto grid = newFogGrid(name);
   const CloudLayout& l = field.layout();
-  const FillStats st = fillTree(grid->tree(), l.dims, [&](int i, int j, int k) { return field.densityAt(i, j, k); });
+  const FillStats st = fillTree(grid->tree(), l.dims, [&](int i, int j, int k) { return field.densityAt(i, j, k); }, progress);
   const openvdb::CoordBBox bbox = grid->evalActiveVoxelBoundingBox();
   const int minJ = st.active > 0 ? bbox.min().y() : 0;
   // Voxel (i, j, k) at x = (i + 1/2) v - nx v / 2, y = (j - minJ) v, z likewise: the lowest active layer
@@ -189,12 +191,12 @@ PvmImportResult importPvmToVdb(const fs::path& in, const fs::path& out, const st
   return r;
 }
 
-CloudResult writeCloudVdb(const CloudSpec& spec, const fs::path& out, const std::string& grid) {
+CloudResult writeCloudVdb(const CloudSpec& spec, const fs::path& out, const std::string& grid, Progress* progress) {
   if (grid.empty()) fail("--grid: the grid name must not be empty");
   CloudResult r;
   const auto t0 = std::chrono::steady_clock::now();
   const CloudField field(spec);
-  auto g = gridFromCloud(field, grid, &r);
+  auto g = gridFromCloud(field, grid, &r, progress);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   writeGridsAtomic({g}, out);
   return r;

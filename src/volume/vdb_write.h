@@ -18,8 +18,10 @@ namespace nebel {
 openvdb::FloatGrid::Ptr gridFromPvm(const DenseVolume& volume, const std::string& name);
 
 // Fog volume `name` of the cloud (layout in cloudgen.h; filled in parallel with TBB, deterministic).
-// If `result` is given it receives the statistics (not the timing).
-openvdb::FloatGrid::Ptr gridFromCloud(const CloudField& field, const std::string& name, CloudResult* result = nullptr);
+// If `result` is given it receives the statistics (not the timing); `progress`, where given, counts the
+// voxel layers along z (its total: the layout's dims.z).
+openvdb::FloatGrid::Ptr gridFromCloud(const CloudField& field, const std::string& name, CloudResult* result = nullptr,
+                                      Progress* progress = nullptr);
 
 // Writes the grids to `out` with openvdb::io::File through a temporary file in the same folder that is
 // renamed over `out` once complete; on any error the temporary is removed and a UserError naming `out`

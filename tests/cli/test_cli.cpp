@@ -590,6 +590,10 @@ TEST_F(Cli, BenchSweepsTheKnobsAndErrorsBehave) {
   for (size_t at = r.output.find("nebel bench: ["); at != std::string::npos; at = r.output.find("nebel bench: [", at + 1))
     ++progressLines;
   EXPECT_EQ(progressLines, csv.rows.size());
+  // Each with the settings done and the time left: the last one at the total, 0 s left.
+  const std::string n = std::to_string(csv.rows.size());
+  EXPECT_NE(r.output.find("nebel bench: [1/" + n + ", "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("nebel bench: [" + n + "/" + n + ", 0 s left] "), std::string::npos) << r.output;
   auto err = [&](const std::string& setting, const char* column) {
     return bySetting.count(setting) ? std::stod(bySetting[setting].at(column)) : -1.0;
   };

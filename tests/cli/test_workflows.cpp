@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <sstream>
 
 namespace fs = std::filesystem;
 using nebel::test::Result;
@@ -322,6 +323,44 @@ const std::vector<float>& channelOf(const nebel::ExrLayers& e, const std::string
   auto it = e.channels.find(name);
   EXPECT_NE(it, e.channels.end()) << "no channel " << name;
   return it == e.channels.end() ? none : it->second;
+}
+
+
+// Long work besides animations: `nebel reference` counts rows and `nebel mkcloud` voxel layers, a line
+// a tenth off a terminal (NEBEL_PROGRESS_DELAY=0: from the start; by default only after a second, so a
+// quick run writes nothing), each with the rate and the time left, ending at the total; --quiet: none.
+TEST_F(Workflows, ProgressOfReferenceAndMkcloud) {
+  write("s.json", flight());
+  auto lines = [](const std::string& out, const std::string& prefix) {
+    std::vector<std::string> found;
+    std::istringstream in(out);
+    for (std::string l; std::getline(in, l);)
+      if (l.rfind(prefix, 0) == 0) found.push_back(l);
+    return found;
+  };
+  Result ref = run("reference " + p("s.json") + " -o " + p("r.exr") + " --height 40", "NEBEL_PROGRESS_DELAY=0");
+  ASSERT_EQ(ref.exitCode, 0) << ref.output;
+  std::vector<std::string> rows = lines(ref.output, "nebel reference: row ");
+  ASSERT_EQ(rows.size(), 10u) << ref.output;
+  EXPECT_EQ(rows.back().rfind("nebel reference: row 40/40, ", 0), 0u) << rows.back();
+  for (const std::string& l : rows) EXPECT_NE(l.find(" a second, "), std::string::npos) << l;
+  EXPECT_NE(rows.front().find(" left"), std::string::npos) << rows.front();
+  Result quiet = run("reference " + p("s.json") + " -o " + p("q.exr") + " --quiet", "NEBEL_PROGRESS_DELAY=0");
+  ASSERT_EQ(quiet.exitCode, 0);
+  EXPECT_EQ(quiet.output, "");
+  Result quick = run("reference " + p("s.json") + " -o " + p("d.exr"));  // well under the default second
+  ASSERT_EQ(quick.exitCode, 0);
+  EXPECT_EQ(quick.output, "");
+
+  Result cloud = run("mkcloud --size 24 -o " + p("c.vdb"), "NEBEL_PROGRESS_DELAY=0");
+  ASSERT_EQ(cloud.exitCode, 0) << cloud.output;
+  std::vector<std::string> layers = lines(cloud.output, "nebel mkcloud: voxel layer ");
+  ASSERT_FALSE(layers.empty()) << cloud.output;
+  EXPECT_LE(layers.size(), 10u);
+  EXPECT_EQ(layers.back().rfind("nebel mkcloud: voxel layer 24/24, ", 0), 0u) << layers.back();
+  Result cloudQuiet = run("mkcloud --size 24 --quiet -o " + p("q.vdb"), "NEBEL_PROGRESS_DELAY=0");
+  ASSERT_EQ(cloudQuiet.exitCode, 0);
+  EXPECT_EQ(cloudQuiet.output, "");
 }
 
 }  // namespace
