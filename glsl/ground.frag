@@ -1,13 +1,14 @@
 #version 460
 // The ground plane: shaded like any opaque surface, but its depth is the exact ray-plane hit of the
 // pixel centre (the quad reaching the far plane is huge, and interpolating depth across it loses the
-// precision that clipping volumes against it needs).
+// precision that clipping volumes against it needs). Seen through the haze, as the terrain is.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 #include "shading.glsl"
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
 #include "view_ray.glsl"
+#include "haze.glsl"
 layout(location = 0) in vec3 inRelative;
 layout(location = 1) in vec3 inNormal;
 layout(location = 2) in vec4 inAlbedo;
@@ -25,8 +26,5 @@ void main() {
     vec2 cell = floor(world / checker);
     if ((int(cell.x + cell.y) & 1) != 0) albedo *= 0.6;
   }
-  const int layer = int(frame.layer.x);
-  if (layer == NEBEL_LAYER_DISTANCE) outColor = vec4(t * length(dir), 0.0, 0.0, 0.0);
-  else if (layer != NEBEL_LAYER_FRAME) outColor = vec4(0.0);  // the haze does not reach the ground plane
-  else outColor = vec4(surfaceRadiance(frame, albedo, normalize(inNormal)), 0.0);
+  outColor = hazedSurface(surfaceRadiance(frame, albedo, normalize(inNormal)), t * dir);
 }

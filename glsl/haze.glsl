@@ -35,4 +35,30 @@ vec3 hazeSource(vec3 dir) {
   return s;
 }
 
+// The opaque pass's output for a surface of radiance L at camera-relative point p, in the frame's layer
+// mode: L T + S (1 - T), alpha the mean of 1 - T over R, G, B (the haze is a medium in front of it).
+vec4 hazedSurface(vec3 radiance, vec3 p) {
+  const int layer = int(frame.layer.x);
+  if (layer == NEBEL_LAYER_DISTANCE) return vec4(length(p), 0.0, 0.0, 0.0);
+  if (!hazeOn()) return layer == NEBEL_LAYER_FRAME ? vec4(radiance, 0.0) : vec4(0.0);
+  vec3 scattered = oneMinusExp(hazeOpticalDepth(p));  // 1 - T
+  if (layer == NEBEL_LAYER_HAZE_ALPHA) return vec4(scattered, 0.0);
+  vec3 source = hazeSource(normalize(p));
+  if (layer == NEBEL_LAYER_HAZE_SCATTER) return vec4(source * scattered, 0.0);
+  return vec4(radiance * (1.0 - scattered) + source * scattered, (scattered.r + scattered.g + scattered.b) / 3.0);
+}
+
+// A medium's piece seen through the haze: a piece at camera-relative point p of premultiplied radiance C
+// and optical depth tau becomes
+//     T C + (1 - exp(-tau)) S (1 - T),   T = the haze's transmittance from the eye to p,
+// composited as before (alpha unchanged). Over the opaque pass's L_s T_s + S (1 - T_s), pieces blended
+// back to front this way give exactly the integral of the summed medium (haze + the pieces) along the
+// ray, to the haze's variation across one piece: the over operator attenuates the haze behind a piece
+// by its alpha, and the second term puts back what the haze in front of it scatters, unattenuated by
+// the piece (docs/architecture.md, "One atmosphere"). `source` = hazeSource(ray direction).
+vec3 hazedPiece(vec3 radiance, float tau, vec3 p, vec3 source) {
+  vec3 scattered = oneMinusExp(hazeOpticalDepth(p));
+  return radiance * (1.0 - scattered) + (1.0 - exp(-tau)) * source * scattered;
+}
+
 #endif

@@ -15,27 +15,6 @@ layout(location = 2) in vec4 inAlbedo;  // xy: texture coordinates
 layout(location = 0) out vec4 outColor;
 
 void main() {
-  const int layer = int(frame.layer.x);
-  if (layer == NEBEL_LAYER_DISTANCE) {
-    outColor = vec4(length(inRelative), 0.0, 0.0, 0.0);
-    return;
-  }
   vec3 albedo = texture(albedoTexture, inAlbedo.xy).rgb;
-  vec3 radiance = surfaceRadiance(frame, albedo, normalize(inNormal));
-  if (!hazeOn()) {
-    outColor = layer == NEBEL_LAYER_FRAME ? vec4(radiance, 0.0) : vec4(0.0);
-    return;
-  }
-  vec3 tau = hazeOpticalDepth(inRelative);
-  vec3 scattered = oneMinusExp(tau);  // 1 - T
-  if (layer == NEBEL_LAYER_HAZE_ALPHA) {
-    outColor = vec4(scattered, 0.0);
-    return;
-  }
-  if (layer == NEBEL_LAYER_HAZE_SCATTER) {
-    outColor = vec4(hazeSource(normalize(inRelative)) * scattered, 0.0);
-    return;
-  }
-  radiance = radiance * (1.0 - scattered) + hazeSource(normalize(inRelative)) * scattered;
-  outColor = vec4(radiance, (scattered.r + scattered.g + scattered.b) / 3.0);
+  outColor = hazedSurface(surfaceRadiance(frame, albedo, normalize(inNormal)), inRelative);
 }

@@ -19,6 +19,7 @@
 
 layout(set = 0, binding = NEBEL_VOL_FRAME) uniform Frame { FrameUniforms frame; };
 #include "view_ray.glsl"
+#include "haze.glsl"
 layout(set = 0, binding = NEBEL_VOL_UNIFORMS) uniform Volume { VolumeUniforms volume; };
 #include "volume_source.glsl"
 layout(set = 0, binding = NEBEL_VOL_DEPTH) uniform sampler2D opaqueDepth;
@@ -160,6 +161,10 @@ vec3 mediaDepthWeight(float ta, float tb, float metresPerDepth, float tau) {
   return vec3(0.5 * (ta + tb) * metresPerDepth * (1.0 - exp(-tau)));
 }
 
+// The haze in front of the media (haze.glsl hazedPiece): in the frame itself and in its layers of
+// radiance, not in the distance layers.
+bool hazeOnMedia() { return hazeOn() && int(frame.layer.x) != NEBEL_LAYER_MEDIA_DEPTH; }
+
 #if NEBEL_PRIMITIVE >= 1
 // A cell's 8 corners, corner k at cell + (k & 1, (k >> 1) & 1, (k >> 2) & 1): x the scalar (or the
 // density f), yzw a lit cloud's g (unused otherwise: the compiler drops it with kCloud off).
@@ -258,6 +263,7 @@ void main() {
   vec3 radiance = vec3(0.0);
   float tau = 0.0;
   integrateCell(k, o, d, a, b, kuhnValue(k, o + a * d), metresPerDepth, radiance, tau);
+  if (hazeOnMedia()) radiance = hazedPiece(radiance, tau, (0.5 * (a + b)) * dir, hazeSource(normalize(dir)));
   outColor = fragmentColor(radiance, tau);
 }
 #elif NEBEL_PRIMITIVE == 2
@@ -324,6 +330,8 @@ void main() {
   k.c4 = brickCorner(c + ivec3(0, 0, 1), z0, shift), k.c5 = brickCorner(c + ivec3(1, 0, 1), z0, shift);
   k.c6 = brickCorner(c + ivec3(0, 1, 1), z0, shift), k.c7 = brickCorner(c + ivec3(1, 1, 1), z0, shift);
   vec4 v = kuhnValue(k, o - vec3(c) + a * d);  // the field where the ray enters
+  const bool haze = hazeOnMedia();
+  const vec3 hazeLight = haze ? hazeSource(normalize(dir)) : vec3(0.0);
   for (int n = 0; n < maxCells; ++n) {
     float tExit = min(min(tNext.x, tNext.y), tNext.z);
     float tb = min(tExit, b);
@@ -332,7 +340,17 @@ void main() {
       // A cell whose 8 corners are 0 is not in the mesh (lattice_mesh.h): nothing to integrate.
       bool empty = all(equal(vec4(k.c0.x, k.c1.x, k.c2.x, k.c3.x), vec4(0.0))) &&
                    all(equal(vec4(k.c4.x, k.c5.x, k.c6.x, k.c7.x), vec4(0.0)));
-      v = empty ? kuhnValue(k, oc + tb * d) : integrateCell(k, oc, d, t, tb, v, metresPerDepth, light, tau);
+      if (empty) {
+        v = kuhnValue(k, oc + tb * d);
+      } else if (haze) {  // the cell's pieces composited, then seen through the haze at its middle
+        vec3 cellLight = vec3(0.0);
+        float cellTau = 0.0;
+        v = integrateCell(k, oc, d, t, tb, v, metresPerDepth, cellLight, cellTau);
+        light += exp(-tau) * hazedPiece(cellLight, cellTau, (0.5 * (t + tb)) * dir, hazeLight);
+        tau += cellTau;
+      } else {
+        v = integrateCell(k, oc, d, t, tb, v, metresPerDepth, light, tau);
+      }
       t = tb;
     }
     if (tExit >= b || tau > kStopDepth) break;
@@ -402,6 +420,7 @@ void main() {
 
   vec4 seg = kCloud ? integrateCloud(s0, s1, mix(gf, gb, fa), mix(gf, gb, fb), len) : integratePiece(s0, s1, len);
   if (int(frame.layer.x) == NEBEL_LAYER_MEDIA_DEPTH) seg.rgb = mediaDepthWeight(a, b, metresPerDepth, seg.a);
+  if (hazeOnMedia()) seg.rgb = hazedPiece(seg.rgb, seg.a, (0.5 * (a + b)) * dir, hazeSource(normalize(dir)));
   outColor = fragmentColor(seg.rgb, seg.a);
 }
 #endif  // NEBEL_PRIMITIVE

@@ -786,7 +786,6 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     Reader r = child(root, "haze", {"density", "scale_height", "rayleigh", "sea_level"});
     HazeDesc& h = scene.haze;
     h.enabled = true;
-    if (!scene.terrain.enabled) fail("{}: 'haze' lies over a terrain: the scene needs a \"terrain\"", r.whereSelf());
     h.density = r.numberIn("density", h.density, 0.0, 1e9, false, false);
     h.scaleHeightMetres = r.numberIn("scale_height", h.scaleHeightMetres, 1.0, 1e9, false, false);
     glm::dvec3 b = r.vector<3>("rayleigh", h.rayleigh);

@@ -275,7 +275,8 @@ TEST(Scene, HazeKeysDefaultsAndErrors) {
   EXPECT_NE(hazeError(R"({"rayleigh": [1e-5, 0]})").find("haze.rayleigh"), std::string::npos);
   EXPECT_NE(hazeError(R"({"sea_level": "low"})").find("haze.sea_level: must be a number"), std::string::npos);
   EXPECT_NE(hazeError(R"({"scale_hieght": 10})").find("did you mean 'scale_height'"), std::string::npos);
-  EXPECT_NE(errorOf(R"({"haze": {}})").find("needs a \"terrain\""), std::string::npos);
+  // Haze needs no terrain: it lies in front of volumes and the ground plane too.
+  EXPECT_TRUE(parse(R"({"haze": {}})").haze.enabled);
 }
 
 TEST(Scene, QualitySpeedAccuracyKeys) {

@@ -4,8 +4,10 @@
 // method the same. Extra fog layers (fog.layers: a base of their own, never drawn, and
 // their own LOD) against the same closed form, seen from below, from inside and from above.
 #include "gpu_test.h"
+#include "volume_scenes.h"
 
 #include "core/camera.h"
+#include "core/enum_names.h"
 
 #include <cmath>
 #include <filesystem>
@@ -454,6 +456,108 @@ TEST_F(Haze, AttenuatesTheFogInFrontOfTheTerrain) {
   // change of the optical depth across the 10 m layer (measured 4e-5).
   EXPECT_LT(maxRel, 3e-4);
   std::printf("fog through haze: max relative error %.2e\n", maxRel);
+}
+
+// A uniform box volume between the eye and the hazy terrain (the scene above): the haze attenuates and
+// in-scatters in front of the volume, inside it and behind it, as one medium with the volume's emission
+// and extinction. Expected per pixel: the summed medium integrated along the ray, front to back: the
+// haze alone up to the box (closed form), haze + volume inside it (Simpson, 2000 steps: the integrand
+// is smooth), haze alone to the terrain, then the surface. Every primitive, method exact. Tolerance:
+// the exact method's 1e-3 (the volume's own quadrature; the haze taken per cell at its middle varies by
+// beta x the cell's 20 m, ~2e-2 x 1e-3 of optical depth, far less).
+TEST_F(Haze, IsOneMediumWithAVolumeInFrontOfTheTerrain) {
+  SceneDesc s = hazeScene(false);
+  const glm::dvec3 lo(-60.0, 60.0, -360.0);
+  const glm::ivec3 n(7, 6, 7);
+  const double voxel = 20.0;
+  const glm::dvec3 hi = lo + glm::dvec3(n - 1) * voxel;
+  const glm::vec3 e(0.004f, 0.003f, 0.002f);
+  const float rho = 0.01f;
+  std::vector<LatticeMesh> meshes{test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, lo)};
+  VolumeDesc v;
+  v.file = "in-memory";
+  // The mesh has a margin of one voxel where s falls to 0 outside the active box: transfer functions
+  // that are 0 below s = 1 - 1e-3 leave the box [lo, hi] as the medium (the margin adds at most 1e-3 of
+  // a voxel at half the medium's strength, 1e-2 m of a path of ~100 m: 1e-4; and float rounding of s,
+  // ~1e-7, changes e(s) by 1e-4 of itself on that slope).
+  v.emission.knots = {0.0f, 1.0f - 1e-3f, 1.0f};
+  v.emission.values = {glm::vec3(0.0f), glm::vec3(0.0f), e};
+  v.absorption.knots = {0.0f, 1.0f - 1e-3f, 1.0f};
+  v.absorption.values = {0.0f, 0.0f, rho};
+  v.method = VolumeMethod::Exact;
+  s.volumes.push_back(v);
+
+  Camera cam = Camera::fromDesc(s.camera, s.image.width, s.image.height);
+  const glm::dvec3 albedo(s.terrain.albedo), ambient(s.ambient), sunDir(s.sun.direction);
+  const glm::dvec3 sun = glm::dvec3(s.sun.color) * double(s.sun.intensity);
+  const glm::dvec3 surface = albedo * (ambient + sun * std::max(sunDir.y, 0.0));
+  const HazeDesc& h = s.haze;
+  const glm::dvec3 atEye = h.density * h.rayleigh * std::exp(-(s.camera.position.y - h.seaLevelMetres) / h.scaleHeightMetres);
+  ImageRGBA want{s.image.width, s.image.height, std::vector<float>(size_t(s.image.width) * s.image.height * 4, 0.0f)};
+  int throughBox = 0;
+  for (int y = 0; y < want.height; ++y)
+    for (int x = 0; x < want.width; ++x) {
+      const glm::dvec3 d = glm::normalize(cam.rayDirection(x + 0.5, y + 0.5));
+      const glm::dvec3 eye = s.camera.position;
+      double ta = 0.0, tb = 1e30;  // the ray in the box (slabs)
+      for (int a = 0; a < 3; ++a) {
+        double u = (lo[a] - eye[a]) / d[a], w = (hi[a] - eye[a]) / d[a];
+        ta = std::max(ta, std::min(u, w));
+        tb = std::min(tb, std::max(u, w));
+      }
+      const double tg = eye.y / -d.y;
+      if (!(tb > ta)) ta = tb = tg;  // no box: haze to the ground
+      throughBox += ta < tb;
+      const double c2 = glm::dot(d, sunDir);
+      const glm::dvec3 source = 0.5 * ambient + sun * (3.0 / 16.0) * (1.0 + c2 * c2);
+      auto hazeTau = [&](double t0, double t1) {  // the closed form over [t0, t1]
+        auto from0 = [&](double t) {
+          double xx = t * d.y / h.scaleHeightMetres;
+          return atEye * (t * (std::abs(xx) < 1e-8 ? 1.0 : -std::expm1(-xx) / xx));
+        };
+        return from0(t1) - from0(t0);
+      };
+      glm::dvec3 L(0.0), tau(0.0);
+      auto hazeOnly = [&](double t0, double t1) {
+        glm::dvec3 dt = hazeTau(t0, t1);
+        for (int c = 0; c < 3; ++c) L[c] += std::exp(-tau[c]) * source[c] * -std::expm1(-dt[c]);
+        tau += dt;
+      };
+      hazeOnly(0.0, ta);
+      if (tb > ta) {  // Simpson over the box: E = beta S + e, K = beta + rho
+        const int steps = 2000;
+        const double hstep = (tb - ta) / steps;
+        auto beta = [&](double t) { return atEye * std::exp(-t * d.y / h.scaleHeightMetres); };
+        glm::dvec3 inner(0.0);
+        auto integrand = [&](double t) {
+          glm::dvec3 tt = tau + hazeTau(ta, t) + double(rho) * (t - ta);
+          glm::dvec3 E = beta(t) * source + glm::dvec3(e);
+          return glm::dvec3(E.x * std::exp(-tt.x), E.y * std::exp(-tt.y), E.z * std::exp(-tt.z));
+        };
+        for (int i = 0; i <= steps; ++i) {
+          double w = (i == 0 || i == steps) ? 1.0 : (i % 2 ? 4.0 : 2.0);
+          inner += w * integrand(ta + i * hstep);
+        }
+        L += inner * (hstep / 3.0);
+        tau += hazeTau(ta, tb) + double(rho) * (tb - ta);
+      }
+      hazeOnly(tb, tg);
+      for (int c = 0; c < 3; ++c) want.at(x, y)[c] = float(L[c] + std::exp(-tau[c]) * surface[c]);
+    }
+  ASSERT_GT(throughBox, 200);  // the box covers a good part of the view
+  for (VolumePrimitive p : {VolumePrimitive::Bricks, VolumePrimitive::Cells, VolumePrimitive::Tets}) {
+    SceneDesc sp = s;
+    sp.quality.primitive = p;
+    ImageRGBA got = test::renderGpu(*ctx, sp, nullptr, meshes);
+    double maxRel = 0.0;
+    for (int y = 0; y < got.height; ++y)
+      for (int x = 0; x < got.width; ++x)
+        for (int c = 0; c < 3; ++c)
+          maxRel = std::max(maxRel, std::abs(double(got.at(x, y)[c]) - want.at(x, y)[c]) / want.at(x, y)[c]);
+    EXPECT_LT(maxRel, 1e-3) << enumName(p);
+    if (maxRel > 1e-3) test::writeDiff("haze-volume", got, want);
+    std::printf("haze and a volume, %s: max relative error %.2e\n", std::string(enumName(p)).c_str(), maxRel);
+  }
 }
 
 // The Yukon demo (64 x 64, ground fog and sky layer, the eye inside the sky layer, fog behind hills):
