@@ -15,6 +15,7 @@ layout(location = 1) in float inThickness;
 layout(location = 0) out vec4 outColor;
 
 void main() {
+  if (int(fog.emission.w) != NEBEL_FOG_SLICE_ALL) discard;  // a maximum mixes with nothing: no slices
   float tOpaque = planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r);
   if (1.0 / gl_FragCoord.w > tOpaque * (1.0 + 1e-5)) discard;  // this exit point lies behind the surface
   vec3 value = fog.emission.rgb * max(inThickness, 0.0);

@@ -10,6 +10,7 @@
 layout(set = 0, binding = NEBEL_FOG_FRAME) uniform Frame { FrameUniforms frame; };
 #include "view_ray.glsl"
 #include "haze.glsl"
+#include "media_box.glsl"
 
 layout(set = 0, binding = NEBEL_FOG_DEPTH) uniform sampler2D opaqueDepth;
 layout(push_constant) uniform Push { FogPush fog; };
@@ -29,8 +30,23 @@ void main() {
     else if (p.w > 0.0) discard;  // parallel and outside
   }
   if (!(tOut > tIn)) discard;
-  vec3 added = fog.emission.rgb * ((tOut - tIn) * length(dir));
+  const int slice = int(fog.emission.w);
+  float moment = 0.0;
+  if (slice != NEBEL_FOG_SLICE_ALL) {
+    // A slice of the depth (media_box.glsl): the segment's part in it, and in alpha its depth moment
+    // inside the box's range [a, b], u = t - a (the first for the middle slice, the second for the
+    // front one), weighted like the radiance.
+    vec2 box = mediaBoxRange(dir);
+    float u0 = clamp(tIn, box.x, max(box.y, box.x)) - box.x, u1 = clamp(tOut, box.x, max(box.y, box.x)) - box.x;
+    moment = slice == NEBEL_FOG_SLICE_FRONT ? (u1 * u1 * u1 - u0 * u0 * u0) / 3.0 : (u1 * u1 - u0 * u0) / 2.0;
+    vec2 range = fogSlice(slice, dir);
+    float a = max(tIn, range.x), b = min(tOut, range.y);
+    if (!(b > a) && moment == 0.0) discard;
+    tIn = a;
+    tOut = max(b, a);
+  }
+  vec3 perDepth = fog.emission.rgb * length(dir);
   // Haze between the eye and the fog: its transmittance at the segment's midpoint.
-  if (hazeOn()) added *= 1.0 - oneMinusExp(hazeOpticalDepth(dir * (0.5 * (tIn + tOut))));
-  outColor = vec4(added, 0.0);
+  if (hazeOn()) perDepth *= 1.0 - oneMinusExp(hazeOpticalDepth(dir * (0.5 * (tIn + tOut))));
+  outColor = vec4(perDepth * (tOut - tIn), (perDepth.r + perDepth.g + perDepth.b) * moment);
 }

@@ -37,6 +37,10 @@ struct FrameUniforms {
   vec4 ground;            // x = ground height - eye height, y = checker metres (0 = off), z = 1 when enabled
   vec4 hazeEye;           // haze (glsl/haze.glsl): rgb = extinction per metre at the eye, w = 1 / scale height (0 = off)
   vec4 layer;             // x: what the opaque pass writes (render layers, Renderer::renderLayers): NEBEL_LAYER_*
+  // The media box (glsl/media_box.glsl): camera-relative bounds of every volume; mediaBoxMin.w = 1 when
+  // the fog in front of the media is drawn (fog and volumes in one scene: NEBEL_VOL_FOG_FRONT, _MID).
+  vec4 mediaBoxMin;
+  vec4 mediaBoxMax;
 };
 
 // FrameUniforms.layer.x: the frame (0), or one of the opaque pass's render layers.
@@ -121,7 +125,9 @@ struct VolumeVertex {
                                // stacked along z (src/render/brick_source.h)
 #define NEBEL_VOL_RADIANCE_GRID 14  // sampler3D: bricks of a lit cloud, g at every lattice point (a copy
                                     // of the radiance buffer; a texel fetch costs lavapipe less than a load)
-#define NEBEL_VOL_BINDINGS 15
+#define NEBEL_VOL_FOG_FRONT 15  // sampler2D: rgb the PCP fog's radiance from near to the media box (media_box.glsl)
+#define NEBEL_VOL_FOG_MID 16    // sampler2D: rgb the PCP fog's radiance inside the media box's depth range
+#define NEBEL_VOL_BINDINGS 17
 
 // Where a volume's primitives come from (NEBEL_TET_SOURCE of the classify and raster shaders).
 #define NEBEL_SOURCE_LATTICE 0   // the lattice mesh: culled, keyed and sorted on the GPU every frame
@@ -195,8 +201,11 @@ struct FogPrism {
   vec4 planes[5];
 };
 struct FogPush {
-  vec4 emission;  // rgb radiance per metre
+  vec4 emission;  // rgb radiance per metre; w: the depth range drawn, NEBEL_FOG_SLICE_*
 };
+#define NEBEL_FOG_SLICE_ALL 0    // [near, the opaque surface]: the frame's fog
+#define NEBEL_FOG_SLICE_FRONT 1  // [near, where the ray enters the media box]
+#define NEBEL_FOG_SLICE_MID 2    // [entry, exit] of the media box
 
 // ---- nebel view's present pass (src/viewer/present_pass.cpp, glsl/present.frag).
 struct PresentPush {

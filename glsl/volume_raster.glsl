@@ -20,9 +20,13 @@
 layout(set = 0, binding = NEBEL_VOL_FRAME) uniform Frame { FrameUniforms frame; };
 #include "view_ray.glsl"
 #include "haze.glsl"
+#include "media_box.glsl"
 layout(set = 0, binding = NEBEL_VOL_UNIFORMS) uniform Volume { VolumeUniforms volume; };
 #include "volume_source.glsl"
 layout(set = 0, binding = NEBEL_VOL_DEPTH) uniform sampler2D opaqueDepth;
+// The PCP fog in front of the media box and inside its depth range (media_box.glsl; 1x1 black without).
+layout(set = 0, binding = NEBEL_VOL_FOG_FRONT) uniform sampler2D fogFront;
+layout(set = 0, binding = NEBEL_VOL_FOG_MID) uniform sampler2D fogMid;
 #define NEBEL_TRANSFER_SET 0
 #define NEBEL_TRANSFER_BINDING NEBEL_VOL_TRANSFER
 #include "optics.glsl"
@@ -161,9 +165,52 @@ vec3 mediaDepthWeight(float ta, float tb, float metresPerDepth, float tau) {
   return vec3(0.5 * (ta + tb) * metresPerDepth * (1.0 - exp(-tau)));
 }
 
-// The haze in front of the media (haze.glsl hazedPiece): in the frame itself and in its layers of
+// What lies in front of a piece and mixes with it (docs/architecture.md, "One atmosphere"): the haze
+// (haze.glsl hazedPiece) and the PCP fog (media_box.glsl), in the frame itself and in its layers of
 // radiance, not in the distance layers.
-bool hazeOnMedia() { return hazeOn() && int(frame.layer.x) != NEBEL_LAYER_MEDIA_DEPTH; }
+struct InFront {
+  bool haze, fog;
+  vec3 hazeLight;  // hazeSource of the ray
+  vec2 box;        // the media box's depth range on the ray
+  vec2 span;       // where the fog lies inside it (fogSpan)
+  vec3 fogFront, fogMid;
+};
+
+InFront inFrontOf(vec3 dir) {
+  InFront f;
+  const bool radiance = int(frame.layer.x) != NEBEL_LAYER_MEDIA_DEPTH;
+  f.haze = radiance && hazeOn();
+  f.fog = radiance && fogMixOn();
+  f.hazeLight = f.haze ? hazeSource(normalize(dir)) : vec3(0.0);
+  f.box = f.fog ? mediaBoxRange(dir) : vec2(0.0);
+  vec4 front = f.fog ? texelFetch(fogFront, ivec2(gl_FragCoord.xy), 0) : vec4(0.0);
+  vec4 mid = f.fog ? texelFetch(fogMid, ivec2(gl_FragCoord.xy), 0) : vec4(0.0);
+  f.fogFront = front.rgb;
+  f.fogMid = mid.rgb;
+  f.span = fogSpan(f.box, front, mid);
+  return f;
+}
+
+bool mixes(InFront f) { return f.haze || f.fog; }
+
+// Where a piece from ta to tb of optical depth tau takes the fog in front of it: at the fraction
+// w = 1/tau - 1/(e^tau - 1) of its length (1/2 as tau -> 0, its entry as tau grows), so that its own
+// fog, given back up to there and attenuated by its alpha beyond, sums to the exact integral for fog
+// uniform across the piece, (1 - e^-tau) / rho (the midpoint would be second order: 1 + tau^2 / 12).
+float fogPoint(float ta, float tb, float tau) {
+  float w = tau < 0.05 ? 0.5 - tau * (1.0 / 12.0 - tau * tau / 720.0) : 1.0 / tau - 1.0 / (exp(tau) - 1.0);
+  return ta + (tb - ta) * w;
+}
+
+// A piece of premultiplied radiance C and optical depth tau from planar depth ta to tb as drawn: seen
+// through the haze in front of it (at its middle), and given back the fog in front of it that its
+// opacity would hide (C + alpha F(t): the fog is drawn first, whole, and the over operator attenuates
+// all of it).
+vec3 mixedPiece(InFront f, vec3 radiance, float tau, float ta, float tb, vec3 dir) {
+  if (f.haze) radiance = hazedPiece(radiance, tau, (0.5 * (ta + tb)) * dir, f.hazeLight);
+  if (f.fog) radiance += (1.0 - exp(-tau)) * fogBefore(fogPoint(ta, tb, tau), f.box, f.span, f.fogFront, f.fogMid);
+  return radiance;
+}
 
 #if NEBEL_PRIMITIVE >= 1
 // A cell's 8 corners, corner k at cell + (k & 1, (k >> 1) & 1, (k >> 2) & 1): x the scalar (or the
@@ -263,7 +310,8 @@ void main() {
   vec3 radiance = vec3(0.0);
   float tau = 0.0;
   integrateCell(k, o, d, a, b, kuhnValue(k, o + a * d), metresPerDepth, radiance, tau);
-  if (hazeOnMedia()) radiance = hazedPiece(radiance, tau, (0.5 * (a + b)) * dir, hazeSource(normalize(dir)));
+  InFront inFront = inFrontOf(dir);
+  if (mixes(inFront)) radiance = mixedPiece(inFront, radiance, tau, a, b, dir);
   outColor = fragmentColor(radiance, tau);
 }
 #elif NEBEL_PRIMITIVE == 2
@@ -330,8 +378,8 @@ void main() {
   k.c4 = brickCorner(c + ivec3(0, 0, 1), z0, shift), k.c5 = brickCorner(c + ivec3(1, 0, 1), z0, shift);
   k.c6 = brickCorner(c + ivec3(0, 1, 1), z0, shift), k.c7 = brickCorner(c + ivec3(1, 1, 1), z0, shift);
   vec4 v = kuhnValue(k, o - vec3(c) + a * d);  // the field where the ray enters
-  const bool haze = hazeOnMedia();
-  const vec3 hazeLight = haze ? hazeSource(normalize(dir)) : vec3(0.0);
+  const InFront inFront = inFrontOf(dir);
+  const bool mixing = mixes(inFront);
   for (int n = 0; n < maxCells; ++n) {
     float tExit = min(min(tNext.x, tNext.y), tNext.z);
     float tb = min(tExit, b);
@@ -342,11 +390,11 @@ void main() {
                    all(equal(vec4(k.c4.x, k.c5.x, k.c6.x, k.c7.x), vec4(0.0)));
       if (empty) {
         v = kuhnValue(k, oc + tb * d);
-      } else if (haze) {  // the cell's pieces composited, then seen through the haze at its middle
+      } else if (mixing) {  // the cell's pieces composited, then mixed with what lies in front at its middle
         vec3 cellLight = vec3(0.0);
         float cellTau = 0.0;
         v = integrateCell(k, oc, d, t, tb, v, metresPerDepth, cellLight, cellTau);
-        light += exp(-tau) * hazedPiece(cellLight, cellTau, (0.5 * (t + tb)) * dir, hazeLight);
+        light += exp(-tau) * mixedPiece(inFront, cellLight, cellTau, t, tb, dir);
         tau += cellTau;
       } else {
         v = integrateCell(k, oc, d, t, tb, v, metresPerDepth, light, tau);
@@ -420,7 +468,8 @@ void main() {
 
   vec4 seg = kCloud ? integrateCloud(s0, s1, mix(gf, gb, fa), mix(gf, gb, fb), len) : integratePiece(s0, s1, len);
   if (int(frame.layer.x) == NEBEL_LAYER_MEDIA_DEPTH) seg.rgb = mediaDepthWeight(a, b, metresPerDepth, seg.a);
-  if (hazeOnMedia()) seg.rgb = hazedPiece(seg.rgb, seg.a, (0.5 * (a + b)) * dir, hazeSource(normalize(dir)));
+  InFront inFront = inFrontOf(dir);
+  if (mixes(inFront)) seg.rgb = mixedPiece(inFront, seg.rgb, seg.a, a, b, dir);
   outColor = fragmentColor(seg.rgb, seg.a);
 }
 #endif  // NEBEL_PRIMITIVE

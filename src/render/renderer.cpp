@@ -66,6 +66,12 @@ vk::Image makeColorTarget(vk::Context& ctx, int width, int height) {
                    VK_IMAGE_ASPECT_COLOR_BIT, "color");
 }
 
+// The fog's slices for the volumes (Renderer::fogMix_): drawn by the fog pass, sampled by the volumes.
+vk::Image makeFogSliceTarget(vk::Context& ctx, int width, int height, const char* name) {
+  return vk::Image(ctx, VK_IMAGE_TYPE_2D, kColorFormat, {uint32_t(width), uint32_t(height), 1},
+                   VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT, name);
+}
+
 vk::Image makeDepthTarget(vk::Context& ctx, int width, int height) {
   return vk::Image(ctx, VK_IMAGE_TYPE_2D, kDepthFormat, {uint32_t(width), uint32_t(height), 1},
                    VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_DEPTH_BIT, "depth");
@@ -191,7 +197,73 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
       if (&slab == &slabs.front())  // the slabs of one volume say the same
         notices_.insert(notices_.end(), volumes_.back()->notices().begin(), volumes_.back()->notices().end());
     }
+    mediaLo_ = i == 0 ? lo : glm::min(mediaLo_, lo);
+    mediaHi_ = i == 0 ? hi : glm::max(mediaHi_, hi);
   }
+  // PCP fog (the fog pass's methods) with volumes: the fog in front of each volume piece is drawn too.
+  fogMix_ = terrain_ && terrain_->hasFogPassLayers() && !volumes_.empty();
+  fogFront_ = makeFogSliceTarget(ctx, fogMix_ ? width : 1, fogMix_ ? height : 1, "fog front");
+  fogMid_ = makeFogSliceTarget(ctx, fogMix_ ? width : 1, fogMix_ ? height : 1, "fog mid");
+}
+
+gpu::FrameUniforms Renderer::uniformsFor(const Camera& camera) const {
+  gpu::FrameUniforms f = frameUniforms(scene_, camera);
+  if (fogMix_) {  // camera-relative, subtracted in double
+    f.mediaBoxMin = glm::vec4(glm::vec3(mediaLo_ - camera.eye), 1.0f);
+    f.mediaBoxMax = glm::vec4(glm::vec3(mediaHi_ - camera.eye), 0.0f);
+  }
+  return f;
+}
+
+// The fog in front of the media box and inside its depth range, each into its image; without fog and
+// volumes together, once: the 1 x 1 images cleared to black.
+// The media box's corners projected (a pixel wider), or the whole image when one lies nearer than
+// `near`: the fog slices are drawn there only (a cloud covering 5% of the view pays 5% of them).
+VkRect2D Renderer::mediaBoxRect(const Camera& camera) const {
+  const VkRect2D whole{{0, 0}, {uint32_t(width_), uint32_t(height_)}};
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (int k = 0; k < 8; ++k) {
+    const glm::dvec3 p((k & 1) ? mediaHi_.x : mediaLo_.x, (k & 2) ? mediaHi_.y : mediaLo_.y, (k & 4) ? mediaHi_.z : mediaLo_.z);
+    const glm::dvec3 rel = p - camera.eye;
+    const double z = glm::dot(rel, camera.forward);
+    if (!(z > camera.nearMetres)) return whole;
+    const double x = (glm::dot(rel, camera.right) / (z * camera.tanHalfFovY * camera.aspect) + 1.0) * 0.5 * width_;
+    const double y = (1.0 - glm::dot(rel, camera.up) / (z * camera.tanHalfFovY)) * 0.5 * height_;
+    x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  }
+  const int ix0 = int(std::clamp(std::floor(x0) - 1.0, 0.0, double(width_))), iy0 = int(std::clamp(std::floor(y0) - 1.0, 0.0, double(height_)));
+  const int ix1 = int(std::clamp(std::ceil(x1) + 1.0, 0.0, double(width_))), iy1 = int(std::clamp(std::ceil(y1) + 1.0, 0.0, double(height_)));
+  return {{ix0, iy0}, {uint32_t(std::max(ix1 - ix0, 0)), uint32_t(std::max(iy1 - iy0, 0))}};
+}
+
+void Renderer::fogSlicesPass(VkCommandBuffer cmd, const Camera& camera) {
+  if (!fogMix_ && fogSlicesReady_) return;
+  if (fogMix_) timer_.begin(cmd, "fog slices");
+  VkClearColorValue zero{{0.0f, 0.0f, 0.0f, 0.0f}};
+  const int slices[2] = {NEBEL_FOG_SLICE_FRONT, NEBEL_FOG_SLICE_MID};
+  const vk::Image* images[2] = {&fogFront_, &fogMid_};
+  for (int k = 0; k < 2; ++k) {
+    const vk::Image& image = *images[k];
+    vk::imageBarrier(cmd, image, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                     VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, 0, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                     VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    if (fogMix_) {
+      vk::beginRendering(cmd, image, &zero, depth_, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+      vkCmdEndRendering(cmd);
+      vk::colorFeedbackBarrier(cmd);
+      const VkRect2D area = mediaBoxRect(camera);
+      if (area.extent.width > 0 && area.extent.height > 0)
+        terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), image, depth_, slices[k], &area);
+    } else {
+      vk::beginRendering(cmd, image, &zero, depth_, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+      vkCmdEndRendering(cmd);
+    }
+    vk::imageBarrier(cmd, image, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+                     VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                     VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+  }
+  if (fogMix_) timer_.end(cmd);
+  fogSlicesReady_ = true;
 }
 
 Renderer::~Renderer() { vkDeviceWaitIdle(ctx_.device); }
@@ -207,6 +279,10 @@ void Renderer::resize(int width, int height) {
   vk::Image color = makeColorTarget(ctx_, width, height);
   vk::Image depth = makeDepthTarget(ctx_, width, height);
   if (terrain_) terrain_->resize(width, height);
+  if (fogMix_) {
+    fogFront_ = makeFogSliceTarget(ctx_, width, height, "fog front");
+    fogMid_ = makeFogSliceTarget(ctx_, width, height, "fog mid");
+  }
   color_ = std::move(color);
   depth_ = std::move(depth);
   layerTarget_ = vk::Image();  // renderLayers makes one of the new size
@@ -222,7 +298,7 @@ void Renderer::renderFrame(const CameraDesc& cameraDesc, FrameStats& stats, bool
   Camera camera = Camera::fromDesc(cameraDesc, width_, height_);
   lastCamera_ = cameraDesc;
   stats = FrameStats{};
-  gpu::FrameUniforms f = frameUniforms(scene_, camera);
+  gpu::FrameUniforms f = uniformsFor(camera);
   frameUniforms_.write(&f, 1);
   if (scene_.ground.enabled) {
     gpu::OpaqueVertex quad[4];
@@ -248,6 +324,8 @@ void Renderer::recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats
   opaquePass(cmd, camera, stats, color_, glm::vec4(scene_.image.background, 0.0f));
   bool fog = terrain_ && terrain_->hasFog();
   if (fog || !volumes_.empty()) mediaBarrier(cmd);
+  // The fog in front of the volumes, for their pieces (glsl/media_box.glsl), before the fog itself.
+  if (fog || !volumes_.empty()) fogSlicesPass(cmd, camera);
   // 2. ground fog and fog layers: PCP adds emission along each pixel's path through the prisms;
   // preintegrated layers composite their prisms' tets back to front (the volume engine's passes).
   if (fog) fogPass(cmd, camera, color_);
@@ -265,7 +343,7 @@ void Renderer::fogPass(VkCommandBuffer cmd, const Camera& camera, const vk::Imag
   }
   // Preintegrated layers after the additive ones: they attenuate all of those, in front of them too
   // (docs/scene-format.md `fog.method`).
-  VolumeTargets targets{target, depth_, frameUniforms_.handle()};
+  VolumeTargets targets{target, depth_, frameUniforms_.handle(), fogFront_, fogMid_};
   if (terrain_->recordPreintegratedFog(cmd, camera, targets, timer_)) vk::colorFeedbackBarrier(cmd);
 }
 
@@ -300,7 +378,7 @@ void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk:
     }
     return layersAway[a] > layersAway[b];
   });
-  VolumeTargets targets{target, depth_, frameUniforms_.handle()};
+  VolumeTargets targets{target, depth_, frameUniforms_.handle(), fogFront_, fogMid_};
   for (size_t k : order) volumes_[k]->record(cmd, camera, targets, timer_);
 }
 
@@ -378,7 +456,7 @@ Renderer::Layers Renderer::renderLayers() {
   NEBEL_CHECK(colorWritten_, "renderLayers before any frame");
   const Camera camera = Camera::fromDesc(lastCamera_, width_, height_);
   if (!layerTarget_.handle()) layerTarget_ = makeColorTarget(ctx_, width_, height_);
-  const gpu::FrameUniforms frame = frameUniforms(scene_, camera);
+  const gpu::FrameUniforms frame = uniformsFor(camera);
   // One layer: the opaque pass with the frame's uniforms changed by `adjust`, then `media` (fog or
   // volumes) into the layer's target cleared to nothing, read back. Each waits for the last.
   auto layer = [&](auto adjust, const glm::vec4& clear, auto media) {

@@ -6,6 +6,7 @@
 #include "core/image_io.h"
 #include "core/scene.h"
 #include "render/frame.h"
+#include "render/gpu_types.h"
 #include "render/preint_table.h"
 #include "vk/pipeline.h"
 #include "vk/resources.h"
@@ -91,6 +92,9 @@ class Renderer {
   void mediaBarrier(VkCommandBuffer cmd);
   void fogPass(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, bool additive = true);
   void volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target);
+  gpu::FrameUniforms uniformsFor(const Camera& camera) const;  // frameUniforms and the media box
+  void fogSlicesPass(VkCommandBuffer cmd, const Camera& camera);
+  VkRect2D mediaBoxRect(const Camera& camera) const;  // the pixels the media box may cover
   ImageRGBA readTarget(const vk::Image& target);
 
   vk::Context& ctx_;
@@ -118,6 +122,13 @@ class Renderer {
   bool colorWritten_ = false;
   CameraDesc lastCamera_;
   vk::Image layerTarget_;  // renderLayers' target, made on its first call
+  // Fog and volumes in one scene (fogMix_): the world bounds of the volumes (the media box) and the fog
+  // in two depth slices of each ray, in front of it and inside its depth range (glsl/media_box.glsl),
+  // which the volume pieces give back where they would hide it. Otherwise 1 x 1 black images.
+  bool fogMix_ = false;
+  glm::dvec3 mediaLo_{0.0}, mediaHi_{0.0};
+  vk::Image fogFront_, fogMid_;
+  bool fogSlicesReady_ = false;  // the 1 x 1 images cleared and readable
 };
 
 }  // namespace nebel

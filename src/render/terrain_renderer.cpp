@@ -51,6 +51,8 @@ struct FogDraw {
   uint32_t firstVertex, vertexCount;
   VkBuffer prismPlanes;               // Prisms geometry: the planes of prism gl_VertexIndex / 24
   glm::vec3 emission;
+  int slice;              // NEBEL_FOG_SLICE_*
+  const VkRect2D* area;   // the scissor of every rendering (null: the whole image)
   // SignedDepths: the float target and the resolve.
   const vk::Image& fogDepth;
   const vk::Pipeline& resolve;
@@ -81,7 +83,7 @@ void drawGeometry(const FogDraw& d) {
 // clamps them to it.
 void signedDepthPipeline(vk::GraphicsPipelineDesc& d, bool depthClampSupported) {
   d.fragmentShader = "fog_depth.frag";
-  d.colorFormat = VK_FORMAT_R32G32_SFLOAT;
+  d.colorFormat = VK_FORMAT_R32G32B32A32_SFLOAT;  // z, w: the depth moments of a slice (fog_depth.frag)
   d.cullMode = VK_CULL_MODE_NONE;
   d.blend = vk::Blend::AdditiveAll;
   d.depthClamp = depthClampSupported;
@@ -95,7 +97,9 @@ void recordSignedDepths(const FogDraw& d) {
                    VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
   VkClearColorValue zero{{0.0f, 0.0f, 0.0f, 0.0f}};
   vk::beginRendering(d.cmd, d.fogDepth, &zero, d.depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
-  vk::bindPipeline(d.ctx, d.cmd, d.pipeline, {d.frame, d.opaqueDepth});
+  if (d.area) vkCmdSetScissor(d.cmd, 0, 1, d.area);
+  FogPush push{glm::vec4(d.emission, float(d.slice))};
+  vk::bindPipeline(d.ctx, d.cmd, d.pipeline, {d.frame, d.opaqueDepth}, &push, sizeof push);
   drawGeometry(d);
   vkCmdEndRendering(d.cmd);
   // Pass 2 samples what pass 1 accumulated.
@@ -103,7 +107,7 @@ void recordSignedDepths(const FogDraw& d) {
                    VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
                    VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
   vk::beginRendering(d.cmd, d.color, nullptr, d.depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
-  FogPush push{glm::vec4(d.emission, 0.0f)};
+  if (d.area) vkCmdSetScissor(d.cmd, 0, 1, d.area);
   vk::bindPipeline(d.ctx, d.cmd, d.resolve, {d.frame, vk::Descriptor::sampledImage(d.nearest, d.fogDepth.view())}, &push,
                    sizeof push);
   vkCmdDraw(d.cmd, 3, 1, 0, 0);
@@ -116,12 +120,12 @@ void planesPipeline(vk::GraphicsPipelineDesc& p, bool depthClampSupported) {
   p.bindings.push_back(VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
   p.vertexShader = "fog_pcp.vert";
   p.fragmentShader = "fog_pcp.frag";
-  p.blend = vk::Blend::Additive;
+  p.blend = vk::Blend::AdditiveAll;  // alpha: a slice's depth moment (the frame's: 0, its alpha kept)
   p.depthClamp = depthClampSupported;
 }
 
 void recordWithPlanes(const FogDraw& d) {
-  FogPush push{glm::vec4(d.emission, 0.0f)};
+  FogPush push{glm::vec4(d.emission, float(d.slice))};
   vk::bindPipeline(d.ctx, d.cmd, d.pipeline, {d.frame, d.opaqueDepth, vk::Descriptor::storageBuffer(d.prismPlanes)}, &push,
                    sizeof push);
   drawGeometry(d);
@@ -133,7 +137,7 @@ void mipPipeline(vk::GraphicsPipelineDesc& m, bool) {
 }
 
 void recordPlain(const FogDraw& d) {
-  FogPush push{glm::vec4(d.emission, 0.0f)};
+  FogPush push{glm::vec4(d.emission, float(d.slice))};
   vk::bindPipeline(d.ctx, d.cmd, d.pipeline, {d.frame, d.opaqueDepth}, &push, sizeof push);
   drawGeometry(d);
 }
@@ -166,7 +170,7 @@ const FogMethodRow& rowOf(FogMethod m) {
 
 // pcp and pcp_multipass: per pixel (sum of signed depths, sum of signs); the only size-dependent image.
 vk::Image fogDepthTarget(vk::Context& ctx, int width, int height) {
-  return vk::Image(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32_SFLOAT, {uint32_t(width), uint32_t(height), 1},
+  return vk::Image(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(width), uint32_t(height), 1},
                    VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT, "fog depths");
 }
 
@@ -282,7 +286,7 @@ void TerrainRenderer::makeFogPipelines(const SceneDesc& scene, VkFormat colorFor
     r.pushConstantBytes = sizeof(FogPush);
     r.colorFormat = colorFormat;
     r.depthFormat = depthFormat;
-    r.blend = vk::Blend::Additive;
+    r.blend = vk::Blend::AdditiveAll;  // alpha: a slice's depth moment (the frame's: 0, its alpha kept)
     fogResolvePipeline_ = vk::makeGraphicsPipeline(ctx_, r);
   }
 }
@@ -431,7 +435,7 @@ void TerrainRenderer::recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuf
 }
 
 void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& color,
-                                const vk::Image& depth) {
+                                const vk::Image& depth, int slice, const VkRect2D* area) {
   vk::Descriptor frame = vk::Descriptor::uniformBuffer(frameUniforms);
   vk::Descriptor opaqueDepth =
       vk::Descriptor::sampledImage(nearest_.handle(), depth.view(), VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL);
@@ -458,6 +462,8 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
                        .vertexCount = l.vertexCount,
                        .prismPlanes = prismPlanes_.handle(),
                        .emission = l.desc.emission,
+                       .slice = slice,
+                       .area = area,
                        .fogDepth = fogDepth_,
                        .resolve = fogResolvePipeline_,
                        .nearest = nearest_.handle()};
@@ -471,6 +477,7 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
     if (!open) {
       colorWritten();
       vk::beginRendering(cmd, color, nullptr, depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+      if (area) vkCmdSetScissor(cmd, 0, 1, area);
       open = true;
     }
     row.record(draw);

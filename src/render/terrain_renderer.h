@@ -40,7 +40,11 @@ class TerrainRenderer {
   // into `color` (depth read-only and sampled); begins and ends its own renderings: consecutive layers
   // of shared-rendering methods (pcp_prisms, mip) share one, each signed-depth layer (pcp,
   // pcp_multipass) takes two (signed depths into a float target, then colour).
-  void recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& color, const vk::Image& depth);
+  // `slice` (NEBEL_FOG_SLICE_*): the depth range drawn, the frame's or one of the media box's slices
+  // (glsl/media_box.glsl); `mip` layers draw nothing in a slice.
+  // `area`, where given, limits the drawing to a rectangle of the image (a scissor: the media box's).
+  void recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& color, const vk::Image& depth,
+                 int slice = NEBEL_FOG_SLICE_ALL, const VkRect2D* area = nullptr);
   // The volume-engine layers (preintegrated; skipped by recordFog), in scene order, through step 2's
   // volume engine: each prism as 3 tets, back to front; timed as passes "fog args", "fog classify",
   // "fog raster". Returns whether anything was drawn.

@@ -24,6 +24,8 @@ const vk::BindingTypes& volumeBindingTypes() {
     t[NEBEL_VOL_TABLE] = T;
     t[NEBEL_VOL_GRID] = T;
     t[NEBEL_VOL_RADIANCE_GRID] = T;
+    t[NEBEL_VOL_FOG_FRONT] = T;
+    t[NEBEL_VOL_FOG_MID] = T;
     return t;
   }();
   return types;

@@ -17,6 +17,10 @@ struct VolumeTargets {
   const vk::Image& color;
   const vk::Image& depth;  // DEPTH_READ_ONLY_OPTIMAL during the volume passes
   VkBuffer frameUniforms;
+  // The PCP fog in front of the media box and inside its depth range (glsl/media_box.glsl), sampled
+  // (SHADER_READ_ONLY_OPTIMAL): full-size images when the scene mixes fog and volumes, else 1 x 1 black.
+  const vk::Image& fogFront;
+  const vk::Image& fogMid;
 };
 
 // One row per volume method (kMethods in volume_raster.cpp). Adding a method touches three files: its

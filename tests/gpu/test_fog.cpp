@@ -560,6 +560,92 @@ TEST_F(Haze, IsOneMediumWithAVolumeInFrontOfTheTerrain) {
   }
 }
 
+// A uniform box volume inside a uniform fog layer (the 10 m layer over flat terrain above, emission e_f,
+// no extinction), seen from above and from inside the fog: one medium along each ray, with the fog in
+// front of the box unattenuated by it, inside it mixed with it and behind it attenuated by it:
+//     L = e_f l_front + (e_f + e_v) / rho (1 - exp(-rho l)) + exp(-rho l) (e_f l_back + L_surface)
+// (l_front, l, l_back the path lengths before, in and after the box). The volume pieces give back the
+// fog in front of them that their opacity hides, F(t) alpha, with F from the fog's slices in front of
+// and inside the box's depth range (glsl/media_box.glsl: exact here, the fog being uniform along the
+// ray inside the box) and taken at each cell's middle (second order in its optical depth).
+TEST_F(Fog, AVolumeInsideTheFogIsOneMediumWithIt) {
+  for (double eyeHeight : {300.0, 9.0}) {
+    SceneDesc with = scene(eyeHeight, true), without = scene(eyeHeight, false);
+    const Camera cam = Camera::fromDesc(with.camera, with.image.width, with.image.height);
+    // The box: 120 x 6 x 100 m, from 2 to 8 m up, where the central ray meets the fog.
+    const double zc = -eyeHeight / std::tan(35.0 * M_PI / 180.0);
+    const glm::dvec3 lo(-60.0, 2.0, zc - (eyeHeight > 100.0 ? 50.0 : 5.0)), size(120.0, 6.0, 99.0);
+    // Cells of 3 m from 300 m (a third of a pixel: smaller ones meet the fans' known coverage defect on
+    // grazing rays, docs/architecture.md), of 1 m from inside the fog.
+    const double voxel = eyeHeight > 100.0 ? 3.0 : 1.0;
+    const glm::ivec3 n = glm::ivec3(size / voxel) + 1;
+    const glm::dvec3 hi = lo + glm::dvec3(n - 1) * voxel;
+    const glm::vec3 ev(0.02f, 0.01f, 0.005f);
+    const float rho = 0.15f;
+    std::vector<LatticeMesh> meshes{test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, lo)};
+    VolumeDesc v;
+    v.file = "in-memory";
+    v.emission.knots = {0.0f, 1.0f - 1e-3f, 1.0f};  // the box [lo, hi] alone (IsOneMediumWithAVolume...)
+    v.emission.values = {glm::vec3(0.0f), glm::vec3(0.0f), ev};
+    v.absorption.knots = {0.0f, 1.0f - 1e-3f, 1.0f};
+    v.absorption.values = {0.0f, 0.0f, rho};
+    v.method = VolumeMethod::Exact;
+    with.volumes.push_back(v);
+    const ImageRGBA surface = test::renderGpu(*ctx, without);
+    const glm::dvec3 ef(with.fog.emission);
+    ImageRGBA want = surface;
+    int inBox = 0;
+    for (int y = 0; y < want.height; ++y)
+      for (int x = 0; x < want.width; ++x) {
+        const glm::dvec3 d = glm::normalize(cam.rayDirection(x + 0.5, y + 0.5));  // t in metres
+        const glm::dvec3 e = with.camera.position;
+        // The fog from its top or from the near plane (planar `near`, in metres along d) to the ground.
+        const double nearAlong = with.camera.nearMetres / glm::dot(d, glm::dvec3(cam.forward));
+        const double tg = e.y / -d.y, tf = std::max((e.y - 10.0) / -d.y, nearAlong);
+        double ta = 0.0, tb = 1e30;
+        for (int a = 0; a < 3; ++a) {
+          double u = (lo[a] - e[a]) / d[a], w = (hi[a] - e[a]) / d[a];
+          ta = std::max(ta, std::min(u, w));
+          tb = std::min(tb, std::max(u, w));
+        }
+        glm::dvec3 L;
+        double T = 1.0;
+        if (tb > ta) {
+          ++inBox;
+          const double l = tb - ta;
+          T = std::exp(-rho * l);
+          L = ef * (ta - tf) + (ef + glm::dvec3(ev)) * (-std::expm1(-rho * l) / rho) + T * ef * (tg - tb);
+        } else {
+          L = ef * (tg - tf);
+        }
+        for (int c = 0; c < 3; ++c) want.at(x, y)[c] = float(L[c] + T * surface.at(x, y)[c]);
+      }
+    ASSERT_GT(inBox, 100) << eyeHeight;
+    for (VolumePrimitive p : {VolumePrimitive::Bricks, VolumePrimitive::Cells, VolumePrimitive::Tets}) {
+      SceneDesc sp = with;
+      sp.quality.primitive = p;
+      FrameStats stats;
+      ImageRGBA got = test::renderGpu(*ctx, sp, &stats, meshes);
+      double maxRel = 0.0;
+      for (int y = 0; y < got.height; ++y)
+        for (int x = 0; x < got.width; ++x)
+          for (int c = 0; c < 3; ++c)
+            maxRel = std::max(maxRel, std::abs(double(got.at(x, y)[c]) - want.at(x, y)[c]) / want.at(x, y)[c]);
+      // The exact method's budget (tests/gpu/volume_scenes.h) in linear radiance (values 0.15-0.5), but
+      // for the fans' known defect on grazing rays (docs/architecture.md: a few pixels of tets and cells
+      // in general position up to ~1e-2 relative; the same pixels without the fog, measured 4e-3).
+      const test::PixelBudget budget = test::pixelBudget(VolumeMethod::Exact);
+      const ImageDiff e = compareImages(got, want, budget.maxAbs);
+      EXPECT_LE(e.pixelsOver, p == VolumePrimitive::Bricks ? 0u : 4u) << enumName(p) << ", eye " << eyeHeight;
+      EXPECT_LT(maxRel, 1e-2) << enumName(p) << ", eye " << eyeHeight;
+      EXPECT_LT(e.rms, budget.rms) << enumName(p) << ", eye " << eyeHeight;
+      if (HasFailure()) test::writeDiff("fog-volume-" + std::string(enumName(p)), got, want);
+      std::printf("a volume in fog, eye %.0f m, %s: max %.2e (%zu pixels over %.0e), rms %.2e, max relative %.2e\n",
+                  eyeHeight, std::string(enumName(p)).c_str(), e.maxAbs, e.pixelsOver, budget.maxAbs, e.rms, maxRel);
+    }
+  }
+}
+
 // The Yukon demo (64 x 64, ground fog and sky layer, the eye inside the sky layer, fog behind hills):
 // the three exact pcp forms agree. They compute the same path lengths with different float sums (pcp:
 // its boundary crossings; pcp_prisms: each prism's entry and exit; pcp_multipass: every face), each
