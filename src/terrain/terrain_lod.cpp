@@ -187,13 +187,14 @@ struct LodBuilder {
   std::vector<uint32_t>& vmap;    // grid point -> vertex index + 1
   std::vector<size_t>& touched;   // grid points whose w or vmap this build set
   TerrainMesh mesh;
+  bool full = false;              // buildFullResolution: every node subdivided, weights 1, nothing culled
 
   struct Val {
     float h, f;
   };
 
   bool culled(int i, int j, int s) const {
-    if (!t.opt_.culling) return false;
+    if (full || !t.opt_.culling) return false;
     const int h = s / 2;
     const size_t k = t.idx(i, j);
     const double x0 = t.X(i - h), x1 = t.X(i + h), z0 = t.Z(j - h), z1 = t.Z(j + h);
@@ -208,7 +209,7 @@ struct LodBuilder {
   void refine(int i, int j, int s, bool root) {
     const size_t k = t.idx(i, j);
     touched.push_back(k);
-    if (root) {
+    if (root || full) {
       w[k] = 1.0f;
     } else {
       const double ex = t.X(i) - eye.x, ez = t.Z(j) - eye.z;
@@ -250,7 +251,8 @@ struct LodBuilder {
     if (culled(i, j, s)) return;
     const int h = s / 2, q = s / 4;
     const float wc = w[t.idx(i, j)];
-    const Val m0 = quad < 0 ? truth(i, j) : mix(avg(e[quad], e[(quad + 2) % 4]), truth(i, j), wc);
+    // At full resolution every value is the grid's own (mix with weight 1 can be an ulp off it).
+    const Val m0 = quad < 0 || full ? truth(i, j) : mix(avg(e[quad], e[(quad + 2) % 4]), truth(i, j), wc);
     bool child[4];
     for (int k = 0; k < 4; ++k)
       child[k] = s >= 4 && w[t.idx(i + kCornerDi[k] * q, j + kCornerDj[k] * q)] > 0.0f;
@@ -263,7 +265,7 @@ struct LodBuilder {
       const float wm = std::min(wc, wn);
       const Val line = avg(e[k], e[(k + 1) % 4]);
       if (wm > 0.0f) {
-        mid[k] = mix(line, truth(mi, mj), wm);
+        mid[k] = full ? truth(mi, mj) : mix(line, truth(mi, mj), wm);
         has[k] = true;
       } else {
         mid[k] = line;  // forced by a subdivided child: a vertex on the straight edge
@@ -312,10 +314,19 @@ struct LodBuilder {
 };
 
 TerrainMesh TerrainLod::build(const glm::dvec3& eye, const std::array<glm::dvec4, 6>& planes, double res) const {
+  return build(eye, planes, res, false);
+}
+
+TerrainMesh TerrainLod::buildFullResolution() const {
+  return build(glm::dvec3(0.0), allInside(), std::numeric_limits<double>::infinity(), true);
+}
+
+TerrainMesh TerrainLod::build(const glm::dvec3& eye, const std::array<glm::dvec4, 6>& planes, double res,
+                              bool full) const {
   std::lock_guard<std::mutex> lock(scratchMutex_);
   const size_t n = size_t(S_) * size_t(S_);
   if (scratchW_.size() != n) scratchW_.assign(n, 0.0f), scratchVmap_.assign(n, 0u);  // zero from here on
-  LodBuilder b{*this, planes, eye, 0.0, 0.0, scratchW_, scratchVmap_, scratchTouched_, {}};
+  LodBuilder b{*this, planes, eye, 0.0, 0.0, scratchW_, scratchVmap_, scratchTouched_, {}, full};
   b.c = std::sqrt(std::max(res, 0.0));
   double off = std::abs(eye.y - heightAt(eye.x, eye.z));
   if (opt_.minOffset > 0) off = std::max(off - opt_.minOffset * minres_ * D_, 0.0);

@@ -72,6 +72,12 @@ class TerrainLod {
   // planes with n = 0 and d >= 0 accept everything. res: Röttger's resolution constant.
   // Deterministic: the same inputs give bit-identical meshes.
   TerrainMesh build(const glm::dvec3& eye, const std::array<glm::dvec4, 6>& frustumPlanes, double res) const;
+  // The full-resolution mesh: every node subdivided down to grid cells, every geomorphing weight 1,
+  // nothing culled (fullResolutionTriangles() triangles, each vertex at its grid point's true height and
+  // fog), independent of the eye: the CPU reference's terrain. A huge `res` in build() is not the same:
+  // a node whose d2 is 0 (a planar patch) still stops at minres x its size from the eye, and its
+  // weights fall below 1 between f = 0.25 and 1 (tests/terrain/test_terrain_lod.cpp).
+  TerrainMesh buildFullResolution() const;
 
   // 2 (S-1)^2: the triangles of the resampled grid at full resolution.
   size_t fullResolutionTriangles() const;
@@ -81,6 +87,7 @@ class TerrainLod {
   static std::array<glm::dvec4, 6> allInside();        // planes that cull nothing
 
  private:
+  TerrainMesh build(const glm::dvec3& eye, const std::array<glm::dvec4, 6>& frustumPlanes, double res, bool full) const;
   size_t idx(int i, int j) const { return size_t(j) * size_t(S_) + size_t(i); }
   double X(int i) const { return -0.5 * sizeX_ + i * dx_; }
   double Z(int j) const { return -0.5 * sizeZ_ + j * dz_; }

@@ -230,6 +230,41 @@ TEST(TerrainLod, FullResolutionIsExact) {
   EXPECT_GT(sc.meanMetres, 0.0);
 }
 
+// buildFullResolution (the CPU reference's terrain): every grid point a vertex at its true height and
+// fog, every cell's triangles, whatever the terrain. A huge res in build() gets there only where the
+// terrain is rough: a planar patch (d2 = 0) stops at minres x its size from the eye, so on a flat map
+// res 1e30 leaves most of it coarse (and its fog, there, geomorphed with weights below 1).
+TEST(TerrainLod, FullResolutionBuildSubdividesEverything) {
+  TerrainDesc td = yukonTerrain();
+  FogDesc fog = yukonFog();
+  HeightField rough = proceduralTerrain(2, 65), flat = rough;
+  std::fill(flat.values.begin(), flat.values.end(), 0.5f);
+  HeightField fogMap = rough;  // varies: its roughness refines
+  for (const HeightField* map : {&rough, &flat}) {
+    TerrainLod lod(*map, &fogMap, td, &fog);
+    TerrainMesh m = lod.buildFullResolution();
+    EXPECT_EQ(m.triangleCount(), lod.fullResolutionTriangles());
+    ASSERT_EQ(m.positions.size(), 65u * 65u);
+    expectCrackFree(m, 500.0);
+    expectCcwFromAbove(m);
+    // Each vertex at its grid point (the map is 65 x 65: the LOD grid is the map).
+    size_t off = 0;
+    for (size_t v = 0; v < m.positions.size(); ++v) {
+      const int i = int(std::lround((double(m.positions[v].x) + 500.0) / 1000.0 * 64.0));
+      const int j = int(std::lround((double(m.positions[v].z) + 500.0) / 1000.0 * 64.0));
+      const size_t k = size_t(j) * 65 + size_t(i);
+      off += m.positions[v].y != float(double(map->values[k]) * td.heightScale);
+      off += m.fogThickness[v] != float(std::max(0.0, double(fogMap.values[k]) * fog.thicknessScale));
+      off += m.uv[v] != glm::vec2(float(i / 64.0), float(j / 64.0));
+    }
+    EXPECT_EQ(off, 0u);
+  }
+  TerrainLod flatOnly(flat, nullptr, td, nullptr);
+  TerrainMesh huge = flatOnly.build(glm::dvec3(0, 400, 0), TerrainLod::allInside(), 1e30);
+  EXPECT_LT(huge.triangleCount(), flatOnly.fullResolutionTriangles() / 4);
+  EXPECT_EQ(flatOnly.buildFullResolution().triangleCount(), flatOnly.fullResolutionTriangles());
+}
+
 TEST(TerrainLod, GeomorphingIsContinuous) {
   HeightField map = haveYukon() ? yukon("Yukon.map.pgm") : proceduralTerrain(5, 513);
   TerrainDesc td = yukonTerrain();
