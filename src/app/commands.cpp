@@ -592,6 +592,9 @@ int runRender(const RenderOptions& o) {
 
 int runReference(const ReferenceOptions& o) {
   checkOutputName(o.output);
+  const std::optional<ReferenceTerrainLod> lod = parseEnum<ReferenceTerrainLod>(o.terrainLod);
+  if (!lod) fail("--terrain-lod {}: must be {}", o.terrainLod, enumNameList<ReferenceTerrainLod>());
+  const ReferenceTerrainLod terrainLod = *lod;
   SceneDesc scene = loadSceneFor(o.scene, o.overrides, o.width, o.height);
   const NamedPath output{"-o", o.output};
   checkOutputs({output}, sceneInputs(scene));
@@ -601,7 +604,7 @@ int runReference(const ReferenceOptions& o) {
   Clock::time_point t0 = Clock::now();
   ImageRGBA image = [&] {  // the progress line cleared before the messages after it
     Progress progress("nebel reference", "row", scene.image.height, !o.common.quiet, Progress::Lines::EachTenth);
-    return renderReference(scene, meshes, &progress);
+    return renderReference(scene, meshes, &progress, terrainLod);
   }();
   checkFinite(image, o.scene);
   if (o.common.verbose) std::fprintf(stderr, "nebel: reference in %.0f ms\n", msSince(t0));
@@ -703,6 +706,15 @@ std::vector<BenchSetting> benchSettings(const SceneDesc& scene) {
   return out;
 }
 
+// Whether the CPU oracle models the scene: all of it but a `mip` fog layer (ReferenceRenderer refuses
+// those: a maximum is no integral along the ray).
+bool oracleModels(const SceneDesc& scene) {
+  if (!scene.fog.enabled) return true;
+  if (scene.fog.hasGround() && scene.fog.method == FogMethod::Mip) return false;
+  return std::none_of(scene.fog.layers.begin(), scene.fog.layers.end(),
+                      [](const FogLayerDesc& l) { return l.method == FogMethod::Mip; });
+}
+
 // A CSV field: quoted (quotes doubled) when it holds a comma, quote or newline.
 std::string csvField(const std::string& v) {
   if (v.find_first_of(",\"\n") == std::string::npos) return v;
@@ -735,15 +747,18 @@ std::vector<BenchRow> benchSweep(vk::Context& ctx, const std::function<SceneDesc
     return r;
   };
 
-  // The reference, once per field (the scene's, or a finer terrain's): every volume exact at full
-  // resolution in the exact order. The CPU oracle (`nebel reference`) where it models the whole scene;
-  // it draws no terrain or fog, so with those the GPU image at those settings stands in.
-  const bool cpuReference = !base.terrain.enabled && !base.fog.enabled;
+  // The reference: every volume exact at full resolution in the exact order. The CPU oracle (`nebel
+  // reference`, the full-resolution terrain and its fog) wherever it models the scene, once: no
+  // setting changes what it draws (a terrain `res` row is judged against the height field itself).
+  // A scene it refuses (a `mip` fog layer: no integral along the ray) gets the GPU image at those
+  // settings instead, once per field (the scene's, or a finer terrain's for the `res` rows).
+  const bool cpuReference = oracleModels(base);
   std::vector<std::string> exactOverrides =
       joined(eachVolume(base, choose("method", VolumeMethod::Exact)),
              {"quality.lod_error=0", choose("quality.sort_key", SortKey::Exact)});
   std::map<std::vector<std::string>, std::pair<ImageRGBA, double>> references;  // field -> (image, max radiance)
-  auto referenceFor = [&](const std::vector<std::string>& field) -> const std::pair<ImageRGBA, double>& {
+  auto referenceFor = [&](const std::vector<std::string>& rowField) -> const std::pair<ImageRGBA, double>& {
+    const std::vector<std::string> field = cpuReference ? std::vector<std::string>{} : rowField;
     auto it = references.find(field);
     if (it != references.end()) return it->second;
     SceneDesc refScene = sceneWith(joined(field, exactOverrides));
@@ -782,8 +797,9 @@ std::vector<BenchRow> benchSweep(vk::Context& ctx, const std::function<SceneDesc
     row.rmse = e.rms;
     row.p99Err = e.p99;
     row.refMax = refMax;
-    row.reference = std::string(cpuReference ? "cpu" : "gpu-exact") + (b.field.empty() ? "" : ";") +
-                    fmt::format("{}", fmt::join(b.field, ";"));
+    row.reference = cpuReference ? std::string("cpu")
+                                 : std::string("gpu-exact") + (b.field.empty() ? "" : ";") +
+                                       fmt::format("{}", fmt::join(b.field, ";"));
     rows.push_back(row);
     if (!quiet)
       std::fprintf(stderr, "nebel bench: [%s] %-22s %9.2f ms  %9llu tets  %7llu prisms  max %.3g  rms %.3g  p99 %.3g\n",

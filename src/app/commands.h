@@ -43,6 +43,7 @@ struct ReferenceOptions {
   std::string output;
   int width = 0;
   int height = 0;
+  std::string terrainLod = "full";  // --terrain-lod: the full-resolution terrain, or the frame's LOD mesh
   std::vector<std::string> overrides;
 };
 
@@ -66,7 +67,7 @@ struct BenchRow {
   double frameMs = 0.0, setupMs = 0.0;
   uint64_t tets = 0, prisms = 0, triangles = 0;
   double maxErr = 0.0, rmse = 0.0, p99Err = 0.0, refMax = 0.0;
-  std::string reference;  // "cpu" or "gpu-exact", and the reference's own overrides
+  std::string reference;  // "cpu" (the oracle, full-resolution terrain), or "gpu-exact" and its own overrides
 };
 // The sweep of `nebel bench`: sceneWith(extra) is the scene with the setting's overrides applied;
 // `meshes` its volumes (no setting changes them); `what` names the scene in messages.

@@ -5,6 +5,7 @@
 #include "core/error.h"
 #include "viewer/viewer.h"
 #include "core/temp_files.h"
+#include "optics/reference.h"
 #include "core/version.h"
 #include "vk/vk.h"
 
@@ -81,9 +82,19 @@ int main(int argc, char** argv) {
   refCmd->add_option("-o,--output", ref.output, "Output image, .exr or .png")->required();
   refCmd->add_option("--width", ref.width, "Override image.width")->check(CLI::Range(1, 16384));
   refCmd->add_option("--height", ref.height, "Override image.height")->check(CLI::Range(1, 16384));
+  refCmd->add_option("--terrain-lod", ref.terrainLod,
+                     "Terrain and fog meshes: full (the full-resolution height field) or frame (the LOD mesh `render` "
+                     "draws for the scene's camera)")
+      ->check(CLI::IsMember(nebel::enumNames<nebel::ReferenceTerrainLod>()))
+      ->capture_default_str();
   refCmd->add_option("--set", ref.overrides, "Override a scene key: key.path=value (JSON value)");
   refCmd->add_flag("-v,--verbose", ref.common.verbose, "Print timings");
   refCmd->add_flag("-q,--quiet", ref.common.quiet, "No progress output");
+  refCmd->footer(
+      "Every medium (volumes, fog layers, haze) is one medium along each ray, integrated exactly; the terrain at full\n"
+      "resolution unless --terrain-lod frame (docs/accuracy.md).\n"
+      "Examples: nebel reference scenes/default.json -o ref.exr --width 128 --height 96\n"
+      "          nebel reference scenes/yukon.json -o lod.exr --terrain-lod frame");
 
   nebel::BenchOptions bench;
   CLI::App* benchCmd = app.add_subcommand("bench", "Render a scene at a sweep of quality settings; time and error against the reference per setting, as CSV");

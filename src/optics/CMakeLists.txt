@@ -4,6 +4,7 @@ add_library(nebel_optics STATIC
   segment.cpp
   preint.cpp
   reference.cpp
+  bvh.cpp
   lighting.cpp
 )
-target_link_libraries(nebel_optics PUBLIC nebel_core nebel_volume PRIVATE TBB::tbb)
+target_link_libraries(nebel_optics PUBLIC nebel_core nebel_volume nebel_terrain PRIVATE TBB::tbb)

@@ -51,6 +51,8 @@ class SegmentIntegrator {
 
   glm::dvec3 emission(double s) const;
   double absorption(double s) const;
+  // The union of e's and rho's knots, ascending: between two of them both are linear in s.
+  const std::vector<double>& knots() const { return knots_; }
 
  private:
   size_t interval(double s) const;  // index i with knots_[i] <= s < knots_[i+1] (clamped to the ends)

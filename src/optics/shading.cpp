@@ -1,6 +1,7 @@
 // CPU twin of glsl/shading.glsl: sky gradient and the Lambertian ground plane.
 #include "optics/shading.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace nebel {
@@ -20,6 +21,14 @@ glm::vec3 groundRadiance(const SceneDesc& scene, double worldX, double worldZ) {
   }
   glm::vec3 irradiance = scene.ambient;
   if (scene.sun.enabled) irradiance += scene.sun.color * scene.sun.intensity * std::max(0.0f, scene.sun.direction.y);
+  return albedo * irradiance;
+}
+
+glm::dvec3 surfaceRadiance(const SceneDesc& scene, const glm::dvec3& albedo, const glm::dvec3& normal) {
+  glm::dvec3 irradiance(scene.ambient);
+  if (scene.sun.enabled)
+    irradiance += glm::dvec3(scene.sun.color * scene.sun.intensity) *
+                  std::max(0.0, glm::dot(normal, glm::dvec3(scene.sun.direction)));
   return albedo * irradiance;
 }
 

@@ -603,3 +603,75 @@ TEST_F(Cli, BenchSweepsTheKnobsAndErrorsBehave) {
   EXPECT_LT(err("method=exact", "rmse"), err("method=pcp", "rmse"));
   EXPECT_TRUE(folderHoldsOnly({"b.json", "b.csv"}));
 }
+
+// `nebel reference --terrain-lod full|frame`: the full-resolution terrain (the default) or the frame's LOD
+// mesh; both draw terrain and fog, differ only by the LOD's error, and `frame` is what `render` draws
+// (the same mesh, shaded alike: within float rounding away from silhouettes). A bad value and a `mip`
+// fog layer are errors naming the option or the key, with no output.
+TEST_F(Cli, ReferenceDrawsTheTerrainAtFullResolutionOrTheFramesLod) {
+  fs::path scene = write("t.json", R"({"image": {"width": 48, "height": 36},
+    "camera": {"position": [520, 260, 480], "look_at": [0, 20, 0], "fov_y_deg": 50, "near": 1, "far": 5000},
+    "sky": {}, "sun": {"direction": [0.5, 0.6, -0.3]},
+    "terrain": {"procedural": {"seed": 5, "resolution": 129}, "size": [1000, 1000], "height_scale": 200},
+    "fog": {"procedural": {"seed": 5}, "thickness_scale": 40, "emission": [0.002, 0.002, 0.003]}})");
+  Result help = run("reference --help");
+  EXPECT_NE(help.output.find("--terrain-lod"), std::string::npos) << help.output;
+  Result full = run("reference " + scene.string() + " -o " + (dir / "full.exr").string() + " -q");
+  ASSERT_EQ(full.exitCode, 0) << full.output;
+  Result frame = run("reference " + scene.string() + " -o " + (dir / "frame.exr").string() + " --terrain-lod frame -q");
+  ASSERT_EQ(frame.exitCode, 0) << frame.output;
+  Result fullAgain = run("reference " + scene.string() + " -o " + (dir / "again.exr").string() + " --terrain-lod full -q");
+  ASSERT_EQ(fullAgain.exitCode, 0) << fullAgain.output;
+  EXPECT_EQ(readBytes(dir / "full.exr"), readBytes(dir / "again.exr"));
+  nebel::ImageRGBA a = nebel::readExr(dir / "full.exr"), b = nebel::readExr(dir / "frame.exr");
+  ASSERT_EQ(a.pixels.size(), b.pixels.size());
+  double diff2 = 0.0, sum = 0.0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(a.pixels[i]) && std::isfinite(b.pixels[i]));
+    diff2 += double(a.pixels[i] - b.pixels[i]) * double(a.pixels[i] - b.pixels[i]);
+    sum += a.pixels[i];
+  }
+  const double mean = sum / double(a.pixels.size()), rms = std::sqrt(diff2 / double(a.pixels.size()));
+  EXPECT_GT(rms, 0.0);
+  EXPECT_LT(rms, 0.06 * mean);
+
+  // The GPU's terrain in haze (no fog) against the frame's reference: the same mesh, shading and haze
+  // (terrain.frag's L T + S (1 - T), alpha 1 - mean T). Pixels next to the sky (alpha 0: silhouettes,
+  // where a float ray and a double ray may pick different sides) are left out.
+  fs::path bare = write("bare.json", R"({"image": {"width": 48, "height": 36},
+    "camera": {"position": [520, 260, 480], "look_at": [0, 20, 0], "fov_y_deg": 50, "near": 1, "far": 5000},
+    "sky": {}, "sun": {"direction": [0.5, 0.6, -0.3]},
+    "terrain": {"procedural": {"seed": 5, "resolution": 129}, "size": [1000, 1000], "height_scale": 200},
+    "haze": {"density": 40, "scale_height": 300}})");
+  ASSERT_EQ(run("render " + bare.string() + " -o " + (dir / "gpu.exr").string() + " -q").exitCode, 0);
+  ASSERT_EQ(run("reference " + bare.string() + " -o " + (dir / "cpu.exr").string() + " --terrain-lod frame -q").exitCode, 0);
+  nebel::ImageRGBA g = nebel::readExr(dir / "gpu.exr"), c = nebel::readExr(dir / "cpu.exr");
+  size_t compared = 0, over = 0;
+  double worst = 0.0;
+  for (int j = 1; j + 1 < c.height; ++j)
+    for (int i = 1; i + 1 < c.width; ++i) {
+      bool edge = false;
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di)
+          edge = edge || c.at(i + di, j + dj)[3] == 0.0f || g.at(i + di, j + dj)[3] == 0.0f;
+      if (edge) continue;
+      ++compared;
+      for (int k = 0; k < 4; ++k) {
+        const double d = std::abs(double(g.at(i, j)[k]) - double(c.at(i, j)[k]));
+        worst = std::max(worst, d);
+        over += d > 1e-3;
+      }
+    }
+  EXPECT_GT(compared, 700u);
+  EXPECT_EQ(over, 0u) << "largest difference " << worst;
+  std::printf("render vs reference --terrain-lod frame, away from edges: %zu pixels, max %.3g\n", compared, worst);
+
+  Result bad = run("reference " + scene.string() + " -o " + (dir / "bad.exr").string() + " --terrain-lod coarse");
+  EXPECT_NE(bad.exitCode, 0);
+  EXPECT_NE(bad.output.find("--terrain-lod"), std::string::npos) << bad.output;
+  Result mip = run("reference " + scene.string() + " -o " + (dir / "mip.exr").string() + " --set fog.method=mip");
+  EXPECT_EQ(mip.exitCode, 1);
+  EXPECT_NE(mip.output.find("fog.method: mip (maximum intensity) has no reference"), std::string::npos) << mip.output;
+  EXPECT_FALSE(fs::exists(dir / "bad.exr"));
+  EXPECT_FALSE(fs::exists(dir / "mip.exr"));
+}
