@@ -75,8 +75,10 @@
 // Accuracy: 8-point Gauss-Legendre on exp(-a x) over a sub-interval whose exponent changes by 0.25 errs
 // by ~1e-30 relative, so the result is exact to double rounding (~1e-14 relative, tested at 1e-9 against
 // an independent quadrature in tests/optics/test_reference_media.cpp, and by convergence to 1e-12).
-// Memory: the full-resolution terrain holds about 150 bytes a grid point (mesh, normals, BVH), 1025^2
-// for Yukon: ~160 MB, plus ~40 bytes a fogged triangle.
+// Cost: the full-resolution terrain holds about 170 bytes a grid point (mesh, world positions, normals,
+// BVH) and each fog layer ~40 bytes a fogged triangle; building them is serial. Measured (2 cores):
+// scenes/yukon.json (1025^2 grid points) 2.4 s and 490 MB peak at 128 x 96, nearly all of it the set-up
+// (`frame`: 0.13 s); scenes/default.json 0.8-1.2 s (0.37 s before, without terrain and fog).
 #pragma once
 
 #include "core/camera.h"
