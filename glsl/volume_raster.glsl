@@ -40,6 +40,9 @@ layout(std430, set = 0, binding = NEBEL_VOL_RADIANCE) readonly buffer Radiance {
 layout(constant_id = 0) const bool kTableFallback = false;
 // Specialization constant 1: optics cloud (NEBEL_CLOUD): emission albedo x g x rho(f), rho = k f.
 layout(constant_id = 1) const bool kCloud = false;
+// Specialization constant 2: the scene has haze or PCP fog for the volume to mix with (mixedPiece);
+// off, none of it is compiled in (on lavapipe even the untaken branches in the walk's loop cost).
+layout(constant_id = 2) const bool kMixing = false;
 
 #if NEBEL_PRIMITIVE == 2
 layout(location = 0) flat in uvec4 inBrick;  // its cells [lo, hi) at its level, the level, its z in the grid
@@ -178,7 +181,7 @@ struct InFront {
 
 InFront inFrontOf(vec3 dir) {
   InFront f;
-  const bool radiance = int(frame.layer.x) != NEBEL_LAYER_MEDIA_DEPTH;
+  const bool radiance = kMixing && int(frame.layer.x) != NEBEL_LAYER_MEDIA_DEPTH;
   f.haze = radiance && hazeOn();
   f.fog = radiance && fogMixOn();
   f.hazeLight = f.haze ? hazeSource(normalize(dir)) : vec3(0.0);
@@ -191,15 +194,35 @@ InFront inFrontOf(vec3 dir) {
   return f;
 }
 
-bool mixes(InFront f) { return f.haze || f.fog; }
+bool mixes(InFront f) { return kMixing && (f.haze || f.fog); }
 
-// Where a piece from ta to tb of optical depth tau takes the fog in front of it: at the fraction
-// w = 1/tau - 1/(e^tau - 1) of its length (1/2 as tau -> 0, its entry as tau grows), so that its own
-// fog, given back up to there and attenuated by its alpha beyond, sums to the exact integral for fog
-// uniform across the piece, (1 - e^-tau) / rho (the midpoint would be second order: 1 + tau^2 / 12).
-float fogPoint(float ta, float tb, float tau) {
-  float w = tau < 0.05 ? 0.5 - tau * (1.0 / 12.0 - tau * tau / 720.0) : 1.0 / tau - 1.0 / (exp(tau) - 1.0);
-  return ta + (tb - ta) * w;
+// Whether F is constant over the fragment's depths [a, b] (the usual case: a cloud above the fog or
+// behind it); then the fog it gives back is F(a) x its opacity, added once after the walk instead of
+// per piece (sum over pieces of T alpha_i F = (1 - T) F).
+bool fogConstantOver(InFront f, float a, float b) {
+  const float n = frame.depthRange.x;
+  // A volume's fragment starts at the box's entry at the earliest, to rounding (its outermost bricks
+  // and cells have the box's faces): only a part before it by more meets the front slice's ramp.
+  bool front = f.box.x > n && a < f.box.x * (1.0 - 1e-5) && b > n;
+  bool mid = any(greaterThan(f.fogMid, vec3(0.0))) &&
+             (f.span.y > f.span.x ? (a < f.span.y && b > f.span.x) : (a < f.span.x && f.span.x <= b));
+  return !front && !mid;
+}
+
+// The fog a piece from ta to tb of optical depth tau gives back, G = F(ta) + f H for each stretch
+// [p, q] of the piece where the fog has the uniform density f (F's linear parts: media_box.glsl): with
+// the piece's extinction taken as uniform, its own fog is exactly f int_p^q exp(-rho (t - ta)) dt,
+// and the blending makes of it alpha (G - F(ta)) + T f (q - p) (given back, and behind the piece in
+// the fog drawn first), so
+//     H = [(l / tau) (e^-x_p - e^-x_q) - e^-tau (q - p)] / (1 - e^-tau),  x = tau (t - ta) / l
+// (l = tb - ta; for the whole piece H = l (1/tau - 1/(e^tau - 1)): the midpoint only as tau -> 0,
+// which the series takes below tau = 1e-2, where alpha x the difference is negligible).
+float fogWeight(float ta, float tb, float tau, float p, float q) {
+  float l = tb - ta;
+  if (!(q > p) || !(l > 0.0)) return 0.0;
+  if (tau < 1e-2) return (q - p) * (1.0 - (0.5 * (p + q) - ta) / l);
+  float xp = tau * (p - ta) / l, xq = tau * (q - ta) / l;
+  return ((l / tau) * (exp(-xp) - exp(-xq)) - exp(-tau) * (q - p)) / (1.0 - exp(-tau));
 }
 
 // A piece of premultiplied radiance C and optical depth tau from planar depth ta to tb as drawn: seen
@@ -208,8 +231,17 @@ float fogPoint(float ta, float tb, float tau) {
 // all of it).
 vec3 mixedPiece(InFront f, vec3 radiance, float tau, float ta, float tb, vec3 dir) {
   if (f.haze) radiance = hazedPiece(radiance, tau, (0.5 * (ta + tb)) * dir, f.hazeLight);
-  if (f.fog) radiance += (1.0 - exp(-tau)) * fogBefore(fogPoint(ta, tb, tau), f.box, f.span, f.fogFront, f.fogMid);
-  return radiance;
+  if (!f.fog) return radiance;
+  // F(ta), then the fog inside the piece, on F's two linear parts: [near, a] and the span [c, d].
+  vec3 given = fogBefore(ta, f.box, f.span, f.fogFront, f.fogMid);
+  const float n = frame.depthRange.x;
+  if (f.box.x > n) given += f.fogFront / (f.box.x - n) * fogWeight(ta, tb, tau, max(ta, n), min(tb, f.box.x));
+  if (f.span.y > f.span.x) {
+    given += f.fogMid / (f.span.y - f.span.x) * fogWeight(ta, tb, tau, max(ta, f.span.x), min(tb, f.span.y));
+  } else if (ta < f.span.x && f.span.x <= tb && tau >= 1e-2) {  // all of it at one depth in the piece
+    given += f.fogMid * (exp(-tau * (f.span.x - ta) / (tb - ta)) - exp(-tau)) / (1.0 - exp(-tau));
+  }
+  return radiance + (1.0 - exp(-tau)) * given;
 }
 
 #if NEBEL_PRIMITIVE >= 1
@@ -239,10 +271,11 @@ vec4 kuhnValue(CellCorners k, vec3 u) {
 
 // The ray o + t d in one cell's local lattice coordinates (affine: t is the planar depth) from t = a to
 // t = b, cut at the Kuhn planes u_i = u_j and each tet's piece integrated, front to back onto
-// (radiance, tau). `va` is the field at t = a (kuhnValue there); returns the field at t = b, the next
+// (radiance, tau), each piece mixed with what lies in front of it (`inFront`, along the pixel's ray
+// `dir`: mixedPiece). `va` is the field at t = a (kuhnValue there); returns the field at t = b, the next
 // cell's entry value (the field is continuous across cells).
 vec4 integrateCell(CellCorners k, vec3 o, vec3 d, float a, float b, vec4 va, float metresPerDepth, inout vec3 radiance,
-                   inout float tau) {
+                   inout float tau, bool mixing, InFront inFront, vec3 dir) {
   // Crossings of the planes o_i + t d_i = o_j + t d_j; those outside (a, b) move to b. (Divided per cell:
   // a product with the ray's inverse differences moved cuts by an ulp and cost 2e-3 relative on a pixel
   // of ExtremePixels.ScalarsNearTheBound, for no measurable speed.)
@@ -261,6 +294,7 @@ vec4 integrateCell(CellCorners k, vec3 o, vec3 d, float a, float b, vec4 va, flo
     vec4 piece = kCloud ? integrateCloud(v0.x, v1.x, v0.yzw, v1.yzw, (tb - ta) * metresPerDepth)
                         : integratePiece(v0.x, v1.x, (tb - ta) * metresPerDepth);
     if (int(frame.layer.x) == NEBEL_LAYER_MEDIA_DEPTH) piece.rgb = mediaDepthWeight(ta, tb, metresPerDepth, piece.a);
+    if (mixing) piece.rgb = mixedPiece(inFront, piece.rgb, piece.a, ta, tb, dir);
     radiance += exp(-tau) * piece.rgb;
     tau += piece.a;
     v0 = v1;
@@ -309,9 +343,9 @@ void main() {
   if (!(b > a)) discard;
   vec3 radiance = vec3(0.0);
   float tau = 0.0;
-  integrateCell(k, o, d, a, b, kuhnValue(k, o + a * d), metresPerDepth, radiance, tau);
   InFront inFront = inFrontOf(dir);
-  if (mixes(inFront)) radiance = mixedPiece(inFront, radiance, tau, a, b, dir);
+  if (mixes(inFront)) integrateCell(k, o, d, a, b, kuhnValue(k, o + a * d), metresPerDepth, radiance, tau, true, inFront, dir);
+  else integrateCell(k, o, d, a, b, kuhnValue(k, o + a * d), metresPerDepth, radiance, tau, false, inFront, dir);
   outColor = fragmentColor(radiance, tau);
 }
 #elif NEBEL_PRIMITIVE == 2
@@ -329,6 +363,55 @@ vec4 brickCorner(ivec3 p, int z0, int shift) {
   if (!kCloud) return vec4(f, 0.0, 0.0, 0.0);
   ivec3 q = min(p << shift, volume.vertexDims.xyz - 1);
   return vec4(f, texelFetch(radianceGrid, q, 0).rgb);
+}
+
+// The brick walk from the ray's entry at t (field v there, corners k of cell c) to b, onto (light, tau):
+// called with `mixing` a literal, so that each call is compiled for it (the mixing's code in the loop costs
+// on lavapipe even where it is not taken: 15 of 30 ms on the default scene's cumulus).
+void walkBrick(ivec3 c, CellCorners k, vec4 v, float t, float b, vec3 o, vec3 d, vec3 safe, ivec3 lo, ivec3 hi, int z0,
+               int shift, float metresPerDepth, bool mixing, InFront inFront, vec3 dir, inout vec3 light, inout float tau) {
+  ivec3 stepDir = ivec3(greaterThan(safe, vec3(0.0))) * 2 - 1;
+  ivec3 ahead = max(stepDir, ivec3(0));  // the face a cell is left through: c + ahead along each axis
+  vec3 tNext = (vec3(c + ahead) - o) / safe;
+  ivec3 extent = hi - lo;
+  int maxCells = extent.x + extent.y + extent.z;  // a ray meets at most this many cells of the box
+  for (int n = 0; n < maxCells; ++n) {
+    float tExit = min(min(tNext.x, tNext.y), tNext.z);
+    float tb = min(tExit, b);
+    if (tb > t) {
+      vec3 oc = o - vec3(c);
+      // A cell whose 8 corners are 0 is not in the mesh (lattice_mesh.h): nothing to integrate.
+      bool empty = all(equal(vec4(k.c0.x, k.c1.x, k.c2.x, k.c3.x), vec4(0.0))) &&
+                   all(equal(vec4(k.c4.x, k.c5.x, k.c6.x, k.c7.x), vec4(0.0)));
+      v = empty ? kuhnValue(k, oc + tb * d) : integrateCell(k, oc, d, t, tb, v, metresPerDepth, light, tau, mixing, inFront, dir);
+      t = tb;
+    }
+    if (tExit >= b || tau > kStopDepth) break;
+    // Into the next cell along the axis crossed first; it shares 4 corners with this one (the face
+    // between them) and fetches the 4 of its far face.
+    int axis = tNext.x == tExit ? 0 : (tNext.y == tExit ? 1 : 2);
+    ivec3 eA = ivec3(equal(ivec3(axis), ivec3(0, 1, 2)));
+    c += eA * stepDir;
+    tNext = mix(tNext, (vec3(c + ahead) - o) / safe, bvec3(eA));
+    if (any(lessThan(c, lo)) || any(greaterThanEqual(c, hi))) break;
+    bool far = (axis == 0 ? stepDir.x : (axis == 1 ? stepDir.y : stepDir.z)) > 0;
+    ivec3 eB = axis == 0 ? ivec3(0, 1, 0) : ivec3(1, 0, 0), eC = axis == 2 ? ivec3(0, 1, 0) : ivec3(0, 0, 1);
+    ivec3 base = c + (far ? eA : ivec3(0));
+    vec4 f0 = brickCorner(base, z0, shift), f1 = brickCorner(base + eB, z0, shift);
+    vec4 f2 = brickCorner(base + eC, z0, shift), f3 = brickCorner(base + eB + eC, z0, shift);
+    CellCorners m;  // corner k of the new cell: fetched where k's bit `axis` is the far side, else the old k ^ e_axis
+    if (axis == 0) {
+      m.c0 = far ? k.c1 : f0; m.c1 = far ? f0 : k.c0; m.c2 = far ? k.c3 : f1; m.c3 = far ? f1 : k.c2;
+      m.c4 = far ? k.c5 : f2; m.c5 = far ? f2 : k.c4; m.c6 = far ? k.c7 : f3; m.c7 = far ? f3 : k.c6;
+    } else if (axis == 1) {
+      m.c0 = far ? k.c2 : f0; m.c1 = far ? k.c3 : f1; m.c2 = far ? f0 : k.c0; m.c3 = far ? f1 : k.c1;
+      m.c4 = far ? k.c6 : f2; m.c5 = far ? k.c7 : f3; m.c6 = far ? f2 : k.c4; m.c7 = far ? f3 : k.c5;
+    } else {
+      m.c0 = far ? k.c4 : f0; m.c1 = far ? k.c5 : f1; m.c2 = far ? k.c6 : f2; m.c3 = far ? k.c7 : f3;
+      m.c4 = far ? f0 : k.c0; m.c5 = far ? f1 : k.c1; m.c6 = far ? f2 : k.c2; m.c7 = far ? f3 : k.c3;
+    }
+    k = m;
+  }
 }
 
 void main() {
@@ -363,14 +446,8 @@ void main() {
 
   // Walk the cells front to back (Amanatides & Woo 1987), each crossing computed from its plane.
   ivec3 c = clamp(ivec3(floor(o + a * d)), lo, hi - 1);
-  ivec3 stepDir = ivec3(greaterThan(safe, vec3(0.0))) * 2 - 1;
-  ivec3 ahead = max(stepDir, ivec3(0));  // the face a cell is left through: c + ahead along each axis
-  vec3 tNext = (vec3(c + ahead) - o) / safe;
-  ivec3 extent = hi - lo;
-  int maxCells = extent.x + extent.y + extent.z;  // a ray meets at most this many cells of the box
   vec3 light = vec3(0.0);  // premultiplied radiance of the pieces so far
   float tau = 0.0;
-  float t = a;
   int shift = int(inBrick.z);
   CellCorners k;
   k.c0 = brickCorner(c, z0, shift), k.c1 = brickCorner(c + ivec3(1, 0, 0), z0, shift);
@@ -378,55 +455,15 @@ void main() {
   k.c4 = brickCorner(c + ivec3(0, 0, 1), z0, shift), k.c5 = brickCorner(c + ivec3(1, 0, 1), z0, shift);
   k.c6 = brickCorner(c + ivec3(0, 1, 1), z0, shift), k.c7 = brickCorner(c + ivec3(1, 1, 1), z0, shift);
   vec4 v = kuhnValue(k, o - vec3(c) + a * d);  // the field where the ray enters
-  const InFront inFront = inFrontOf(dir);
-  const bool mixing = mixes(inFront);
-  for (int n = 0; n < maxCells; ++n) {
-    float tExit = min(min(tNext.x, tNext.y), tNext.z);
-    float tb = min(tExit, b);
-    if (tb > t) {
-      vec3 oc = o - vec3(c);
-      // A cell whose 8 corners are 0 is not in the mesh (lattice_mesh.h): nothing to integrate.
-      bool empty = all(equal(vec4(k.c0.x, k.c1.x, k.c2.x, k.c3.x), vec4(0.0))) &&
-                   all(equal(vec4(k.c4.x, k.c5.x, k.c6.x, k.c7.x), vec4(0.0)));
-      if (empty) {
-        v = kuhnValue(k, oc + tb * d);
-      } else if (mixing) {  // the cell's pieces composited, then mixed with what lies in front at its middle
-        vec3 cellLight = vec3(0.0);
-        float cellTau = 0.0;
-        v = integrateCell(k, oc, d, t, tb, v, metresPerDepth, cellLight, cellTau);
-        light += exp(-tau) * mixedPiece(inFront, cellLight, cellTau, t, tb, dir);
-        tau += cellTau;
-      } else {
-        v = integrateCell(k, oc, d, t, tb, v, metresPerDepth, light, tau);
-      }
-      t = tb;
-    }
-    if (tExit >= b || tau > kStopDepth) break;
-    // Into the next cell along the axis crossed first; it shares 4 corners with this one (the face
-    // between them) and fetches the 4 of its far face.
-    int axis = tNext.x == tExit ? 0 : (tNext.y == tExit ? 1 : 2);
-    ivec3 eA = ivec3(equal(ivec3(axis), ivec3(0, 1, 2)));
-    c += eA * stepDir;
-    tNext = mix(tNext, (vec3(c + ahead) - o) / safe, bvec3(eA));
-    if (any(lessThan(c, lo)) || any(greaterThanEqual(c, hi))) break;
-    bool far = (axis == 0 ? stepDir.x : (axis == 1 ? stepDir.y : stepDir.z)) > 0;
-    ivec3 eB = axis == 0 ? ivec3(0, 1, 0) : ivec3(1, 0, 0), eC = axis == 2 ? ivec3(0, 1, 0) : ivec3(0, 0, 1);
-    ivec3 base = c + (far ? eA : ivec3(0));
-    vec4 f0 = brickCorner(base, z0, shift), f1 = brickCorner(base + eB, z0, shift);
-    vec4 f2 = brickCorner(base + eC, z0, shift), f3 = brickCorner(base + eB + eC, z0, shift);
-    CellCorners m;  // corner k of the new cell: fetched where k's bit `axis` is the far side, else the old k ^ e_axis
-    if (axis == 0) {
-      m.c0 = far ? k.c1 : f0; m.c1 = far ? f0 : k.c0; m.c2 = far ? k.c3 : f1; m.c3 = far ? f1 : k.c2;
-      m.c4 = far ? k.c5 : f2; m.c5 = far ? f2 : k.c4; m.c6 = far ? k.c7 : f3; m.c7 = far ? f3 : k.c6;
-    } else if (axis == 1) {
-      m.c0 = far ? k.c2 : f0; m.c1 = far ? k.c3 : f1; m.c2 = far ? f0 : k.c0; m.c3 = far ? f1 : k.c1;
-      m.c4 = far ? k.c6 : f2; m.c5 = far ? k.c7 : f3; m.c6 = far ? f2 : k.c4; m.c7 = far ? f3 : k.c5;
-    } else {
-      m.c0 = far ? k.c4 : f0; m.c1 = far ? k.c5 : f1; m.c2 = far ? k.c6 : f2; m.c3 = far ? k.c7 : f3;
-      m.c4 = far ? f0 : k.c0; m.c5 = far ? f1 : k.c1; m.c6 = far ? f2 : k.c2; m.c7 = far ? f3 : k.c3;
-    }
-    k = m;
+  InFront inFront = inFrontOf(dir);
+  vec3 fogOnce = vec3(0.0);  // F where it is constant over the fragment (fogConstantOver)
+  if (kMixing && inFront.fog && fogConstantOver(inFront, a, b)) {
+    fogOnce = fogBefore(a, inFront.box, inFront.span, inFront.fogFront, inFront.fogMid);
+    inFront.fog = false;
   }
+  if (mixes(inFront)) walkBrick(c, k, v, a, b, o, d, safe, lo, hi, z0, shift, metresPerDepth, true, inFront, dir, light, tau);
+  else walkBrick(c, k, v, a, b, o, d, safe, lo, hi, z0, shift, metresPerDepth, false, inFront, dir, light, tau);
+  if (kMixing) light += (1.0 - exp(-tau)) * fogOnce;
   outColor = fragmentColor(light, tau);
 }
 #else

@@ -136,6 +136,10 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     terrain_ = std::make_unique<TerrainRenderer>(ctx, scene_, std::move(terrain), kColorFormat, kDepthFormat, width, height);
   }
   bool opaqueSurfaces = scene_.ground.enabled || scene_.terrain.enabled;
+  // PCP fog (the fog pass's methods) with volumes: the fog in front of each volume piece is drawn too;
+  // with it or haze the volumes mix with what lies in front of them.
+  fogMix_ = terrain_ && terrain_->hasFogPassLayers() && !meshes.empty();
+  const bool mixing = fogMix_ || (scene_.haze.enabled && scene_.haze.density > 0.0);
   // A table axis beyond maxImageDimension3D is clamped to it.
   const int maxImage3D = int(std::min<uint32_t>(ctx.properties.limits.maxImageDimension3D, 1u << 30));
   glm::ivec3& table = scene_.quality.preintTable;
@@ -189,10 +193,12 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
       d.slab = slab;
       drawn_.push_back(d);
       if (slabs.size() == 1) {
-        volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, v, mesh, quality, opaqueSurfaces, lit, nullptr, &tables_));
+        volumes_.push_back(
+            std::make_unique<VolumeRenderer>(ctx, v, mesh, quality, opaqueSurfaces, lit, nullptr, &tables_, mixing));
       } else {
         LatticeMesh part = slabOf(mesh, slab);
-        volumes_.push_back(std::make_unique<VolumeRenderer>(ctx, v, part, quality, opaqueSurfaces, lit, &mesh, &tables_));
+        volumes_.push_back(
+            std::make_unique<VolumeRenderer>(ctx, v, part, quality, opaqueSurfaces, lit, &mesh, &tables_, mixing));
       }
       if (&slab == &slabs.front())  // the slabs of one volume say the same
         notices_.insert(notices_.end(), volumes_.back()->notices().begin(), volumes_.back()->notices().end());
@@ -200,8 +206,10 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     mediaLo_ = i == 0 ? lo : glm::min(mediaLo_, lo);
     mediaHi_ = i == 0 ? hi : glm::max(mediaHi_, hi);
   }
-  // PCP fog (the fog pass's methods) with volumes: the fog in front of each volume piece is drawn too.
-  fogMix_ = terrain_ && terrain_->hasFogPassLayers() && !volumes_.empty();
+  if (fogMix_) {  // fog wholly below or above the volumes: none inside their box, its middle slice is 0
+    const glm::dvec2 fog = terrain_->fogPassHeightRange();
+    fogInMediaBox_ = fog.y >= mediaLo_.y && fog.x <= mediaHi_.y;
+  }
   fogFront_ = makeFogSliceTarget(ctx, fogMix_ ? width : 1, fogMix_ ? height : 1, "fog front");
   fogMid_ = makeFogSliceTarget(ctx, fogMix_ ? width : 1, fogMix_ ? height : 1, "fog mid");
 }
@@ -252,7 +260,8 @@ void Renderer::fogSlicesPass(VkCommandBuffer cmd, const Camera& camera) {
       vkCmdEndRendering(cmd);
       vk::colorFeedbackBarrier(cmd);
       const VkRect2D area = mediaBoxRect(camera);
-      if (area.extent.width > 0 && area.extent.height > 0)
+      const bool empty = slices[k] == NEBEL_FOG_SLICE_MID && !fogInMediaBox_;
+      if (area.extent.width > 0 && area.extent.height > 0 && !empty)
         terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), image, depth_, slices[k], &area);
     } else {
       vk::beginRendering(cmd, image, &zero, depth_, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);

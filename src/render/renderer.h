@@ -127,6 +127,7 @@ class Renderer {
   // which the volume pieces give back where they would hide it. Otherwise 1 x 1 black images.
   bool fogMix_ = false;
   glm::dvec3 mediaLo_{0.0}, mediaHi_{0.0};
+  bool fogInMediaBox_ = false;  // the fog's heights reach into the box: its middle slice is drawn
   vk::Image fogFront_, fogMid_;
   bool fogSlicesReady_ = false;  // the 1 x 1 images cleared and readable
 };

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <span>
 
 namespace nebel {
@@ -83,7 +84,7 @@ void drawGeometry(const FogDraw& d) {
 // clamps them to it.
 void signedDepthPipeline(vk::GraphicsPipelineDesc& d, bool depthClampSupported) {
   d.fragmentShader = "fog_depth.frag";
-  d.colorFormat = VK_FORMAT_R32G32B32A32_SFLOAT;  // z, w: the depth moments of a slice (fog_depth.frag)
+  d.colorFormat = VK_FORMAT_R32G32_SFLOAT;  // the fog slices' pipelines: RGBA32F (the depth moments too)
   d.cullMode = VK_CULL_MODE_NONE;
   d.blend = vk::Blend::AdditiveAll;
   d.depthClamp = depthClampSupported;
@@ -168,10 +169,13 @@ const FogMethodRow& rowOf(FogMethod m) {
   return kFogMethods[size_t(m)];
 }
 
-// pcp and pcp_multipass: per pixel (sum of signed depths, sum of signs); the only size-dependent image.
-vk::Image fogDepthTarget(vk::Context& ctx, int width, int height) {
-  return vk::Image(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(width), uint32_t(height), 1},
-                   VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT, "fog depths");
+// pcp and pcp_multipass: per pixel (sum of signed depths, sum of signs), RG32F; for the fog slices also
+// two depth moments, RGBA32F (fog_depth.frag). The only size-dependent images.
+constexpr VkFormat kFogDepthFormat = VK_FORMAT_R32G32_SFLOAT, kFogSliceDepthFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
+vk::Image fogDepthTarget(vk::Context& ctx, int width, int height, VkFormat format = kFogDepthFormat) {
+  return vk::Image(ctx, VK_IMAGE_TYPE_2D, format, {uint32_t(width), uint32_t(height), 1},
+                   VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT,
+                   format == kFogDepthFormat ? "fog depths" : "fog slice depths");
 }
 
 }  // namespace
@@ -254,7 +258,8 @@ void TerrainRenderer::makeFogPipelines(const SceneDesc& scene, VkFormat colorFor
     size_t fullTriangles = (l.lod ? *l.lod : *data_->lod).fullResolutionTriangles();
     medium.maxTets = uint32_t(3 * std::min<size_t>(fullTriangles, kMaxPreintegratedPrisms));
     medium.label = "fog layer " + l.name;
-    l.volume = std::make_unique<VolumeRenderer>(ctx_, medium, fogQuality, true, "fog ");
+    // It mixes with the haze, and in a scene with volumes with the PCP fog in front of it (the fog slices).
+    l.volume = std::make_unique<VolumeRenderer>(ctx_, medium, fogQuality, true, "fog ", haze_ || !scene.volumes.empty());
   }
   // The fog-pass methods' pipelines, one for each method a layer draws.
   vk::GraphicsPipelineDesc common;
@@ -267,6 +272,9 @@ void TerrainRenderer::makeFogPipelines(const SceneDesc& scene, VkFormat colorFor
   common.depthFormat = depthFormat;
   common.cullMode = VK_CULL_MODE_FRONT_BIT;  // back faces: exactly one fragment per pixel ray through a convex prism
   fogPipelines_.resize(kFogMethodCount);
+  fogSlicePipelines_.resize(kFogMethodCount);
+  // With volumes the fog is also drawn in slices (Renderer: fog slices); signed depths then sum moments too.
+  const bool slices = !scene.volumes.empty();
   bool signedDepths = false;
   for (const FogLayer& l : layers_) {
     const FogMethodRow& row = rowOf(l.drawn);
@@ -276,9 +284,14 @@ void TerrainRenderer::makeFogPipelines(const SceneDesc& scene, VkFormat colorFor
     row.pipeline(d, ctx_.depthClampSupported);
     p = vk::makeGraphicsPipeline(ctx_, d);
     signedDepths = signedDepths || row.stage == FogStage::SignedDepths;
+    if (slices && row.stage == FogStage::SignedDepths) {
+      d.colorFormat = kFogSliceDepthFormat;
+      fogSlicePipelines_[size_t(row.method)] = vk::makeGraphicsPipeline(ctx_, d);
+    }
   }
   if (signedDepths) {
     fogDepth_ = fogDepthTarget(ctx_, width, height);
+    if (slices) fogSliceDepth_ = fogDepthTarget(ctx_, width, height, kFogSliceDepthFormat);
     vk::GraphicsPipelineDesc r;
     r.vertexShader = "fullscreen.vert";
     r.fragmentShader = "fog_resolve.frag";
@@ -323,6 +336,7 @@ void TerrainRenderer::prefetch(const Camera& next) {
 
 void TerrainRenderer::resize(int width, int height) {
   if (fogDepth_.handle()) fogDepth_ = fogDepthTarget(ctx_, width, height);
+  if (fogSliceDepth_.handle()) fogSliceDepth_ = fogDepthTarget(ctx_, width, height, kFogSliceDepthFormat);
 }
 
 void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool measureLodError) {
@@ -456,7 +470,9 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
                        .opaqueDepth = opaqueDepth,
                        .color = color,
                        .depth = depth,
-                       .pipeline = fogPipelines_[size_t(row.method)],
+                       .pipeline = slice != NEBEL_FOG_SLICE_ALL && row.stage == FogStage::SignedDepths
+                                       ? fogSlicePipelines_[size_t(row.method)]
+                                       : fogPipelines_[size_t(row.method)],
                        .vertices = vertices,
                        .firstVertex = l.firstVertex,
                        .vertexCount = l.vertexCount,
@@ -464,7 +480,7 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
                        .emission = l.desc.emission,
                        .slice = slice,
                        .area = area,
-                       .fogDepth = fogDepth_,
+                       .fogDepth = slice != NEBEL_FOG_SLICE_ALL ? fogSliceDepth_ : fogDepth_,
                        .resolve = fogResolvePipeline_,
                        .nearest = nearest_.handle()};
     if (row.stage == FogStage::SignedDepths) {
@@ -483,6 +499,16 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
     row.record(draw);
   }
   if (open) vkCmdEndRendering(cmd);
+}
+
+glm::dvec2 TerrainRenderer::fogPassHeightRange() const {
+  glm::dvec2 r(std::numeric_limits<double>::max(), std::numeric_limits<double>::lowest());
+  for (const FogLayer& l : layers_) {
+    if (rowOf(l.drawn).stage == FogStage::VolumeEngine) continue;
+    const glm::dvec2 h = (l.lod ? l.lod : data_->lod.get())->fogHeightRange() + l.desc.displaceMetres;
+    r = glm::dvec2(std::min(r.x, h.x), std::max(r.y, h.y));
+  }
+  return r;
 }
 
 bool TerrainRenderer::hasFogPassLayers() const {

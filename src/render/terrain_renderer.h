@@ -57,6 +57,8 @@ class TerrainRenderer {
 
   bool hasFog() const { return !layers_.empty(); }
   bool hasFogPassLayers() const;  // a layer that recordFog draws in the `fog` pass
+  // The heights (world y, metres) the fog of the fog pass's layers can reach: none lies outside.
+  glm::dvec2 fogPassHeightRange() const;
   uint32_t prismCount() const;  // all layers, last frame
 
  private:
@@ -91,8 +93,10 @@ class TerrainRenderer {
   vk::Sampler linear_, nearest_;
   vk::Pipeline terrainPipeline_;
   std::vector<vk::Pipeline> fogPipelines_;  // per fog method (the table's order), made when a layer draws it
+  std::vector<vk::Pipeline> fogSlicePipelines_;  // signed-depth methods in a scene with volumes: the fog slices
   vk::Pipeline fogResolvePipeline_;         // signed-depth methods' second pass
   vk::Image fogDepth_;  // signed-depth methods: per pixel (sum of signed depths, sum of signs)
+  vk::Image fogSliceDepth_;  // and for the fog slices, with two depth moments (RGBA32F)
   bool haze_ = false;
   vk::Buffer vertices_, indices_, prismVertices_, prismPlanes_, surfaceVertices_;
   std::vector<glm::vec4> surfaceScratch_;  // this frame's boundary surfaces (xyz camera-relative, w 0)

@@ -107,7 +107,7 @@ VolumeRaster::VolumeRaster(vk::Context& ctx, const VolumeRasterDesc& desc) : ctx
   g.depthTest = desc.opaqueDepth;
   g.depthWrite = false;
   g.blend = method.blend;
-  g.fragmentConstants = {desc.tableFallback ? 1u : 0u, desc.cloud ? 1u : 0u};
+  g.fragmentConstants = {desc.tableFallback ? 1u : 0u, desc.cloud ? 1u : 0u, desc.mixing ? 1u : 0u};
   raster_ = &ctx.pipelines().graphics(g);
 }
 

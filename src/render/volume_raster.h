@@ -46,6 +46,7 @@ struct VolumeRasterDesc {
   bool opaqueDepth = false;  // the scene draws opaque surfaces: fans are depth-tested for early rejection
   bool tableFallback = false;  // the exact fallback where the table cannot resolve a segment
   bool cloud = false;       // optics cloud: emission from the radiance buffer
+  bool mixing = false;      // haze or PCP fog to mix with (specialization constant 2)
   std::string label;        // for messages
 };
 

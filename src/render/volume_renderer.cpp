@@ -16,8 +16,11 @@ namespace nebel {
 
 VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const LatticeMesh& mesh,
                                const QualityDesc& quality, bool opaqueDepth, const LightingParams* lighting,
-                               const LatticeMesh* whole, PreintTableCache* tables)
-    : ctx_(ctx), method_(desc.method), label_(desc.file.empty() ? std::string("a procedural volume") : desc.file.string()) {
+                               const LatticeMesh* whole, PreintTableCache* tables, bool mixing)
+    : ctx_(ctx),
+      method_(desc.method),
+      label_(desc.file.empty() ? std::string("a procedural volume") : desc.file.string()),
+      mixing_(mixing) {
   tetCount_ = mesh.tetCount();
   if (mesh.cells.size() > (size_t(1) << 32) / 6)
     fail("{}: {} cells are more than one volume can hold (715 M)", desc.file.string(), mesh.cells.size());
@@ -99,8 +102,12 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
 }
 
 VolumeRenderer::VolumeRenderer(vk::Context& ctx, const HomogeneousMedium& medium, const QualityDesc& quality,
-                               bool opaqueDepth, std::string passPrefix)
-    : ctx_(ctx), method_(VolumeMethod::Preintegrated), label_(medium.label), passPrefix_(std::move(passPrefix)) {
+                               bool opaqueDepth, std::string passPrefix, bool mixing)
+    : ctx_(ctx),
+      method_(VolumeMethod::Preintegrated),
+      label_(medium.label),
+      mixing_(mixing),
+      passPrefix_(std::move(passPrefix)) {
   auto source = std::make_unique<ExplicitSource>(ctx, medium.maxTets, label_);
   explicit_ = source.get();
   source_ = std::move(source);
@@ -163,6 +170,7 @@ void VolumeRenderer::setUpStages(const TransferRGB& emission, const TransferScal
   r.capacity = source_->capacity();
   r.opaqueDepth = opaqueDepth;
   r.cloud = radiance_ != nullptr;
+  r.mixing = mixing_;
   // The table's exact fallback only where a segment (at most the longest tet edge) can need it.
   r.tableFallback = table_ && (radiance_ ? radiance_->rhoMax() * table_->params.lMax > NEBEL_CLOUD_MAX_DEPTH_CHANGE
                                          : table_->params.lMax * table_->rhoSlopePerTexel > NEBEL_TABLE_MAX_TEXEL_DEPTH);

@@ -42,14 +42,16 @@ class VolumeRenderer {
   // `whole`: when `mesh` is one slab of a volume too large for one storage buffer (planSlabs), the
   // volume's whole mesh: a cloud is lit by all of it and every slab gets the same table.
   // `tables`: the scene's shared tables (none: this volume builds its own).
+  // `mixing`: the scene has haze or PCP fog for the volume to mix with (glsl/volume_raster.glsl
+  // mixedPiece); off, the fragment shaders compile it out (specialization constant 2).
   VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const LatticeMesh& mesh, const QualityDesc& quality,
                  bool opaqueDepth, const LightingParams* lighting = nullptr, const LatticeMesh* whole = nullptr,
-                 PreintTableCache* tables = nullptr);
+                 PreintTableCache* tables = nullptr, bool mixing = false);
 
   // A homogeneous medium (pre-integrated): its tets come from setExplicitTets each frame, already in
   // back-to-front order; its passes are timed as "<passPrefix>args", "...classify", "...raster".
   VolumeRenderer(vk::Context& ctx, const HomogeneousMedium& medium, const QualityDesc& quality, bool opaqueDepth,
-                 std::string passPrefix);
+                 std::string passPrefix, bool mixing = false);
   ~VolumeRenderer();
   VolumeRenderer(const VolumeRenderer&) = delete;
   VolumeRenderer& operator=(const VolumeRenderer&) = delete;
@@ -93,6 +95,7 @@ class VolumeRenderer {
   vk::Context& ctx_;
   VolumeMethod method_;
   std::string label_;       // the file, for messages
+  bool mixing_ = false;  // haze or fog to mix with (the constructors' `mixing`)
   std::string passPrefix_;  // prefix of the pass timer's names
   std::vector<std::string> notices_;
   size_t tetCount_ = 0;

@@ -161,6 +161,15 @@ TerrainLod::TerrainLod(const HeightField& heights, const HeightField* fog, const
 
 size_t TerrainLod::fullResolutionTriangles() const { return 2 * size_t(S_ - 1) * size_t(S_ - 1); }
 
+glm::dvec2 TerrainLod::fogHeightRange() const {
+  glm::dvec2 r(std::numeric_limits<double>::max(), std::numeric_limits<double>::lowest());
+  for (size_t i = 0; i < y_.size(); ++i) {
+    r.x = std::min(r.x, double(y_[i]));
+    r.y = std::max(r.y, double(y_[i]) + (hasFog_ ? std::max(double(fog_[i]), 0.0) : 0.0));
+  }
+  return r;
+}
+
 double TerrainLod::heightAt(double x, double z) const {
   double gi = std::clamp((x + 0.5 * sizeX_) / dx_, 0.0, double(S_ - 1));
   double gj = std::clamp((z + 0.5 * sizeZ_) / dz_, 0.0, double(S_ - 1));

@@ -84,6 +84,9 @@ class TerrainLod {
 
   int gridSize() const { return S_; }                  // S = 2^n + 1
   double heightAt(double x, double z) const;           // bilinear on the resampled grid, metres
+  // The heights every LOD mesh's fog can span, [lowest ground, highest ground + thickness] in metres
+  // (geomorphing blends grid values, so it stays inside); without fog, the ground's range.
+  glm::dvec2 fogHeightRange() const;
   static std::array<glm::dvec4, 6> allInside();        // planes that cull nothing
 
  private:

@@ -8,6 +8,7 @@
 
 #include "core/camera.h"
 #include "core/enum_names.h"
+#include "optics/reference.h"
 
 #include <cmath>
 #include <filesystem>
@@ -642,6 +643,56 @@ TEST_F(Fog, AVolumeInsideTheFogIsOneMediumWithIt) {
       if (HasFailure()) test::writeDiff("fog-volume-" + std::string(enumName(p)), got, want);
       std::printf("a volume in fog, eye %.0f m, %s: max %.2e (%zu pixels over %.0e), rms %.2e, max relative %.2e\n",
                   eyeHeight, std::string(enumName(p)).c_str(), e.maxAbs, e.pixelsOver, budget.maxAbs, e.rms, maxRel);
+    }
+  }
+}
+
+// Every pair and the triple of haze, PCP fog and a volume over the flat terrain, from above and from
+// inside the fog, every primitive, against the CPU reference of the one medium (nebel reference: the
+// frame's LOD mesh, its prisms, the haze and the volume summed along each ray, in double). Without the
+// volume the GPU is within 4e-5 of it. With it, the mixing's approximations show: a piece's extinction is
+// taken as uniform across it where the fog is partly in it (the box's outer cells ramp to 0 across
+// the fog's top), and the hazed fog as uniform across its span (from inside the fog the haze dims it by
+// ~10% along the box). Measured max 2.3e-3, rms <= 6.5e-4 (the exact method's own 1e-3 is not met:
+// docs/architecture.md "One atmosphere"); the budget is the default quality's, max 2/255, RMS 1e-3
+// (tighter than its 1/255). Before step 11: max 0.2.
+TEST_F(Haze, HazeFogAndAVolumeAgainstTheReference) {
+  struct Case {
+    const char* name;
+    bool haze, fog;
+    double eyeHeight;
+  };
+  const Case cases[] = {{"haze+volume", true, false, 300.0}, {"fog+volume", false, true, 300.0},
+                        {"haze+fog+volume", true, true, 300.0}, {"haze+fog+volume, inside the fog", true, true, 9.0}};
+  for (const Case& c : cases) {
+    SceneDesc s = hazeScene(c.fog);
+    s.camera.position.y = c.eyeHeight;
+    s.camera.lookAt = {0.0, c.eyeHeight - std::tan(35.0 * M_PI / 180.0), -1.0};
+    s.haze.enabled = c.haze;
+    const double zc = -c.eyeHeight / std::tan(35.0 * M_PI / 180.0);
+    const double voxel = c.eyeHeight > 100.0 ? 3.0 : 1.0;
+    const glm::dvec3 lo(-60.0, 2.0, zc - (c.eyeHeight > 100.0 ? 50.0 : 5.0));
+    const glm::ivec3 n = glm::ivec3(glm::dvec3(120.0, 6.0, 99.0) / voxel) + 1;
+    std::vector<LatticeMesh> meshes{test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, lo)};
+    VolumeDesc v;
+    v.file = "in-memory";
+    v.emission = test::rampEmission({0.02f, 0.01f, 0.005f});
+    v.absorption = test::rampAbsorption(0.15f);
+    v.method = VolumeMethod::Exact;
+    s.volumes.push_back(v);
+    const ImageRGBA ref = renderReference(s, meshes, nullptr, ReferenceTerrainLod::Frame);
+    for (VolumePrimitive p : {VolumePrimitive::Bricks, VolumePrimitive::Cells, VolumePrimitive::Tets}) {
+      SceneDesc sp = s;
+      sp.quality.primitive = p;
+      ImageRGBA got = test::renderGpu(*ctx, sp, nullptr, meshes);
+      const test::PixelBudget budget{2.0 / 255.0, 1e-3};
+      const ImageDiff e = compareImages(got, ref, budget.maxAbs);
+      const std::string label = std::string(c.name) + ", " + std::string(enumName(p));
+      EXPECT_LT(e.maxAbs, budget.maxAbs) << label;
+      EXPECT_LT(e.rms, budget.rms) << label;
+      if (HasFailure()) test::writeDiff("haze-fog-volume", got, ref);
+      std::printf("%-34s %-7s max %.2e (%zu pixels over %.0e), rms %.2e\n", c.name, std::string(enumName(p)).c_str(),
+                  e.maxAbs, e.pixelsOver, budget.maxAbs, e.rms);
     }
   }
 }
