@@ -13,6 +13,9 @@ layout(set = 0, binding = NEBEL_FOG_FRAME) uniform Frame { FrameUniforms frame; 
 #include "view_ray.glsl"
 #include "media_box.glsl"
 layout(push_constant) uniform Push { FogPush fog; };
+// The depth range drawn (NEBEL_FOG_SLICE_*): the frame's, or a slice for the volumes (media_box.glsl);
+// a specialization constant, so that the frame's pipelines carry none of the slices' code.
+layout(constant_id = 0) const int kSlice = NEBEL_FOG_SLICE_ALL;
 layout(set = 0, binding = NEBEL_FOG_DEPTH) uniform sampler2D opaqueDepth;
 layout(location = 0) flat in uint inPrism;
 layout(location = 1) in float inThickness;
@@ -28,7 +31,7 @@ void main() {
   // inside the box's range [a, b], u = t - a: the integrals of u and u^2 over the fog there are the sums
   // of signed u^2 / 2 and u^3 / 3 at the clamped faces (both vanish at u = 0).
   float d = clamp(1.0 / gl_FragCoord.w, frame.depthRange.x, tOpaque);
-  const int slice = int(fog.emission.w);
+  const int slice = kSlice;
   if (slice == NEBEL_FOG_SLICE_ALL) {
     outDepth = vec4(sign * d, sign, 0.0, 0.0);
     return;

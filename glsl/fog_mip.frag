@@ -10,12 +10,15 @@ layout(set = 0, binding = NEBEL_FOG_FRAME) uniform Frame { FrameUniforms frame; 
 #include "haze.glsl"
 layout(set = 0, binding = NEBEL_FOG_DEPTH) uniform sampler2D opaqueDepth;
 layout(push_constant) uniform Push { FogPush fog; };
+// The depth range drawn (NEBEL_FOG_SLICE_*): the frame's, or a slice for the volumes (media_box.glsl);
+// a specialization constant, so that the frame's pipelines carry none of the slices' code.
+layout(constant_id = 0) const int kSlice = NEBEL_FOG_SLICE_ALL;
 layout(location = 0) flat in uint inPrism;
 layout(location = 1) in float inThickness;
 layout(location = 0) out vec4 outColor;
 
 void main() {
-  if (int(fog.emission.w) != NEBEL_FOG_SLICE_ALL) discard;  // a maximum mixes with nothing: no slices
+  if (kSlice != NEBEL_FOG_SLICE_ALL) discard;  // a maximum mixes with nothing: no slices
   float tOpaque = planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r);
   if (1.0 / gl_FragCoord.w > tOpaque * (1.0 + 1e-5)) discard;  // this exit point lies behind the surface
   vec3 value = fog.emission.rgb * max(inThickness, 0.0);

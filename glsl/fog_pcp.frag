@@ -14,6 +14,9 @@ layout(set = 0, binding = NEBEL_FOG_FRAME) uniform Frame { FrameUniforms frame; 
 
 layout(set = 0, binding = NEBEL_FOG_DEPTH) uniform sampler2D opaqueDepth;
 layout(push_constant) uniform Push { FogPush fog; };
+// The depth range drawn (NEBEL_FOG_SLICE_*): the frame's, or a slice for the volumes (media_box.glsl);
+// a specialization constant, so that the frame's pipelines carry none of the slices' code.
+layout(constant_id = 0) const int kSlice = NEBEL_FOG_SLICE_ALL;
 // The prism's planes (fog_pcp.vert): outward, inside where dot(xyz, p) + w <= 0 (camera-relative p).
 layout(location = 0) flat in vec4 inPlanes[5];
 layout(location = 0) out vec4 outColor;
@@ -30,7 +33,7 @@ void main() {
     else if (p.w > 0.0) discard;  // parallel and outside
   }
   if (!(tOut > tIn)) discard;
-  const int slice = int(fog.emission.w);
+  const int slice = kSlice;
   float moment = 0.0;
   if (slice != NEBEL_FOG_SLICE_ALL) {
     // A slice of the depth (media_box.glsl): the segment's part in it, and in alpha its depth moment

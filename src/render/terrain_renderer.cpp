@@ -284,9 +284,12 @@ void TerrainRenderer::makeFogPipelines(const SceneDesc& scene, VkFormat colorFor
     row.pipeline(d, ctx_.depthClampSupported);
     p = vk::makeGraphicsPipeline(ctx_, d);
     signedDepths = signedDepths || row.stage == FogStage::SignedDepths;
-    if (slices && row.stage == FogStage::SignedDepths) {
-      d.colorFormat = kFogSliceDepthFormat;
-      fogSlicePipelines_[size_t(row.method)] = vk::makeGraphicsPipeline(ctx_, d);
+    if (slices) {
+      if (row.stage == FogStage::SignedDepths) d.colorFormat = kFogSliceDepthFormat;
+      for (int k = 0; k < 2; ++k) {
+        d.fragmentConstants = {uint32_t(NEBEL_FOG_SLICE_FRONT + k)};
+        fogSlicePipelines_[size_t(row.method)][size_t(k)] = vk::makeGraphicsPipeline(ctx_, d);
+      }
     }
   }
   if (signedDepths) {
@@ -301,6 +304,10 @@ void TerrainRenderer::makeFogPipelines(const SceneDesc& scene, VkFormat colorFor
     r.depthFormat = depthFormat;
     r.blend = vk::Blend::AdditiveAll;  // alpha: a slice's depth moment (the frame's: 0, its alpha kept)
     fogResolvePipeline_ = vk::makeGraphicsPipeline(ctx_, r);
+    for (int k = 0; k < 2 && slices; ++k) {
+      r.fragmentConstants = {uint32_t(NEBEL_FOG_SLICE_FRONT + k)};
+      fogResolveSlicePipelines_[size_t(k)] = vk::makeGraphicsPipeline(ctx_, r);
+    }
   }
 }
 
@@ -462,6 +469,7 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
   for (const FogLayer& l : layers_) {
     const FogMethodRow& row = rowOf(l.drawn);
     if (l.prismCount == 0 || row.stage == FogStage::VolumeEngine) continue;  // nothing to add, or not here
+    if (slice != NEBEL_FOG_SLICE_ALL && row.method == FogMethod::Mip) continue;  // a maximum mixes with nothing
     const VkBuffer vertices =
         row.geometry == FogGeometry::BoundarySurface ? surfaceVertices_.handle() : prismVertices_.handle();
     const FogDraw draw{.ctx = ctx,
@@ -470,9 +478,8 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
                        .opaqueDepth = opaqueDepth,
                        .color = color,
                        .depth = depth,
-                       .pipeline = slice != NEBEL_FOG_SLICE_ALL && row.stage == FogStage::SignedDepths
-                                       ? fogSlicePipelines_[size_t(row.method)]
-                                       : fogPipelines_[size_t(row.method)],
+                       .pipeline = slice != NEBEL_FOG_SLICE_ALL ? fogSlicePipelines_[size_t(row.method)][size_t(slice - 1)]
+                                                                : fogPipelines_[size_t(row.method)],
                        .vertices = vertices,
                        .firstVertex = l.firstVertex,
                        .vertexCount = l.vertexCount,
@@ -481,7 +488,7 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
                        .slice = slice,
                        .area = area,
                        .fogDepth = slice != NEBEL_FOG_SLICE_ALL ? fogSliceDepth_ : fogDepth_,
-                       .resolve = fogResolvePipeline_,
+                       .resolve = slice != NEBEL_FOG_SLICE_ALL ? fogResolveSlicePipelines_[size_t(slice - 1)] : fogResolvePipeline_,
                        .nearest = nearest_.handle()};
     if (row.stage == FogStage::SignedDepths) {
       if (open) vkCmdEndRendering(cmd), open = false, written = true;

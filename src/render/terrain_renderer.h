@@ -93,8 +93,11 @@ class TerrainRenderer {
   vk::Sampler linear_, nearest_;
   vk::Pipeline terrainPipeline_;
   std::vector<vk::Pipeline> fogPipelines_;  // per fog method (the table's order), made when a layer draws it
-  std::vector<vk::Pipeline> fogSlicePipelines_;  // signed-depth methods in a scene with volumes: the fog slices
+  // In a scene with volumes, the fog slices' (NEBEL_FOG_SLICE_FRONT, _MID: [slice - 1]): the slice is a
+  // specialization constant of the fog shaders, so the frame's own fog pipelines carry none of it.
+  std::vector<std::array<vk::Pipeline, 2>> fogSlicePipelines_;
   vk::Pipeline fogResolvePipeline_;         // signed-depth methods' second pass
+  std::array<vk::Pipeline, 2> fogResolveSlicePipelines_;
   vk::Image fogDepth_;  // signed-depth methods: per pixel (sum of signed depths, sum of signs)
   vk::Image fogSliceDepth_;  // and for the fog slices, with two depth moments (RGBA32F)
   bool haze_ = false;
