@@ -229,10 +229,9 @@ float fogWeight(float ta, float tb, float tau, float p, float q) {
 // through the haze in front of it (at its middle), and given back the fog in front of it that its
 // opacity would hide (C + alpha F(t): the fog is drawn first, whole, and the over operator attenuates
 // all of it).
-vec3 mixedPiece(InFront f, vec3 radiance, float tau, float ta, float tb, vec3 dir) {
-  if (f.haze) radiance = hazedPiece(radiance, tau, (0.5 * (ta + tb)) * dir, f.hazeLight);
-  if (!f.fog) return radiance;
-  // F(ta), then the fog inside the piece, on F's two linear parts: [near, a] and the span [c, d].
+// The fog a piece gives back per unit of its opacity: F(ta), then the fog inside the piece, on F's two
+// linear parts, [near, a] and the span [c, d] (fogWeight).
+vec3 fogGiven(InFront f, float ta, float tb, float tau) {
   vec3 given = fogBefore(ta, f.box, f.span, f.fogFront, f.fogMid);
   const float n = frame.depthRange.x;
   if (f.box.x > n) given += f.fogFront / (f.box.x - n) * fogWeight(ta, tb, tau, max(ta, n), min(tb, f.box.x));
@@ -241,7 +240,12 @@ vec3 mixedPiece(InFront f, vec3 radiance, float tau, float ta, float tb, vec3 di
   } else if (ta < f.span.x && f.span.x <= tb && tau >= 1e-2) {  // all of it at one depth in the piece
     given += f.fogMid * (exp(-tau * (f.span.x - ta) / (tb - ta)) - exp(-tau)) / (1.0 - exp(-tau));
   }
-  return radiance + (1.0 - exp(-tau)) * given;
+  return given;
+}
+
+vec3 mixedPiece(InFront f, vec3 radiance, float tau, float ta, float tb, vec3 dir) {
+  if (f.haze) radiance = hazedPiece(radiance, tau, (0.5 * (ta + tb)) * dir, f.hazeLight);
+  return f.fog ? radiance + (1.0 - exp(-tau)) * fogGiven(f, ta, tb, tau) : radiance;
 }
 
 #if NEBEL_PRIMITIVE >= 1
@@ -271,11 +275,12 @@ vec4 kuhnValue(CellCorners k, vec3 u) {
 
 // The ray o + t d in one cell's local lattice coordinates (affine: t is the planar depth) from t = a to
 // t = b, cut at the Kuhn planes u_i = u_j and each tet's piece integrated, front to back onto
-// (radiance, tau), each piece mixed with what lies in front of it (`inFront`, along the pixel's ray
-// `dir`: mixedPiece). `va` is the field at t = a (kuhnValue there); returns the field at t = b, the next
-// cell's entry value (the field is continuous across cells).
+// (radiance, tau); with `fog` (a literal at each call) each piece's fog given back (fogGiven x its
+// opacity, composited alike) onto `given`, apart: the haze is applied to the cell's radiance, not to
+// the fog, which the fog pass hazed already. `va` is the field at t = a (kuhnValue there); returns the
+// field at t = b, the next cell's entry value (the field is continuous across cells).
 vec4 integrateCell(CellCorners k, vec3 o, vec3 d, float a, float b, vec4 va, float metresPerDepth, inout vec3 radiance,
-                   inout float tau, bool mixing, InFront inFront, vec3 dir) {
+                   inout float tau, inout vec3 given, bool fog, InFront inFront) {
   // Crossings of the planes o_i + t d_i = o_j + t d_j; those outside (a, b) move to b. (Divided per cell:
   // a product with the ray's inverse differences moved cuts by an ulp and cost 2e-3 relative on a pixel
   // of ExtremePixels.ScalarsNearTheBound, for no measurable speed.)
@@ -294,7 +299,7 @@ vec4 integrateCell(CellCorners k, vec3 o, vec3 d, float a, float b, vec4 va, flo
     vec4 piece = kCloud ? integrateCloud(v0.x, v1.x, v0.yzw, v1.yzw, (tb - ta) * metresPerDepth)
                         : integratePiece(v0.x, v1.x, (tb - ta) * metresPerDepth);
     if (int(frame.layer.x) == NEBEL_LAYER_MEDIA_DEPTH) piece.rgb = mediaDepthWeight(ta, tb, metresPerDepth, piece.a);
-    if (mixing) piece.rgb = mixedPiece(inFront, piece.rgb, piece.a, ta, tb, dir);
+    if (fog) given += exp(-tau) * (1.0 - exp(-piece.a)) * fogGiven(inFront, ta, tb, piece.a);
     radiance += exp(-tau) * piece.rgb;
     tau += piece.a;
     v0 = v1;
@@ -344,8 +349,14 @@ void main() {
   vec3 radiance = vec3(0.0);
   float tau = 0.0;
   InFront inFront = inFrontOf(dir);
-  if (mixes(inFront)) integrateCell(k, o, d, a, b, kuhnValue(k, o + a * d), metresPerDepth, radiance, tau, true, inFront, dir);
-  else integrateCell(k, o, d, a, b, kuhnValue(k, o + a * d), metresPerDepth, radiance, tau, false, inFront, dir);
+  vec3 given = vec3(0.0);  // the fog the cell gives back
+  if (mixes(inFront)) {
+    integrateCell(k, o, d, a, b, kuhnValue(k, o + a * d), metresPerDepth, radiance, tau, given, inFront.fog, inFront);
+    if (inFront.haze) radiance = hazedPiece(radiance, tau, (0.5 * (a + b)) * dir, inFront.hazeLight);
+    radiance += given;
+  } else {
+    integrateCell(k, o, d, a, b, kuhnValue(k, o + a * d), metresPerDepth, radiance, tau, given, false, inFront);
+  }
   outColor = fragmentColor(radiance, tau);
 }
 #elif NEBEL_PRIMITIVE == 2
@@ -383,7 +394,19 @@ void walkBrick(ivec3 c, CellCorners k, vec4 v, float t, float b, vec3 o, vec3 d,
       // A cell whose 8 corners are 0 is not in the mesh (lattice_mesh.h): nothing to integrate.
       bool empty = all(equal(vec4(k.c0.x, k.c1.x, k.c2.x, k.c3.x), vec4(0.0))) &&
                    all(equal(vec4(k.c4.x, k.c5.x, k.c6.x, k.c7.x), vec4(0.0)));
-      v = empty ? kuhnValue(k, oc + tb * d) : integrateCell(k, oc, d, t, tb, v, metresPerDepth, light, tau, mixing, inFront, dir);
+      if (empty) {
+        v = kuhnValue(k, oc + tb * d);
+      } else if (mixing) {  // the cell composited, then seen through the haze at its middle, and its fog
+        vec3 cellLight = vec3(0.0), cellFog = vec3(0.0);
+        float cellTau = 0.0;
+        v = integrateCell(k, oc, d, t, tb, v, metresPerDepth, cellLight, cellTau, cellFog, inFront.fog, inFront);
+        if (inFront.haze) cellLight = hazedPiece(cellLight, cellTau, (0.5 * (t + tb)) * dir, inFront.hazeLight);
+        light += exp(-tau) * (cellLight + cellFog);
+        tau += cellTau;
+      } else {
+        vec3 unused = vec3(0.0);
+        v = integrateCell(k, oc, d, t, tb, v, metresPerDepth, light, tau, unused, false, inFront);
+      }
       t = tb;
     }
     if (tExit >= b || tau > kStopDepth) break;
