@@ -225,10 +225,6 @@ float fogWeight(float ta, float tb, float tau, float p, float q) {
   return ((l / tau) * (exp(-xp) - exp(-xq)) - exp(-tau) * (q - p)) / (1.0 - exp(-tau));
 }
 
-// A piece of premultiplied radiance C and optical depth tau from planar depth ta to tb as drawn: seen
-// through the haze in front of it (at its middle), and given back the fog in front of it that its
-// opacity would hide (C + alpha F(t): the fog is drawn first, whole, and the over operator attenuates
-// all of it).
 // The fog a piece gives back per unit of its opacity: F(ta), then the fog inside the piece, on F's two
 // linear parts, [near, a] and the span [c, d] (fogWeight).
 vec3 fogGiven(InFront f, float ta, float tb, float tau) {
@@ -243,6 +239,10 @@ vec3 fogGiven(InFront f, float ta, float tb, float tau) {
   return given;
 }
 
+// A piece of premultiplied radiance C and optical depth tau from planar depth ta to tb as drawn: seen
+// through the haze in front of it (at its middle), and given back the fog in front of it that its
+// opacity would hide (C + alpha G: the fog is drawn first, whole, and the over operator attenuates
+// all of it).
 vec3 mixedPiece(InFront f, vec3 radiance, float tau, float ta, float tb, vec3 dir) {
   if (f.haze) radiance = hazedPiece(radiance, tau, (0.5 * (ta + tb)) * dir, f.hazeLight);
   return f.fog ? radiance + (1.0 - exp(-tau)) * fogGiven(f, ta, tb, tau) : radiance;
@@ -275,8 +275,8 @@ vec4 kuhnValue(CellCorners k, vec3 u) {
 
 // The ray o + t d in one cell's local lattice coordinates (affine: t is the planar depth) from t = a to
 // t = b, cut at the Kuhn planes u_i = u_j and each tet's piece integrated, front to back onto
-// (radiance, tau); with `fog` (a literal at each call) each piece's fog given back (fogGiven x its
-// opacity, composited alike) onto `given`, apart: the haze is applied to the cell's radiance, not to
+// (radiance, tau); with `fog` (a literal false where nothing mixes, so that it compiles out) each
+// piece's fog given back (fogGiven x its opacity, composited alike) onto `given`, apart: the haze is applied to the cell's radiance, not to
 // the fog, which the fog pass hazed already. `va` is the field at t = a (kuhnValue there); returns the
 // field at t = b, the next cell's entry value (the field is continuous across cells).
 vec4 integrateCell(CellCorners k, vec3 o, vec3 d, float a, float b, vec4 va, float metresPerDepth, inout vec3 radiance,
