@@ -223,8 +223,6 @@ gpu::FrameUniforms Renderer::uniformsFor(const Camera& camera) const {
   return f;
 }
 
-// The fog in front of the media box and inside its depth range, each into its image; without fog and
-// volumes together, once: the 1 x 1 images cleared to black.
 // The media box's corners projected (a pixel wider), or the whole image when one lies nearer than
 // `near`: the fog slices are drawn there only (a cloud covering 5% of the view pays 5% of them).
 VkRect2D Renderer::mediaBoxRect(const Camera& camera) const {
@@ -244,6 +242,8 @@ VkRect2D Renderer::mediaBoxRect(const Camera& camera) const {
   return {{ix0, iy0}, {uint32_t(std::max(ix1 - ix0, 0)), uint32_t(std::max(iy1 - iy0, 0))}};
 }
 
+// The fog in front of the media box and inside its depth range, each into its image; without fog and
+// volumes together, once: the 1 x 1 images cleared to black.
 void Renderer::fogSlicesPass(VkCommandBuffer cmd, const Camera& camera) {
   if (!fogMix_ && fogSlicesReady_) return;
   if (fogMix_) timer_.begin(cmd, "fog slices");
