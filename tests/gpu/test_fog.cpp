@@ -661,9 +661,13 @@ TEST_F(Haze, HazeFogAndAVolumeAgainstTheReference) {
     const char* name;
     bool haze, fog;
     double eyeHeight;
+    bool eyeInVolume;  // the volume around the eye (the near plane cuts it), in the fog
   };
-  const Case cases[] = {{"haze+volume", true, false, 300.0}, {"fog+volume", false, true, 300.0},
-                        {"haze+fog+volume", true, true, 300.0}, {"haze+fog+volume, inside the fog", true, true, 9.0}};
+  const Case cases[] = {{"haze+volume", true, false, 300.0, false},
+                        {"fog+volume", false, true, 300.0, false},
+                        {"haze+fog+volume", true, true, 300.0, false},
+                        {"haze+fog+volume, inside the fog", true, true, 9.0, false},
+                        {"haze+fog+volume, inside both", true, true, 5.0, true}};
   for (const Case& c : cases) {
     SceneDesc s = hazeScene(c.fog);
     s.camera.position.y = c.eyeHeight;
@@ -671,7 +675,7 @@ TEST_F(Haze, HazeFogAndAVolumeAgainstTheReference) {
     s.haze.enabled = c.haze;
     const double zc = -c.eyeHeight / std::tan(35.0 * M_PI / 180.0);
     const double voxel = c.eyeHeight > 100.0 ? 3.0 : 1.0;
-    const glm::dvec3 lo(-60.0, 2.0, zc - (c.eyeHeight > 100.0 ? 50.0 : 5.0));
+    const glm::dvec3 lo(-60.0, 2.0, c.eyeInVolume ? -90.0 : zc - (c.eyeHeight > 100.0 ? 50.0 : 5.0));
     const glm::ivec3 n = glm::ivec3(glm::dvec3(120.0, 6.0, 99.0) / voxel) + 1;
     std::vector<LatticeMesh> meshes{test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, lo)};
     VolumeDesc v;
