@@ -653,9 +653,9 @@ TEST_F(Fog, AVolumeInsideTheFogIsOneMediumWithIt) {
 // volume the GPU is within 4e-5 of it. With it, the mixing's approximations show: a piece's extinction is
 // taken as uniform across it where the fog is partly in it (the box's outer cells ramp to 0 across
 // the fog's top), and the hazed fog as uniform across its span (from inside the fog the haze dims it by
-// ~10% along the box). Measured max 2.3e-3, rms <= 6.5e-4, inside both 7.7e-4 (the exact method's own 1e-3 is not met:
-// docs/architecture.md "One atmosphere"); the budget is the default quality's, max 2/255, RMS 1e-3
-// (tighter than its 1/255). Before step 11: max 0.2.
+// ~10% along the box). Measured max 2.3e-3, rms <= 6.5e-4, inside both 7.7e-4 (the exact method's
+// own 1e-3 is not met: docs/architecture.md "One atmosphere"); the budget is the default quality's,
+// max 2/255, RMS 1e-3 (tighter than its 1/255). Before step 11: max 0.2.
 TEST_F(Haze, HazeFogAndAVolumeAgainstTheReference) {
   struct Case {
     const char* name;
