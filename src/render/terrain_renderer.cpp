@@ -143,14 +143,14 @@ void recordPlain(const FogDraw& d) {
   drawGeometry(d);
 }
 
-// One row per FogMethod, in its order. With haze, pcp layers are drawn per prism: their segments are
-// attenuated by the haze in front of them, which a sum of depths cannot do.
+// One row per FogMethod, in its order. With haze, pcp and pcp_multipass layers are drawn per prism: their
+// segments are attenuated by the haze in front of them, which a sum of depths cannot do.
 constexpr FogMethodRow kFogMethods[] = {
     {FogMethod::Pcp, FogMethod::PcpPrisms, FogGeometry::BoundarySurface, FogStage::SignedDepths, signedDepthPipeline,
      recordSignedDepths},
     {FogMethod::PcpPrisms, FogMethod::PcpPrisms, FogGeometry::Prisms, FogStage::SharedRendering, planesPipeline,
      recordWithPlanes},
-    {FogMethod::PcpMultipass, FogMethod::PcpMultipass, FogGeometry::Prisms, FogStage::SignedDepths, signedDepthPipeline,
+    {FogMethod::PcpMultipass, FogMethod::PcpPrisms, FogGeometry::Prisms, FogStage::SignedDepths, signedDepthPipeline,
      recordSignedDepths},
     {FogMethod::Mip, FogMethod::Mip, FogGeometry::Prisms, FogStage::SharedRendering, mipPipeline, recordPlain},
     {FogMethod::Preintegrated, FogMethod::Preintegrated, FogGeometry::Tets, FogStage::VolumeEngine, nullptr, nullptr},

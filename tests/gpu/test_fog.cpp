@@ -431,7 +431,9 @@ TEST_F(Haze, TerrainSeenThroughAnExponentialAtmosphere) {
 }
 
 TEST_F(Haze, AttenuatesTheFogInFrontOfTheTerrain) {
+ for (FogMethod method : {FogMethod::Pcp, FogMethod::PcpMultipass, FogMethod::PcpPrisms}) {  // each drawn per prism
   SceneDesc with = hazeScene(true), without = hazeScene(false);
+  with.fog.method = method;
   ImageRGBA a = test::renderGpu(*ctx, with), b = test::renderGpu(*ctx, without);
   Camera cam = Camera::fromDesc(with.camera, with.image.width, with.image.height);
   double maxRel = 0.0;
@@ -455,8 +457,9 @@ TEST_F(Haze, AttenuatesTheFogInFrontOfTheTerrain) {
     }
   // The fog takes the haze's transmittance at its segment's midpoint: exact to second order in the
   // change of the optical depth across the 10 m layer (measured 4e-5).
-  EXPECT_LT(maxRel, 3e-4);
-  std::printf("fog through haze: max relative error %.2e\n", maxRel);
+  EXPECT_LT(maxRel, 3e-4) << enumName(method);
+  std::printf("fog through haze, %s: max relative error %.2e\n", std::string(enumName(method)).c_str(), maxRel);
+ }
 }
 
 // A uniform box volume between the eye and the hazy terrain (the scene above): the haze attenuates and
