@@ -12,7 +12,6 @@
 layout(set = 0, binding = NEBEL_FOG_FRAME) uniform Frame { FrameUniforms frame; };
 #include "view_ray.glsl"
 #include "media_box.glsl"
-layout(push_constant) uniform Push { FogPush fog; };
 // The depth range drawn (NEBEL_FOG_SLICE_*): the frame's, or a slice for the volumes (media_box.glsl);
 // a specialization constant, so that the frame's pipelines carry none of the slices' code.
 layout(constant_id = 0) const int kSlice = NEBEL_FOG_SLICE_ALL;

@@ -201,8 +201,9 @@ struct FogPrism {
   vec4 planes[5];
 };
 struct FogPush {
-  vec4 emission;  // rgb radiance per metre; w: the depth range drawn, NEBEL_FOG_SLICE_*
+  vec4 emission;  // rgb radiance per metre
 };
+// The depth range a fog pass draws: the fog shaders' specialization constant 0.
 #define NEBEL_FOG_SLICE_ALL 0    // [near, the opaque surface]: the frame's fog
 #define NEBEL_FOG_SLICE_FRONT 1  // [near, where the ray enters the media box]
 #define NEBEL_FOG_SLICE_MID 2    // [entry, exit] of the media box

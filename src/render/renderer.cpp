@@ -250,6 +250,7 @@ void Renderer::fogSlicesPass(VkCommandBuffer cmd, const Camera& camera) {
   VkClearColorValue zero{{0.0f, 0.0f, 0.0f, 0.0f}};
   const int slices[2] = {NEBEL_FOG_SLICE_FRONT, NEBEL_FOG_SLICE_MID};
   const vk::Image* images[2] = {&fogFront_, &fogMid_};
+  const VkRect2D area = fogMix_ ? mediaBoxRect(camera) : VkRect2D{};
   for (int k = 0; k < 2; ++k) {
     const vk::Image& image = *images[k];
     vk::imageBarrier(cmd, image, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
@@ -259,7 +260,6 @@ void Renderer::fogSlicesPass(VkCommandBuffer cmd, const Camera& camera) {
       vk::beginRendering(cmd, image, &zero, depth_, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
       vkCmdEndRendering(cmd);
       vk::colorFeedbackBarrier(cmd);
-      const VkRect2D area = mediaBoxRect(camera);
       const bool empty = slices[k] == NEBEL_FOG_SLICE_MID && !fogInMediaBox_;
       if (area.extent.width > 0 && area.extent.height > 0 && !empty)
         terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), image, depth_, slices[k], &area);

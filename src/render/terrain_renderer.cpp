@@ -52,7 +52,6 @@ struct FogDraw {
   uint32_t firstVertex, vertexCount;
   VkBuffer prismPlanes;               // Prisms geometry: the planes of prism gl_VertexIndex / 24
   glm::vec3 emission;
-  int slice;              // NEBEL_FOG_SLICE_*
   const VkRect2D* area;   // the scissor of every rendering (null: the whole image)
   // SignedDepths: the float target and the resolve.
   const vk::Image& fogDepth;
@@ -99,8 +98,7 @@ void recordSignedDepths(const FogDraw& d) {
   VkClearColorValue zero{{0.0f, 0.0f, 0.0f, 0.0f}};
   vk::beginRendering(d.cmd, d.fogDepth, &zero, d.depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
   if (d.area) vkCmdSetScissor(d.cmd, 0, 1, d.area);
-  FogPush push{glm::vec4(d.emission, float(d.slice))};
-  vk::bindPipeline(d.ctx, d.cmd, d.pipeline, {d.frame, d.opaqueDepth}, &push, sizeof push);
+  vk::bindPipeline(d.ctx, d.cmd, d.pipeline, {d.frame, d.opaqueDepth});
   drawGeometry(d);
   vkCmdEndRendering(d.cmd);
   // Pass 2 samples what pass 1 accumulated.
@@ -109,6 +107,7 @@ void recordSignedDepths(const FogDraw& d) {
                    VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
   vk::beginRendering(d.cmd, d.color, nullptr, d.depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
   if (d.area) vkCmdSetScissor(d.cmd, 0, 1, d.area);
+  FogPush push{glm::vec4(d.emission, 0.0f)};
   vk::bindPipeline(d.ctx, d.cmd, d.resolve, {d.frame, vk::Descriptor::sampledImage(d.nearest, d.fogDepth.view())}, &push,
                    sizeof push);
   vkCmdDraw(d.cmd, 3, 1, 0, 0);
@@ -126,7 +125,7 @@ void planesPipeline(vk::GraphicsPipelineDesc& p, bool depthClampSupported) {
 }
 
 void recordWithPlanes(const FogDraw& d) {
-  FogPush push{glm::vec4(d.emission, float(d.slice))};
+  FogPush push{glm::vec4(d.emission, 0.0f)};
   vk::bindPipeline(d.ctx, d.cmd, d.pipeline, {d.frame, d.opaqueDepth, vk::Descriptor::storageBuffer(d.prismPlanes)}, &push,
                    sizeof push);
   drawGeometry(d);
@@ -138,7 +137,7 @@ void mipPipeline(vk::GraphicsPipelineDesc& m, bool) {
 }
 
 void recordPlain(const FogDraw& d) {
-  FogPush push{glm::vec4(d.emission, float(d.slice))};
+  FogPush push{glm::vec4(d.emission, 0.0f)};
   vk::bindPipeline(d.ctx, d.cmd, d.pipeline, {d.frame, d.opaqueDepth}, &push, sizeof push);
   drawGeometry(d);
 }
@@ -284,7 +283,7 @@ void TerrainRenderer::makeFogPipelines(const SceneDesc& scene, VkFormat colorFor
     row.pipeline(d, ctx_.depthClampSupported);
     p = vk::makeGraphicsPipeline(ctx_, d);
     signedDepths = signedDepths || row.stage == FogStage::SignedDepths;
-    if (slices) {
+    if (slices && row.method != FogMethod::Mip) {  // recordFog skips mip layers in the slices
       if (row.stage == FogStage::SignedDepths) d.colorFormat = kFogSliceDepthFormat;
       for (int k = 0; k < 2; ++k) {
         d.fragmentConstants = {uint32_t(NEBEL_FOG_SLICE_FRONT + k)};
@@ -485,7 +484,6 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
                        .vertexCount = l.vertexCount,
                        .prismPlanes = prismPlanes_.handle(),
                        .emission = l.desc.emission,
-                       .slice = slice,
                        .area = area,
                        .fogDepth = slice != NEBEL_FOG_SLICE_ALL ? fogSliceDepth_ : fogDepth_,
                        .resolve = slice != NEBEL_FOG_SLICE_ALL ? fogResolveSlicePipelines_[size_t(slice - 1)] : fogResolvePipeline_,

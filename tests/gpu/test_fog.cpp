@@ -25,6 +25,22 @@ void writePgm(const fs::path& p, int n, int value) {
   for (int i = 0; i < n * n; ++i) out.put(char(value));
 }
 
+// A box of value 1 from boxMesh as a uniform medium of emission e and extinction rho inside [lo, hi],
+// method exact. The mesh has a margin of one voxel where s falls to 0 outside the active box: transfer
+// functions that are 0 below s = 1 - 1e-3 leave the box [lo, hi] as the medium (the margin adds at most
+// 1e-3 of a voxel at half the medium's strength, 1e-2 m of a path of ~100 m: 1e-4; and float rounding
+// of s, ~1e-7, changes e(s) by 1e-4 of itself on that slope).
+VolumeDesc uniformBox(glm::vec3 e, float rho) {
+  VolumeDesc v;
+  v.file = "in-memory";
+  v.emission.knots = {0.0f, 1.0f - 1e-3f, 1.0f};
+  v.emission.values = {glm::vec3(0.0f), glm::vec3(0.0f), e};
+  v.absorption.knots = {0.0f, 1.0f - 1e-3f, 1.0f};
+  v.absorption.values = {0.0f, 0.0f, rho};
+  v.method = VolumeMethod::Exact;
+  return v;
+}
+
 class Fog : public test::GpuTest {
  protected:
   void SetUp() override {
@@ -478,18 +494,7 @@ TEST_F(Haze, IsOneMediumWithAVolumeInFrontOfTheTerrain) {
   const glm::vec3 e(0.004f, 0.003f, 0.002f);
   const float rho = 0.01f;
   std::vector<LatticeMesh> meshes{test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, lo)};
-  VolumeDesc v;
-  v.file = "in-memory";
-  // The mesh has a margin of one voxel where s falls to 0 outside the active box: transfer functions
-  // that are 0 below s = 1 - 1e-3 leave the box [lo, hi] as the medium (the margin adds at most 1e-3 of
-  // a voxel at half the medium's strength, 1e-2 m of a path of ~100 m: 1e-4; and float rounding of s,
-  // ~1e-7, changes e(s) by 1e-4 of itself on that slope).
-  v.emission.knots = {0.0f, 1.0f - 1e-3f, 1.0f};
-  v.emission.values = {glm::vec3(0.0f), glm::vec3(0.0f), e};
-  v.absorption.knots = {0.0f, 1.0f - 1e-3f, 1.0f};
-  v.absorption.values = {0.0f, 0.0f, rho};
-  v.method = VolumeMethod::Exact;
-  s.volumes.push_back(v);
+  s.volumes.push_back(uniformBox(e, rho));
 
   Camera cam = Camera::fromDesc(s.camera, s.image.width, s.image.height);
   const glm::dvec3 albedo(s.terrain.albedo), ambient(s.ambient), sunDir(s.sun.direction);
@@ -587,14 +592,7 @@ TEST_F(Fog, AVolumeInsideTheFogIsOneMediumWithIt) {
     const glm::vec3 ev(0.02f, 0.01f, 0.005f);
     const float rho = 0.15f;
     std::vector<LatticeMesh> meshes{test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, lo)};
-    VolumeDesc v;
-    v.file = "in-memory";
-    v.emission.knots = {0.0f, 1.0f - 1e-3f, 1.0f};  // the box [lo, hi] alone (IsOneMediumWithAVolume...)
-    v.emission.values = {glm::vec3(0.0f), glm::vec3(0.0f), ev};
-    v.absorption.knots = {0.0f, 1.0f - 1e-3f, 1.0f};
-    v.absorption.values = {0.0f, 0.0f, rho};
-    v.method = VolumeMethod::Exact;
-    with.volumes.push_back(v);
+    with.volumes.push_back(uniformBox(ev, rho));
     const ImageRGBA surface = test::renderGpu(*ctx, without);
     const glm::dvec3 ef(with.fog.emission);
     ImageRGBA want = surface;

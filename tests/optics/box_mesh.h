@@ -3,9 +3,14 @@
 // buildLatticeMesh, so tests control exactly which cells exist.
 #pragma once
 
+#include "core/transfer.h"
 #include "volume/lattice_mesh.h"
 
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <algorithm>
 #include <functional>
+#include <utility>
 
 namespace nebel::test {
 
@@ -35,5 +40,31 @@ inline LatticeMesh makeBox(glm::ivec3 dims, const std::function<float(glm::ivec3
       }
   return m;
 }
+
+// World box [lo, hi] from a 5^3 lattice (4 cells per axis).
+inline glm::dmat4 boxTransform(glm::dvec3 lo, glm::dvec3 hi) {
+  return glm::scale(glm::translate(glm::dmat4(1.0), lo), (hi - lo) / 4.0);
+}
+
+// Ray/box slab intersection in planar-depth t; returns false on a miss.
+inline bool slab(glm::dvec3 o, glm::dvec3 d, glm::dvec3 lo, glm::dvec3 hi, double& t0, double& t1) {
+  t0 = -1e300;
+  t1 = 1e300;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0.0) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return false;
+      continue;
+    }
+    double u = (lo[a] - o[a]) / d[a], w = (hi[a] - o[a]) / d[a];
+    if (u > w) std::swap(u, w);
+    t0 = std::max(t0, u);
+    t1 = std::min(t1, w);
+  }
+  return t1 > t0;
+}
+
+// Constant transfer functions.
+inline TransferRGB constE(glm::vec3 e) { return TransferRGB{{0.0f}, {e}}; }
+inline TransferScalar constRho(float r) { return TransferScalar{{0.0f}, {r}}; }
 
 }  // namespace nebel::test

@@ -13,32 +13,11 @@ using namespace nebel;
 
 namespace {
 
+using test::boxTransform;
+using test::constE;
+using test::constRho;
 using test::makeBox;
-
-// World box [lo, hi] from a 5^3 lattice (4 cells per axis).
-glm::dmat4 boxTransform(glm::dvec3 lo, glm::dvec3 hi) {
-  return glm::scale(glm::translate(glm::dmat4(1.0), lo), (hi - lo) / 4.0);
-}
-
-// Ray/box slab intersection in planar-depth t; returns false on a miss.
-bool slab(glm::dvec3 o, glm::dvec3 d, glm::dvec3 lo, glm::dvec3 hi, double& t0, double& t1) {
-  t0 = -1e300;
-  t1 = 1e300;
-  for (int a = 0; a < 3; ++a) {
-    if (d[a] == 0.0) {
-      if (o[a] < lo[a] || o[a] > hi[a]) return false;
-      continue;
-    }
-    double u = (lo[a] - o[a]) / d[a], w = (hi[a] - o[a]) / d[a];
-    if (u > w) std::swap(u, w);
-    t0 = std::max(t0, u);
-    t1 = std::min(t1, w);
-  }
-  return t1 > t0;
-}
-
-TransferRGB constE(glm::vec3 e) { return TransferRGB{{0.0f}, {e}}; }
-TransferScalar constRho(float r) { return TransferScalar{{0.0f}, {r}}; }
+using test::slab;
 
 SceneDesc baseScene() {
   SceneDesc s;

@@ -26,7 +26,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
+using test::boxTransform;
+using test::constE;
+using test::constRho;
 using test::makeBox;
+using test::slab;
 
 fs::path tempDir() {
   fs::path d = fs::temp_directory_path() / ("nebel_reference_media_test_" + std::to_string(::getpid()));
@@ -43,30 +47,6 @@ fs::path writePgm(const std::string& name, int w, int h, uint8_t value) {
   out.write(pixels.data(), std::streamsize(pixels.size()));
   return p;
 }
-
-glm::dmat4 boxTransform(glm::dvec3 lo, glm::dvec3 hi) {
-  return glm::scale(glm::translate(glm::dmat4(1.0), lo), (hi - lo) / 4.0);
-}
-
-// Ray/box slab intersection in planar-depth t; false on a miss.
-bool slab(glm::dvec3 o, glm::dvec3 d, glm::dvec3 lo, glm::dvec3 hi, double& t0, double& t1) {
-  t0 = -1e300;
-  t1 = 1e300;
-  for (int a = 0; a < 3; ++a) {
-    if (d[a] == 0.0) {
-      if (o[a] < lo[a] || o[a] > hi[a]) return false;
-      continue;
-    }
-    double u = (lo[a] - o[a]) / d[a], w = (hi[a] - o[a]) / d[a];
-    if (u > w) std::swap(u, w);
-    t0 = std::max(t0, u);
-    t1 = std::min(t1, w);
-  }
-  return t1 > t0;
-}
-
-TransferRGB constE(glm::vec3 e) { return TransferRGB{{0.0f}, {e}}; }
-TransferScalar constRho(float r) { return TransferScalar{{0.0f}, {r}}; }
 
 VolumeDesc volume(TransferRGB e, TransferScalar rho, VolumeMethod m = VolumeMethod::Preintegrated) {
   VolumeDesc v;
