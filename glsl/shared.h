@@ -189,6 +189,13 @@ struct VolumeClassifyPush {
   uint chunkFirst;  // the chunk's first primitive in drawing order
   uint chunkTets;
 };
+// The raster pass's push block: the planar depth range [x, y] its segments are clipped to. The whole
+// ray (0, NEBEL_NO_CLIP) but where volumes overlap: there each is drawn once per depth slice of the
+// overlap (src/render/renderer.cpp volumePasses), so that they interleave.
+struct VolumeRasterPush {
+  vec2 depthClip;
+};
+#define NEBEL_NO_CLIP 1e30
 
 // ---- The fog passes (src/render/terrain_renderer.cpp, glsl/fog*): bindings, the prisms' records, push blocks.
 #define NEBEL_FOG_FRAME 0         // uniform FrameUniforms

@@ -24,6 +24,8 @@ layout(set = 0, binding = NEBEL_VOL_FRAME) uniform Frame { FrameUniforms frame; 
 layout(set = 0, binding = NEBEL_VOL_UNIFORMS) uniform Volume { VolumeUniforms volume; };
 #include "volume_source.glsl"
 layout(set = 0, binding = NEBEL_VOL_DEPTH) uniform sampler2D opaqueDepth;
+// The depth slice this draw integrates (the whole ray but where volumes overlap: shared.h).
+layout(push_constant) uniform RasterPush { VolumeRasterPush rasterPush; };
 // The PCP fog in front of the media box and inside its depth range (media_box.glsl; 1x1 black without).
 layout(set = 0, binding = NEBEL_VOL_FOG_FRONT) uniform sampler2D fogFront;
 layout(set = 0, binding = NEBEL_VOL_FOG_MID) uniform sampler2D fogMid;
@@ -343,8 +345,8 @@ void main() {
   }
   vec3 lo3 = min(t0, t1), hi3 = max(t0, t1);
   float tFar = min(planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r), frame.depthRange.y);
-  float a = max(max(max(lo3.x, lo3.y), lo3.z), frame.depthRange.x);
-  float b = min(min(min(hi3.x, hi3.y), hi3.z), tFar);
+  float a = max(max(max(max(lo3.x, lo3.y), lo3.z), frame.depthRange.x), rasterPush.depthClip.x);
+  float b = min(min(min(min(hi3.x, hi3.y), hi3.z), tFar), rasterPush.depthClip.y);
   if (!(b > a)) discard;
   vec3 radiance = vec3(0.0);
   float tau = 0.0;
@@ -463,8 +465,8 @@ void main() {
   t1 = mix(t1, vec3(-1e30), onHi);
   vec3 lo3 = min(t0, t1), hi3 = max(t0, t1);
   float tFar = min(planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r), frame.depthRange.y);
-  float a = max(max(max(lo3.x, lo3.y), lo3.z), frame.depthRange.x);
-  float b = min(min(min(hi3.x, hi3.y), hi3.z), tFar);
+  float a = max(max(max(max(lo3.x, lo3.y), lo3.z), frame.depthRange.x), rasterPush.depthClip.x);
+  float b = min(min(min(min(hi3.x, hi3.y), hi3.z), tFar), rasterPush.depthClip.y);
   if (!(b > a)) discard;
 
   // Walk the cells front to back (Amanatides & Woo 1987), each crossing computed from its plane.
@@ -519,7 +521,8 @@ void main() {
   }
   // Clip to [near, opaque surface]: fractions of the segment, then the scalar there (linear in t).
   float tFar = min(planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r), frame.depthRange.y);
-  float a = max(tIn, frame.depthRange.x), b = min(tOut, tFar);
+  float a = max(max(tIn, frame.depthRange.x), rasterPush.depthClip.x);
+  float b = min(min(tOut, tFar), rasterPush.depthClip.y);
   if (!(b > a)) discard;
   float span = tOut - tIn;
   float fa = span > 0.0 ? (a - tIn) / span : 0.0, fb = span > 0.0 ? (b - tIn) / span : 1.0;

@@ -211,6 +211,8 @@ nlohmann::ordered_json renderStats(const vk::Context& ctx, const Renderer& rende
   j["notices"] = renderer.notices();
   j["lod_error_px"] = scene.quality.lodErrorPixels;
   j["triangles"] = stats.triangles;
+  j["interleaved_volumes"] = stats.interleavedVolumes;
+  j["interleaved_slices"] = stats.interleavedSlices;
   j["tets_per_s"] = run.frameMs > 0 ? double(stats.tets) / run.frameMs * 1e3 : 0.0;
   if (stats.lodErrorMeasured)  // the last frame's terrain LOD against the full-resolution map
     j["terrain_error_px"] = {{"max", stats.lodErrorMaxPixels}, {"mean", stats.lodErrorMeanPixels}};
@@ -694,6 +696,11 @@ std::vector<BenchSetting> benchSettings(const SceneDesc& scene) {
     for (double px : {0.1, 0.5, 2.0})
       if (px != scene.quality.brickLodPixels)
         out.push_back({fmt::format("brick_lod={}", px), {bricks, fmt::format("quality.brick_lod={}", px)}});
+    // The depth slices of overlapping volumes (a row only where there are two to overlap).
+    if (scene.volumes.size() > 1)
+      for (int n : {1, 4, 8, 32, 64})
+        if (n != scene.quality.overlapSlices)
+          out.push_back({fmt::format("overlap_slices={}", n), {fmt::format("quality.overlap_slices={}", n)}});
   }
   if (scene.terrain.enabled) {
     std::vector<std::string> finer = {
@@ -755,7 +762,7 @@ std::vector<BenchRow> benchSweep(vk::Context& ctx, const std::function<SceneDesc
   const bool cpuReference = oracleModels(base);
   std::vector<std::string> exactOverrides =
       joined(eachVolume(base, choose("method", VolumeMethod::Exact)),
-             {"quality.lod_error=0", choose("quality.sort_key", SortKey::Exact)});
+             {"quality.lod_error=0", choose("quality.sort_key", SortKey::Exact), "quality.overlap_slices=256"});
   std::map<std::vector<std::string>, std::pair<ImageRGBA, double>> references;  // field -> (image, max radiance)
   auto referenceFor = [&](const std::vector<std::string>& rowField) -> const std::pair<ImageRGBA, double>& {
     const std::vector<std::string> field = cpuReference ? std::vector<std::string>{} : rowField;

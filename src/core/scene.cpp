@@ -454,6 +454,7 @@ void readQuality(const Reader& r, QualityDesc& q) {
   q.primitive = r.choice("primitive", q.primitive);
   q.brickSize = int(r.integer("brick_size", q.brickSize, 2, 64));
   q.brickLodPixels = r.numberIn("brick_lod", q.brickLodPixels, 0.0, 1e6, false, false);
+  q.overlapSlices = int(r.integer("overlap_slices", q.overlapSlices, 1, 256));
   if (r.has("preint_table")) {
     glm::dvec3 t = r.vector<3>("preint_table", glm::dvec3(q.preintTable));
     for (int i = 0; i < 3; ++i)
@@ -798,7 +799,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
   if (root.has("quality"))
     readQuality(child(root, "quality",
                       {"preint_table", "primitive", "lod_error", "preint_precision", "preint_l_axis", "sort_key", "brick_size",
-                       "brick_lod"}),
+                       "brick_lod", "overlap_slices"}),
                 scene.quality);
   return scene;
 }

@@ -17,6 +17,9 @@ struct FrameStats {
   // Per fog layer in scene order ("ground" for the ground fog, then fog.layers by name): its prisms.
   std::vector<std::pair<std::string, uint64_t>> fogLayerPrisms;
   uint64_t triangles = 0;  // opaque triangles drawn this frame
+  // Volumes overlapping others on screen and in depth, drawn interleaved (Renderer::volumePasses), and
+  // the depth slices they were drawn in (each volume draws in those of its depth range).
+  uint64_t interleavedVolumes = 0, interleavedSlices = 0;
   // Terrain LOD against the full-resolution map, in pixels (measured only when asked: it is costly).
   bool lodErrorMeasured = false;
   double lodErrorMaxPixels = 0.0, lodErrorMeanPixels = 0.0;

@@ -21,7 +21,7 @@ static_assert(sizeof(CellVertex) == 64 && offsetof(CellVertex, cellCoord) == 48 
 static_assert(sizeof(BrickVertex) == 32 && offsetof(BrickVertex, brick) == 16);
 static_assert(sizeof(VolumeDispatchArgs) == 16 && sizeof(VolumeDrawArgs) == 32);
 static_assert(offsetof(VolumeIndirectArgs, draws) == NEBEL_MAX_CHUNKS * 16);
-static_assert(sizeof(VolumeArgsPush) == 12 && sizeof(VolumeClassifyPush) == 8);
+static_assert(sizeof(VolumeArgsPush) == 12 && sizeof(VolumeClassifyPush) == 8 && sizeof(VolumeRasterPush) == 8);
 static_assert(sizeof(RadixArgsPush) == 8 && sizeof(RadixDigitPush) == 8);
 static_assert(sizeof(FogPrism) == 80 && sizeof(FogPush) == 16);
 static_assert(sizeof(PresentPush) == 28 && offsetof(PresentPush, scale) == 16 && offsetof(PresentPush, encodeSrgb) == 24);

@@ -159,7 +159,7 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     const LightingParams* lit = v.optics == VolumeOptics::Cloud ? &lighting : nullptr;
     glm::dvec3 lo, hi;
     mesh.worldBounds(lo, hi);
-    DrawnVolume d{i, 0.5 * (lo + hi), {0, std::max(mesh.vertexDims.z - 1, 1)}, glm::inverse(mesh.worldFromLattice)};
+    DrawnVolume d{i, 0.5 * (lo + hi), {0, std::max(mesh.vertexDims.z - 1, 1)}, glm::inverse(mesh.worldFromLattice), lo, hi};
     // Bricks hold the values in a 3D image (each axis within maxImageDimension3D) and a lit cloud's g at
     // every lattice point (16 B a point in one storage buffer); a volume beyond either is drawn as cells.
     QualityDesc quality = scene_.quality;
@@ -225,11 +225,13 @@ gpu::FrameUniforms Renderer::uniformsFor(const Camera& camera) const {
 
 // The media box's corners projected (a pixel wider), or the whole image when one lies nearer than
 // `near`: the fog slices are drawn there only (a cloud covering 5% of the view pays 5% of them).
-VkRect2D Renderer::mediaBoxRect(const Camera& camera) const {
+VkRect2D Renderer::mediaBoxRect(const Camera& camera) const { return boxRect(camera, mediaLo_, mediaHi_); }
+
+VkRect2D Renderer::boxRect(const Camera& camera, const glm::dvec3& lo, const glm::dvec3& hi) const {
   const VkRect2D whole{{0, 0}, {uint32_t(width_), uint32_t(height_)}};
   double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
   for (int k = 0; k < 8; ++k) {
-    const glm::dvec3 p((k & 1) ? mediaHi_.x : mediaLo_.x, (k & 2) ? mediaHi_.y : mediaLo_.y, (k & 4) ? mediaHi_.z : mediaLo_.z);
+    const glm::dvec3 p((k & 1) ? hi.x : lo.x, (k & 2) ? hi.y : lo.y, (k & 4) ? hi.z : lo.z);
     const glm::dvec3 rel = p - camera.eye;
     const double z = glm::dot(rel, camera.forward);
     if (!(z > camera.nearMetres)) return whole;
@@ -339,7 +341,7 @@ void Renderer::recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats
   // preintegrated layers composite their prisms' tets back to front (the volume engine's passes).
   if (fog) fogPass(cmd, camera, color_);
   // 3. volumes, farthest first: cull, sort, classify, rasterise, composited over the image so far.
-  if (!volumes_.empty()) volumePasses(cmd, camera, color_);
+  if (!volumes_.empty()) volumePasses(cmd, camera, color_, &stats);
 }
 
 void Renderer::fogPass(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, bool additive) {
@@ -367,10 +369,32 @@ void Renderer::mediaBarrier(VkCommandBuffer cmd) {
   vk::colorFeedbackBarrier(cmd);
 }
 
-void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target) {
-  // Scene volumes farthest bounds centre first (overlapping volumes are not interleaved). The slabs of
-  // one volume: by the number of cell layers between them and the eye, most first. Two slabs on one
-  // side of the eye are then in visibility order, and no ray meets slabs on both sides.
+namespace {
+
+// A scene volume's planar depth range [z0, z1] (its bounds' corners, z0 no nearer than `near`) and the
+// pixels it may cover.
+struct VolumeExtent {
+  double z0 = 0.0, z1 = 0.0;
+  VkRect2D rect{};
+  bool seen() const { return z1 > z0 && rect.extent.width > 0 && rect.extent.height > 0; }
+};
+
+bool overlap(const VolumeExtent& a, const VolumeExtent& b) {
+  auto apart = [](int32_t lo0, uint32_t n0, int32_t lo1, uint32_t n1) {
+    return lo0 + int64_t(n0) <= lo1 || lo1 + int64_t(n1) <= lo0;
+  };
+  return a.seen() && b.seen() && std::min(a.z1, b.z1) > std::max(a.z0, b.z0) &&
+         !apart(a.rect.offset.x, a.rect.extent.width, b.rect.offset.x, b.rect.extent.width) &&
+         !apart(a.rect.offset.y, a.rect.extent.height, b.rect.offset.y, b.rect.extent.height);
+}
+
+}  // namespace
+
+void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, FrameStats* stats) {
+  // Scene volumes farthest bounds centre first; those that overlap on screen and in depth interleaved
+  // (overlappingVolumes), drawn where the farthest of them comes. The slabs of one volume: by the
+  // number of cell layers between them and the eye, most first. Two slabs on one side of the eye are
+  // then in visibility order, and no ray meets slabs on both sides.
   std::vector<double> centreDistance(drawn_.size()), layersAway(drawn_.size());
   for (size_t k = 0; k < drawn_.size(); ++k) {
     const DrawnVolume& d = drawn_[k];
@@ -388,7 +412,104 @@ void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk:
     return layersAway[a] > layersAway[b];
   });
   VolumeTargets targets{target, depth_, frameUniforms_.handle(), fogFront_, fogMid_};
-  for (size_t k : order) volumes_[k]->record(cmd, camera, targets, timer_);
+  // Groups of scene volumes that overlap (transitively), by union-find over the pairs.
+  const size_t n = scene_.volumes.size();
+  std::vector<size_t> group(n);
+  for (size_t i = 0; i < n; ++i) group[i] = i;
+  auto root = [&](size_t i) {
+    while (group[i] != i) i = group[i] = group[group[i]];
+    return i;
+  };
+  if (n > 1) {
+    std::vector<VolumeExtent> extent(n);
+    for (const DrawnVolume& d : drawn_) {
+      VolumeExtent& e = extent[d.sceneVolume];
+      e.z0 = 1e300, e.z1 = -1e300;
+      for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 p((c & 1) ? d.hi.x : d.lo.x, (c & 2) ? d.hi.y : d.lo.y, (c & 4) ? d.hi.z : d.lo.z);
+        const double z = glm::dot(p - camera.eye, camera.forward);
+        e.z0 = std::min(e.z0, z), e.z1 = std::max(e.z1, z);
+      }
+      e.z0 = std::max(e.z0, camera.nearMetres);
+      e.rect = boxRect(camera, d.lo, d.hi);
+    }
+    for (size_t i = 0; i < n; ++i)
+      for (size_t j = i + 1; j < n; ++j)
+        if (overlap(extent[i], extent[j])) group[root(i)] = root(j);
+  }
+  std::vector<bool> done(n, false);
+  for (size_t k : order) {
+    const size_t g = root(drawn_[k].sceneVolume);
+    if (done[g]) continue;
+    std::vector<size_t> members;
+    for (size_t m : order)
+      if (root(drawn_[m].sceneVolume) == g) members.push_back(m);
+    if (std::any_of(members.begin(), members.end(), [&](size_t m) { return drawn_[m].sceneVolume != drawn_[k].sceneVolume; })) {
+      done[g] = true;
+      overlappingVolumes(cmd, camera, targets, members, stats);
+    } else {
+      volumes_[k]->record(cmd, camera, targets, timer_);
+    }
+  }
+}
+
+// Volumes overlapping in depth interleave: each is drawn once per planar depth slice of the overlap,
+// its segments clipped to it (glsl/volume_raster.glsl rasterPush), the slices far to near and the
+// volumes inside a slice farthest first and nearest first in turn. Inside a slice the one drawn later
+// wrongly attenuates the other, by h^2 / 2 (e_b rho_a - e_a rho_b) to first order for slices h thick;
+// the alternation cancels that from one slice to the next, leaving an error that falls as 1 / slices^2
+// (docs/accuracy.md). The parts of the range where only one volume lies are one slice each.
+void Renderer::overlappingVolumes(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
+                                  const std::vector<size_t>& members, FrameStats* stats) {
+  // The members' scene volumes in drawing order, each with its slabs, and their depth ranges.
+  struct Part {
+    std::vector<size_t> slabs;
+    double z0, z1;
+  };
+  std::vector<Part> parts;
+  for (size_t m : members) {
+    const DrawnVolume& d = drawn_[m];
+    if (parts.empty() || drawn_[parts.back().slabs.front()].sceneVolume != d.sceneVolume) {
+      double z0 = 1e300, z1 = -1e300;
+      for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 p((c & 1) ? d.hi.x : d.lo.x, (c & 2) ? d.hi.y : d.lo.y, (c & 4) ? d.hi.z : d.lo.z);
+        const double z = glm::dot(p - camera.eye, camera.forward);
+        z0 = std::min(z0, z), z1 = std::max(z1, z);
+      }
+      parts.push_back({{}, std::max(z0, camera.nearMetres), z1});
+    }
+    parts.back().slabs.push_back(m);
+  }
+  for (size_t m : members) volumes_[m]->prepare(cmd, camera, targets, timer_);
+  // The overlap [o0, o1]: from the nearest start to the farthest end of any two parts' common range.
+  double o0 = 1e300, o1 = -1e300, u0 = 1e300, u1 = -1e300;
+  for (size_t i = 0; i < parts.size(); ++i) {
+    u0 = std::min(u0, parts[i].z0), u1 = std::max(u1, parts[i].z1);
+    for (size_t j = i + 1; j < parts.size(); ++j) {
+      const double lo = std::max(parts[i].z0, parts[j].z0), hi = std::min(parts[i].z1, parts[j].z1);
+      if (hi > lo) o0 = std::min(o0, lo), o1 = std::max(o1, hi);
+    }
+  }
+  if (!(o1 > o0)) o0 = o1 = u0;  // on screen apart where they overlap in depth: one slice
+  // Slice boundaries, far to near: the far end, the overlap in `overlapSlices` equal parts, the near end.
+  std::vector<double> bounds{NEBEL_NO_CLIP};
+  if (u1 > o1) bounds.push_back(o1);
+  const int slices = o1 > o0 ? scene_.quality.overlapSlices : 0;
+  for (int s = 1; s < slices; ++s) bounds.push_back(o1 - (o1 - o0) * double(s) / slices);
+  if (o0 > u0) bounds.push_back(o0);
+  bounds.push_back(0.0);
+  if (stats) stats->interleavedVolumes += parts.size(), stats->interleavedSlices += bounds.size() - 1;
+  for (size_t s = 0; s + 1 < bounds.size(); ++s) {
+    const glm::vec2 clip(float(bounds[s + 1]), float(bounds[s]));
+    for (size_t i = 0; i < parts.size(); ++i) {
+      const Part& part = parts[s % 2 ? parts.size() - 1 - i : i];
+      if (!(part.z1 > bounds[s + 1] && part.z0 < bounds[s])) continue;
+      for (size_t m : part.slabs) {
+        vk::colorFeedbackBarrier(cmd);  // the blending reads the draws before it
+        volumes_[m]->draw(cmd, targets, timer_, clip);
+      }
+    }
+  }
 }
 
 size_t Renderer::slabCount(size_t sceneVolume) const {

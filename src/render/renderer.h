@@ -22,6 +22,7 @@ namespace nebel {
 
 class VolumeRenderer;
 class TerrainRenderer;
+struct VolumeTargets;
 struct TerrainData;
 
 class Renderer {
@@ -91,10 +92,14 @@ class Renderer {
                   const glm::vec4& clear);
   void mediaBarrier(VkCommandBuffer cmd);
   void fogPass(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, bool additive = true);
-  void volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target);
+  void volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, FrameStats* stats = nullptr);
   gpu::FrameUniforms uniformsFor(const Camera& camera) const;  // frameUniforms and the media box
   void fogSlicesPass(VkCommandBuffer cmd, const Camera& camera);
   VkRect2D mediaBoxRect(const Camera& camera) const;  // the pixels the media box may cover
+  VkRect2D boxRect(const Camera& camera, const glm::dvec3& lo, const glm::dvec3& hi) const;  // a box's
+  // Volumes that overlap on screen and in depth (drawn_ indices in drawing order), drawn interleaved.
+  void overlappingVolumes(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
+                          const std::vector<size_t>& members, FrameStats* stats);
   ImageRGBA readTarget(const vk::Image& target);
 
   vk::Context& ctx_;
@@ -113,6 +118,7 @@ class Renderer {
     glm::dvec3 centre{0.0};     // the scene volume's bounds centre: volumes are drawn farthest first
     LatticeSlab slab;           // its cell layers (all of them when the volume was not split)
     glm::dmat4 latticeFromWorld{1.0};
+    glm::dvec3 lo{0.0}, hi{0.0};  // the scene volume's world bounds
   };
   std::vector<DrawnVolume> drawn_;  // parallel to volumes_
   std::vector<std::string> notices_;

@@ -98,6 +98,7 @@ VolumeRaster::VolumeRaster(vk::Context& ctx, const VolumeRasterDesc& desc) : ctx
                           {2, 0, VK_FORMAT_R32_UINT, offsetof(gpu::FanVertex, id)}};
   }
   g.bindings = bindings;
+  g.pushConstantBytes = sizeof(gpu::VolumeRasterPush);
   g.vertexBindings = {{0, vertexBytes, VK_VERTEX_INPUT_RATE_VERTEX}};
   g.colorFormat = kColorFormat;
   g.depthFormat = kDepthFormat;
@@ -125,21 +126,20 @@ void VolumeRaster::recordArgs(VkCommandBuffer cmd, const VolumeDescriptors& d) {
 }
 
 void VolumeRaster::record(VkCommandBuffer cmd, const VolumeDescriptors& d, const VolumeTargets& targets,
-                          vk::PassTimer& timer, const std::string& prefix) {
+                          vk::PassTimer& timer, const std::string& prefix, glm::vec2 depthClip) {
+  // A later slice of a volume of several chunks classifies them again: after the last one's draw.
+  if (drawn_ && chunkCount_ > 1)
+    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT, 0, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, 0);
   // 4. per chunk: fans in drawing order, then one indexed indirect draw of them.
   for (uint32_t chunk = 0; chunk < chunkCount_; ++chunk) {
-    timer.begin(cmd, prefix + "classify");
-    gpu::VolumeClassifyPush cp{chunk * chunkTets_, chunkTets_};
-    vk::bindPipeline(ctx_, cmd, *classify_, d, &cp, sizeof cp);
-    vkCmdDispatchIndirect(cmd, args_.handle(), offsetof(gpu::VolumeIndirectArgs, dispatches) + VkDeviceSize(chunk) * 16);
-    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                      VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT, VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT);
-    timer.end(cmd);
-
+    if (!(classified_ && chunkCount_ == 1)) recordClassify(cmd, d, timer, prefix, chunk);
+    classified_ = true;
+    drawn_ = true;
     timer.begin(cmd, prefix + "raster");
     // Depth is tested and sampled, never written.
     vk::beginRendering(cmd, targets.color, nullptr, targets.depth, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
-    vk::bindPipeline(ctx_, cmd, *raster_, d);
+    const gpu::VolumeRasterPush rp{depthClip};
+    vk::bindPipeline(ctx_, cmd, *raster_, d, &rp, sizeof rp);
     VkDeviceSize offset = 0;
     VkBuffer vb = fans_.handle();
     vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
@@ -155,6 +155,17 @@ void VolumeRaster::record(VkCommandBuffer cmd, const VolumeDescriptors& d, const
       vk::colorFeedbackBarrier(cmd);
     }
   }
+}
+
+void VolumeRaster::recordClassify(VkCommandBuffer cmd, const VolumeDescriptors& d, vk::PassTimer& timer,
+                                  const std::string& prefix, uint32_t chunk) {
+  timer.begin(cmd, prefix + "classify");
+  gpu::VolumeClassifyPush cp{chunk * chunkTets_, chunkTets_};
+  vk::bindPipeline(ctx_, cmd, *classify_, d, &cp, sizeof cp);
+  vkCmdDispatchIndirect(cmd, args_.handle(), offsetof(gpu::VolumeIndirectArgs, dispatches) + VkDeviceSize(chunk) * 16);
+  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                    VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT, VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT);
+  timer.end(cmd);
 }
 
 }  // namespace nebel

@@ -58,11 +58,18 @@ class VolumeRaster {
   // The indirect arguments from the count (the source calls it once the count is final).
   void recordArgs(VkCommandBuffer cmd, const VolumeDescriptors& d);
   // Per chunk: classify, then draw. `d` is complete (the source's, this stage's and the volume's).
+  // `depthClip`: the planar depth range the segments are clipped to (a depth slice where volumes
+  // overlap). Called again in the same frame (the next slice), a volume of one chunk draws the fans it
+  // classified already; newFrame() (after the source's passes) makes the next call classify.
   void record(VkCommandBuffer cmd, const VolumeDescriptors& d, const VolumeTargets& targets, vk::PassTimer& timer,
-              const std::string& prefix);
+              const std::string& prefix, glm::vec2 depthClip = {0.0f, NEBEL_NO_CLIP});
+  void newFrame() { classified_ = drawn_ = false; }
   size_t gpuBytes() const { return fans_.size() + fanIndices_.size(); }
 
  private:
+  void recordClassify(VkCommandBuffer cmd, const VolumeDescriptors& d, vk::PassTimer& timer, const std::string& prefix,
+                      uint32_t chunk);
+
   vk::Context& ctx_;
   uint32_t vertsPerPrim_ = 5;  // fan vertices a primitive: 5 (tet) or 8 (cell, brick)
   uint32_t indicesPerPrim_ = 12;
@@ -72,6 +79,8 @@ class VolumeRaster {
   const vk::Pipeline* argsPipeline_ = nullptr;  // shared (ctx.pipelines())
   const vk::Pipeline* classify_ = nullptr;
   const vk::Pipeline* raster_ = nullptr;
+  bool classified_ = false;  // this frame's fans of the one chunk are in fans_
+  bool drawn_ = false;       // a draw of this frame read fans_
 };
 
 }  // namespace nebel

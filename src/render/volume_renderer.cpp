@@ -239,6 +239,12 @@ void VolumeRenderer::writeUniforms(const Camera& camera) {
 
 void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
                             vk::PassTimer& timer) {
+  prepare(cmd, camera, targets, timer);
+  draw(cmd, targets, timer);
+}
+
+void VolumeRenderer::prepare(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
+                             vk::PassTimer& timer) {
   // 0. a lit cloud's radiance, in the first frame.
   if (radiance_) radiance_->record(cmd, timer, lattice_ ? lattice_->vertices() : VK_NULL_HANDLE);
   if (radianceGrid_.handle() && !radianceGridCopied_) {  // bricks: g into its image, once (x fastest, like the image)
@@ -256,7 +262,8 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
   }
   source_->prepare(camera);  // before the descriptors: a CPU list's buffer may grow
   writeUniforms(camera);
-  VolumeDescriptors d{};
+  VolumeDescriptors& d = descriptors_;
+  d = VolumeDescriptors{};
   d[NEBEL_VOL_FRAME] = vk::Descriptor::uniformBuffer(targets.frameUniforms);
   d[NEBEL_VOL_UNIFORMS] = vk::Descriptor::uniformBuffer(uniforms_.handle());
   source_->bind(d);
@@ -272,8 +279,12 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
   if (radianceGrid_.handle()) d[NEBEL_VOL_RADIANCE_GRID] = vk::Descriptor::sampledImage(depthSampler_.handle(), radianceGrid_.view());
   // 1-3. this frame's primitives in drawing order, and the indirect arguments from their count.
   source_->record(cmd, d, timer, passPrefix_, [&] { raster_->recordArgs(cmd, d); });
+  raster_->newFrame();
+}
+
+void VolumeRenderer::draw(VkCommandBuffer cmd, const VolumeTargets& targets, vk::PassTimer& timer, glm::vec2 depthClip) {
   // 4. classify and draw, chunk by chunk.
-  raster_->record(cmd, d, targets, timer, passPrefix_);
+  raster_->record(cmd, descriptors_, targets, timer, passPrefix_, depthClip);
 }
 
 }  // namespace nebel

@@ -59,8 +59,15 @@ class VolumeRenderer {
   // This frame's tets (homogeneous media only), drawn in this order; call before record().
   void setExplicitTets(std::span<const ExplicitTet> tets);
 
-  // Records the volume's passes for this camera (uniforms are written now: one frame in flight).
+  // Records the volume's passes for this camera (uniforms are written now: one frame in flight):
+  // prepare() then draw() of the whole ray.
   void record(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets, vk::PassTimer& timer);
+  // The frame's passes before the raster (radiance, source, arguments), then draws of its primitives with
+  // their segments clipped to a planar depth range, as often as the frame needs (the depth slices
+  // where volumes overlap: Renderer::volumePasses).
+  void prepare(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets, vk::PassTimer& timer);
+  void draw(VkCommandBuffer cmd, const VolumeTargets& targets, vk::PassTimer& timer,
+            glm::vec2 depthClip = {0.0f, NEBEL_NO_CLIP});
   // Tets drawn in the last frame (read after the frame's fence): a cell stands for its 6 tets.
   uint32_t lastVisibleTets() const;
   // quality.lod_error > 0: whether this volume draws the hierarchy, and its selection of the last
@@ -124,6 +131,7 @@ class VolumeRenderer {
   std::unique_ptr<VolumeRaster> raster_;
   vk::Image radianceGrid_;  // bricks of a lit cloud: the radiance buffer as a 3D image (NEBEL_VOL_RADIANCE_GRID)
   bool radianceGridCopied_ = false;
+  VolumeDescriptors descriptors_{};  // this frame's (prepare)
   vk::Buffer uniforms_;  // VolumeUniforms, host-visible
   vk::Buffer transfer_;
   vk::Sampler tableSampler_, depthSampler_;

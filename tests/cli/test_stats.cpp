@@ -136,3 +136,35 @@ TEST_F(Stats, FogWorkOnlyWithFogAndMemoryGrowsWithTheScene) {
   for (int i = 1; i < 4; ++i) EXPECT_GT(bytes[i], bytes[i - 1]) << i;
   std::printf("device bytes: ground %.0f, + volume %.0f, + terrain %.0f, + fog %.0f\n", bytes[0], bytes[1], bytes[2], bytes[3]);
 }
+
+// Volumes are drawn interleaved only where they overlap on screen and in depth (step 11): two clouds
+// (30 m wide) side by side draw once each; two in the same place draw once per depth slice of their overlap
+// (quality.overlap_slices, the whole of both here: no slice of one alone).
+TEST_F(Stats, OnlyOverlappingVolumesAreDrawnInSlices) {
+  auto cloudAt = [](int x) {
+    return R"({"procedural": {"type": "cumulus", "size": 16}, "transform": {"scale": 0.02, "translate": [)" + std::to_string(x) +
+           R"(, 0, 0]}, "emission": [[0, [0, 0, 0]], [1, [0.5, 0.5, 0.5]]], "absorption": [[0, 0], [1, 0.5]]})";
+  };
+  nlohmann::json apart = statsOf("apart", std::string(kGround) + R"(, "volumes": [)" + cloudAt(-50) + ", " + cloudAt(50) + "]");
+  nlohmann::json same = statsOf("same", std::string(kGround) + R"(, "volumes": [)" + cloudAt(0) + ", " + cloudAt(0) + "]");
+  nlohmann::json four = statsOf("four", std::string(kGround) + R"(, "quality": {"overlap_slices": 4}, "volumes": [)" +
+                                             cloudAt(0) + ", " + cloudAt(0) + "]");
+  EXPECT_EQ(apart["interleaved_volumes"], 0);
+  EXPECT_EQ(apart["interleaved_slices"], 0);
+  EXPECT_EQ(same["interleaved_volumes"], 2);
+  EXPECT_EQ(same["interleaved_slices"], 16);
+  EXPECT_EQ(four["interleaved_slices"], 4);
+}
+
+// scenes/valley.json (the README's image of one atmosphere): fog, haze and clouds of which two overlap.
+TEST_F(Stats, TheValleySceneHasEveryMediumAndOverlappingClouds) {
+  fs::path stats = dir / "valley.stats.json";
+  nebel::test::Result r = nebel::test::runShell(
+      nebel::test::nebelEnvironment() + NEBEL_BINARY + " render " + (fs::path(NEBEL_SOURCE_DIR) / "scenes" / "valley.json").string() +
+      " --width 64 --height 48 -o " + (dir / "valley.exr").string() + " --stats " + stats.string() + " --quiet");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  nlohmann::json st = nlohmann::json::parse(std::ifstream(stats));
+  EXPECT_GT(st["prisms"].get<double>(), 0.0);
+  EXPECT_TRUE(hasPass(st, "fog slices"));
+  EXPECT_EQ(st["interleaved_volumes"], 2);
+}

@@ -732,3 +732,52 @@ TEST_F(Fog, YukonPcpFormsAgree) {
     std::printf("yukon: pcp against %s: max |difference| %.2e, rms %.2e\n", method, d.maxAbs, d.rms);
   }
 }
+
+// Two box volumes whose extents overlap in depth and on screen (a cloud inside another's bounds),
+// over the flat terrain, from above, against the CPU reference of their summed media: with different
+// sources (emission / extinction), so that compositing one whole over the other is wrong where they
+// overlap (today's order before step 11: measured below with overlap_slices = 1, which still cuts off
+// the parts where only one lies). Every primitive, method exact; the default 16 slices within the
+// default quality's budget (max 2/255, RMS 1e-3), 64 within the exact method's (max and RMS 1e-3 in
+// linear radiance: tests/gpu/volume_scenes.h; tets 1.1e-3 at one pixel, the same with 32 slices: the
+// fans' defect). The error falls as 1 / slices^2 (renderer.cpp overlappingVolumes): measured max 0.57
+// with 1 slice, 8.9e-3 with 8, 2.1e-3 to 2.5e-3 with 16, 2.6e-4 (bricks) with 64.
+TEST_F(Fog, OverlappingVolumesInterleave) {
+  SceneDesc s = scene(300.0, false);
+  const double zc = -300.0 / std::tan(35.0 * M_PI / 180.0);
+  const double voxel = 3.0;
+  const glm::ivec3 n(41, 11, 34);
+  const glm::dvec3 loA(-60.0, 2.0, zc - 50.0), loB(-30.0, 14.0, zc - 20.0);
+  std::vector<LatticeMesh> meshes{test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, loA),
+                                  test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, loB)};
+  s.volumes.push_back(uniformBox({0.02f, 0.01f, 0.005f}, 0.02f));
+  s.volumes.push_back(uniformBox({0.001f, 0.004f, 0.02f}, 0.06f));
+  const ImageRGBA ref = renderReference(s, meshes, nullptr, ReferenceTerrainLod::Frame);
+  for (VolumePrimitive p : {VolumePrimitive::Bricks, VolumePrimitive::Cells, VolumePrimitive::Tets})
+    for (int slices : {1, 16, 64}) {
+      SceneDesc sp = s;
+      sp.quality.primitive = p;
+      sp.quality.overlapSlices = slices;
+      ImageRGBA got = test::renderGpu(*ctx, sp, nullptr, meshes);
+      double maxRel = 0.0;
+      for (int y = 0; y < got.height; ++y)
+        for (int x = 0; x < got.width; ++x)
+          for (int c = 0; c < 3; ++c)
+            maxRel = std::max(maxRel, std::abs(double(got.at(x, y)[c]) - ref.at(x, y)[c]) / ref.at(x, y)[c]);
+      const ImageDiff e = compareImages(got, ref, 2.0 / 255.0);
+      const std::string label = std::string(enumName(p)) + ", " + std::to_string(slices) + " slices";
+      if (slices == 1) EXPECT_GT(e.maxAbs, 2.0 / 255.0) << label;  // the test sees the overlap
+      if (slices == 16) {
+        EXPECT_LT(e.maxAbs, 2.0 / 255.0) << label;
+        EXPECT_LT(e.rms, 1e-3) << label;
+      }
+      const test::PixelBudget exact = test::pixelBudget(VolumeMethod::Exact);
+      if (slices == 64) {  // but for the fans' known defect on grazing rays (a few pixels: see above)
+        EXPECT_LE(compareImages(got, ref, exact.maxAbs).pixelsOver, p == VolumePrimitive::Bricks ? 0u : 4u) << label;
+        EXPECT_LT(e.rms, exact.rms) << label;
+      }
+      if (HasFailure()) test::writeDiff("overlapping-volumes", got, ref);
+      std::printf("overlapping volumes, %-6s %2d slices: max %.2e, rms %.2e, max relative %.2e\n",
+                  std::string(enumName(p)).c_str(), slices, e.maxAbs, e.rms, maxRel);
+    }
+}
