@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <set>
 
 namespace nebel {
 namespace {
@@ -339,12 +340,14 @@ void Renderer::recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats
   if (fog || !volumes_.empty()) fogSlicesPass(cmd, camera);
   // 2. ground fog and fog layers: PCP adds emission along each pixel's path through the prisms;
   // preintegrated layers composite their prisms' tets back to front (the volume engine's passes).
-  if (fog) fogPass(cmd, camera, color_);
-  // 3. volumes, farthest first: cull, sort, classify, rasterise, composited over the image so far.
-  if (!volumes_.empty()) volumePasses(cmd, camera, color_, &stats);
+  if (fog) fogPass(cmd, camera, color_, true, volumes_.empty());
+  // 3. volumes (and the preintegrated fog layers with them) in visibility order, those that overlap
+  // interleaved: cull, sort, classify, rasterise, composited over the image so far.
+  if (!volumes_.empty()) volumePasses(cmd, camera, color_, &stats, true);
 }
 
-void Renderer::fogPass(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, bool additive) {
+void Renderer::fogPass(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, bool additive,
+                       bool preintegrated) {
   // The volumes' blending (and the preintegrated fog's) reads what the fog added.
   if (additive && terrain_->hasFogPassLayers()) {
     timer_.begin(cmd, "fog");
@@ -353,9 +356,9 @@ void Renderer::fogPass(VkCommandBuffer cmd, const Camera& camera, const vk::Imag
     vk::colorFeedbackBarrier(cmd);
   }
   // Preintegrated layers after the additive ones: they attenuate all of those, in front of them too
-  // (docs/scene-format.md `fog.method`).
+  // (docs/scene-format.md `fog.method`). With volumes the volume passes draw them (`preintegrated` off).
   VolumeTargets targets{target, depth_, frameUniforms_.handle(), fogFront_, fogMid_};
-  if (terrain_->recordPreintegratedFog(cmd, camera, targets, timer_)) vk::colorFeedbackBarrier(cmd);
+  if (preintegrated && terrain_->recordPreintegratedFog(cmd, camera, targets, timer_)) vk::colorFeedbackBarrier(cmd);
 }
 
 void Renderer::mediaBarrier(VkCommandBuffer cmd) {
@@ -369,17 +372,22 @@ void Renderer::mediaBarrier(VkCommandBuffer cmd) {
   vk::colorFeedbackBarrier(cmd);
 }
 
-namespace {
-
-// A scene volume's planar depth range [z0, z1] (its bounds' corners, z0 no nearer than `near`) and the
-// pixels it may cover.
-struct VolumeExtent {
+// What volumePasses orders: a scene volume (its slabs, in their order) or a `preintegrated` fog layer,
+// with its world bounds, their planar depth range [z0, z1] (z0 no nearer than `near`) and the pixels
+// they may cover.
+struct MediumPart {
+  std::vector<VolumeRenderer*> draws;
+  glm::dvec3 lo{0.0}, hi{0.0};
+  double centreDistance = 0.0;
   double z0 = 0.0, z1 = 0.0;
   VkRect2D rect{};
   bool seen() const { return z1 > z0 && rect.extent.width > 0 && rect.extent.height > 0; }
 };
 
-bool overlap(const VolumeExtent& a, const VolumeExtent& b) {
+namespace {
+
+// Whether some ray from the eye meets both: their pixels and depth ranges overlap.
+bool meetOnARay(const MediumPart& a, const MediumPart& b) {
   auto apart = [](int32_t lo0, uint32_t n0, int32_t lo1, uint32_t n1) {
     return lo0 + int64_t(n0) <= lo1 || lo1 + int64_t(n1) <= lo0;
   };
@@ -388,105 +396,140 @@ bool overlap(const VolumeExtent& a, const VolumeExtent& b) {
          !apart(a.rect.offset.y, a.rect.extent.height, b.rect.offset.y, b.rect.extent.height);
 }
 
+bool boxesIntersect(const MediumPart& a, const MediumPart& b) {
+  for (int k = 0; k < 3; ++k)
+    if (a.hi[k] <= b.lo[k] || b.hi[k] <= a.lo[k]) return false;
+  return true;
+}
+
+// For boxes apart: +1 when every ray meeting both meets a first (a is nearer: drawn after b), -1 when
+// b first, 0 when no ray meets both. A plane between them along an axis splits space: the box on the
+// eye's side is in front along every ray through both; with the eye between the planes no ray is.
+int nearerOf(const MediumPart& a, const MediumPart& b, const glm::dvec3& eye) {
+  for (int k = 0; k < 3; ++k) {
+    if (a.hi[k] <= b.lo[k]) return eye[k] <= a.hi[k] ? 1 : (eye[k] >= b.lo[k] ? -1 : 0);
+    if (b.hi[k] <= a.lo[k]) return eye[k] >= a.lo[k] ? 1 : (eye[k] <= b.hi[k] ? -1 : 0);
+  }
+  return 0;
+}
+
 }  // namespace
 
-void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, FrameStats* stats) {
-  // Scene volumes farthest bounds centre first; those that overlap on screen and in depth interleaved
-  // (overlappingVolumes), drawn where the farthest of them comes. The slabs of one volume: by the
-  // number of cell layers between them and the eye, most first. Two slabs on one side of the eye are
-  // then in visibility order, and no ray meets slabs on both sides.
-  std::vector<double> centreDistance(drawn_.size()), layersAway(drawn_.size());
-  for (size_t k = 0; k < drawn_.size(); ++k) {
-    const DrawnVolume& d = drawn_[k];
-    centreDistance[k] = glm::length(d.centre - camera.eye);
-    double ez = (d.latticeFromWorld * glm::dvec4(camera.eye, 1.0)).z;
-    layersAway[k] = std::max({double(d.slab.zBegin) - ez, ez - double(d.slab.zEnd), 0.0});
-  }
-  std::vector<size_t> order(drawn_.size());
-  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-    if (drawn_[a].sceneVolume != drawn_[b].sceneVolume) {
-      if (centreDistance[a] != centreDistance[b]) return centreDistance[a] > centreDistance[b];
-      return drawn_[a].sceneVolume < drawn_[b].sceneVolume;
+void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, FrameStats* stats,
+                            bool fogLayers) {
+  // The parts: each scene volume with its slabs by the number of cell layers between them and the eye,
+  // most first (two slabs on one side of the eye are then in visibility order, and no ray meets slabs
+  // on both sides), and the `preintegrated` fog layers when they are drawn here (fogLayers).
+  std::vector<MediumPart> parts(scene_.volumes.size());
+  {
+    std::vector<double> layersAway(drawn_.size());
+    std::vector<size_t> slabs(drawn_.size());
+    for (size_t k = 0; k < drawn_.size(); ++k) {
+      const DrawnVolume& d = drawn_[k];
+      double ez = (d.latticeFromWorld * glm::dvec4(camera.eye, 1.0)).z;
+      layersAway[k] = std::max({double(d.slab.zBegin) - ez, ez - double(d.slab.zEnd), 0.0});
+      slabs[k] = k;
+      parts[d.sceneVolume].lo = d.lo, parts[d.sceneVolume].hi = d.hi;
     }
-    return layersAway[a] > layersAway[b];
-  });
-  VolumeTargets targets{target, depth_, frameUniforms_.handle(), fogFront_, fogMid_};
-  // Groups of scene volumes that overlap (transitively), by union-find over the pairs.
-  const size_t n = scene_.volumes.size();
+    std::stable_sort(slabs.begin(), slabs.end(), [&](size_t a, size_t b) { return layersAway[a] > layersAway[b]; });
+    for (size_t k : slabs) parts[drawn_[k].sceneVolume].draws.push_back(volumes_[k].get());
+  }
+  if (fogLayers && terrain_)
+    for (const TerrainRenderer::EngineLayer& l : terrain_->engineLayers()) parts.push_back({{l.volume}, l.lo, l.hi});
+  for (MediumPart& p : parts) {
+    p.centreDistance = glm::length(0.5 * (p.lo + p.hi) - camera.eye);
+    p.z0 = 1e300, p.z1 = -1e300;
+    for (int c = 0; c < 8; ++c) {
+      const glm::dvec3 q((c & 1) ? p.hi.x : p.lo.x, (c & 2) ? p.hi.y : p.lo.y, (c & 4) ? p.hi.z : p.lo.z);
+      const double z = glm::dot(q - camera.eye, camera.forward);
+      p.z0 = std::min(p.z0, z), p.z1 = std::max(p.z1, z);
+    }
+    p.z0 = std::max(p.z0, camera.nearMetres);
+    p.rect = boxRect(camera, p.lo, p.hi);
+  }
+  // Groups: parts whose boxes intersect where a ray meets both (transitively, by union-find), drawn
+  // interleaved (overlappingMedia). Boxes apart have a plane between them, which orders them exactly.
+  const size_t n = parts.size();
   std::vector<size_t> group(n);
   for (size_t i = 0; i < n; ++i) group[i] = i;
   auto root = [&](size_t i) {
     while (group[i] != i) i = group[i] = group[group[i]];
     return i;
   };
-  if (n > 1) {
-    std::vector<VolumeExtent> extent(n);
-    for (const DrawnVolume& d : drawn_) {
-      VolumeExtent& e = extent[d.sceneVolume];
-      e.z0 = 1e300, e.z1 = -1e300;
-      for (int c = 0; c < 8; ++c) {
-        const glm::dvec3 p((c & 1) ? d.hi.x : d.lo.x, (c & 2) ? d.hi.y : d.lo.y, (c & 4) ? d.hi.z : d.lo.z);
-        const double z = glm::dot(p - camera.eye, camera.forward);
-        e.z0 = std::min(e.z0, z), e.z1 = std::max(e.z1, z);
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j)
+      if (meetOnARay(parts[i], parts[j]) && boxesIntersect(parts[i], parts[j])) group[root(i)] = root(j);
+  std::vector<std::vector<size_t>> members(n);  // per group root, its parts farthest centre first
+  std::vector<size_t> byDistance(n);
+  for (size_t i = 0; i < n; ++i) byDistance[i] = i;
+  std::stable_sort(byDistance.begin(), byDistance.end(),
+                   [&](size_t a, size_t b) { return parts[a].centreDistance > parts[b].centreDistance; });
+  for (size_t i : byDistance) members[root(i)].push_back(i);
+  // The groups in visibility order: each after the groups behind it (nearerOf over the pairs of parts
+  // that meet on a ray), and among those free to go the farthest centre first. A cycle (possible for
+  // three boxes or more) is broken there: the farthest left goes.
+  std::vector<size_t> rank(n, n);  // per group root: its place, farthest centre first
+  size_t groups = 0;
+  for (size_t i : byDistance)
+    if (rank[root(i)] == n) rank[root(i)] = groups++;
+  std::vector<std::vector<size_t>> before(n);  // per root: the roots to draw after it
+  std::vector<size_t> waiting(n, 0);           // per root: the roots behind it not drawn yet
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = 0; j < n; ++j)
+      if (root(i) != root(j) && meetOnARay(parts[i], parts[j]) && nearerOf(parts[i], parts[j], camera.eye) > 0) {
+        before[root(j)].push_back(root(i));
+        ++waiting[root(i)];
       }
-      e.z0 = std::max(e.z0, camera.nearMetres);
-      e.rect = boxRect(camera, d.lo, d.hi);
-    }
-    for (size_t i = 0; i < n; ++i)
-      for (size_t j = i + 1; j < n; ++j)
-        if (overlap(extent[i], extent[j])) group[root(i)] = root(j);
-  }
+  // Kahn's algorithm, the free group of the lowest rank first.
+  std::set<std::pair<size_t, size_t>> free;  // (rank, root)
+  for (size_t r = 0; r < n; ++r)
+    if (rank[r] < n && root(r) == r && waiting[r] == 0) free.insert({rank[r], r});
   std::vector<bool> done(n, false);
-  for (size_t k : order) {
-    const size_t g = root(drawn_[k].sceneVolume);
-    if (done[g]) continue;
-    std::vector<size_t> members;
-    for (size_t m : order)
-      if (root(drawn_[m].sceneVolume) == g) members.push_back(m);
-    if (std::any_of(members.begin(), members.end(), [&](size_t m) { return drawn_[m].sceneVolume != drawn_[k].sceneVolume; })) {
-      done[g] = true;
-      overlappingVolumes(cmd, camera, targets, members, stats);
+  VolumeTargets targets{target, depth_, frameUniforms_.handle(), fogFront_, fogMid_};
+  bool first = true;
+  for (size_t drawnGroups = 0; drawnGroups < groups; ++drawnGroups) {
+    size_t next = n;
+    if (!free.empty()) {
+      next = free.begin()->second;
+      free.erase(free.begin());
+    } else {  // a cycle: the farthest left
+      for (size_t r = 0; r < n; ++r)
+        if (root(r) == r && rank[r] < n && !done[r] && (next == n || rank[r] < rank[next])) next = r;
+    }
+    done[next] = true;
+    for (size_t r : before[next])
+      if (--waiting[r] == 0 && !done[r]) free.insert({rank[r], r});
+    if (!first) vk::colorFeedbackBarrier(cmd);  // the blending reads the draws before it
+    first = false;
+    std::vector<const MediumPart*> group;
+    for (size_t i : members[next]) group.push_back(&parts[i]);
+    if (group.size() == 1) {
+      for (VolumeRenderer* v : group.front()->draws) {
+        if (v != group.front()->draws.front()) vk::colorFeedbackBarrier(cmd);
+        v->record(cmd, camera, targets, timer_);
+      }
     } else {
-      volumes_[k]->record(cmd, camera, targets, timer_);
+      overlappingMedia(cmd, camera, targets, group, stats);
     }
   }
 }
 
-// Volumes overlapping in depth interleave: each is drawn once per planar depth slice of the overlap,
+// Parts whose boxes intersect interleave: each is drawn once per planar depth slice of the overlap,
 // its segments clipped to it (glsl/volume_raster.glsl rasterPush), the slices far to near and the
-// volumes inside a slice farthest first and nearest first in turn. Inside a slice the one drawn later
+// parts inside a slice farthest first and nearest first in turn. Inside a slice the one drawn later
 // wrongly attenuates the other, by h^2 / 2 (e_b rho_a - e_a rho_b) to first order for slices h thick;
 // the alternation cancels that from one slice to the next, leaving an error that falls as 1 / slices^2
-// (docs/accuracy.md). The parts of the range where only one volume lies are one slice each.
-void Renderer::overlappingVolumes(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
-                                  const std::vector<size_t>& members, FrameStats* stats) {
-  // The members' scene volumes in drawing order, each with its slabs, and their depth ranges.
-  struct Part {
-    std::vector<size_t> slabs;
-    double z0, z1;
-  };
-  std::vector<Part> parts;
-  for (size_t m : members) {
-    const DrawnVolume& d = drawn_[m];
-    if (parts.empty() || drawn_[parts.back().slabs.front()].sceneVolume != d.sceneVolume) {
-      double z0 = 1e300, z1 = -1e300;
-      for (int c = 0; c < 8; ++c) {
-        const glm::dvec3 p((c & 1) ? d.hi.x : d.lo.x, (c & 2) ? d.hi.y : d.lo.y, (c & 4) ? d.hi.z : d.lo.z);
-        const double z = glm::dot(p - camera.eye, camera.forward);
-        z0 = std::min(z0, z), z1 = std::max(z1, z);
-      }
-      parts.push_back({{}, std::max(z0, camera.nearMetres), z1});
-    }
-    parts.back().slabs.push_back(m);
-  }
-  for (size_t m : members) volumes_[m]->prepare(cmd, camera, targets, timer_);
+// (docs/architecture.md "One atmosphere"). The parts of the range where only one lies are one slice each.
+void Renderer::overlappingMedia(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
+                                const std::vector<const MediumPart*>& parts, FrameStats* stats) {
+  for (const MediumPart* p : parts)
+    for (VolumeRenderer* v : p->draws) v->prepare(cmd, camera, targets, timer_);
   // The overlap [o0, o1]: from the nearest start to the farthest end of any two parts' common range.
   double o0 = 1e300, o1 = -1e300, u0 = 1e300, u1 = -1e300;
   for (size_t i = 0; i < parts.size(); ++i) {
-    u0 = std::min(u0, parts[i].z0), u1 = std::max(u1, parts[i].z1);
+    u0 = std::min(u0, parts[i]->z0), u1 = std::max(u1, parts[i]->z1);
     for (size_t j = i + 1; j < parts.size(); ++j) {
-      const double lo = std::max(parts[i].z0, parts[j].z0), hi = std::min(parts[i].z1, parts[j].z1);
+      const double lo = std::max(parts[i]->z0, parts[j]->z0), hi = std::min(parts[i]->z1, parts[j]->z1);
       if (hi > lo) o0 = std::min(o0, lo), o1 = std::max(o1, hi);
     }
   }
@@ -502,11 +545,11 @@ void Renderer::overlappingVolumes(VkCommandBuffer cmd, const Camera& camera, con
   for (size_t s = 0; s + 1 < bounds.size(); ++s) {
     const glm::vec2 clip(float(bounds[s + 1]), float(bounds[s]));
     for (size_t i = 0; i < parts.size(); ++i) {
-      const Part& part = parts[s % 2 ? parts.size() - 1 - i : i];
+      const MediumPart& part = *parts[s % 2 ? parts.size() - 1 - i : i];
       if (!(part.z1 > bounds[s + 1] && part.z0 < bounds[s])) continue;
-      for (size_t m : part.slabs) {
+      for (VolumeRenderer* v : part.draws) {
         vk::colorFeedbackBarrier(cmd);  // the blending reads the draws before it
-        volumes_[m]->draw(cmd, targets, timer_, clip);
+        v->draw(cmd, targets, timer_, clip);
       }
     }
   }

@@ -23,6 +23,7 @@ namespace nebel {
 class VolumeRenderer;
 class TerrainRenderer;
 struct VolumeTargets;
+struct MediumPart;
 struct TerrainData;
 
 class Renderer {
@@ -91,15 +92,18 @@ class Renderer {
   void opaquePass(VkCommandBuffer cmd, const Camera& camera, FrameStats& stats, const vk::Image& target,
                   const glm::vec4& clear);
   void mediaBarrier(VkCommandBuffer cmd);
-  void fogPass(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, bool additive = true);
-  void volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, FrameStats* stats = nullptr);
+  // `preintegrated`: the preintegrated fog layers too (else the volume passes draw them: fogLayers).
+  void fogPass(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, bool additive = true,
+               bool preintegrated = true);
+  void volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, FrameStats* stats = nullptr,
+                    bool fogLayers = false);
   gpu::FrameUniforms uniformsFor(const Camera& camera) const;  // frameUniforms and the media box
   void fogSlicesPass(VkCommandBuffer cmd, const Camera& camera);
   VkRect2D mediaBoxRect(const Camera& camera) const;  // the pixels the media box may cover
   VkRect2D boxRect(const Camera& camera, const glm::dvec3& lo, const glm::dvec3& hi) const;  // a box's
-  // Volumes that overlap on screen and in depth (drawn_ indices in drawing order), drawn interleaved.
-  void overlappingVolumes(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
-                          const std::vector<size_t>& members, FrameStats* stats);
+  // Volumes (and fog layers) whose boxes intersect where a ray meets both, drawn interleaved.
+  void overlappingMedia(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
+                        const std::vector<const MediumPart*>& parts, FrameStats* stats);
   ImageRGBA readTarget(const vk::Image& target);
 
   vk::Context& ctx_;

@@ -521,6 +521,17 @@ bool TerrainRenderer::hasFogPassLayers() const {
                      [](const FogLayer& l) { return rowOf(l.drawn).stage != FogStage::VolumeEngine; });
 }
 
+std::vector<TerrainRenderer::EngineLayer> TerrainRenderer::engineLayers() const {
+  std::vector<EngineLayer> out;
+  for (const FogLayer& l : layers_) {
+    if (rowOf(l.drawn).stage != FogStage::VolumeEngine || l.prismCount == 0) continue;
+    const glm::dvec2 h = (l.lod ? l.lod : data_->lod.get())->fogHeightRange() + l.desc.displaceMetres;
+    const glm::dvec2 half = 0.5 * glm::dvec2(terrain_.sizeMetres);
+    out.push_back({l.volume.get(), glm::dvec3(-half.x, h.x, -half.y), glm::dvec3(half.x, h.y, half.y)});
+  }
+  return out;
+}
+
 bool TerrainRenderer::recordPreintegratedFog(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
                                              vk::PassTimer& timer) {
   bool drawn = false;

@@ -306,17 +306,17 @@ TEST_F(Workflows, AGeoTiffTerrainIsTheSameTerrainInMetres) {
 namespace {
 
 // Every medium and surface at once: terrain under haze, PCP valley fog, a preintegrated fog deck, a lit
-// cloud, the sky.
+// cloud above the deck (their boxes apart, the eye above both: the layers' order is the visibility order), the sky.
 const char* kLayered = R"({"image": {"width": 48, "height": 36}, "sky": {},
   "sun": {"direction": [0.4, 1, 0.3], "irradiance": 6},
-  "camera": {"position": [0, 60, 240], "look_at": [0, 30, 0], "far": 5000},
+  "camera": {"position": [0, 150, 240], "look_at": [0, 40, 0], "far": 5000},
   "terrain": {"procedural": {"seed": 3, "resolution": 65}, "size": [400, 400], "height_scale": 40},
   "fog": {"procedural": {"seed": 2}, "thickness_scale": 10, "emission": [0.01, 0.01, 0.012],
           "layers": [{"name": "deck", "procedural": {"seed": 5}, "displace": 20, "thickness_scale": 8,
                       "method": "preintegrated", "absorption": 0.02, "emission": [0.01, 0.01, 0.01]}]},
   "haze": {"density": 300},
   "volumes": [{"procedural": {"type": "cumulus", "size": 16}, "optics": "cloud", "extinction": 0.05,
-               "transform": {"scale": 0.08, "translate": [0, 50, 0]}}]})";
+               "transform": {"scale": 0.08, "translate": [0, 80, 0]}}]})";
 
 const std::vector<float>& channelOf(const nebel::ExrLayers& e, const std::string& name) {
   static const std::vector<float> none;

@@ -10,6 +10,8 @@
 #include "core/enum_names.h"
 #include "optics/reference.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -779,5 +781,48 @@ TEST_F(Fog, OverlappingVolumesInterleave) {
       if (HasFailure()) test::writeDiff("overlapping-volumes", got, ref);
       std::printf("overlapping volumes, %-6s %2d slices: max %.2e, rms %.2e, max relative %.2e\n",
                   std::string(enumName(p)).c_str(), slices, e.maxAbs, e.rms, maxRel);
+    }
+}
+
+// A `preintegrated` fog layer (10 m, emission and absorption) with a box volume above it (their boxes
+// apart: a plane between them orders them exactly, Renderer::volumePasses) and one whose base dips
+// into it (their boxes intersect: drawn interleaved in depth slices), from above and from inside the
+// fog, every primitive, against the CPU reference of the summed medium. Where they intersect the
+// error falls as 1 / slices^2 but is larger than between two volumes that fill the same slices: inside
+// a slice the cloud lies partly in front of the fog (above it), so one of the two orders is wrong
+// there (measured from 300 m: max 4.3e-2 with 1 slice, 1.4e-2 with the default 16, 6.2e-4 to 1.5e-3 with
+// 64). Budgets: boxes apart, the default quality's max 2/255 and RMS 1e-3; intersecting, RMS 1/255 with
+// the default slices and max 2/255, RMS 1e-3 with 64.
+TEST_F(Fog, PreintegratedFogAndAVolumeAreOneMedium) {
+  for (double eyeHeight : {300.0, 6.0})
+    for (double base : {14.0, 4.0}) {
+      SceneDesc s = scene(eyeHeight, true, FogMethod::Preintegrated);
+      s.fog.absorption = 0.05f;
+      const double zc = -eyeHeight / std::tan(35.0 * M_PI / 180.0);
+      const double voxel = eyeHeight > 100.0 ? 3.0 : 1.0;
+      const glm::dvec3 lo(-60.0, base, zc - (eyeHeight > 100.0 ? 50.0 : 5.0));
+      const glm::ivec3 n = glm::ivec3(glm::dvec3(120.0, 12.0, 99.0) / voxel) + 1;
+      std::vector<LatticeMesh> meshes{test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, lo)};
+      s.volumes.push_back(uniformBox({0.02f, 0.01f, 0.005f}, 0.1f));
+      const ImageRGBA ref = renderReference(s, meshes, nullptr, ReferenceTerrainLod::Frame);
+      const bool intersect = base < 10.0;
+      for (VolumePrimitive p : {VolumePrimitive::Bricks, VolumePrimitive::Cells, VolumePrimitive::Tets})
+        for (int slices : intersect ? std::vector<int>{1, 16, 64} : std::vector<int>{16}) {
+          SceneDesc sp = s;
+          sp.quality.primitive = p;
+          sp.quality.overlapSlices = slices;
+          FrameStats stats;
+          ImageRGBA got = test::renderGpu(*ctx, sp, &stats, meshes);
+          const ImageDiff e = compareImages(got, ref, 2.0 / 255.0);
+          const std::string label = fmt::format("eye {} m, base {} m, {}, {} slices", eyeHeight, base, enumName(p), slices);
+          EXPECT_EQ(stats.interleavedVolumes, intersect ? 2u : 0u) << label;
+          if (!intersect || slices == 64) {
+            EXPECT_LT(e.maxAbs, 2.0 / 255.0) << label;
+            EXPECT_LT(e.rms, 1e-3) << label;
+          }
+          if (slices == 16) EXPECT_LT(e.rms, 1.0 / 255.0) << label;
+          if (HasFailure()) test::writeDiff("preintegrated-fog-volume", got, ref);
+          std::printf("preintegrated fog and a volume, %s: max %.2e, rms %.2e\n", label.c_str(), e.maxAbs, e.rms);
+        }
     }
 }
