@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 # so the logarithmic axis has a floor.
 ERROR_FLOOR = 1e-7
 # Settings always labelled in the plots (besides the Pareto front and the scene's own).
-LABELLED = ("method=", "primitive=", "sort_key=centroid+tets", "table=16x", "terrain_res=")
+LABELLED = ("method=", "primitive=", "sort_key=centroid+tets", "table=16x", "terrain_res=", "overlap_slices=")
 
 
 def read_rows(path):

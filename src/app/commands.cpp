@@ -698,7 +698,7 @@ std::vector<BenchSetting> benchSettings(const SceneDesc& scene) {
         out.push_back({fmt::format("brick_lod={}", px), {bricks, fmt::format("quality.brick_lod={}", px)}});
     // The depth slices of overlapping volumes (a row only where there are two to overlap).
     if (scene.volumes.size() > 1)
-      for (int n : {1, 4, 8, 32, 64})
+      for (int n : {1, 4, 8, 16, 32, 64})
         if (n != scene.quality.overlapSlices)
           out.push_back({fmt::format("overlap_slices={}", n), {fmt::format("quality.overlap_slices={}", n)}});
   }

@@ -285,7 +285,7 @@ struct QualityDesc {
   double brickLodPixels = 0.0;
   // Volumes that overlap on screen and in depth are drawn interleaved, once per depth slice of their
   // overlap, in alternating order (src/render/renderer.cpp volumePasses): the slices across it.
-  int overlapSlices = 16;
+  int overlapSlices = 32;
 };
 
 struct SceneDesc {

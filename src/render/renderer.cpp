@@ -139,7 +139,11 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
   bool opaqueSurfaces = scene_.ground.enabled || scene_.terrain.enabled;
   // PCP fog (the fog pass's methods) with volumes: the fog in front of each volume piece is drawn too;
   // with it or haze the volumes mix with what lies in front of them.
-  fogMix_ = terrain_ && terrain_->hasFogPassLayers() && !meshes.empty();
+  // The same for the preintegrated fog layers (they give back the PCP fog in front of them: their boxes
+  // are in the media box too).
+  const std::vector<TerrainRenderer::EngineLayer> engineLayers =
+      terrain_ ? terrain_->engineLayers(true) : std::vector<TerrainRenderer::EngineLayer>{};
+  fogMix_ = terrain_ && terrain_->hasFogPassLayers() && (!meshes.empty() || !engineLayers.empty());
   const bool mixing = fogMix_ || (scene_.haze.enabled && scene_.haze.density > 0.0);
   // A table axis beyond maxImageDimension3D is clamped to it.
   const int maxImage3D = int(std::min<uint32_t>(ctx.properties.limits.maxImageDimension3D, 1u << 30));
@@ -207,7 +211,12 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     mediaLo_ = i == 0 ? lo : glm::min(mediaLo_, lo);
     mediaHi_ = i == 0 ? hi : glm::max(mediaHi_, hi);
   }
-  if (fogMix_) {  // fog wholly below or above the volumes: none inside their box, its middle slice is 0
+  for (size_t i = 0; i < engineLayers.size(); ++i) {
+    const bool first = meshes.empty() && i == 0;
+    mediaLo_ = first ? engineLayers[i].lo : glm::min(mediaLo_, engineLayers[i].lo);
+    mediaHi_ = first ? engineLayers[i].hi : glm::max(mediaHi_, engineLayers[i].hi);
+  }
+  if (fogMix_) {  // fog wholly below or above the media box: none inside it, its middle slice is 0
     const glm::dvec2 fog = terrain_->fogPassHeightRange();
     fogInMediaBox_ = fog.y >= mediaLo_.y && fog.x <= mediaHi_.y;
   }

@@ -257,8 +257,9 @@ void TerrainRenderer::makeFogPipelines(const SceneDesc& scene, VkFormat colorFor
     size_t fullTriangles = (l.lod ? *l.lod : *data_->lod).fullResolutionTriangles();
     medium.maxTets = uint32_t(3 * std::min<size_t>(fullTriangles, kMaxPreintegratedPrisms));
     medium.label = "fog layer " + l.name;
-    // It mixes with the haze, and in a scene with volumes with the PCP fog in front of it (the fog slices).
-    l.volume = std::make_unique<VolumeRenderer>(ctx_, medium, fogQuality, true, "fog ", haze_ || !scene.volumes.empty());
+    // It mixes with the haze, and with the PCP fog in front of it (the fog slices: Renderer's media box
+    // holds these layers' boxes).
+    l.volume = std::make_unique<VolumeRenderer>(ctx_, medium, fogQuality, true, "fog ", haze_ || hasFogPassLayers());
   }
   // The fog-pass methods' pipelines, one for each method a layer draws.
   vk::GraphicsPipelineDesc common;
@@ -272,8 +273,11 @@ void TerrainRenderer::makeFogPipelines(const SceneDesc& scene, VkFormat colorFor
   common.cullMode = VK_CULL_MODE_FRONT_BIT;  // back faces: exactly one fragment per pixel ray through a convex prism
   fogPipelines_.resize(kFogMethodCount);
   fogSlicePipelines_.resize(kFogMethodCount);
-  // With volumes the fog is also drawn in slices (Renderer: fog slices); signed depths then sum moments too.
-  const bool slices = !scene.volumes.empty();
+  // With volumes or preintegrated layers the fog is also drawn in slices (Renderer: fog slices, the media
+  // box); signed depths then sum moments too.
+  const bool slices = !scene.volumes.empty() || std::any_of(layers_.begin(), layers_.end(), [](const FogLayer& l) {
+    return rowOf(l.drawn).stage == FogStage::VolumeEngine;
+  });
   bool signedDepths = false;
   for (const FogLayer& l : layers_) {
     const FogMethodRow& row = rowOf(l.drawn);
@@ -521,10 +525,10 @@ bool TerrainRenderer::hasFogPassLayers() const {
                      [](const FogLayer& l) { return rowOf(l.drawn).stage != FogStage::VolumeEngine; });
 }
 
-std::vector<TerrainRenderer::EngineLayer> TerrainRenderer::engineLayers() const {
+std::vector<TerrainRenderer::EngineLayer> TerrainRenderer::engineLayers(bool all) const {
   std::vector<EngineLayer> out;
   for (const FogLayer& l : layers_) {
-    if (rowOf(l.drawn).stage != FogStage::VolumeEngine || l.prismCount == 0) continue;
+    if (rowOf(l.drawn).stage != FogStage::VolumeEngine || (l.prismCount == 0 && !all)) continue;
     const glm::dvec2 h = (l.lod ? l.lod : data_->lod.get())->fogHeightRange() + l.desc.displaceMetres;
     const glm::dvec2 half = 0.5 * glm::dvec2(terrain_.sizeMetres);
     out.push_back({l.volume.get(), glm::dvec3(-half.x, h.x, -half.y), glm::dvec3(half.x, h.y, half.y)});

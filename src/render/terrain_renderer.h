@@ -50,13 +50,14 @@ class TerrainRenderer {
   // "fog raster". Returns whether anything was drawn.
   bool recordPreintegratedFog(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
                               vk::PassTimer& timer);
-  // The same layers with prisms this frame and their world bounds (the terrain's extent, the heights
-  // their fog can span), for a scene with volumes to draw them in visibility order with those.
+  // The same layers with prisms this frame (`all`: every one) and their world bounds (the terrain's
+  // extent, the heights their fog can span), for a scene with volumes to draw them in visibility order
+  // with those, and for the media box.
   struct EngineLayer {
     VolumeRenderer* volume;
     glm::dvec3 lo, hi;
   };
-  std::vector<EngineLayer> engineLayers() const;
+  std::vector<EngineLayer> engineLayers(bool all = false) const;
 
   // Starts building the LOD meshes for the next frame's camera on a worker thread, so it overlaps the
   // GPU's work on this frame; prepare() uses them when the camera matches.

@@ -152,7 +152,7 @@ TEST_F(Stats, OnlyOverlappingVolumesAreDrawnInSlices) {
   EXPECT_EQ(apart["interleaved_volumes"], 0);
   EXPECT_EQ(apart["interleaved_slices"], 0);
   EXPECT_EQ(same["interleaved_volumes"], 2);
-  EXPECT_EQ(same["interleaved_slices"], 16);
+  EXPECT_EQ(same["interleaved_slices"], 32);
   EXPECT_EQ(four["interleaved_slices"], 4);
 }
 

@@ -736,52 +736,60 @@ TEST_F(Fog, YukonPcpFormsAgree) {
 }
 
 // Two box volumes whose extents overlap in depth and on screen (a cloud inside another's bounds),
-// over the flat terrain, from above, against the CPU reference of their summed media: with different
-// sources (emission / extinction), so that compositing one whole over the other is wrong where they
-// overlap (today's order before step 11: measured below with overlap_slices = 1, which still cuts off
-// the parts where only one lies). Every primitive, method exact; the default 16 slices within the
-// default quality's budget (max 2/255, RMS 1e-3), 64 within the exact method's (max and RMS 1e-3 in
-// linear radiance: tests/gpu/volume_scenes.h; tets 1.1e-3 at one pixel, the same with 32 slices: the
-// fans' defect). The error falls as 1 / slices^2 (renderer.cpp overlappingVolumes): measured max 0.57
-// with 1 slice, 8.9e-3 with 8, 2.1e-3 to 2.5e-3 with 16, 2.6e-4 (bricks) with 64.
+// over the flat terrain, from above and with the eye inside both (the near plane cutting them),
+// against the CPU reference of their summed media: with different sources (emission / extinction), so
+// that compositing one whole over the other is wrong where they overlap (as before step 11: measured
+// with overlap_slices 1, which still cuts off the parts where only one lies). Every primitive, method
+// exact; the default 32 slices within the default quality's budget (max 2/255, RMS 1e-3), 64 within
+// the exact method's (max and RMS 1e-3 in linear radiance: tests/gpu/volume_scenes.h; but tets show
+// 1.1e-3 at one pixel from above, the same with 32 slices: the fans' defect). The error falls as
+// 1 / slices^2 (renderer.cpp overlappingMedia): from above, max 0.57 with 1 slice, 2.1e-3 to 2.5e-3
+// with 16, 5.4e-4 to 1.1e-3 with 32, 2.6e-4 (bricks) with 64; inside both 0.13, 6.4e-4, 1.5e-4.
 TEST_F(Fog, OverlappingVolumesInterleave) {
-  SceneDesc s = scene(300.0, false);
-  const double zc = -300.0 / std::tan(35.0 * M_PI / 180.0);
-  const double voxel = 3.0;
-  const glm::ivec3 n(41, 11, 34);
-  const glm::dvec3 loA(-60.0, 2.0, zc - 50.0), loB(-30.0, 14.0, zc - 20.0);
-  std::vector<LatticeMesh> meshes{test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, loA),
-                                  test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, loB)};
-  s.volumes.push_back(uniformBox({0.02f, 0.01f, 0.005f}, 0.02f));
-  s.volumes.push_back(uniformBox({0.001f, 0.004f, 0.02f}, 0.06f));
-  const ImageRGBA ref = renderReference(s, meshes, nullptr, ReferenceTerrainLod::Frame);
-  for (VolumePrimitive p : {VolumePrimitive::Bricks, VolumePrimitive::Cells, VolumePrimitive::Tets})
-    for (int slices : {1, 16, 64}) {
-      SceneDesc sp = s;
-      sp.quality.primitive = p;
-      sp.quality.overlapSlices = slices;
-      ImageRGBA got = test::renderGpu(*ctx, sp, nullptr, meshes);
-      double maxRel = 0.0;
-      for (int y = 0; y < got.height; ++y)
-        for (int x = 0; x < got.width; ++x)
-          for (int c = 0; c < 3; ++c)
-            maxRel = std::max(maxRel, std::abs(double(got.at(x, y)[c]) - ref.at(x, y)[c]) / ref.at(x, y)[c]);
-      const ImageDiff e = compareImages(got, ref, 2.0 / 255.0);
-      const std::string label = std::string(enumName(p)) + ", " + std::to_string(slices) + " slices";
-      if (slices == 1) EXPECT_GT(e.maxAbs, 2.0 / 255.0) << label;  // the test sees the overlap
-      if (slices == 16) {
-        EXPECT_LT(e.maxAbs, 2.0 / 255.0) << label;
-        EXPECT_LT(e.rms, 1e-3) << label;
-      }
-      const test::PixelBudget exact = test::pixelBudget(VolumeMethod::Exact);
-      if (slices == 64) {  // but for the fans' known defect on grazing rays (a few pixels: see above)
-        EXPECT_LE(compareImages(got, ref, exact.maxAbs).pixelsOver, p == VolumePrimitive::Bricks ? 0u : 4u) << label;
-        EXPECT_LT(e.rms, exact.rms) << label;
-      }
-      if (HasFailure()) test::writeDiff("overlapping-volumes", got, ref);
-      std::printf("overlapping volumes, %-6s %2d slices: max %.2e, rms %.2e, max relative %.2e\n",
-                  std::string(enumName(p)).c_str(), slices, e.maxAbs, e.rms, maxRel);
+  for (bool inside : {false, true}) {
+    SceneDesc s = scene(300.0, false);
+    const double zc = -300.0 / std::tan(35.0 * M_PI / 180.0);
+    if (inside) {  // the eye inside both boxes, the near plane cutting them
+      s.camera.position = {0.0, 20.0, zc + 10.0};
+      s.camera.lookAt = {0.0, 20.0 - std::tan(35.0 * M_PI / 180.0), zc + 9.0};
     }
+    const double voxel = 3.0;
+    const glm::ivec3 n(41, 11, 34);
+    const glm::dvec3 loA(-60.0, 2.0, zc - 50.0), loB(-30.0, 14.0, zc - 20.0);
+    std::vector<LatticeMesh> meshes{test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, loA),
+                                    test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, loB)};
+    s.volumes.push_back(uniformBox({0.02f, 0.01f, 0.005f}, 0.02f));
+    s.volumes.push_back(uniformBox({0.001f, 0.004f, 0.02f}, 0.06f));
+    const ImageRGBA ref = renderReference(s, meshes, nullptr, ReferenceTerrainLod::Frame);
+    for (VolumePrimitive p : {VolumePrimitive::Bricks, VolumePrimitive::Cells, VolumePrimitive::Tets})
+      for (int slices : {1, 32, 64}) {
+        SceneDesc sp = s;
+        sp.quality.primitive = p;
+        sp.quality.overlapSlices = slices;
+        ImageRGBA got = test::renderGpu(*ctx, sp, nullptr, meshes);
+        double maxRel = 0.0;
+        for (int y = 0; y < got.height; ++y)
+          for (int x = 0; x < got.width; ++x)
+            for (int c = 0; c < 3; ++c)
+              maxRel = std::max(maxRel, std::abs(double(got.at(x, y)[c]) - ref.at(x, y)[c]) / ref.at(x, y)[c]);
+        const ImageDiff e = compareImages(got, ref, 2.0 / 255.0);
+        const std::string label =
+            std::string(enumName(p)) + ", " + std::to_string(slices) + " slices" + (inside ? ", eye inside both" : "");
+        if (slices == 1) EXPECT_GT(e.maxAbs, 2.0 / 255.0) << label;  // the test sees the overlap
+        if (slices == 32) {
+          EXPECT_LT(e.maxAbs, 2.0 / 255.0) << label;
+          EXPECT_LT(e.rms, 1e-3) << label;
+        }
+        const test::PixelBudget exact = test::pixelBudget(VolumeMethod::Exact);
+        if (slices == 64) {  // but for the fans' known defect on grazing rays (a few pixels: see above)
+          EXPECT_LE(compareImages(got, ref, exact.maxAbs).pixelsOver, p == VolumePrimitive::Bricks ? 0u : 4u) << label;
+          EXPECT_LT(e.rms, exact.rms) << label;
+        }
+        if (HasFailure()) test::writeDiff("overlapping-volumes", got, ref);
+        std::printf("overlapping volumes, %-6s %2d slices%s: max %.2e, rms %.2e, max relative %.2e\n",
+                    std::string(enumName(p)).c_str(), slices, inside ? ", eye inside both" : "", e.maxAbs, e.rms, maxRel);
+      }
+  }
 }
 
 // A `preintegrated` fog layer (10 m, emission and absorption) with a box volume above it (their boxes
@@ -790,9 +798,9 @@ TEST_F(Fog, OverlappingVolumesInterleave) {
 // fog, every primitive, against the CPU reference of the summed medium. Where they intersect the
 // error falls as 1 / slices^2 but is larger than between two volumes that fill the same slices: inside
 // a slice the cloud lies partly in front of the fog (above it), so one of the two orders is wrong
-// there (measured from 300 m: max 4.3e-2 with 1 slice, 1.4e-2 with the default 16, 6.2e-4 to 1.5e-3 with
-// 64). Budgets: boxes apart, the default quality's max 2/255 and RMS 1e-3; intersecting, RMS 1/255 with
-// the default slices and max 2/255, RMS 1e-3 with 64.
+// there (measured from 300 m: max 4.3e-2 with 1 slice, 1.4e-2 with 16, 2.6e-3 to 3.4e-3 with the default
+// 32, 6.2e-4 to 1.5e-3 with 64). Budget: the default quality's max 2/255 and RMS 1e-3 (with intersecting
+// boxes from the default 32 slices up).
 TEST_F(Fog, PreintegratedFogAndAVolumeAreOneMedium) {
   for (double eyeHeight : {300.0, 6.0})
     for (double base : {14.0, 4.0}) {
@@ -807,7 +815,7 @@ TEST_F(Fog, PreintegratedFogAndAVolumeAreOneMedium) {
       const ImageRGBA ref = renderReference(s, meshes, nullptr, ReferenceTerrainLod::Frame);
       const bool intersect = base < 10.0;
       for (VolumePrimitive p : {VolumePrimitive::Bricks, VolumePrimitive::Cells, VolumePrimitive::Tets})
-        for (int slices : intersect ? std::vector<int>{1, 16, 64} : std::vector<int>{16}) {
+        for (int slices : intersect ? std::vector<int>{1, 16, 32, 64} : std::vector<int>{32}) {
           SceneDesc sp = s;
           sp.quality.primitive = p;
           sp.quality.overlapSlices = slices;
@@ -816,13 +824,74 @@ TEST_F(Fog, PreintegratedFogAndAVolumeAreOneMedium) {
           const ImageDiff e = compareImages(got, ref, 2.0 / 255.0);
           const std::string label = fmt::format("eye {} m, base {} m, {}, {} slices", eyeHeight, base, enumName(p), slices);
           EXPECT_EQ(stats.interleavedVolumes, intersect ? 2u : 0u) << label;
-          if (!intersect || slices == 64) {
+          if (slices >= 32) {  // the default and more
             EXPECT_LT(e.maxAbs, 2.0 / 255.0) << label;
             EXPECT_LT(e.rms, 1e-3) << label;
           }
-          if (slices == 16) EXPECT_LT(e.rms, 1.0 / 255.0) << label;
           if (HasFailure()) test::writeDiff("preintegrated-fog-volume", got, ref);
           std::printf("preintegrated fog and a volume, %s: max %.2e, rms %.2e\n", label.c_str(), e.maxAbs, e.rms);
         }
+    }
+}
+
+// Fog below a cloud (the ground fog, 0-10 m) and a layer above it (35-45 m), every fog method (both in
+// the same one; `preintegrated` with absorption), a box volume between them (12-30 m), seen from above
+// all of them and from beside the cloud looking up at the layer, every primitive, against the CPU
+// reference of the summed medium: the fog in front of the cloud unattenuated by it, behind it
+// attenuated. Budget: the default quality's max 2/255, RMS 1e-3 (measured: bricks 5.6e-6, cells and
+// tets 8.6e-4 at most: within the exact method's 1e-3 too; the fog and the cloud are apart here, each
+// ordered exactly).
+TEST_F(FogLayers, FogBelowAndAboveACloudEveryMethod) {
+  struct View {
+    double eyeHeight, pitchDeg, zNear, zFar;
+  };
+  for (const View& v : {View{300.0, -35.0, -450.0, -350.0}, View{20.0, 20.0, -80.0, -40.0}})
+    for (FogMethod m : {FogMethod::Pcp, FogMethod::PcpPrisms, FogMethod::PcpMultipass, FogMethod::Preintegrated}) {
+      SceneDesc s = layerScene(v.eyeHeight, v.pitchDeg, true, m);
+      s.fog.method = m;
+      if (m == FogMethod::Preintegrated) s.fog.absorption = s.fog.layers[0].absorption = 0.02f;
+      // Cells of 3 m from 300 m, as in Fog.AVolumeInsideTheFogIsOneMediumWithIt (smaller ones meet the
+      // fans' known coverage defect on grazing rays: 2 m cells showed one pixel at 7.9e-3 with tets).
+      const double voxel = v.eyeHeight > 100.0 ? 3.0 : 2.0;
+      const glm::dvec3 lo(-60.0, 14.0, v.zNear);
+      const glm::ivec3 n = glm::ivec3(glm::dvec3(120.0, 14.0, v.zFar - v.zNear) / voxel) + 1;
+      std::vector<LatticeMesh> meshes{test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, lo)};
+      s.volumes.push_back(uniformBox({0.02f, 0.01f, 0.005f}, 0.05f));
+      const ImageRGBA ref = renderReference(s, meshes, nullptr, ReferenceTerrainLod::Frame);
+      for (VolumePrimitive p : {VolumePrimitive::Bricks, VolumePrimitive::Cells, VolumePrimitive::Tets}) {
+        SceneDesc sp = s;
+        sp.quality.primitive = p;
+        ImageRGBA got = test::renderGpu(*ctx, sp, nullptr, meshes);
+        const ImageDiff e = compareImages(got, ref, 2.0 / 255.0);
+        const std::string label = fmt::format("eye {} m, {}, {}", v.eyeHeight, enumName(m), enumName(p));
+        EXPECT_LT(e.maxAbs, 2.0 / 255.0) << label;
+        EXPECT_LT(e.rms, 1e-3) << label;
+        if (HasFailure()) test::writeDiff("fog-around-a-cloud", got, ref);
+        std::printf("fog below and above a cloud, %s: max %.2e, rms %.2e\n", label.c_str(), e.maxAbs, e.rms);
+      }
+    }
+}
+
+// A `pcp` layer and a `preintegrated` one, each above the other, no volume, seen from above both and
+// from between them, against the CPU reference: the preintegrated fog gives back the PCP fog in front of
+// it (the media box holds its box), so the PCP layer in front is not attenuated by it (before step 11
+// it was, by the preintegrated fog's whole transmittance, ~exp(-0.08 x 17 m) = 0.26 from above).
+// Budget: the default quality's max 2/255, RMS 1e-3 (measured 3.4e-6: both are uniform along the ray).
+TEST_F(FogLayers, PcpFogInFrontOfPreintegratedFogIsNotAttenuatedByIt) {
+  for (double eyeHeight : {80.0, 20.0})
+    for (bool preintegratedBelow : {true, false}) {
+      SceneDesc s = layerScene(eyeHeight, eyeHeight > 50.0 ? -35.0 : 30.0, true,
+                               preintegratedBelow ? FogMethod::Pcp : FogMethod::Preintegrated);
+      s.fog.method = preintegratedBelow ? FogMethod::Preintegrated : FogMethod::Pcp;
+      s.fog.absorption = s.fog.layers[0].absorption = 0.08f;
+      const ImageRGBA ref = renderReference(s, {}, nullptr, ReferenceTerrainLod::Frame);
+      FrameStats stats;
+      ImageRGBA got = test::renderGpu(*ctx, s, &stats);
+      const ImageDiff e = compareImages(got, ref, 2.0 / 255.0);
+      const std::string label = fmt::format("eye {} m, preintegrated {}", eyeHeight, preintegratedBelow ? "below" : "above");
+      EXPECT_LT(e.maxAbs, 2.0 / 255.0) << label;
+      EXPECT_LT(e.rms, 1e-3) << label;
+      if (HasFailure()) test::writeDiff("pcp-and-preintegrated-fog", got, ref);
+      std::printf("pcp and preintegrated fog, %s: max %.2e, rms %.2e\n", label.c_str(), e.maxAbs, e.rms);
     }
 }
