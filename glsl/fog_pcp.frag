@@ -49,7 +49,10 @@ void main() {
     tOut = max(b, a);
   }
   vec3 perDepth = fog.emission.rgb * length(dir);
+  // The moments weigh the fog as it is (the volumes find where it lies from them), and the middle
+  // slice holds it unhazed: the volumes apply the haze across its span (volume_raster.glsl fogBehind).
+  const float weight = perDepth.r + perDepth.g + perDepth.b;
   // Haze between the eye and the fog: its transmittance at the segment's midpoint.
-  if (hazeOn()) perDepth *= 1.0 - oneMinusExp(hazeOpticalDepth(dir * (0.5 * (tIn + tOut))));
-  outColor = vec4(perDepth * (tOut - tIn), (perDepth.r + perDepth.g + perDepth.b) * moment);
+  if (hazeOn() && slice != NEBEL_FOG_SLICE_MID) perDepth *= 1.0 - oneMinusExp(hazeOpticalDepth(dir * (0.5 * (tIn + tOut))));
+  outColor = vec4(perDepth * (tOut - tIn), weight * moment);
 }

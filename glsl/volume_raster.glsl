@@ -178,7 +178,8 @@ struct InFront {
   vec3 hazeLight;  // hazeSource of the ray
   vec2 box;        // the media box's depth range on the ray
   vec2 span;       // where the fog lies inside it (fogSpan)
-  vec3 fogFront, fogMid;
+  vec3 fogFront, fogMid;  // the fog in front of the box (hazed) and inside its range (with haze: unhazed)
+  vec3 dir;        // the pixel ray (planar depth t: point = t dir)
 };
 
 InFront inFrontOf(vec3 dir) {
@@ -193,7 +194,34 @@ InFront inFrontOf(vec3 dir) {
   f.fogFront = front.rgb;
   f.fogMid = mid.rgb;
   f.span = fogSpan(f.box, front, mid);
+  f.dir = dir;
   return f;
+}
+
+// The haze's transmittance from the eye to planar depth t on the ray (1 without haze).
+vec3 hazeTransmittance(InFront f, float t) { return f.haze ? exp(-hazeOpticalDepth(t * f.dir)) : vec3(1.0); }
+
+// The fog inside the box's range in front of depth t: uniform along the span [c, d] (fogSpan), and with
+// haze seen through it: mid / (d - c) x the integral of the haze's transmittance over [c, min(t, d)]
+// (8-point Gauss-Legendre: it is smooth), where the middle slice holds the fog unhazed (fog_pcp.frag).
+vec3 fogMidBefore(InFront f, float t) {
+  const vec2 cd = f.span;
+  if (!(cd.y > cd.x)) return t >= cd.x ? f.fogMid * hazeTransmittance(f, cd.x) : vec3(0.0);
+  const float x = clamp(t, cd.x, cd.y);
+  if (!f.haze) return f.fogMid * ((x - cd.x) / (cd.y - cd.x));
+  const float m = 0.5 * (cd.x + x), h = 0.5 * (x - cd.x);
+  vec3 sum = vec3(0.0);
+  for (int i = 0; i < 4; ++i)
+    sum += kNebelGlW[i] * (hazeTransmittance(f, m - h * kNebelGlX[i]) + hazeTransmittance(f, m + h * kNebelGlX[i]));
+  return f.fogMid * (h * sum / (cd.y - cd.x));
+}
+
+// F(t), the fog's radiance from the eye to planar depth t (media_box.glsl fogBefore, the middle part
+// by fogMidBefore).
+vec3 fogBehind(InFront f, float t) {
+  const float n = frame.depthRange.x;
+  if (t <= f.box.x) return f.box.x > n ? f.fogFront * clamp((t - n) / (f.box.x - n), 0.0, 1.0) : vec3(0.0);
+  return f.fogFront + fogMidBefore(f, t);
 }
 
 bool mixes(InFront f) { return kMixing && (f.haze || f.fog); }
@@ -211,32 +239,67 @@ bool fogConstantOver(InFront f, float a, float b) {
   return !front && !mid;
 }
 
+// The extinction at a piece's two ends, s0 and s1 (any common unit: only their ratio is used): the
+// shape of its optical depth along it, for the fog it gives back (fogWeight). A cloud's is k f; an
+// emissive volume's its transfer function's, linear between the ends (exact without a knot inside).
+vec2 pieceExtinction(float s0, float s1) {
+  if (kCloud) return max(vec2(s0, s1), vec2(0.0));
+  vec3 e;
+  float r0, r1;
+  nebelTransferAt(nebelUpperBound(s0), s0, e, r0);
+  nebelTransferAt(nebelUpperBound(s1), s1, e, r1);
+  return max(vec2(r0, r1), vec2(0.0));
+}
+
+// The optical depth from a piece's start to the fraction x of it: tau x (a x + b x^2), its extinction
+// linear from rho.x to rho.y along it.
+float pieceDepthAt(float tau, vec2 rho, float x) {
+  float sum = rho.x + rho.y;
+  float a = sum > 0.0 ? 2.0 * rho.x / sum : 1.0, b = sum > 0.0 ? (rho.y - rho.x) / sum : 0.0;
+  return tau * x * (a + b * x);
+}
+
 // The fog a piece from ta to tb of optical depth tau gives back, G = F(ta) + f H for each stretch
-// [p, q] of the piece where the fog has the uniform density f (F's linear parts: media_box.glsl): with
-// the piece's extinction taken as uniform, its own fog is exactly f int_p^q exp(-rho (t - ta)) dt,
-// and the blending makes of it alpha (G - F(ta)) + T f (q - p) (given back, and behind the piece in
-// the fog drawn first), so
-//     H = [(l / tau) (e^-x_p - e^-x_q) - e^-tau (q - p)] / (1 - e^-tau),  x = tau (t - ta) / l
-// (l = tb - ta; for the whole piece H = l (1/tau - 1/(e^tau - 1)): the midpoint only as tau -> 0,
-// which the series takes below tau = 1e-2, where alpha x the difference is negligible).
-float fogWeight(float ta, float tb, float tau, float p, float q) {
+// [p, q] of the piece where the fog has the uniform density f (F's parts: fogBehind), seen through the
+// haze's transmittance w(t) where `hazed` (the middle slice; 1 otherwise): the piece's own fog is
+// exactly f int_p^q w T(ta, t) dt, and the blending makes of it alpha (G - F(ta)) + T f int_p^q w dt
+// (given back, and behind the piece in the fog drawn first), so
+//     H = [int_p^q w T(ta, t) dt - e^-tau int_p^q w dt] / (1 - e^-tau),
+// T(ta, t) from the piece's extinction, linear along it (pieceDepthAt: a ramp cell across the fog's top
+// is not uniform), integrated by 8-point Gauss-Legendre (smooth: ~1e-7 relative for tau up to 10).
+// Below tau = 1e-2 the first order in tau (T = 1 - tau shape), where alpha x the rest is negligible.
+vec3 fogWeight(InFront f, bool hazed, float ta, float tb, float tau, vec2 rho, float p, float q) {
   float l = tb - ta;
-  if (!(q > p) || !(l > 0.0)) return 0.0;
-  if (tau < 1e-2) return (q - p) * (1.0 - (0.5 * (p + q) - ta) / l);
-  float xp = tau * (p - ta) / l, xq = tau * (q - ta) / l;
-  return ((l / tau) * (exp(-xp) - exp(-xq)) - exp(-tau) * (q - p)) / (1.0 - exp(-tau));
+  if (!(q > p) || !(l > 0.0)) return vec3(0.0);
+  if (tau < 1e-2 && !hazed) return vec3((q - p) * (1.0 - (0.5 * (p + q) - ta) / l));
+  float m = 0.5 * (p + q), h = 0.5 * (q - p);
+  // int_p^q w T(ta, t) dt, int_p^q w dt and, for the series, int_p^q w (1 - shape) dt (w: the haze's T).
+  vec3 integral = vec3(0.0), fog = vec3(0.0), series = vec3(0.0);
+  for (int i = 0; i < 4; ++i)
+    for (int side = 0; side < 2; ++side) {
+      float t = side == 0 ? m - h * kNebelGlX[i] : m + h * kNebelGlX[i];
+      vec3 w = kNebelGlW[i] * (hazed ? hazeTransmittance(f, t) : vec3(1.0));
+      float shape = pieceDepthAt(1.0, rho, (t - ta) / l);
+      integral += w * exp(-tau * shape);
+      fog += w;
+      series += w * (1.0 - shape);
+    }
+  if (tau < 1e-2) return h * series;  // T ~ 1 - tau shape: the first order
+  return h * (integral - exp(-tau) * fog) / (1.0 - exp(-tau));
 }
 
 // The fog a piece gives back per unit of its opacity: F(ta), then the fog inside the piece, on F's two
-// linear parts, [near, a] and the span [c, d] (fogWeight).
-vec3 fogGiven(InFront f, float ta, float tb, float tau) {
-  vec3 given = fogBefore(ta, f.box, f.span, f.fogFront, f.fogMid);
+// linear parts, [near, a] and the span [c, d] (fogWeight). `rho`: pieceExtinction at its ends.
+vec3 fogGiven(InFront f, float ta, float tb, float tau, vec2 rho) {
+  vec3 given = fogBehind(f, ta);
   const float n = frame.depthRange.x;
-  if (f.box.x > n) given += f.fogFront / (f.box.x - n) * fogWeight(ta, tb, tau, max(ta, n), min(tb, f.box.x));
+  if (f.box.x > n)
+    given += f.fogFront / (f.box.x - n) * fogWeight(f, false, ta, tb, tau, rho, max(ta, n), min(tb, f.box.x));
   if (f.span.y > f.span.x) {
-    given += f.fogMid / (f.span.y - f.span.x) * fogWeight(ta, tb, tau, max(ta, f.span.x), min(tb, f.span.y));
+    given += f.fogMid / (f.span.y - f.span.x) * fogWeight(f, f.haze, ta, tb, tau, rho, max(ta, f.span.x), min(tb, f.span.y));
   } else if (ta < f.span.x && f.span.x <= tb && tau >= 1e-2) {  // all of it at one depth in the piece
-    given += f.fogMid * (exp(-tau * (f.span.x - ta) / (tb - ta)) - exp(-tau)) / (1.0 - exp(-tau));
+    given += f.fogMid * hazeTransmittance(f, f.span.x) *
+             (exp(-pieceDepthAt(tau, rho, (f.span.x - ta) / (tb - ta))) - exp(-tau)) / (1.0 - exp(-tau));
   }
   return given;
 }
@@ -245,9 +308,9 @@ vec3 fogGiven(InFront f, float ta, float tb, float tau) {
 // through the haze in front of it (at its middle), and given back the fog in front of it that its
 // opacity would hide (C + alpha G: the fog is drawn first, whole, and the over operator attenuates
 // all of it).
-vec3 mixedPiece(InFront f, vec3 radiance, float tau, float ta, float tb, vec3 dir) {
+vec3 mixedPiece(InFront f, vec3 radiance, float tau, float ta, float tb, vec3 dir, vec2 rho) {
   if (f.haze) radiance = hazedPiece(radiance, tau, (0.5 * (ta + tb)) * dir, f.hazeLight);
-  return f.fog ? radiance + (1.0 - exp(-tau)) * fogGiven(f, ta, tb, tau) : radiance;
+  return f.fog ? radiance + (1.0 - exp(-tau)) * fogGiven(f, ta, tb, tau, rho) : radiance;
 }
 
 #if NEBEL_PRIMITIVE >= 1
@@ -301,7 +364,7 @@ vec4 integrateCell(CellCorners k, vec3 o, vec3 d, float a, float b, vec4 va, flo
     vec4 piece = kCloud ? integrateCloud(v0.x, v1.x, v0.yzw, v1.yzw, (tb - ta) * metresPerDepth)
                         : integratePiece(v0.x, v1.x, (tb - ta) * metresPerDepth);
     if (int(frame.layer.x) == NEBEL_LAYER_MEDIA_DEPTH) piece.rgb = mediaDepthWeight(ta, tb, metresPerDepth, piece.a);
-    if (fog) given += exp(-tau) * (1.0 - exp(-piece.a)) * fogGiven(inFront, ta, tb, piece.a);
+    if (fog) given += exp(-tau) * (1.0 - exp(-piece.a)) * fogGiven(inFront, ta, tb, piece.a, pieceExtinction(v0.x, v1.x));
     radiance += exp(-tau) * piece.rgb;
     tau += piece.a;
     v0 = v1;
@@ -483,7 +546,7 @@ void main() {
   InFront inFront = inFrontOf(dir);
   vec3 fogOnce = vec3(0.0);  // F where it is constant over the fragment (fogConstantOver)
   if (kMixing && inFront.fog && fogConstantOver(inFront, a, b)) {
-    fogOnce = fogBefore(a, inFront.box, inFront.span, inFront.fogFront, inFront.fogMid);
+    fogOnce = fogBehind(inFront, a);
     inFront.fog = false;
   }
   if (mixes(inFront)) walkBrick(c, k, v, a, b, o, d, safe, lo, hi, z0, shift, metresPerDepth, true, inFront, dir, light, tau);
@@ -532,7 +595,7 @@ void main() {
   vec4 seg = kCloud ? integrateCloud(s0, s1, mix(gf, gb, fa), mix(gf, gb, fb), len) : integratePiece(s0, s1, len);
   if (int(frame.layer.x) == NEBEL_LAYER_MEDIA_DEPTH) seg.rgb = mediaDepthWeight(a, b, metresPerDepth, seg.a);
   InFront inFront = inFrontOf(dir);
-  if (mixes(inFront)) seg.rgb = mixedPiece(inFront, seg.rgb, seg.a, a, b, dir);
+  if (mixes(inFront)) seg.rgb = mixedPiece(inFront, seg.rgb, seg.a, a, b, dir, inFront.fog ? pieceExtinction(s0, s1) : vec2(1.0));
   outColor = fragmentColor(seg.rgb, seg.a);
 }
 #endif  // NEBEL_PRIMITIVE

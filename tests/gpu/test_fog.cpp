@@ -651,14 +651,17 @@ TEST_F(Fog, AVolumeInsideTheFogIsOneMediumWithIt) {
 }
 
 // Every pair and the triple of haze, PCP fog and a volume over the flat terrain, from above, from
-// inside the fog and from inside the fog and the volume (the near plane cutting it), every primitive, against the CPU reference of the one medium (nebel reference: the
-// frame's LOD mesh, its prisms, the haze and the volume summed along each ray, in double). Without the
-// volume the GPU is within 4e-5 of it. With it, the mixing's approximations show: a piece's extinction is
-// taken as uniform across it where the fog is partly in it (the box's outer cells ramp to 0 across
-// the fog's top), and the hazed fog as uniform across its span (from inside the fog the haze dims it by
-// ~10% along the box). Measured max 2.3e-3, rms <= 6.5e-4, inside both 7.7e-4 (the exact method's
-// own 1e-3 is not met: docs/architecture.md "One atmosphere"); the budget is the default quality's,
-// max 2/255, RMS 1e-3 (tighter than its 1/255). Before step 11: max 0.2.
+// inside the fog and from inside the fog and the volume (the near plane cutting it), every primitive,
+// against the CPU reference of the one medium (nebel reference: the frame's LOD mesh, its prisms, the
+// haze and the volume summed along each ray, in double). The box's outer cells ramp to 0 across the
+// fog's top, so a piece's extinction varies along it where the fog is in it (fogWeight takes it linear
+// along the piece), and from inside the fog the haze dims it by ~10% along the box (the middle slice
+// holds the fog unhazed, and the haze is applied across its span: fogMidBefore). Budget: the exact
+// method's 1e-3 (max and RMS in linear radiance), but for the fans' known defect on grazing rays at a few
+// pixels of cells and tets from 300 m (docs/architecture.md: the volume alone, the first case, shows it
+// at 2 and 18 pixels up to 1.7e-3, and the mixed cases at the same counts); bricks, and every primitive
+// from inside the fog, measured within 4e-5. Before step 11: max 0.2; before the
+// fog's ramp and haze were modelled across a piece and the span, 2.3e-3 and 1.8e-3 (bricks).
 TEST_F(Haze, HazeFogAndAVolumeAgainstTheReference) {
   struct Case {
     const char* name;
@@ -666,7 +669,8 @@ TEST_F(Haze, HazeFogAndAVolumeAgainstTheReference) {
     double eyeHeight;
     bool eyeInVolume;  // the volume around the eye (the near plane cuts it), in the fog
   };
-  const Case cases[] = {{"haze+volume", true, false, 300.0, false},
+  const Case cases[] = {{"volume alone", false, false, 300.0, false},
+                        {"haze+volume", true, false, 300.0, false},
                         {"fog+volume", false, true, 300.0, false},
                         {"haze+fog+volume", true, true, 300.0, false},
                         {"haze+fog+volume, inside the fog", true, true, 9.0, false},
@@ -692,10 +696,12 @@ TEST_F(Haze, HazeFogAndAVolumeAgainstTheReference) {
       SceneDesc sp = s;
       sp.quality.primitive = p;
       ImageRGBA got = test::renderGpu(*ctx, sp, nullptr, meshes);
-      const test::PixelBudget budget{2.0 / 255.0, 1e-3};
+      const test::PixelBudget budget = test::pixelBudget(VolumeMethod::Exact);
       const ImageDiff e = compareImages(got, ref, budget.maxAbs);
       const std::string label = std::string(c.name) + ", " + std::string(enumName(p));
-      EXPECT_LT(e.maxAbs, budget.maxAbs) << label;
+      // The fans' defect: the volume alone shows it at the same counts (cells 2, tets 18 pixels over).
+      EXPECT_LE(e.pixelsOver, p == VolumePrimitive::Bricks ? 0u : (p == VolumePrimitive::Cells ? 4u : 24u)) << label;
+      EXPECT_LT(e.maxAbs, 2.0 / 255.0) << label;
       EXPECT_LT(e.rms, budget.rms) << label;
       if (HasFailure()) test::writeDiff("haze-fog-volume", got, ref);
       std::printf("%-34s %-7s max %.2e (%zu pixels over %.0e), rms %.2e\n", c.name, std::string(enumName(p)).c_str(),
