@@ -416,7 +416,10 @@ void main() {
   InFront inFront = inFrontOf(dir);
   vec3 given = vec3(0.0);  // the fog the cell gives back
   if (mixes(inFront)) {
-    integrateCell(k, o, d, a, b, kuhnValue(k, o + a * d), metresPerDepth, radiance, tau, given, inFront.fog, inFront);
+    if (inFront.fog)  // literals: the fog's code only where it is given back
+      integrateCell(k, o, d, a, b, kuhnValue(k, o + a * d), metresPerDepth, radiance, tau, given, true, inFront);
+    else
+      integrateCell(k, o, d, a, b, kuhnValue(k, o + a * d), metresPerDepth, radiance, tau, given, false, inFront);
     if (inFront.haze) radiance = hazedPiece(radiance, tau, (0.5 * (a + b)) * dir, inFront.hazeLight);
     radiance += given;
   } else {
@@ -442,10 +445,12 @@ vec4 brickCorner(ivec3 p, int z0, int shift) {
 }
 
 // The brick walk from the ray's entry at t (field v there, corners k of cell c) to b, onto (light, tau):
-// called with `mixing` a literal, so that each call is compiled for it (the mixing's code in the loop costs
+// called with `mixing` and `fog` (the fog given back per piece) literals, so that each call is compiled
+// for them (the mixing's code in the loop costs
 // on lavapipe even where it is not taken: 15 of 30 ms on the default scene's cumulus).
 void walkBrick(ivec3 c, CellCorners k, vec4 v, float t, float b, vec3 o, vec3 d, vec3 safe, ivec3 lo, ivec3 hi, int z0,
-               int shift, float metresPerDepth, bool mixing, InFront inFront, vec3 dir, inout vec3 light, inout float tau) {
+               int shift, float metresPerDepth, bool mixing, bool fog, InFront inFront, vec3 dir, inout vec3 light,
+               inout float tau) {
   ivec3 stepDir = ivec3(greaterThan(safe, vec3(0.0))) * 2 - 1;
   ivec3 ahead = max(stepDir, ivec3(0));  // the face a cell is left through: c + ahead along each axis
   vec3 tNext = (vec3(c + ahead) - o) / safe;
@@ -464,7 +469,7 @@ void walkBrick(ivec3 c, CellCorners k, vec4 v, float t, float b, vec3 o, vec3 d,
       } else if (mixing) {  // the cell composited, then seen through the haze at its middle, and its fog
         vec3 cellLight = vec3(0.0), cellFog = vec3(0.0);
         float cellTau = 0.0;
-        v = integrateCell(k, oc, d, t, tb, v, metresPerDepth, cellLight, cellTau, cellFog, inFront.fog, inFront);
+        v = integrateCell(k, oc, d, t, tb, v, metresPerDepth, cellLight, cellTau, cellFog, fog, inFront);
         if (inFront.haze) cellLight = hazedPiece(cellLight, cellTau, (0.5 * (t + tb)) * dir, inFront.hazeLight);
         light += exp(-tau) * (cellLight + cellFog);
         tau += cellTau;
@@ -549,8 +554,12 @@ void main() {
     fogOnce = fogBehind(inFront, a);
     inFront.fog = false;
   }
-  if (mixes(inFront)) walkBrick(c, k, v, a, b, o, d, safe, lo, hi, z0, shift, metresPerDepth, true, inFront, dir, light, tau);
-  else walkBrick(c, k, v, a, b, o, d, safe, lo, hi, z0, shift, metresPerDepth, false, inFront, dir, light, tau);
+  if (mixes(inFront) && inFront.fog)
+    walkBrick(c, k, v, a, b, o, d, safe, lo, hi, z0, shift, metresPerDepth, true, true, inFront, dir, light, tau);
+  else if (mixes(inFront))  // the haze alone: the fog's code compiled out of this walk
+    walkBrick(c, k, v, a, b, o, d, safe, lo, hi, z0, shift, metresPerDepth, true, false, inFront, dir, light, tau);
+  else
+    walkBrick(c, k, v, a, b, o, d, safe, lo, hi, z0, shift, metresPerDepth, false, false, inFront, dir, light, tau);
   if (kMixing) light += (1.0 - exp(-tau)) * fogOnce;
   outColor = fragmentColor(light, tau);
 }
