@@ -525,7 +525,8 @@ void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk:
 
 // Parts whose boxes intersect interleave: each is drawn once per planar depth slice of the overlap,
 // its segments clipped to it (glsl/volume_raster.glsl rasterPush), the slices far to near and the
-// parts inside a slice farthest first and nearest first in turn. Inside a slice the one drawn later
+// parts inside a slice farthest first and nearest first in turn (but in their exact order where their
+// boxes are apart). Inside a slice the one drawn later
 // wrongly attenuates the other, by h^2 / 2 (e_b rho_a - e_a rho_b) to first order for slices h thick;
 // the alternation cancels that from one slice to the next, leaving an error that falls as 1 / slices^2
 // (docs/architecture.md "One atmosphere"). The parts of the range where only one lies are one slice each.
@@ -551,10 +552,33 @@ void Renderer::overlappingMedia(VkCommandBuffer cmd, const Camera& camera, const
   if (o0 > u0) bounds.push_back(o0);
   bounds.push_back(0.0);
   if (stats) stats->interleavedVolumes += parts.size(), stats->interleavedSlices += bounds.size() - 1;
+  // Inside a slice, two parts whose boxes are apart keep their exact order (nearerOf: two fog layers
+  // around a cloud that meets both); only those whose boxes intersect alternate.
+  const size_t n = parts.size();
+  std::vector<std::vector<size_t>> after(n);  // after[j]: the parts in front of j, drawn after it
+  std::vector<size_t> behindCount(n, 0);
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = 0; j < n; ++j)
+      if (i != j && !boxesIntersect(*parts[i], *parts[j]) && nearerOf(*parts[i], *parts[j], camera.eye) > 0) {
+        after[j].push_back(i);
+        ++behindCount[i];
+      }
   for (size_t s = 0; s + 1 < bounds.size(); ++s) {
     const glm::vec2 clip(float(bounds[s + 1]), float(bounds[s]));
-    for (size_t i = 0; i < parts.size(); ++i) {
-      const MediumPart& part = *parts[s % 2 ? parts.size() - 1 - i : i];
+    // Kahn's sort, preferring farthest centre first in even slices, nearest first in odd ones.
+    std::vector<size_t> waiting = behindCount;
+    std::vector<bool> done(n, false);
+    for (size_t drawnParts = 0; drawnParts < n; ++drawnParts) {
+      size_t next = n;
+      for (size_t k = 0; k < n && next == n; ++k) {
+        const size_t i = s % 2 ? n - 1 - k : k;
+        if (!done[i] && waiting[i] == 0) next = i;
+      }
+      for (size_t k = 0; k < n && next == n; ++k)  // a cycle: in the slice's preference
+        if (!done[s % 2 ? n - 1 - k : k]) next = s % 2 ? n - 1 - k : k;
+      done[next] = true;
+      for (size_t i : after[next]) --waiting[i];
+      const MediumPart& part = *parts[next];
       if (!(part.z1 > bounds[s + 1] && part.z0 < bounds[s])) continue;
       for (VolumeRenderer* v : part.draws) {
         vk::colorFeedbackBarrier(cmd);  // the blending reads the draws before it

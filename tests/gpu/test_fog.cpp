@@ -846,12 +846,18 @@ TEST_F(Fog, PreintegratedFogAndAVolumeAreOneMedium) {
 // reference of the summed medium: the fog in front of the cloud unattenuated by it, behind it
 // attenuated. Budget: the default quality's max 2/255, RMS 1e-3 (measured: bricks 5.6e-6, cells and
 // tets 8.6e-4 at most: within the exact method's 1e-3 too; the fog and the cloud are apart here, each
-// ordered exactly).
+// ordered exactly). The third view is the open gap of step 11: a tall cloud (4-46 m) through both
+// layers. The PCP fog inside its depth range is then two intervals, which the fog slices' moments
+// merge into one span (measured max 3.3e-2, rms 3.1e-3), and the preintegrated layers intersect it, so
+// all three are sliced, where the cloud lies partly in front of each layer inside a slice (max 5.2e-2,
+// rms 6.1e-3; 0.43 before two layers apart kept their exact order inside a slice). Its bounds are
+// those figures with a margin, not the budget: docs/architecture.md "One atmosphere", not done.
 TEST_F(FogLayers, FogBelowAndAboveACloudEveryMethod) {
   struct View {
-    double eyeHeight, pitchDeg, zNear, zFar;
+    double eyeHeight, pitchDeg, zNear, zFar, bottom = 14.0, height = 14.0;
   };
-  for (const View& v : {View{300.0, -35.0, -450.0, -350.0}, View{20.0, 20.0, -80.0, -40.0}})
+  for (const View& v : {View{300.0, -35.0, -450.0, -350.0}, View{20.0, 20.0, -80.0, -40.0},
+                        View{300.0, -35.0, -450.0, -350.0, 4.0, 42.0}})
     for (FogMethod m : {FogMethod::Pcp, FogMethod::PcpPrisms, FogMethod::PcpMultipass, FogMethod::Preintegrated}) {
       SceneDesc s = layerScene(v.eyeHeight, v.pitchDeg, true, m);
       s.fog.method = m;
@@ -859,8 +865,8 @@ TEST_F(FogLayers, FogBelowAndAboveACloudEveryMethod) {
       // Cells of 3 m from 300 m, as in Fog.AVolumeInsideTheFogIsOneMediumWithIt (smaller ones meet the
       // fans' known coverage defect on grazing rays: 2 m cells showed one pixel at 7.9e-3 with tets).
       const double voxel = v.eyeHeight > 100.0 ? 3.0 : 2.0;
-      const glm::dvec3 lo(-60.0, 14.0, v.zNear);
-      const glm::ivec3 n = glm::ivec3(glm::dvec3(120.0, 14.0, v.zFar - v.zNear) / voxel) + 1;
+      const glm::dvec3 lo(-60.0, v.bottom, v.zNear);
+      const glm::ivec3 n = glm::ivec3(glm::dvec3(120.0, v.height, v.zFar - v.zNear) / voxel) + 1;
       std::vector<LatticeMesh> meshes{test::boxMesh(n, voxel, [](int, int, int) { return 1.0f; }, lo)};
       s.volumes.push_back(uniformBox({0.02f, 0.01f, 0.005f}, 0.05f));
       const ImageRGBA ref = renderReference(s, meshes, nullptr, ReferenceTerrainLod::Frame);
@@ -869,9 +875,11 @@ TEST_F(FogLayers, FogBelowAndAboveACloudEveryMethod) {
         sp.quality.primitive = p;
         ImageRGBA got = test::renderGpu(*ctx, sp, nullptr, meshes);
         const ImageDiff e = compareImages(got, ref, 2.0 / 255.0);
-        const std::string label = fmt::format("eye {} m, {}, {}", v.eyeHeight, enumName(m), enumName(p));
-        EXPECT_LT(e.maxAbs, 2.0 / 255.0) << label;
-        EXPECT_LT(e.rms, 1e-3) << label;
+        const std::string label = fmt::format("eye {} m, cloud {}-{} m, {}, {}", v.eyeHeight, v.bottom,
+                                              v.bottom + v.height, enumName(m), enumName(p));
+        const bool tall = v.height > 20.0;
+        EXPECT_LT(e.maxAbs, tall ? 0.07 : 2.0 / 255.0) << label;
+        EXPECT_LT(e.rms, tall ? 8e-3 : 1e-3) << label;
         if (HasFailure()) test::writeDiff("fog-around-a-cloud", got, ref);
         std::printf("fog below and above a cloud, %s: max %.2e, rms %.2e\n", label.c_str(), e.maxAbs, e.rms);
       }
