@@ -283,8 +283,9 @@ struct QualityDesc {
   // everywhere; src/render/brick_source.h).
   int brickSize = 32;
   double brickLodPixels = 0.0;
-  // Volumes that overlap on screen and in depth are drawn interleaved, once per depth slice of their
-  // overlap, in alternating order (src/render/renderer.cpp volumePasses): the slices across it.
+  // Volumes (and preintegrated fog layers) whose boxes intersect where a ray meets both are drawn
+  // interleaved, once per depth slice of their overlap, in alternating order (src/render/renderer.cpp
+  // overlappingMedia): the slices across it.
   int overlapSlices = 32;
 };
 
