@@ -41,12 +41,4 @@ vec2 fogSpan(vec2 ab, vec4 front, vec4 mid) {
   return clamp(ab.x + mean + vec2(-halfWidth, halfWidth), ab.x, ab.y);
 }
 
-// F(t), the fog's radiance from the eye to planar depth t: 0 at near, `front` at the box's entry, then
-// rising by `mid` over the span cd (fogSpan; linear between).
-vec3 fogBefore(float t, vec2 ab, vec2 cd, vec3 front, vec3 mid) {
-  float n = frame.depthRange.x;
-  if (t <= ab.x) return ab.x > n ? front * clamp((t - n) / (ab.x - n), 0.0, 1.0) : vec3(0.0);
-  return front + (cd.y > cd.x ? mid * clamp((t - cd.x) / (cd.y - cd.x), 0.0, 1.0) : (t >= cd.x ? mid : vec3(0.0)));
-}
-
 #endif

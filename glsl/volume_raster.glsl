@@ -216,8 +216,8 @@ vec3 fogMidBefore(InFront f, float t) {
   return f.fogMid * (h * sum / (cd.y - cd.x));
 }
 
-// F(t), the fog's radiance from the eye to planar depth t (media_box.glsl fogBefore, the middle part
-// by fogMidBefore).
+// F(t), the fog's radiance from the eye to planar depth t: 0 at near, `fogFront` at the box's entry
+// (linear between), then the middle slice's fog in front of t (fogMidBefore).
 vec3 fogBehind(InFront f, float t) {
   const float n = frame.depthRange.x;
   if (t <= f.box.x) return f.box.x > n ? f.fogFront * clamp((t - n) / (f.box.x - n), 0.0, 1.0) : vec3(0.0);

@@ -164,7 +164,7 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     const LightingParams* lit = v.optics == VolumeOptics::Cloud ? &lighting : nullptr;
     glm::dvec3 lo, hi;
     mesh.worldBounds(lo, hi);
-    DrawnVolume d{i, 0.5 * (lo + hi), {0, std::max(mesh.vertexDims.z - 1, 1)}, glm::inverse(mesh.worldFromLattice), lo, hi};
+    DrawnVolume d{i, {0, std::max(mesh.vertexDims.z - 1, 1)}, glm::inverse(mesh.worldFromLattice), lo, hi};
     // Bricks hold the values in a 3D image (each axis within maxImageDimension3D) and a lit cloud's g at
     // every lattice point (16 B a point in one storage buffer); a volume beyond either is drawn as cells.
     QualityDesc quality = scene_.quality;
@@ -422,6 +422,35 @@ int nearerOf(const MediumPart& a, const MediumPart& b, const glm::dvec3& eye) {
   return 0;
 }
 
+// A topological order of the nodes in `preference`: each after every j with it in after[j], and among
+// those free to go the earliest in `preference`; a cycle (possible for three boxes or more) is broken at
+// the earliest left.
+std::vector<size_t> constrainedOrder(const std::vector<std::vector<size_t>>& after, const std::vector<size_t>& preference) {
+  const size_t n = after.size();
+  std::vector<size_t> rank(n, n), waiting(n, 0), order;
+  for (size_t k = 0; k < preference.size(); ++k) rank[preference[k]] = k;
+  for (const std::vector<size_t>& a : after)
+    for (size_t i : a) ++waiting[i];
+  std::set<std::pair<size_t, size_t>> free;  // (rank, node)
+  for (size_t i : preference)
+    if (waiting[i] == 0) free.insert({rank[i], i});
+  std::vector<bool> done(n, false);
+  while (order.size() < preference.size()) {
+    size_t next = n;
+    if (!free.empty()) {
+      next = free.begin()->second;
+      free.erase(free.begin());
+    } else {
+      next = *std::find_if(preference.begin(), preference.end(), [&](size_t i) { return !done[i]; });
+    }
+    done[next] = true;
+    order.push_back(next);
+    for (size_t i : after[next])
+      if (--waiting[i] == 0 && !done[i]) free.insert({rank[i], i});
+  }
+  return order;
+}
+
 }  // namespace
 
 void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk::Image& target, FrameStats* stats,
@@ -475,39 +504,19 @@ void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk:
                    [&](size_t a, size_t b) { return parts[a].centreDistance > parts[b].centreDistance; });
   for (size_t i : byDistance) members[root(i)].push_back(i);
   // The groups in visibility order: each after the groups behind it (nearerOf over the pairs of parts
-  // that meet on a ray), and among those free to go the farthest centre first. A cycle (possible for
-  // three boxes or more) is broken there: the farthest left goes.
-  std::vector<size_t> rank(n, n);  // per group root: its place, farthest centre first
-  size_t groups = 0;
+  // that meet on a ray), and among those free to go the farthest centre first.
+  std::vector<size_t> roots;  // farthest centre first
+  std::vector<bool> listed(n, false);
   for (size_t i : byDistance)
-    if (rank[root(i)] == n) rank[root(i)] = groups++;
-  std::vector<std::vector<size_t>> before(n);  // per root: the roots to draw after it
-  std::vector<size_t> waiting(n, 0);           // per root: the roots behind it not drawn yet
+    if (!listed[root(i)]) listed[root(i)] = true, roots.push_back(root(i));
+  std::vector<std::vector<size_t>> after(n);  // per root: the roots in front of it, drawn after it
   for (size_t i = 0; i < n; ++i)
     for (size_t j = 0; j < n; ++j)
-      if (root(i) != root(j) && meetOnARay(parts[i], parts[j]) && nearerOf(parts[i], parts[j], camera.eye) > 0) {
-        before[root(j)].push_back(root(i));
-        ++waiting[root(i)];
-      }
-  // Kahn's algorithm, the free group of the lowest rank first.
-  std::set<std::pair<size_t, size_t>> free;  // (rank, root)
-  for (size_t r = 0; r < n; ++r)
-    if (rank[r] < n && root(r) == r && waiting[r] == 0) free.insert({rank[r], r});
-  std::vector<bool> done(n, false);
+      if (root(i) != root(j) && meetOnARay(parts[i], parts[j]) && nearerOf(parts[i], parts[j], camera.eye) > 0)
+        after[root(j)].push_back(root(i));
   VolumeTargets targets{target, depth_, frameUniforms_.handle(), fogFront_, fogMid_};
   bool first = true;
-  for (size_t drawnGroups = 0; drawnGroups < groups; ++drawnGroups) {
-    size_t next = n;
-    if (!free.empty()) {
-      next = free.begin()->second;
-      free.erase(free.begin());
-    } else {  // a cycle: the farthest left
-      for (size_t r = 0; r < n; ++r)
-        if (root(r) == r && rank[r] < n && !done[r] && (next == n || rank[r] < rank[next])) next = r;
-    }
-    done[next] = true;
-    for (size_t r : before[next])
-      if (--waiting[r] == 0 && !done[r]) free.insert({rank[r], r});
+  for (size_t next : constrainedOrder(after, roots)) {
     if (!first) vk::colorFeedbackBarrier(cmd);  // the blending reads the draws before it
     first = false;
     std::vector<const MediumPart*> group;
@@ -556,28 +565,16 @@ void Renderer::overlappingMedia(VkCommandBuffer cmd, const Camera& camera, const
   // around a cloud that meets both); only those whose boxes intersect alternate.
   const size_t n = parts.size();
   std::vector<std::vector<size_t>> after(n);  // after[j]: the parts in front of j, drawn after it
-  std::vector<size_t> behindCount(n, 0);
   for (size_t i = 0; i < n; ++i)
     for (size_t j = 0; j < n; ++j)
-      if (i != j && !boxesIntersect(*parts[i], *parts[j]) && nearerOf(*parts[i], *parts[j], camera.eye) > 0) {
+      if (i != j && !boxesIntersect(*parts[i], *parts[j]) && nearerOf(*parts[i], *parts[j], camera.eye) > 0)
         after[j].push_back(i);
-        ++behindCount[i];
-      }
+  std::vector<size_t> farFirst(n), nearFirst(n);
+  for (size_t i = 0; i < n; ++i) farFirst[i] = i, nearFirst[i] = n - 1 - i;
+  const std::vector<size_t> orders[2] = {constrainedOrder(after, farFirst), constrainedOrder(after, nearFirst)};
   for (size_t s = 0; s + 1 < bounds.size(); ++s) {
     const glm::vec2 clip(float(bounds[s + 1]), float(bounds[s]));
-    // Kahn's sort, preferring farthest centre first in even slices, nearest first in odd ones.
-    std::vector<size_t> waiting = behindCount;
-    std::vector<bool> done(n, false);
-    for (size_t drawnParts = 0; drawnParts < n; ++drawnParts) {
-      size_t next = n;
-      for (size_t k = 0; k < n && next == n; ++k) {
-        const size_t i = s % 2 ? n - 1 - k : k;
-        if (!done[i] && waiting[i] == 0) next = i;
-      }
-      for (size_t k = 0; k < n && next == n; ++k)  // a cycle: in the slice's preference
-        if (!done[s % 2 ? n - 1 - k : k]) next = s % 2 ? n - 1 - k : k;
-      done[next] = true;
-      for (size_t i : after[next]) --waiting[i];
+    for (size_t next : orders[s % 2]) {  // farthest centre first in even slices, nearest first in odd ones
       const MediumPart& part = *parts[next];
       if (!(part.z1 > bounds[s + 1] && part.z0 < bounds[s])) continue;
       for (VolumeRenderer* v : part.draws) {

@@ -119,7 +119,6 @@ class Renderer {
   std::vector<std::unique_ptr<VolumeRenderer>> volumes_;
   struct DrawnVolume {
     size_t sceneVolume = 0;     // its index in scene.volumes
-    glm::dvec3 centre{0.0};     // the scene volume's bounds centre: volumes are drawn farthest first
     LatticeSlab slab;           // its cell layers (all of them when the volume was not split)
     glm::dmat4 latticeFromWorld{1.0};
     glm::dvec3 lo{0.0}, hi{0.0};  // the scene volume's world bounds

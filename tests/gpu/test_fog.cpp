@@ -43,6 +43,16 @@ VolumeDesc uniformBox(glm::vec3 e, float rho) {
   return v;
 }
 
+// The largest relative difference of any colour channel of `got` from `want`, over all pixels.
+double maxRelativeError(const ImageRGBA& got, const ImageRGBA& want) {
+  double maxRel = 0.0;
+  for (int y = 0; y < got.height; ++y)
+    for (int x = 0; x < got.width; ++x)
+      for (int c = 0; c < 3; ++c)
+        maxRel = std::max(maxRel, std::abs(double(got.at(x, y)[c]) - want.at(x, y)[c]) / want.at(x, y)[c]);
+  return maxRel;
+}
+
 class Fog : public test::GpuTest {
  protected:
   void SetUp() override {
@@ -560,11 +570,7 @@ TEST_F(Haze, IsOneMediumWithAVolumeInFrontOfTheTerrain) {
     SceneDesc sp = s;
     sp.quality.primitive = p;
     ImageRGBA got = test::renderGpu(*ctx, sp, nullptr, meshes);
-    double maxRel = 0.0;
-    for (int y = 0; y < got.height; ++y)
-      for (int x = 0; x < got.width; ++x)
-        for (int c = 0; c < 3; ++c)
-          maxRel = std::max(maxRel, std::abs(double(got.at(x, y)[c]) - want.at(x, y)[c]) / want.at(x, y)[c]);
+    const double maxRel = maxRelativeError(got, want);
     EXPECT_LT(maxRel, 1e-3) << enumName(p);
     if (maxRel > 1e-3) test::writeDiff("haze-volume", got, want);
     std::printf("haze and a volume, %s: max relative error %.2e\n", std::string(enumName(p)).c_str(), maxRel);
@@ -630,11 +636,7 @@ TEST_F(Fog, AVolumeInsideTheFogIsOneMediumWithIt) {
       sp.quality.primitive = p;
       FrameStats stats;
       ImageRGBA got = test::renderGpu(*ctx, sp, &stats, meshes);
-      double maxRel = 0.0;
-      for (int y = 0; y < got.height; ++y)
-        for (int x = 0; x < got.width; ++x)
-          for (int c = 0; c < 3; ++c)
-            maxRel = std::max(maxRel, std::abs(double(got.at(x, y)[c]) - want.at(x, y)[c]) / want.at(x, y)[c]);
+      const double maxRel = maxRelativeError(got, want);
       // The exact method's budget (tests/gpu/volume_scenes.h) in linear radiance (values 0.15-0.5), but
       // for the fans' known defect on grazing rays (docs/architecture.md: a few pixels of tets and cells
       // in general position up to ~1e-2 relative; the same pixels without the fog, measured 4e-3).
@@ -773,11 +775,7 @@ TEST_F(Fog, OverlappingVolumesInterleave) {
         sp.quality.primitive = p;
         sp.quality.overlapSlices = slices;
         ImageRGBA got = test::renderGpu(*ctx, sp, nullptr, meshes);
-        double maxRel = 0.0;
-        for (int y = 0; y < got.height; ++y)
-          for (int x = 0; x < got.width; ++x)
-            for (int c = 0; c < 3; ++c)
-              maxRel = std::max(maxRel, std::abs(double(got.at(x, y)[c]) - ref.at(x, y)[c]) / ref.at(x, y)[c]);
+        const double maxRel = maxRelativeError(got, ref);
         const ImageDiff e = compareImages(got, ref, 2.0 / 255.0);
         const std::string label =
             std::string(enumName(p)) + ", " + std::to_string(slices) + " slices" + (inside ? ", eye inside both" : "");
