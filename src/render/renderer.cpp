@@ -543,11 +543,14 @@ void Renderer::overlappingMedia(VkCommandBuffer cmd, const Camera& camera, const
                                 const std::vector<const MediumPart*>& parts, FrameStats* stats) {
   for (const MediumPart* p : parts)
     for (VolumeRenderer* v : p->draws) v->prepare(cmd, camera, targets, timer_);
-  // The overlap [o0, o1]: from the nearest start to the farthest end of any two parts' common range.
+  // The overlap [o0, o1]: from the nearest start to the farthest end of the common depth range of any
+  // two parts whose boxes intersect (two apart keep their exact order in every slice, below: two fog
+  // layers around a cloud, each terrain-wide, would otherwise slice the whole terrain's depth).
   double o0 = 1e300, o1 = -1e300, u0 = 1e300, u1 = -1e300;
   for (size_t i = 0; i < parts.size(); ++i) {
     u0 = std::min(u0, parts[i]->z0), u1 = std::max(u1, parts[i]->z1);
     for (size_t j = i + 1; j < parts.size(); ++j) {
+      if (!boxesIntersect(*parts[i], *parts[j])) continue;
       const double lo = std::max(parts[i]->z0, parts[j]->z0), hi = std::min(parts[i]->z1, parts[j]->z1);
       if (hi > lo) o0 = std::min(o0, lo), o1 = std::max(o1, hi);
     }
