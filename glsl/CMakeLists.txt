@@ -3,9 +3,10 @@
 file(GLOB shaders CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} *.vert *.frag *.comp)
 list(SORT shaders)
 
-# Variants: one source compiled with defines under another name (cmake/Shaders.cmake). The volume
-# passes' sources (glsl/shared.h NEBEL_SOURCE_*) besides the lattice's.
+# Variants: one source compiled with defines under another name (cmake/Shaders.cmake): the fog slices
+# for the volumes; the volume passes' sources (glsl/shared.h NEBEL_SOURCE_*) besides the lattice's.
 list(APPEND shaders
+  fog_pcp_slices.frag=fog_pcp.frag:NEBEL_FOG_SLICES_PASS=1
   volume_classify_lod.comp=volume_classify.comp:NEBEL_TET_SOURCE=1
   volume_classify_explicit.comp=volume_classify.comp:NEBEL_TET_SOURCE=2)
 

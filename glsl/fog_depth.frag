@@ -12,8 +12,8 @@
 layout(set = 0, binding = NEBEL_FOG_FRAME) uniform Frame { FrameUniforms frame; };
 #include "view_ray.glsl"
 #include "media_box.glsl"
-// The depth range drawn (NEBEL_FOG_SLICE_*): the frame's, or a slice for the volumes (media_box.glsl);
-// a specialization constant, so that the frame's pipelines carry none of the slices' code.
+// The depth range drawn (NEBEL_FOG_SLICE_*): the frame's, or the fog slices' first (in front of the
+// media box); a specialization constant, so that the frame's pipelines carry none of the slices' code.
 layout(constant_id = 0) const int kSlice = NEBEL_FOG_SLICE_ALL;
 layout(set = 0, binding = NEBEL_FOG_DEPTH) uniform sampler2D opaqueDepth;
 layout(location = 0) flat in uint inPrism;
@@ -24,21 +24,9 @@ void main() {
   float tOpaque = min(planarDepth(texelFetch(opaqueDepth, ivec2(gl_FragCoord.xy), 0).r), frame.depthRange.y);
   float sign = gl_FrontFacing ? -1.0 : 1.0;  // front faces (outward, counter-clockwise) are entries
   // With depth clamping faces before the near plane and beyond the far plane are drawn too: clamped to
-  // [near, opaque] they add what lies in between (an entry before `near` counts as one at `near`).
-  // A slice of the depth (media_box.glsl) clamps them to it as well: the sum is then the path length in
-  // it, less its start x the signs (fog_resolve.frag). The same telescoping gives the fog's depth moments
-  // inside the box's range [a, b], u = t - a: the integrals of u and u^2 over the fog there are the sums
-  // of signed u^2 / 2 and u^3 / 3 at the clamped faces (both vanish at u = 0).
+  // [near, opaque] they add what lies in between (an entry before `near` counts as one at `near`);
+  // the fog in front of the media box is clamped to its entry as well (the resolve is the same).
+  if (kSlice != NEBEL_FOG_SLICE_ALL) tOpaque = min(tOpaque, fogFrontEnd(kSlice, pixelRay()));
   float d = clamp(1.0 / gl_FragCoord.w, frame.depthRange.x, tOpaque);
-  const int slice = kSlice;
-  if (slice == NEBEL_FOG_SLICE_ALL) {
-    outDepth = vec4(sign * d, sign, 0.0, 0.0);
-    return;
-  }
-  vec2 box = mediaBoxRange(pixelRay());
-  float u = clamp(d, box.x, max(box.y, box.x)) - box.x;
-  vec2 range = fogSlice(slice, pixelRay());
-  float inSlice = clamp(d, range.x, max(range.y, range.x));
-  outDepth = slice == NEBEL_FOG_SLICE_FRONT ? vec4(sign * inSlice, sign, 0.0, sign * u * u * u / 3.0)
-                                            : vec4(sign * inSlice, sign, sign * u * u / 2.0, 0.0);
+  outDepth = vec4(sign * d, sign, 0.0, 0.0);
 }

@@ -4,6 +4,9 @@
 // (purely emissive: prisms blend additively in any order). A camera inside the layer and fog behind
 // hills come out right, with float targets and no 8-bit depth normalisation. With haze, the fog's
 // light is attenuated by the haze's transmittance from the eye to the segment's midpoint.
+// Compiled also as fog_pcp_slices.frag (NEBEL_FOG_SLICES_PASS): the fog slices inside the media box's
+// depth range for the volumes, every fog-pass layer drawn by its prisms into the NEBEL_FOG_MID_SLICES
+// parts' targets and their moments' (media_box.glsl).
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 
@@ -14,12 +17,20 @@ layout(set = 0, binding = NEBEL_FOG_FRAME) uniform Frame { FrameUniforms frame; 
 
 layout(set = 0, binding = NEBEL_FOG_DEPTH) uniform sampler2D opaqueDepth;
 layout(push_constant) uniform Push { FogPush fog; };
-// The depth range drawn (NEBEL_FOG_SLICE_*): the frame's, or a slice for the volumes (media_box.glsl);
-// a specialization constant, so that the frame's pipelines carry none of the slices' code.
+// The depth range drawn (NEBEL_FOG_SLICE_*): the frame's, or the fog slices' first (in front of the
+// media box); a specialization constant, so that the frame's pipelines carry none of the slices' code.
 layout(constant_id = 0) const int kSlice = NEBEL_FOG_SLICE_ALL;
 // The prism's planes (fog_pcp.vert): outward, inside where dot(xyz, p) + w <= 0 (camera-relative p).
 layout(location = 0) flat in vec4 inPlanes[5];
+#ifdef NEBEL_FOG_SLICES_PASS
+#if NEBEL_FOG_MID_SLICES != 4
+#error "the second moments of the parts are one vec4"
+#endif
+layout(location = 0) out vec4 outMid[NEBEL_FOG_MID_SLICES];
+layout(location = NEBEL_FOG_MID_SLICES) out vec4 outMoments;
+#else
 layout(location = 0) out vec4 outColor;
+#endif
 
 void main() {
   vec3 dir = pixelRay();
@@ -32,27 +43,29 @@ void main() {
     else if (den < 0.0) tIn = max(tIn, -p.w / den);
     else if (p.w > 0.0) discard;  // parallel and outside
   }
-  if (!(tOut > tIn)) discard;
-  const int slice = kSlice;
-  float moment = 0.0;
-  if (slice != NEBEL_FOG_SLICE_ALL) {
-    // A slice of the depth (media_box.glsl): the segment's part in it, and in alpha its depth moment
-    // inside the box's range [a, b], u = t - a (the first for the middle slice, the second for the
-    // front one), weighted like the radiance.
-    vec2 box = mediaBoxRange(dir);
-    float u0 = clamp(tIn, box.x, max(box.y, box.x)) - box.x, u1 = clamp(tOut, box.x, max(box.y, box.x)) - box.x;
-    moment = slice == NEBEL_FOG_SLICE_FRONT ? (u1 * u1 * u1 - u0 * u0 * u0) / 3.0 : (u1 * u1 - u0 * u0) / 2.0;
-    vec2 range = fogSlice(slice, dir);
-    float a = max(tIn, range.x), b = min(tOut, range.y);
-    if (!(b > a) && moment == 0.0) discard;
-    tIn = a;
-    tOut = max(b, a);
-  }
   vec3 perDepth = fog.emission.rgb * length(dir);
-  // The moments weigh the fog as it is (the volumes find where it lies from them), and the middle
-  // slice holds it unhazed: the volumes apply the haze across its span (volume_raster.glsl fogBehind).
+#ifdef NEBEL_FOG_SLICES_PASS
+  // Inside the box's range, per part: the fog unhazed (the volumes apply the haze across its span:
+  // volume_raster.glsl fogBehind) and its depth moments, u = t - the part's start, weighted by the
+  // radiance summed over R, G, B.
+  vec2 box = mediaBoxRange(dir);
+  tIn = max(tIn, box.x);
+  tOut = min(tOut, box.y);
+  if (!(tOut > tIn)) discard;
   const float weight = perDepth.r + perDepth.g + perDepth.b;
+  vec4 moments = vec4(0.0);
+  for (int k = 0; k < NEBEL_FOG_MID_SLICES; ++k) {
+    vec2 part = fogMidSlice(box, k);
+    float u0 = clamp(tIn, part.x, part.y) - part.x, u1 = clamp(tOut, part.x, part.y) - part.x;
+    outMid[k] = vec4(perDepth * (u1 - u0), weight * (u1 * u1 - u0 * u0) / 2.0);
+    moments[k] = weight * (u1 * u1 * u1 - u0 * u0 * u0) / 3.0;
+  }
+  outMoments = moments;
+#else
+  tOut = min(tOut, fogFrontEnd(kSlice, dir));
+  if (!(tOut > tIn)) discard;
   // Haze between the eye and the fog: its transmittance at the segment's midpoint.
-  if (hazeOn() && slice != NEBEL_FOG_SLICE_MID) perDepth *= 1.0 - oneMinusExp(hazeOpticalDepth(dir * (0.5 * (tIn + tOut))));
-  outColor = vec4(perDepth * (tOut - tIn), weight * moment);
+  if (hazeOn()) perDepth *= 1.0 - oneMinusExp(hazeOpticalDepth(dir * (0.5 * (tIn + tOut))));
+  outColor = vec4(perDepth * (tOut - tIn), 0.0);
+#endif
 }

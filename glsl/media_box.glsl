@@ -1,10 +1,9 @@
 // The media box: the camera-relative bounds of a scene's volumes (FrameUniforms.mediaBoxMin/Max). Where
 // fog and volumes meet on a ray, the volume pieces need the fog's radiance from the eye to their depth,
-// F(t) (docs/architecture.md, "One atmosphere"); the fog pass draws it in two slices of each ray's
-// depth: from near to where the ray enters the box (exact: the fog in front of every volume), and the
-// box's depth range (F inside it is interpolated linearly from the slice's total: exact for fog uniform
-// along the ray there, and for fog wholly in front of or behind the volumes). Include after the Frame
-// uniform block.
+// F(t) (docs/architecture.md, "One atmosphere"); the fog slices pass draws it in slices of each ray's
+// depth (shared.h NEBEL_FOG_SLICE_TARGETS): from near to where the ray enters the box (exact: the fog in
+// front of every volume; fogFrontEnd), and the box's depth range in NEBEL_FOG_MID_SLICES equal parts,
+// each with the fog's first two depth moments in it (fogSpan). Include after the Frame uniform block.
 #ifndef NEBEL_MEDIA_BOX_GLSL
 #define NEBEL_MEDIA_BOX_GLSL
 
@@ -20,24 +19,29 @@ vec2 mediaBoxRange(vec3 dir) {
   return b > a ? vec2(a, b) : vec2(n);
 }
 
-// The depth range a fog pass of slice `slice` (NEBEL_FOG_SLICE_*) adds: [near, far] for the frame,
-// else one of the two slices above (each clipped to the opaque surface by the fog shaders as ever).
-vec2 fogSlice(int slice, vec3 dir) {
-  if (slice == NEBEL_FOG_SLICE_ALL) return frame.depthRange.xy;
-  vec2 r = mediaBoxRange(dir);
-  return slice == NEBEL_FOG_SLICE_FRONT ? vec2(frame.depthRange.x, r.x) : r;
+// Where the depth a fog pass of slice `slice` (NEBEL_FOG_SLICE_*) draws ends: the frame's far plane, or
+// the box's entry for the fog in front of it (each clipped to the opaque surface by the fog shaders).
+float fogFrontEnd(int slice, vec3 dir) {
+  return slice == NEBEL_FOG_SLICE_ALL ? frame.depthRange.y : mediaBoxRange(dir).x;
 }
 
-// Where the fog lies inside the box's depth range [a, b]: the slice passes also sum its first and second
-// depth moments there (u = t - a, weighted by the fog's radiance summed over R, G, B: `mid`'s alpha and
-// `front`'s alpha), and the interval [c, d] with that mean and variance, d - c = sqrt(12 var), is where
-// F rises from front to front + mid. Exact when the fog inside the range is one interval of uniform
-// fog along the ray (a volume reaching out of the fog's top or through a thin layer); a ramp over the
-// fog's spread otherwise.
-vec2 fogSpan(vec2 ab, vec4 front, vec4 mid) {
-  float w = mid.r + mid.g + mid.b;
+// Part k (< NEBEL_FOG_MID_SLICES) of the box's depth range `box`.
+vec2 fogMidSlice(vec2 box, int k) {
+  float h = (box.y - box.x) / float(NEBEL_FOG_MID_SLICES);
+  return vec2(box.x + float(k) * h, k == NEBEL_FOG_MID_SLICES - 1 ? box.y : box.x + float(k + 1) * h);
+}
+
+// Where the fog lies inside a part [a, b] of the box's range: the slices pass sums its radiance there
+// (`rgb`) and its first and second depth moments (u = t - a, weighted by the radiance summed over R, G,
+// B), and the interval [c, d] with that mean and variance, d - c = sqrt(12 var), is where F rises by
+// `rgb`. Exact when the fog inside the part is one interval of uniform fog along the ray (a volume
+// reaching out of the fog's top or through a thin layer; two layers a volume spans fall in different
+// parts unless they are nearer than the range / NEBEL_FOG_MID_SLICES); a ramp over the fog's spread
+// otherwise.
+vec2 fogSpan(vec2 ab, vec3 rgb, float m1, float m2) {
+  float w = rgb.r + rgb.g + rgb.b;
   if (!(w > 0.0)) return ab;
-  float mean = mid.a / w, halfWidth = sqrt(3.0 * max(front.a / w - mean * mean, 0.0));
+  float mean = m1 / w, halfWidth = sqrt(3.0 * max(m2 / w - mean * mean, 0.0));
   return clamp(ab.x + mean + vec2(-halfWidth, halfWidth), ab.x, ab.y);
 }
 

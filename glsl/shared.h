@@ -38,7 +38,7 @@ struct FrameUniforms {
   vec4 hazeEye;           // haze (glsl/haze.glsl): rgb = extinction per metre at the eye, w = 1 / scale height (0 = off)
   vec4 layer;             // x: what the opaque pass writes (render layers, Renderer::renderLayers): NEBEL_LAYER_*
   // The media box (glsl/media_box.glsl): camera-relative bounds of every volume; mediaBoxMin.w = 1 when
-  // the fog in front of the media is drawn (fog and volumes in one scene: NEBEL_VOL_FOG_FRONT, _MID).
+  // the fog in front of the media is drawn (fog and volumes in one scene: NEBEL_VOL_FOG_SLICES).
   vec4 mediaBoxMin;
   vec4 mediaBoxMax;
 };
@@ -106,6 +106,13 @@ struct VolumeVertex {
 // ---- The volume passes (src/render/volume_*.cpp, glsl/volume_*): one push-descriptor set whose
 // binding numbers are the same in every pass (cull, args, classify, raster); each pipeline's layout
 // declares all of them and its shader uses some.
+// The fog slices (glsl/media_box.glsl) for the volumes where fog and volumes meet: target 0 the fog from
+// near to the media box's entry (rgb; each fog layer by its method, NEBEL_FOG_SLICE_FRONT), then, in one
+// pass of every layer's prisms (fog_pcp_slices.frag), 1 .. NEBEL_FOG_MID_SLICES the box's depth range in
+// that many equal parts (rgb, a = the fog's first depth moment in the part) and the last the parts'
+// second moments (one a channel).
+#define NEBEL_FOG_MID_SLICES 4
+#define NEBEL_FOG_SLICE_TARGETS (NEBEL_FOG_MID_SLICES + 2)
 #define NEBEL_VOL_FRAME 0      // uniform FrameUniforms
 #define NEBEL_VOL_UNIFORMS 1   // uniform VolumeUniforms
 #define NEBEL_VOL_VERTICES 2   // lattice source: VolumeVertex per mesh vertex
@@ -125,9 +132,9 @@ struct VolumeVertex {
                                // stacked along z (src/render/brick_source.h)
 #define NEBEL_VOL_RADIANCE_GRID 14  // sampler3D: bricks of a lit cloud, g at every lattice point (a copy
                                     // of the radiance buffer; a texel fetch costs lavapipe less than a load)
-#define NEBEL_VOL_FOG_FRONT 15  // sampler2D: rgb the PCP fog's radiance from near to the media box (media_box.glsl)
-#define NEBEL_VOL_FOG_MID 16    // sampler2D: rgb the PCP fog's radiance inside the media box's depth range
-#define NEBEL_VOL_BINDINGS 17
+// NEBEL_VOL_FOG_SLICES + k, k < NEBEL_FOG_SLICE_TARGETS: sampler2D, the fog slices' targets (media_box.glsl)
+#define NEBEL_VOL_FOG_SLICES 15
+#define NEBEL_VOL_BINDINGS (NEBEL_VOL_FOG_SLICES + NEBEL_FOG_SLICE_TARGETS)
 
 // Where a volume's primitives come from (NEBEL_TET_SOURCE of the classify and raster shaders).
 #define NEBEL_SOURCE_LATTICE 0   // the lattice mesh: culled, keyed and sorted on the GPU every frame
@@ -212,8 +219,7 @@ struct FogPush {
 };
 // The depth range a fog pass draws: the fog shaders' specialization constant 0.
 #define NEBEL_FOG_SLICE_ALL 0    // [near, the opaque surface]: the frame's fog
-#define NEBEL_FOG_SLICE_FRONT 1  // [near, where the ray enters the media box]
-#define NEBEL_FOG_SLICE_MID 2    // [entry, exit] of the media box
+#define NEBEL_FOG_SLICE_FRONT 1  // [near, where the ray enters the media box]: the fog slices' first
 
 // ---- nebel view's present pass (src/viewer/present_pass.cpp, glsl/present.frag).
 struct PresentPush {

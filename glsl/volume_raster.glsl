@@ -26,9 +26,17 @@ layout(set = 0, binding = NEBEL_VOL_UNIFORMS) uniform Volume { VolumeUniforms vo
 layout(set = 0, binding = NEBEL_VOL_DEPTH) uniform sampler2D opaqueDepth;
 // The depth slice this draw integrates (the whole ray but where volumes overlap: shared.h).
 layout(push_constant) uniform RasterPush { VolumeRasterPush rasterPush; };
-// The PCP fog in front of the media box and inside its depth range (media_box.glsl; 1x1 black without).
-layout(set = 0, binding = NEBEL_VOL_FOG_FRONT) uniform sampler2D fogFront;
-layout(set = 0, binding = NEBEL_VOL_FOG_MID) uniform sampler2D fogMid;
+// The PCP fog in front of the media box and in the parts of its depth range (media_box.glsl, shared.h
+// NEBEL_FOG_SLICE_TARGETS; 1x1 black without).
+layout(set = 0, binding = NEBEL_VOL_FOG_SLICES + 0) uniform sampler2D fogSliceFront;
+layout(set = 0, binding = NEBEL_VOL_FOG_SLICES + 1) uniform sampler2D fogSliceMid0;
+layout(set = 0, binding = NEBEL_VOL_FOG_SLICES + 2) uniform sampler2D fogSliceMid1;
+layout(set = 0, binding = NEBEL_VOL_FOG_SLICES + 3) uniform sampler2D fogSliceMid2;
+layout(set = 0, binding = NEBEL_VOL_FOG_SLICES + 4) uniform sampler2D fogSliceMid3;
+layout(set = 0, binding = NEBEL_VOL_FOG_SLICES + 5) uniform sampler2D fogSliceMoments;
+#if NEBEL_FOG_MID_SLICES != 4
+#error "one sampler per fog slice target above"
+#endif
 #define NEBEL_TRANSFER_SET 0
 #define NEBEL_TRANSFER_BINDING NEBEL_VOL_TRANSFER
 #include "optics.glsl"
@@ -177,10 +185,33 @@ struct InFront {
   bool haze, fog;
   vec3 hazeLight;  // hazeSource of the ray
   vec2 box;        // the media box's depth range on the ray
-  vec2 span;       // where the fog lies inside it (fogSpan)
-  vec3 fogFront, fogMid;  // the fog in front of the box (hazed) and inside its range (with haze: unhazed)
+  vec3 fogFront;   // the fog in front of the box (hazed)
+  // Per part of the box's range (media_box.glsl fogMidSlice): the fog in it (with haze: unhazed) and
+  // where it lies (fogSpan).
+  vec3 fogMid[NEBEL_FOG_MID_SLICES];
+  vec2 span[NEBEL_FOG_MID_SLICES];
+  vec3 fogMidSeen[NEBEL_FOG_MID_SLICES];  // its fog seen through the haze (fogMid without haze)
   vec3 dir;        // the pixel ray (planar depth t: point = t dir)
 };
+
+// The haze's transmittance from the eye to planar depth t on the ray (1 without haze).
+vec3 hazeTransmittance(InFront f, float t) { return f.haze ? exp(-hazeOpticalDepth(t * f.dir)) : vec3(1.0); }
+
+// The fog of part k of the box's range in front of depth t: uniform along its span [c, d] (fogSpan),
+// and with haze seen through it: mid / (d - c) x the integral of the haze's transmittance over
+// [c, min(t, d)] (8-point Gauss-Legendre: it is smooth), where the parts hold the fog unhazed
+// (fog_pcp.frag).
+vec3 fogMidBefore(InFront f, int k, float t) {
+  const vec2 cd = f.span[k];
+  if (!(cd.y > cd.x)) return t >= cd.x ? f.fogMid[k] * hazeTransmittance(f, cd.x) : vec3(0.0);
+  const float x = clamp(t, cd.x, cd.y);
+  if (!f.haze) return f.fogMid[k] * ((x - cd.x) / (cd.y - cd.x));
+  const float m = 0.5 * (cd.x + x), h = 0.5 * (x - cd.x);
+  vec3 sum = vec3(0.0);
+  for (int i = 0; i < 4; ++i)
+    sum += kNebelGlW[i] * (hazeTransmittance(f, m - h * kNebelGlX[i]) + hazeTransmittance(f, m + h * kNebelGlX[i]));
+  return f.fogMid[k] * (h * sum / (cd.y - cd.x));
+}
 
 InFront inFrontOf(vec3 dir) {
   InFront f;
@@ -189,39 +220,43 @@ InFront inFrontOf(vec3 dir) {
   f.fog = radiance && fogMixOn();
   f.hazeLight = f.haze ? hazeSource(normalize(dir)) : vec3(0.0);
   f.box = f.fog ? mediaBoxRange(dir) : vec2(0.0);
-  vec4 front = f.fog ? texelFetch(fogFront, ivec2(gl_FragCoord.xy), 0) : vec4(0.0);
-  vec4 mid = f.fog ? texelFetch(fogMid, ivec2(gl_FragCoord.xy), 0) : vec4(0.0);
-  f.fogFront = front.rgb;
-  f.fogMid = mid.rgb;
-  f.span = fogSpan(f.box, front, mid);
+  const ivec2 px = ivec2(gl_FragCoord.xy);
+  f.fogFront = f.fog ? texelFetch(fogSliceFront, px, 0).rgb : vec3(0.0);
+  vec4 mid[NEBEL_FOG_MID_SLICES];
+  mid[0] = f.fog ? texelFetch(fogSliceMid0, px, 0) : vec4(0.0);
+  mid[1] = f.fog ? texelFetch(fogSliceMid1, px, 0) : vec4(0.0);
+  mid[2] = f.fog ? texelFetch(fogSliceMid2, px, 0) : vec4(0.0);
+  mid[3] = f.fog ? texelFetch(fogSliceMid3, px, 0) : vec4(0.0);
+  vec4 moments = f.fog ? texelFetch(fogSliceMoments, px, 0) : vec4(0.0);
   f.dir = dir;
+  for (int k = 0; k < NEBEL_FOG_MID_SLICES; ++k) {
+    f.fogMid[k] = mid[k].rgb;
+    f.span[k] = fogSpan(fogMidSlice(f.box, k), mid[k].rgb, mid[k].a, moments[k]);
+  }
+  // Each part's fog seen through the haze: by 2-point Gauss-Legendre over its span (relative error
+  // (sigma (d - c))^4 / 4320 for haze extinction sigma: below 1e-6 for spans up to 0.1 / sigma), once
+  // per fragment (fogMidBefore's 8 points stay for the part a piece is inside).
+  for (int k = 0; k < NEBEL_FOG_MID_SLICES; ++k) {
+    const float m = 0.5 * (f.span[k].x + f.span[k].y), h = 0.2886751346 * (f.span[k].y - f.span[k].x);  // (d - c) / (2 sqrt 3)
+    f.fogMidSeen[k] = f.haze ? f.fogMid[k] * 0.5 * (hazeTransmittance(f, m - h) + hazeTransmittance(f, m + h)) : f.fogMid[k];
+  }
   return f;
 }
 
-// The haze's transmittance from the eye to planar depth t on the ray (1 without haze).
-vec3 hazeTransmittance(InFront f, float t) { return f.haze ? exp(-hazeOpticalDepth(t * f.dir)) : vec3(1.0); }
-
-// The fog inside the box's range in front of depth t: uniform along the span [c, d] (fogSpan), and with
-// haze seen through it: mid / (d - c) x the integral of the haze's transmittance over [c, min(t, d)]
-// (8-point Gauss-Legendre: it is smooth), where the middle slice holds the fog unhazed (fog_pcp.frag).
-vec3 fogMidBefore(InFront f, float t) {
-  const vec2 cd = f.span;
-  if (!(cd.y > cd.x)) return t >= cd.x ? f.fogMid * hazeTransmittance(f, cd.x) : vec3(0.0);
-  const float x = clamp(t, cd.x, cd.y);
-  if (!f.haze) return f.fogMid * ((x - cd.x) / (cd.y - cd.x));
-  const float m = 0.5 * (cd.x + x), h = 0.5 * (x - cd.x);
-  vec3 sum = vec3(0.0);
-  for (int i = 0; i < 4; ++i)
-    sum += kNebelGlW[i] * (hazeTransmittance(f, m - h * kNebelGlX[i]) + hazeTransmittance(f, m + h * kNebelGlX[i]));
-  return f.fogMid * (h * sum / (cd.y - cd.x));
-}
-
 // F(t), the fog's radiance from the eye to planar depth t: 0 at near, `fogFront` at the box's entry
-// (linear between), then the middle slice's fog in front of t (fogMidBefore).
+// (linear between), then each part's fog in front of t: all of it for the parts before t, and of the
+// one whose span holds t, fogMidBefore.
 vec3 fogBehind(InFront f, float t) {
   const float n = frame.depthRange.x;
   if (t <= f.box.x) return f.box.x > n ? f.fogFront * clamp((t - n) / (f.box.x - n), 0.0, 1.0) : vec3(0.0);
-  return f.fogFront + fogMidBefore(f, t);
+  vec3 F = f.fogFront;
+  int inside = -1;
+  for (int k = 0; k < NEBEL_FOG_MID_SLICES; ++k) {
+    if (t >= f.span[k].y) F += f.fogMidSeen[k];
+    else if (t > f.span[k].x) inside = k;
+  }
+  if (inside >= 0) F += fogMidBefore(f, inside, t);
+  return F;
 }
 
 bool mixes(InFront f) { return kMixing && (f.haze || f.fog); }
@@ -234,9 +269,12 @@ bool fogConstantOver(InFront f, float a, float b) {
   // A volume's fragment starts at the box's entry at the earliest, to rounding (its outermost bricks
   // and cells have the box's faces): only a part before it by more meets the front slice's ramp.
   bool front = f.box.x > n && a < f.box.x * (1.0 - 1e-5) && b > n;
-  bool mid = any(greaterThan(f.fogMid, vec3(0.0))) &&
-             (f.span.y > f.span.x ? (a < f.span.y && b > f.span.x) : (a < f.span.x && f.span.x <= b));
-  return !front && !mid;
+  for (int k = 0; k < NEBEL_FOG_MID_SLICES; ++k) {
+    const vec2 cd = f.span[k];
+    if (any(greaterThan(f.fogMid[k], vec3(0.0))) && (cd.y > cd.x ? (a < cd.y && b > cd.x) : (a < cd.x && cd.x <= b)))
+      return false;
+  }
+  return !front;
 }
 
 // The extinction at a piece's two ends, s0 and s1 (any common unit: only their ratio is used): the
@@ -288,19 +326,32 @@ vec3 fogWeight(InFront f, bool hazed, float ta, float tb, float tau, vec2 rho, f
   return h * (integral - exp(-tau) * fog) / (1.0 - exp(-tau));
 }
 
-// The fog a piece gives back per unit of its opacity: F(ta), then the fog inside the piece, on F's two
-// linear parts, [near, a] and the span [c, d] (fogWeight). `rho`: pieceExtinction at its ends.
+// The fog a piece gives back per unit of its opacity: F(ta), then the fog inside the piece, on F's
+// linear stretches, [near, a] and the parts' spans [c, d] (fogWeight). A piece (a cell, a tet) meets
+// one span, or two where the fog runs on across a part's end: the spans it meets are taken as one
+// uniform stretch of their fog (exact for fog uniform across the parts). `rho`: pieceExtinction at its
+// ends.
 vec3 fogGiven(InFront f, float ta, float tb, float tau, vec2 rho) {
   vec3 given = fogBehind(f, ta);
   const float n = frame.depthRange.x;
   if (f.box.x > n)
     given += f.fogFront / (f.box.x - n) * fogWeight(f, false, ta, tb, tau, rho, max(ta, n), min(tb, f.box.x));
-  if (f.span.y > f.span.x) {
-    given += f.fogMid / (f.span.y - f.span.x) * fogWeight(f, f.haze, ta, tb, tau, rho, max(ta, f.span.x), min(tb, f.span.y));
-  } else if (ta < f.span.x && f.span.x <= tb && tau >= 1e-2) {  // all of it at one depth in the piece
-    given += f.fogMid * hazeTransmittance(f, f.span.x) *
-             (exp(-pieceDepthAt(tau, rho, (f.span.x - ta) / (tb - ta))) - exp(-tau)) / (1.0 - exp(-tau));
+  float p = 1e30, q = -1e30;
+  vec3 fog = vec3(0.0);  // the fog of the spans met, inside the piece
+  for (int k = 0; k < NEBEL_FOG_MID_SLICES; ++k) {
+    const vec2 cd = f.span[k];
+    if (cd.y > cd.x) {
+      const float pk = max(ta, cd.x), qk = min(tb, cd.y);
+      if (qk > pk) {
+        p = min(p, pk), q = max(q, qk);
+        fog += f.fogMid[k] * ((qk - pk) / (cd.y - cd.x));
+      }
+    } else if (ta < cd.x && cd.x <= tb && tau >= 1e-2) {  // all of it at one depth in the piece
+      given += f.fogMid[k] * hazeTransmittance(f, cd.x) *
+               (exp(-pieceDepthAt(tau, rho, (cd.x - ta) / (tb - ta))) - exp(-tau)) / (1.0 - exp(-tau));
+    }
   }
+  if (q > p) given += fog / (q - p) * fogWeight(f, f.haze, ta, tb, tau, rho, p, q);
   return given;
 }
 

@@ -216,12 +216,18 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     mediaLo_ = first ? engineLayers[i].lo : glm::min(mediaLo_, engineLayers[i].lo);
     mediaHi_ = first ? engineLayers[i].hi : glm::max(mediaHi_, engineLayers[i].hi);
   }
-  if (fogMix_) {  // fog wholly below or above the media box: none inside it, its middle slice is 0
+  if (fogMix_) {  // fog wholly below or above the media box: none inside it, the parts of its range 0
     const glm::dvec2 fog = terrain_->fogPassHeightRange();
     fogInMediaBox_ = fog.y >= mediaLo_.y && fog.x <= mediaHi_.y;
+    terrain_->setFogSlicesInside(fogInMediaBox_);
   }
-  fogFront_ = makeFogSliceTarget(ctx, fogMix_ ? width : 1, fogMix_ ? height : 1, "fog front");
-  fogMid_ = makeFogSliceTarget(ctx, fogMix_ ? width : 1, fogMix_ ? height : 1, "fog mid");
+  makeFogSliceTargets(fogMix_ ? width : 1, fogMix_ ? height : 1);
+}
+
+void Renderer::makeFogSliceTargets(int width, int height) {
+  static const char* const names[NEBEL_FOG_SLICE_TARGETS] = {"fog front", "fog mid 0", "fog mid 1",
+                                                             "fog mid 2", "fog mid 3", "fog mid moments"};
+  for (size_t k = 0; k < fogSlices_.size(); ++k) fogSlices_[k] = makeFogSliceTarget(ctx_, width, height, names[k]);
 }
 
 gpu::FrameUniforms Renderer::uniformsFor(const Camera& camera) const {
@@ -254,35 +260,36 @@ VkRect2D Renderer::boxRect(const Camera& camera, const glm::dvec3& lo, const glm
   return {{ix0, iy0}, {uint32_t(std::max(ix1 - ix0, 0)), uint32_t(std::max(iy1 - iy0, 0))}};
 }
 
-// The fog in front of the media box and inside its depth range, each into its image; without fog and
-// volumes together, once: the 1 x 1 images cleared to black.
+// The fog slices (glsl/shared.h NEBEL_FOG_SLICE_TARGETS): the fog in front of the media box by each
+// layer's method, and, where the fog's heights reach the box's, in the parts of its depth range in one
+// pass of every layer's prisms; without fog and volumes together, once: the 1 x 1 images cleared to black.
 void Renderer::fogSlicesPass(VkCommandBuffer cmd, const Camera& camera) {
   if (!fogMix_ && fogSlicesReady_) return;
   if (fogMix_) timer_.begin(cmd, "fog slices");
-  VkClearColorValue zero{{0.0f, 0.0f, 0.0f, 0.0f}};
-  const int slices[2] = {NEBEL_FOG_SLICE_FRONT, NEBEL_FOG_SLICE_MID};
-  const vk::Image* images[2] = {&fogFront_, &fogMid_};
-  const VkRect2D area = fogMix_ ? mediaBoxRect(camera) : VkRect2D{};
-  for (int k = 0; k < 2; ++k) {
-    const vk::Image& image = *images[k];
-    vk::imageBarrier(cmd, image, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+  std::array<const vk::Image*, NEBEL_FOG_SLICE_TARGETS> images;
+  for (size_t k = 0; k < images.size(); ++k) {
+    images[k] = &fogSlices_[k];
+    vk::imageBarrier(cmd, fogSlices_[k], VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
                      VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, 0, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
                      VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
-    if (fogMix_) {
-      vk::beginRendering(cmd, image, &zero, depth_, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
-      vkCmdEndRendering(cmd);
-      vk::colorFeedbackBarrier(cmd);
-      const bool empty = slices[k] == NEBEL_FOG_SLICE_MID && !fogInMediaBox_;
-      if (area.extent.width > 0 && area.extent.height > 0 && !empty)
-        terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), image, depth_, slices[k], &area);
-    } else {
-      vk::beginRendering(cmd, image, &zero, depth_, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+  }
+  VkClearColorValue zero{{0.0f, 0.0f, 0.0f, 0.0f}};
+  vk::beginRendering(cmd, images, &zero, depth_, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+  vkCmdEndRendering(cmd);
+  const VkRect2D area = fogMix_ ? mediaBoxRect(camera) : VkRect2D{};
+  if (area.extent.width > 0 && area.extent.height > 0) {
+    vk::colorFeedbackBarrier(cmd);  // the fog's blending reads the cleared targets
+    terrain_->recordFog(ctx_, cmd, frameUniforms_.handle(), fogSlices_[0], depth_, /*front=*/true, &area);
+    if (fogInMediaBox_) {
+      vk::beginRendering(cmd, std::span(images).subspan(1), nullptr, depth_, VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL, false);
+      terrain_->recordFogSlices(ctx_, cmd, frameUniforms_.handle(), depth_, area);
       vkCmdEndRendering(cmd);
     }
+  }
+  for (const vk::Image& image : fogSlices_)
     vk::imageBarrier(cmd, image, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
                      VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
                      VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
-  }
   if (fogMix_) timer_.end(cmd);
   fogSlicesReady_ = true;
 }
@@ -300,10 +307,7 @@ void Renderer::resize(int width, int height) {
   vk::Image color = makeColorTarget(ctx_, width, height);
   vk::Image depth = makeDepthTarget(ctx_, width, height);
   if (terrain_) terrain_->resize(width, height);
-  if (fogMix_) {
-    fogFront_ = makeFogSliceTarget(ctx_, width, height, "fog front");
-    fogMid_ = makeFogSliceTarget(ctx_, width, height, "fog mid");
-  }
+  if (fogMix_) makeFogSliceTargets(width, height);
   color_ = std::move(color);
   depth_ = std::move(depth);
   layerTarget_ = vk::Image();  // renderLayers makes one of the new size
@@ -366,7 +370,7 @@ void Renderer::fogPass(VkCommandBuffer cmd, const Camera& camera, const vk::Imag
   }
   // Preintegrated layers after the additive ones: they attenuate all of those, in front of them too
   // (docs/scene-format.md `fog.method`). With volumes the volume passes draw them (`preintegrated` off).
-  VolumeTargets targets{target, depth_, frameUniforms_.handle(), fogFront_, fogMid_};
+  VolumeTargets targets{target, depth_, frameUniforms_.handle(), fogSlices_};
   if (preintegrated && terrain_->recordPreintegratedFog(cmd, camera, targets, timer_)) vk::colorFeedbackBarrier(cmd);
 }
 
@@ -514,7 +518,7 @@ void Renderer::volumePasses(VkCommandBuffer cmd, const Camera& camera, const vk:
     for (size_t j = 0; j < n; ++j)
       if (root(i) != root(j) && meetOnARay(parts[i], parts[j]) && nearerOf(parts[i], parts[j], camera.eye) > 0)
         after[root(j)].push_back(root(i));
-  VolumeTargets targets{target, depth_, frameUniforms_.handle(), fogFront_, fogMid_};
+  VolumeTargets targets{target, depth_, frameUniforms_.handle(), fogSlices_};
   bool first = true;
   for (size_t next : constrainedOrder(after, roots)) {
     if (!first) vk::colorFeedbackBarrier(cmd);  // the blending reads the draws before it
@@ -707,18 +711,22 @@ Renderer::Layers Renderer::renderLayers() {
   }
   out.distance = layer(mode(NEBEL_LAYER_DISTANCE), glm::vec4(NEBEL_NO_SURFACE, 0.0f, 0.0f, 0.0f), none);
   const bool fog = terrain_ && terrain_->hasFog();
+  // With volumes the `preintegrated` fog layers are drawn with them, interleaved as in the frame, so
+  // they are in the volumes layer (the fog layer holds the PCP fog, which the volumes' pieces give back
+  // where they would hide it): volumes over fog is then the beauty.
+  const bool volumes = !volumes_.empty();
   out.fog = layer(same, nothing, [&](VkCommandBuffer cmd) {
     clearedFor(cmd);
-    if (fog) fogPass(cmd, camera, layerTarget_);
+    if (fog) fogPass(cmd, camera, layerTarget_, true, !volumes);
   });
   out.volumes = layer(same, nothing, [&](VkCommandBuffer cmd) {
     clearedFor(cmd);
-    if (!volumes_.empty()) volumePasses(cmd, camera, layerTarget_);
+    if (volumes) volumePasses(cmd, camera, layerTarget_, nullptr, true);
   });
   out.mediaDistance = layer(mode(NEBEL_LAYER_MEDIA_DEPTH), nothing, [&](VkCommandBuffer cmd) {
     clearedFor(cmd);
-    if (fog) fogPass(cmd, camera, layerTarget_, /*additive=*/false);
-    if (!volumes_.empty()) volumePasses(cmd, camera, layerTarget_);
+    if (fog) fogPass(cmd, camera, layerTarget_, /*additive=*/false, !volumes);
+    if (volumes) volumePasses(cmd, camera, layerTarget_, nullptr, true);
   });
   out.transmittance = out.surfaces;
   for (size_t i = 0; i < out.transmittance.pixels.size(); i += 4)

@@ -132,12 +132,13 @@ class Renderer {
   CameraDesc lastCamera_;
   vk::Image layerTarget_;  // renderLayers' target, made on its first call
   // Fog and volumes in one scene (fogMix_): the world bounds of the volumes (the media box) and the fog
-  // in two depth slices of each ray, in front of it and inside its depth range (glsl/media_box.glsl),
+  // in depth slices of each ray, in front of it and in the parts of its depth range (glsl/media_box.glsl),
   // which the volume pieces give back where they would hide it. Otherwise 1 x 1 black images.
   bool fogMix_ = false;
   glm::dvec3 mediaLo_{0.0}, mediaHi_{0.0};
-  bool fogInMediaBox_ = false;  // the fog's heights reach into the box: its middle slice is drawn
-  vk::Image fogFront_, fogMid_;
+  bool fogInMediaBox_ = false;  // the fog's heights reach into the box: the parts of its range are drawn
+  std::array<vk::Image, NEBEL_FOG_SLICE_TARGETS> fogSlices_;
+  void makeFogSliceTargets(int width, int height);
   bool fogSlicesReady_ = false;  // the 1 x 1 images cleared and readable
 };
 

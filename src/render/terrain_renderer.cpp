@@ -83,7 +83,7 @@ void drawGeometry(const FogDraw& d) {
 // clamps them to it.
 void signedDepthPipeline(vk::GraphicsPipelineDesc& d, bool depthClampSupported) {
   d.fragmentShader = "fog_depth.frag";
-  d.colorFormat = VK_FORMAT_R32G32_SFLOAT;  // the fog slices' pipelines: RGBA32F (the depth moments too)
+  d.colorFormat = VK_FORMAT_R32G32_SFLOAT;
   d.cullMode = VK_CULL_MODE_NONE;
   d.blend = vk::Blend::AdditiveAll;
   d.depthClamp = depthClampSupported;
@@ -120,7 +120,7 @@ void planesPipeline(vk::GraphicsPipelineDesc& p, bool depthClampSupported) {
   p.bindings.push_back(VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
   p.vertexShader = "fog_pcp.vert";
   p.fragmentShader = "fog_pcp.frag";
-  p.blend = vk::Blend::AdditiveAll;  // alpha: a slice's depth moment (the frame's: 0, its alpha kept)
+  p.blend = vk::Blend::AdditiveAll;  // alpha: the slices' depth moments (the frame's: 0, its alpha kept)
   p.depthClamp = depthClampSupported;
 }
 
@@ -168,13 +168,13 @@ const FogMethodRow& rowOf(FogMethod m) {
   return kFogMethods[size_t(m)];
 }
 
-// pcp and pcp_multipass: per pixel (sum of signed depths, sum of signs), RG32F; for the fog slices also
-// two depth moments, RGBA32F (fog_depth.frag). The only size-dependent images.
-constexpr VkFormat kFogDepthFormat = VK_FORMAT_R32G32_SFLOAT, kFogSliceDepthFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
-vk::Image fogDepthTarget(vk::Context& ctx, int width, int height, VkFormat format = kFogDepthFormat) {
-  return vk::Image(ctx, VK_IMAGE_TYPE_2D, format, {uint32_t(width), uint32_t(height), 1},
+// pcp and pcp_multipass: per pixel (sum of signed depths, sum of signs), RG32F. The only size-dependent
+// image.
+constexpr VkFormat kFogDepthFormat = VK_FORMAT_R32G32_SFLOAT;
+vk::Image fogDepthTarget(vk::Context& ctx, int width, int height) {
+  return vk::Image(ctx, VK_IMAGE_TYPE_2D, kFogDepthFormat, {uint32_t(width), uint32_t(height), 1},
                    VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT,
-                   format == kFogDepthFormat ? "fog depths" : "fog slice depths");
+                   "fog depths");
 }
 
 }  // namespace
@@ -272,12 +272,23 @@ void TerrainRenderer::makeFogPipelines(const SceneDesc& scene, VkFormat colorFor
   common.depthFormat = depthFormat;
   common.cullMode = VK_CULL_MODE_FRONT_BIT;  // back faces: exactly one fragment per pixel ray through a convex prism
   fogPipelines_.resize(kFogMethodCount);
-  fogSlicePipelines_.resize(kFogMethodCount);
-  // With volumes or preintegrated layers the fog is also drawn in slices (Renderer: fog slices, the media
-  // box); signed depths then sum moments too.
-  const bool slices = !scene.volumes.empty() || std::any_of(layers_.begin(), layers_.end(), [](const FogLayer& l) {
+  fogFrontPipelines_.resize(kFogMethodCount);
+  // With volumes or preintegrated layers the fog-pass layers are also drawn in slices (Renderer: fog
+  // slices, the media box): in front of the box by each layer's method (NEBEL_FOG_SLICE_FRONT, a
+  // specialization constant), and inside its depth range every one by its prisms (fog_pcp_slices.frag:
+  // the parts of a prism's segment in each part of the range, and their depth moments), in one pass
+  // into all the parts' targets.
+  slices_ = !scene.volumes.empty() || std::any_of(layers_.begin(), layers_.end(), [](const FogLayer& l) {
     return rowOf(l.drawn).stage == FogStage::VolumeEngine;
   });
+  if (slices_ && hasFogPassLayers()) {
+    vk::GraphicsPipelineDesc d = common;
+    planesPipeline(d, ctx_.depthClampSupported);
+    d.fragmentShader = "fog_pcp_slices.frag";
+    d.colorFormat = colorFormat;
+    d.colorAttachments = NEBEL_FOG_MID_SLICES + 1;
+    fogSlicesPipeline_ = vk::makeGraphicsPipeline(ctx_, d);
+  }
   bool signedDepths = false;
   for (const FogLayer& l : layers_) {
     const FogMethodRow& row = rowOf(l.drawn);
@@ -287,17 +298,13 @@ void TerrainRenderer::makeFogPipelines(const SceneDesc& scene, VkFormat colorFor
     row.pipeline(d, ctx_.depthClampSupported);
     p = vk::makeGraphicsPipeline(ctx_, d);
     signedDepths = signedDepths || row.stage == FogStage::SignedDepths;
-    if (slices && row.method != FogMethod::Mip) {  // recordFog skips mip layers in the slices
-      if (row.stage == FogStage::SignedDepths) d.colorFormat = kFogSliceDepthFormat;
-      for (int k = 0; k < 2; ++k) {
-        d.fragmentConstants = {uint32_t(NEBEL_FOG_SLICE_FRONT + k)};
-        fogSlicePipelines_[size_t(row.method)][size_t(k)] = vk::makeGraphicsPipeline(ctx_, d);
-      }
+    if (slices_ && row.method != FogMethod::Mip) {  // a maximum mixes with nothing: not in the slices
+      d.fragmentConstants = {uint32_t(NEBEL_FOG_SLICE_FRONT)};
+      fogFrontPipelines_[size_t(row.method)] = vk::makeGraphicsPipeline(ctx_, d);
     }
   }
   if (signedDepths) {
     fogDepth_ = fogDepthTarget(ctx_, width, height);
-    if (slices) fogSliceDepth_ = fogDepthTarget(ctx_, width, height, kFogSliceDepthFormat);
     vk::GraphicsPipelineDesc r;
     r.vertexShader = "fullscreen.vert";
     r.fragmentShader = "fog_resolve.frag";
@@ -305,12 +312,8 @@ void TerrainRenderer::makeFogPipelines(const SceneDesc& scene, VkFormat colorFor
     r.pushConstantBytes = sizeof(FogPush);
     r.colorFormat = colorFormat;
     r.depthFormat = depthFormat;
-    r.blend = vk::Blend::AdditiveAll;  // alpha: a slice's depth moment (the frame's: 0, its alpha kept)
+    r.blend = vk::Blend::Additive;
     fogResolvePipeline_ = vk::makeGraphicsPipeline(ctx_, r);
-    for (int k = 0; k < 2 && slices; ++k) {
-      r.fragmentConstants = {uint32_t(NEBEL_FOG_SLICE_FRONT + k)};
-      fogResolveSlicePipelines_[size_t(k)] = vk::makeGraphicsPipeline(ctx_, r);
-    }
   }
 }
 
@@ -346,7 +349,6 @@ void TerrainRenderer::prefetch(const Camera& next) {
 
 void TerrainRenderer::resize(int width, int height) {
   if (fogDepth_.handle()) fogDepth_ = fogDepthTarget(ctx_, width, height);
-  if (fogSliceDepth_.handle()) fogSliceDepth_ = fogDepthTarget(ctx_, width, height, kFogSliceDepthFormat);
 }
 
 void TerrainRenderer::prepare(const Camera& camera, FrameStats& stats, bool measureLodError) {
@@ -401,10 +403,15 @@ void TerrainRenderer::uploadTerrainMesh(const TerrainMesh& mesh, const Camera& c
 void TerrainRenderer::buildFogGeometry(const FrameMeshes& meshes, const Camera& camera, FrameStats& stats) {
   auto meshOf = [&](size_t i) -> const TerrainMesh& { return layers_[i].lod ? meshes.layers[i] : meshes.terrain; };
   // Prisms: one per triangle with fog at any corner, every such layer's in one buffer (its faces, and
-  // its planes in a second), each layer a range of it; boundary surfaces in a third.
+  // its planes in a second), each layer a range of it; boundary surfaces in a third. The fog slices draw
+  // every fog-pass layer but mip by its prisms (recordFogSlices): a boundary surface's layer then has
+  // its prisms too.
+  auto slicePrisms = [&](const FogLayer& l) {
+    return slices_ && slicesInside_ && rowOf(l.drawn).stage != FogStage::VolumeEngine && l.drawn != FogMethod::Mip;
+  };
   size_t tris = 0;
   for (size_t i = 0; i < layers_.size(); ++i)
-    if (rowOf(layers_[i].drawn).geometry == FogGeometry::Prisms) tris += meshOf(i).triangleCount();
+    if (rowOf(layers_[i].drawn).geometry == FogGeometry::Prisms || slicePrisms(layers_[i])) tris += meshOf(i).triangleCount();
   if (tris > 0) {
     ensureCapacity(prismVertices_, tris * kPrismVertices * sizeof(glm::vec4), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, "prisms");
     ensureCapacity(prismPlanes_, tris * sizeof(PrismPlanes), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "prism planes");
@@ -415,21 +422,28 @@ void TerrainRenderer::buildFogGeometry(const FrameMeshes& meshes, const Camera& 
     FogLayer& l = layers_[i];
     const TerrainMesh& m = meshOf(i);
     const glm::dvec3 rel = m.origin - camera.eye;
+    // This layer's prisms into the next range of the prism buffers: their vertex range.
+    auto appendPrisms = [&](uint32_t& first, uint32_t& count) {
+      std::span<glm::vec4> vertices(static_cast<glm::vec4*>(prismVertices_.mapped()) + size_t(nextPrism) * kPrismVertices,
+                                    (tris - nextPrism) * kPrismVertices);
+      std::span<PrismPlanes> planes(static_cast<PrismPlanes*>(prismPlanes_.mapped()) + nextPrism, tris - nextPrism);
+      const uint32_t prisms = writePrisms(m, rel, l.desc.displaceMetres, vertices, planes);
+      first = nextPrism * kPrismVertices;
+      count = prisms * kPrismVertices;
+      nextPrism += prisms;
+      return prisms;
+    };
+    l.sliceFirstVertex = l.sliceVertexCount = 0;
     switch (rowOf(l.drawn).geometry) {
-      case FogGeometry::Prisms: {
-        std::span<glm::vec4> vertices(static_cast<glm::vec4*>(prismVertices_.mapped()) + size_t(nextPrism) * kPrismVertices,
-                                      (tris - nextPrism) * kPrismVertices);
-        std::span<PrismPlanes> planes(static_cast<PrismPlanes*>(prismPlanes_.mapped()) + nextPrism, tris - nextPrism);
-        l.prismCount = writePrisms(m, rel, l.desc.displaceMetres, vertices, planes);
-        l.firstVertex = nextPrism * kPrismVertices;
-        l.vertexCount = l.prismCount * kPrismVertices;
-        nextPrism += l.prismCount;
+      case FogGeometry::Prisms:
+        l.prismCount = appendPrisms(l.firstVertex, l.vertexCount);
+        if (slicePrisms(l)) l.sliceFirstVertex = l.firstVertex, l.sliceVertexCount = l.vertexCount;
         break;
-      }
       case FogGeometry::BoundarySurface:
         l.firstVertex = uint32_t(surfaceScratch_.size());
         l.prismCount = appendBoundarySurface(m, rel, l.desc.displaceMetres, surfaceScratch_, edgeScratch_);
         l.vertexCount = uint32_t(surfaceScratch_.size()) - l.firstVertex;
+        if (slicePrisms(l)) appendPrisms(l.sliceFirstVertex, l.sliceVertexCount);
         break;
       case FogGeometry::Tets:
         l.prismCount = fogTetsBackToFront(m, rel, l.desc.displaceMetres, tetScratch_);
@@ -459,7 +473,7 @@ void TerrainRenderer::recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuf
 }
 
 void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& color,
-                                const vk::Image& depth, int slice, const VkRect2D* area) {
+                                const vk::Image& depth, bool front, const VkRect2D* area) {
   vk::Descriptor frame = vk::Descriptor::uniformBuffer(frameUniforms);
   vk::Descriptor opaqueDepth =
       vk::Descriptor::sampledImage(nearest_.handle(), depth.view(), VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL);
@@ -472,7 +486,7 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
   for (const FogLayer& l : layers_) {
     const FogMethodRow& row = rowOf(l.drawn);
     if (l.prismCount == 0 || row.stage == FogStage::VolumeEngine) continue;  // nothing to add, or not here
-    if (slice != NEBEL_FOG_SLICE_ALL && row.method == FogMethod::Mip) continue;  // a maximum mixes with nothing
+    if (front && row.method == FogMethod::Mip) continue;  // a maximum mixes with nothing
     const VkBuffer vertices =
         row.geometry == FogGeometry::BoundarySurface ? surfaceVertices_.handle() : prismVertices_.handle();
     const FogDraw draw{.ctx = ctx,
@@ -481,16 +495,15 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
                        .opaqueDepth = opaqueDepth,
                        .color = color,
                        .depth = depth,
-                       .pipeline = slice != NEBEL_FOG_SLICE_ALL ? fogSlicePipelines_[size_t(row.method)][size_t(slice - 1)]
-                                                                : fogPipelines_[size_t(row.method)],
+                       .pipeline = front ? fogFrontPipelines_[size_t(row.method)] : fogPipelines_[size_t(row.method)],
                        .vertices = vertices,
                        .firstVertex = l.firstVertex,
                        .vertexCount = l.vertexCount,
                        .prismPlanes = prismPlanes_.handle(),
                        .emission = l.desc.emission,
                        .area = area,
-                       .fogDepth = slice != NEBEL_FOG_SLICE_ALL ? fogSliceDepth_ : fogDepth_,
-                       .resolve = slice != NEBEL_FOG_SLICE_ALL ? fogResolveSlicePipelines_[size_t(slice - 1)] : fogResolvePipeline_,
+                       .fogDepth = fogDepth_,
+                       .resolve = fogResolvePipeline_,
                        .nearest = nearest_.handle()};
     if (row.stage == FogStage::SignedDepths) {
       if (open) vkCmdEndRendering(cmd), open = false, written = true;
@@ -508,6 +521,25 @@ void TerrainRenderer::recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer 
     row.record(draw);
   }
   if (open) vkCmdEndRendering(cmd);
+}
+
+void TerrainRenderer::recordFogSlices(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& depth,
+                                      const VkRect2D& area) {
+  if (!fogSlicesPipeline_.handle()) return;  // no fog-pass layer
+  const vk::Descriptor frame = vk::Descriptor::uniformBuffer(frameUniforms);
+  const vk::Descriptor opaqueDepth =
+      vk::Descriptor::sampledImage(nearest_.handle(), depth.view(), VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL);
+  vkCmdSetScissor(cmd, 0, 1, &area);
+  for (const FogLayer& l : layers_) {
+    if (l.sliceVertexCount == 0) continue;
+    FogPush push{glm::vec4(l.desc.emission, 0.0f)};
+    vk::bindPipeline(ctx, cmd, fogSlicesPipeline_, {frame, opaqueDepth, vk::Descriptor::storageBuffer(prismPlanes_.handle())},
+                     &push, sizeof push);
+    VkDeviceSize offset = 0;
+    VkBuffer vb = prismVertices_.handle();
+    vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
+    vkCmdDraw(cmd, l.sliceVertexCount, 1, l.sliceFirstVertex, 0);
+  }
 }
 
 glm::dvec2 TerrainRenderer::fogPassHeightRange() const {

@@ -40,11 +40,19 @@ class TerrainRenderer {
   // into `color` (depth read-only and sampled); begins and ends its own renderings: consecutive layers
   // of shared-rendering methods (pcp_prisms, mip) share one, each signed-depth layer (pcp,
   // pcp_multipass) takes two (signed depths into a float target, then colour).
-  // `slice` (NEBEL_FOG_SLICE_*): the depth range drawn, the frame's or one of the media box's slices
-  // (glsl/media_box.glsl); `mip` layers draw nothing in a slice.
-  // `area`, where given, limits the drawing to a rectangle of the image (a scissor: the media box's).
+  // `front`: only the fog in front of the media box, the fog slices' first (glsl/media_box.glsl; `mip`
+  // layers draw nothing there: a maximum mixes with nothing). `area`, where given, limits the drawing to
+  // a rectangle of the image (a scissor: the media box's).
   void recordFog(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& color, const vk::Image& depth,
-                 int slice = NEBEL_FOG_SLICE_ALL, const VkRect2D* area = nullptr);
+                 bool front = false, const VkRect2D* area = nullptr);
+  // The rest of the fog slices for the volumes (glsl/shared.h NEBEL_FOG_SLICE_TARGETS; a scene with
+  // volumes or `preintegrated` layers): inside the caller's rendering of the NEBEL_FOG_MID_SLICES + 1
+  // targets of the media box's range, every fog-pass layer but `mip` by its prisms, within `area`.
+  void recordFogSlices(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Image& depth,
+                       const VkRect2D& area);
+  // Whether recordFogSlices will be called (the fog's heights reach the media box's): else no prisms are
+  // written for it.
+  void setFogSlicesInside(bool inside) { slicesInside_ = inside; }
   // The volume-engine layers (preintegrated; skipped by recordFog), in scene order, through step 2's
   // volume engine: each prism as 3 tets, back to front; timed as passes "fog args", "fog classify",
   // "fog raster". Returns whether anything was drawn.
@@ -80,6 +88,7 @@ class TerrainRenderer {
     FogMethod drawn = FogMethod::Pcp;  // desc.method, or its row's stand-in with haze
     uint32_t prismCount = 0;           // this frame's
     uint32_t firstVertex = 0, vertexCount = 0;  // this frame's range in its geometry's vertex buffer
+    uint32_t sliceFirstVertex = 0, sliceVertexCount = 0;  // its prisms' for the fog slices (none: not drawn there)
     std::unique_ptr<VolumeRenderer> volume;  // volume-engine methods: its prisms' tets
     double thicknessMaxMetres = 0.0;         // the fog map's largest thickness
   };
@@ -101,13 +110,13 @@ class TerrainRenderer {
   vk::Sampler linear_, nearest_;
   vk::Pipeline terrainPipeline_;
   std::vector<vk::Pipeline> fogPipelines_;  // per fog method (the table's order), made when a layer draws it
-  // In a scene with volumes, the fog slices' (NEBEL_FOG_SLICE_FRONT, _MID: [slice - 1]): the slice is a
-  // specialization constant of the fog shaders, so the frame's own fog pipelines carry none of it.
-  std::vector<std::array<vk::Pipeline, 2>> fogSlicePipelines_;
-  vk::Pipeline fogResolvePipeline_;         // signed-depth methods' second pass
-  std::array<vk::Pipeline, 2> fogResolveSlicePipelines_;
+  // In a scene with volumes or preintegrated layers (slices_), the fog slices': in front of the media box
+  // per fog method (the frame's pipelines with NEBEL_FOG_SLICE_FRONT), inside its range recordFogSlices'.
+  bool slices_ = false, slicesInside_ = true;
+  std::vector<vk::Pipeline> fogFrontPipelines_;
+  vk::Pipeline fogSlicesPipeline_;
+  vk::Pipeline fogResolvePipeline_;  // signed-depth methods' second pass
   vk::Image fogDepth_;  // signed-depth methods: per pixel (sum of signed depths, sum of signs)
-  vk::Image fogSliceDepth_;  // and for the fog slices, with two depth moments (RGBA32F)
   bool haze_ = false;
   vk::Buffer vertices_, indices_, prismVertices_, prismPlanes_, surfaceVertices_;
   std::vector<glm::vec4> surfaceScratch_;  // this frame's boundary surfaces (xyz camera-relative, w 0)

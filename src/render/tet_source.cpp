@@ -24,8 +24,7 @@ const vk::BindingTypes& volumeBindingTypes() {
     t[NEBEL_VOL_TABLE] = T;
     t[NEBEL_VOL_GRID] = T;
     t[NEBEL_VOL_RADIANCE_GRID] = T;
-    t[NEBEL_VOL_FOG_FRONT] = T;
-    t[NEBEL_VOL_FOG_MID] = T;
+    for (int k = 0; k < NEBEL_FOG_SLICE_TARGETS; ++k) t[NEBEL_VOL_FOG_SLICES + k] = T;
     return t;
   }();
   return types;

@@ -9,6 +9,7 @@
 #include "vk/pipeline.h"
 #include "vk/resources.h"
 
+#include <array>
 #include <string>
 
 namespace nebel {
@@ -17,10 +18,10 @@ struct VolumeTargets {
   const vk::Image& color;
   const vk::Image& depth;  // DEPTH_READ_ONLY_OPTIMAL during the volume passes
   VkBuffer frameUniforms;
-  // The PCP fog in front of the media box and inside its depth range (glsl/media_box.glsl), sampled
-  // (SHADER_READ_ONLY_OPTIMAL): full-size images when the scene mixes fog and volumes, else 1 x 1 black.
-  const vk::Image& fogFront;
-  const vk::Image& fogMid;
+  // The fog slices (glsl/shared.h NEBEL_FOG_SLICE_TARGETS: the PCP fog in front of the media box and in
+  // the parts of its depth range), sampled (SHADER_READ_ONLY_OPTIMAL): full-size images when the scene
+  // mixes fog and volumes, else 1 x 1 black.
+  const std::array<vk::Image, NEBEL_FOG_SLICE_TARGETS>& fogSlices;
 };
 
 // One row per volume method (kMethods in volume_raster.cpp). Adding a method touches three files: its

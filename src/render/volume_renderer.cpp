@@ -271,8 +271,8 @@ void VolumeRenderer::prepare(VkCommandBuffer cmd, const Camera& camera, const Vo
   d[NEBEL_VOL_DEPTH] =
       vk::Descriptor::sampledImage(depthSampler_.handle(), targets.depth.view(), VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL);
   d[NEBEL_VOL_TRANSFER] = vk::Descriptor::storageBuffer(transfer_.handle());
-  d[NEBEL_VOL_FOG_FRONT] = vk::Descriptor::sampledImage(depthSampler_.handle(), targets.fogFront.view());
-  d[NEBEL_VOL_FOG_MID] = vk::Descriptor::sampledImage(depthSampler_.handle(), targets.fogMid.view());
+  for (int k = 0; k < NEBEL_FOG_SLICE_TARGETS; ++k)
+    d[NEBEL_VOL_FOG_SLICES + k] = vk::Descriptor::sampledImage(depthSampler_.handle(), targets.fogSlices[size_t(k)].view());
   // Volumes that are not lit clouds never read the radiance binding (kCloud off): their primitives stand in.
   d[NEBEL_VOL_RADIANCE] = radiance_ ? vk::Descriptor::storageBuffer(radiance_->radiance()) : d[NEBEL_VOL_PRIMS];
   if (table_) d[NEBEL_VOL_TABLE] = vk::Descriptor::sampledImage(tableSampler_.handle(), table_->image.view());

@@ -139,16 +139,18 @@ Pipeline makeGraphicsPipeline(Context& ctx, const GraphicsPipelineDesc& d) {
     att.dstAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
     att.alphaBlendOp = VK_BLEND_OP_ADD;
   }
+  const std::vector<VkPipelineColorBlendAttachmentState> atts(d.colorAttachments, att);
+  const std::vector<VkFormat> formats(d.colorAttachments, d.colorFormat);
   VkPipelineColorBlendStateCreateInfo cb{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
-  cb.attachmentCount = 1;
-  cb.pAttachments = &att;
+  cb.attachmentCount = d.colorAttachments;
+  cb.pAttachments = atts.data();
   VkDynamicState dyn[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
   VkPipelineDynamicStateCreateInfo dy{VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO};
   dy.dynamicStateCount = 2;
   dy.pDynamicStates = dyn;
   VkPipelineRenderingCreateInfo ri{VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO};
-  ri.colorAttachmentCount = 1;
-  ri.pColorAttachmentFormats = &d.colorFormat;
+  ri.colorAttachmentCount = d.colorAttachments;
+  ri.pColorAttachmentFormats = formats.data();
   ri.depthAttachmentFormat = d.depthFormat;
   VkGraphicsPipelineCreateInfo ci{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO, &ri};
   ci.stageCount = 2;
@@ -228,7 +230,7 @@ const Pipeline& PipelineCache::graphics(const GraphicsPipelineDesc& d) {
     appendKey(key, a.format);
     appendKey(key, a.offset);
   }
-  for (uint64_t v : {uint64_t(d.topology), uint64_t(d.cullMode), uint64_t(d.colorFormat), uint64_t(d.depthFormat),
+  for (uint64_t v : {uint64_t(d.topology), uint64_t(d.cullMode), uint64_t(d.colorFormat), uint64_t(d.colorAttachments), uint64_t(d.depthFormat),
                      uint64_t(d.depthTest), uint64_t(d.depthWrite), uint64_t(d.depthClamp), uint64_t(d.depthCompare),
                      uint64_t(d.blend)})
     appendKey(key, v);

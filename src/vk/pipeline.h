@@ -62,6 +62,7 @@ struct GraphicsPipelineDesc {
   VkPrimitiveTopology topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
   VkCullModeFlags cullMode = VK_CULL_MODE_NONE;
   VkFormat colorFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
+  uint32_t colorAttachments = 1;  // that many colour attachments, each of colorFormat with `blend`
   VkFormat depthFormat = VK_FORMAT_UNDEFINED;
   bool depthTest = false;
   bool depthWrite = false;

@@ -343,12 +343,21 @@ Image uploadImage3D(Context& ctx, VkFormat format, VkExtent3D extent, const void
 
 void beginRendering(VkCommandBuffer cmd, const Image& color, const VkClearColorValue* clear, const Image& depth,
                     VkImageLayout depthLayout, bool clearDepth) {
-  VkRenderingAttachmentInfo colorAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-  colorAtt.imageView = color.view();
-  colorAtt.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-  colorAtt.loadOp = clear ? VK_ATTACHMENT_LOAD_OP_CLEAR : VK_ATTACHMENT_LOAD_OP_LOAD;
-  colorAtt.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-  if (clear) colorAtt.clearValue.color = *clear;
+  const Image* colors[] = {&color};
+  beginRendering(cmd, colors, clear, depth, depthLayout, clearDepth);
+}
+
+void beginRendering(VkCommandBuffer cmd, std::span<const Image* const> colors, const VkClearColorValue* clear,
+                    const Image& depth, VkImageLayout depthLayout, bool clearDepth) {
+  std::vector<VkRenderingAttachmentInfo> colorAtts(colors.size(), {VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO});
+  for (size_t k = 0; k < colors.size(); ++k) {
+    VkRenderingAttachmentInfo& colorAtt = colorAtts[k];
+    colorAtt.imageView = colors[k]->view();
+    colorAtt.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+    colorAtt.loadOp = clear ? VK_ATTACHMENT_LOAD_OP_CLEAR : VK_ATTACHMENT_LOAD_OP_LOAD;
+    colorAtt.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    if (clear) colorAtt.clearValue.color = *clear;
+  }
   bool readOnly = depthLayout == VK_IMAGE_LAYOUT_DEPTH_READ_ONLY_OPTIMAL;
   VkRenderingAttachmentInfo depthAtt{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
   depthAtt.imageView = depth.view();
@@ -356,12 +365,12 @@ void beginRendering(VkCommandBuffer cmd, const Image& color, const VkClearColorV
   depthAtt.loadOp = clearDepth && !readOnly ? VK_ATTACHMENT_LOAD_OP_CLEAR : VK_ATTACHMENT_LOAD_OP_LOAD;
   depthAtt.storeOp = readOnly ? VK_ATTACHMENT_STORE_OP_NONE : VK_ATTACHMENT_STORE_OP_STORE;
   depthAtt.clearValue.depthStencil = {0.0f, 0};  // reversed Z: 0 is the far plane
-  VkExtent3D ext = color.extent();
+  VkExtent3D ext = colors.front()->extent();
   VkRenderingInfo ri{VK_STRUCTURE_TYPE_RENDERING_INFO};
   ri.renderArea = {{0, 0}, {ext.width, ext.height}};
   ri.layerCount = 1;
-  ri.colorAttachmentCount = 1;
-  ri.pColorAttachments = &colorAtt;
+  ri.colorAttachmentCount = uint32_t(colorAtts.size());
+  ri.pColorAttachments = colorAtts.data();
   ri.pDepthAttachment = &depthAtt;
   vkCmdBeginRendering(cmd, &ri);
   VkViewport vp{0.0f, 0.0f, float(ext.width), float(ext.height), 0.0f, 1.0f};

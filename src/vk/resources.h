@@ -5,6 +5,7 @@
 #include "vk/context.h"
 
 #include <cstring>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -100,6 +101,9 @@ class Sampler {
 // is DEPTH_READ_ONLY_OPTIMAL), and sets the viewport and scissor to the whole target.
 void beginRendering(VkCommandBuffer cmd, const Image& color, const VkClearColorValue* clear, const Image& depth,
                     VkImageLayout depthLayout, bool clearDepth);
+// The same into several colour targets of one size at once (attachments 0, 1, ... in their order).
+void beginRendering(VkCommandBuffer cmd, std::span<const Image* const> colors, const VkClearColorValue* clear,
+                    const Image& depth, VkImageLayout depthLayout, bool clearDepth);
 
 void imageBarrier(VkCommandBuffer cmd, const Image& image, VkImageLayout from, VkImageLayout to,
                   VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage,

@@ -128,7 +128,7 @@ TEST_F(Stats, FogWorkOnlyWithFogAndMemoryGrowsWithTheScene) {
   EXPECT_GT(withFog["prisms"].get<double>(), 0.0);
   // The fog in front of the volume (step 11) only where fog and a volume meet: its slices and their images.
   EXPECT_TRUE(hasPass(withFog, "fog slices"));
-  EXPECT_TRUE(holds(withFog, "fog front") && holds(withFog, "fog mid"));
+  for (const char* image : {"fog front", "fog mid 0", "fog mid 3", "fog mid moments"}) EXPECT_TRUE(holds(withFog, image)) << image;
   for (const nlohmann::json* st : {&withVolume, &withTerrain}) EXPECT_FALSE(hasPass(*st, "fog slices"));
   EXPECT_LE(withVolume["device_bytes_by_name"]["fog front"].get<double>(), 1024.0);  // a 1 x 1 stand-in (aligned)
   double bytes[] = {ground["device_bytes"].get<double>(), withVolume["device_bytes"].get<double>(),

@@ -306,17 +306,18 @@ TEST_F(Workflows, AGeoTiffTerrainIsTheSameTerrainInMetres) {
 namespace {
 
 // Every medium and surface at once: terrain under haze, PCP valley fog, a preintegrated fog deck, a lit
-// cloud above the deck (their boxes apart, the eye above both: the layers' order is the visibility order), the sky.
+// cloud in the deck (their boxes intersect: drawn interleaved in 34 slices, the deck in the volumes
+// layer with the cloud), the sky.
 const char* kLayered = R"({"image": {"width": 48, "height": 36}, "sky": {},
   "sun": {"direction": [0.4, 1, 0.3], "irradiance": 6},
-  "camera": {"position": [0, 150, 240], "look_at": [0, 40, 0], "far": 5000},
+  "camera": {"position": [0, 60, 240], "look_at": [0, 30, 0], "far": 5000},
   "terrain": {"procedural": {"seed": 3, "resolution": 65}, "size": [400, 400], "height_scale": 40},
   "fog": {"procedural": {"seed": 2}, "thickness_scale": 10, "emission": [0.01, 0.01, 0.012],
           "layers": [{"name": "deck", "procedural": {"seed": 5}, "displace": 20, "thickness_scale": 8,
                       "method": "preintegrated", "absorption": 0.02, "emission": [0.01, 0.01, 0.01]}]},
   "haze": {"density": 300},
   "volumes": [{"procedural": {"type": "cumulus", "size": 16}, "optics": "cloud", "extinction": 0.05,
-               "transform": {"scale": 0.08, "translate": [0, 80, 0]}}]})";
+               "transform": {"scale": 0.08, "translate": [0, 50, 0]}}]})";
 
 const std::vector<float>& channelOf(const nebel::ExrLayers& e, const std::string& name) {
   static const std::vector<float> none;
@@ -403,7 +404,10 @@ TEST_F(Workflows, RenderLayersRecombineToTheBeauty) {
   }
   std::printf("layers against the beauty: max relative difference %.3g\n", worst);
   EXPECT_LT(worst, 1e-5);  // float rounding of three blends: ~1e-7 relative each
-  for (const char* k : {"volumes.A", "fog.R", "fog.A", "haze.R", "haze.AB", "surfaces.G"}) {
+  // The fog layer holds the PCP fog (emission only: no alpha), the volumes layer the cloud and the deck
+  // (when the fog layer held the deck, volumes over fog missed the deck in front of the cloud).
+  EXPECT_EQ(*std::max_element(channelOf(e, "fog.A").begin(), channelOf(e, "fog.A").end()), 0.0f);
+  for (const char* k : {"volumes.A", "fog.R", "haze.R", "haze.AB", "surfaces.G"}) {
     const auto& v = channelOf(e, k);
     EXPECT_GT(*std::max_element(v.begin(), v.end()), 0.01f) << k << " is empty";
   }

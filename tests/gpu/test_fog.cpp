@@ -844,12 +844,13 @@ TEST_F(Fog, PreintegratedFogAndAVolumeAreOneMedium) {
 // reference of the summed medium: the fog in front of the cloud unattenuated by it, behind it
 // attenuated. Budget: the default quality's max 2/255, RMS 1e-3 (measured: bricks 5.6e-6, cells and
 // tets 8.6e-4 at most: within the exact method's 1e-3 too; the fog and the cloud are apart here, each
-// ordered exactly). The third view is the open gap of step 11: a tall cloud (4-46 m) through both
-// layers. The PCP fog inside its depth range is then two intervals, which the fog slices' moments
-// merge into one span (measured max 3.3e-2, rms 3.1e-3), and the preintegrated layers intersect it, so
-// all three are sliced, where the cloud lies partly in front of each layer inside a slice (max 5.2e-2,
-// rms 6.1e-3; 0.43 before two layers apart kept their exact order inside a slice). Its bounds are
-// those figures with a margin, not the budget: docs/architecture.md "One atmosphere", not done.
+// ordered exactly). The third view: a tall cloud (4-46 m) through both layers, the same budget
+// (measured: PCP methods 5.0e-6 bricks, 6.4e-4 tets; preintegrated 1.4e-3). The PCP fog inside the
+// volumes' depth range is then two intervals on a ray, which fall in different parts of the fog slices
+// (media_box.glsl: one span each; with one span for the whole range it was 3.3e-2, rms 3.1e-3), and the
+// preintegrated layers each intersect the cloud: the three are sliced over the cloud's depth only, the
+// layers apart kept in their exact order inside every slice (slicing the terrain-wide common depth of
+// the two layers, as before, gave 5.2e-2).
 TEST_F(FogLayers, FogBelowAndAboveACloudEveryMethod) {
   struct View {
     double eyeHeight, pitchDeg, zNear, zFar, bottom = 14.0, height = 14.0;
@@ -875,9 +876,8 @@ TEST_F(FogLayers, FogBelowAndAboveACloudEveryMethod) {
         const ImageDiff e = compareImages(got, ref, 2.0 / 255.0);
         const std::string label = fmt::format("eye {} m, cloud {}-{} m, {}, {}", v.eyeHeight, v.bottom,
                                               v.bottom + v.height, enumName(m), enumName(p));
-        const bool tall = v.height > 20.0;
-        EXPECT_LT(e.maxAbs, tall ? 0.07 : 2.0 / 255.0) << label;
-        EXPECT_LT(e.rms, tall ? 8e-3 : 1e-3) << label;
+        EXPECT_LT(e.maxAbs, 2.0 / 255.0) << label;
+        EXPECT_LT(e.rms, 1e-3) << label;
         if (HasFailure()) test::writeDiff("fog-around-a-cloud", got, ref);
         std::printf("fog below and above a cloud, %s: max %.2e, rms %.2e\n", label.c_str(), e.maxAbs, e.rms);
       }
