@@ -340,6 +340,7 @@ vec3 fogGiven(InFront f, float ta, float tb, float tau, vec2 rho) {
   vec3 fog = vec3(0.0);  // the fog of the spans met, inside the piece
   for (int k = 0; k < NEBEL_FOG_MID_SLICES; ++k) {
     const vec2 cd = f.span[k];
+    if (!any(greaterThan(f.fogMid[k], vec3(0.0)))) continue;  // a part without fog (its span: all of it)
     if (cd.y > cd.x) {
       const float pk = max(ta, cd.x), qk = min(tb, cd.y);
       if (qk > pk) {

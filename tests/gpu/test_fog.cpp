@@ -845,7 +845,7 @@ TEST_F(Fog, PreintegratedFogAndAVolumeAreOneMedium) {
 // attenuated. Budget: the default quality's max 2/255, RMS 1e-3 (measured: bricks 5.6e-6, cells and
 // tets 8.6e-4 at most: within the exact method's 1e-3 too; the fog and the cloud are apart here, each
 // ordered exactly). The third view: a tall cloud (4-46 m) through both layers, the same budget
-// (measured: PCP methods 5.0e-6 bricks, 6.4e-4 tets; preintegrated 1.4e-3). The PCP fog inside the
+// (measured: PCP methods 5.1e-6 bricks, 6.4e-4 tets; preintegrated 1.4e-3). The PCP fog inside the
 // volumes' depth range is then two intervals on a ray, which fall in different parts of the fog slices
 // (media_box.glsl: one span each; with one span for the whole range it was 3.3e-2, rms 3.1e-3), and the
 // preintegrated layers each intersect the cloud: the three are sliced over the cloud's depth only, the
@@ -878,6 +878,10 @@ TEST_F(FogLayers, FogBelowAndAboveACloudEveryMethod) {
                                               v.bottom + v.height, enumName(m), enumName(p));
         EXPECT_LT(e.maxAbs, 2.0 / 255.0) << label;
         EXPECT_LT(e.rms, 1e-3) << label;
+        // The tall cloud's bricks through the PCP fog: each layer one span of its own part, exact to
+        // float (measured 5.1e-6; 7e-5 when a part without fog stretched the span next to it).
+        if (v.height > 20.0 && p == VolumePrimitive::Bricks && m != FogMethod::Preintegrated)
+          EXPECT_LT(e.maxAbs, 2e-5) << label;
         if (HasFailure()) test::writeDiff("fog-around-a-cloud", got, ref);
         std::printf("fog below and above a cloud, %s: max %.2e, rms %.2e\n", label.c_str(), e.maxAbs, e.rms);
       }
