@@ -41,6 +41,11 @@ struct FrameUniforms {
   // the fog in front of the media is drawn (fog and volumes in one scene: NEBEL_VOL_FOG_SLICES).
   vec4 mediaBoxMin;
   vec4 mediaBoxMax;
+  // The terrain's shadow (src/terrain/sun_horizon.h, glsl/shading.glsl sunPastTerrain): xy the
+  // camera-relative x, z of the horizon grid's point (0, 0), zw 1 / its spacing; params: x the grid's
+  // size S, z = 1 when on.
+  vec4 terrainShadow;
+  vec4 terrainShadowParams;
 };
 
 // FrameUniforms.layer.x: the frame (0), or one of the opaque pass's render layers.

@@ -709,7 +709,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     }
   }
   if (root.has("terrain")) {
-    Reader r = child(root, "terrain", {"height_map", "procedural", "size", "height_scale", "texture", "albedo", "lod"});
+    Reader r = child(root, "terrain", {"height_map", "procedural", "size", "height_scale", "texture", "albedo", "lod", "shadows"});
     TerrainDesc& t = scene.terrain;
     t.enabled = true;
     if (r.has("height_map") == r.has("procedural"))
@@ -730,6 +730,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     t.heightScaleGiven = r.has("height_scale");
     if (r.has("texture")) t.texture = r.file("texture", baseDir);
     t.albedo = r.color("albedo", t.albedo);
+    t.shadows = r.boolean("shadows", t.shadows);
     if (r.has("lod")) {
       Reader l = child(r, "lod", {"res", "min_res"});
       t.lodRes = l.numberIn("res", t.lodRes, 0.0, 1e12, true, false);

@@ -6,6 +6,7 @@
 #include "optics/lighting.h"
 #include "optics/shading.h"
 #include "terrain/fog_prisms.h"
+#include "terrain/sun_horizon.h"
 #include "terrain/terrain_data.h"
 #include "volume/kuhn.h"
 
@@ -87,6 +88,11 @@ struct ReferenceRenderer::Surfaces {
   uint32_t texWidth = 0, texHeight = 0;
   std::vector<glm::dvec3> texels;
   glm::dvec3 albedo{0.0};
+  // With the frame's LOD mesh (ReferenceTerrainLod::Frame), its shadow as the renderer takes it: the
+  // grid's sun horizon (terrain/sun_horizon.h); with the full-resolution mesh, a ray to the sun.
+  bool gridShadow = false;
+  SunHorizon horizon;
+  double gridSpacing = 0.0;  // the LOD grid's larger spacing, metres
 
   struct Fog {
     std::unique_ptr<TerrainMesh> own;  // an extra layer's mesh; null: the ground fog (the terrain's)
@@ -194,6 +200,10 @@ ReferenceRenderer::ReferenceRenderer(const SceneDesc& scene, const std::vector<L
 
   S.hasTerrain = true;
   S.terrain = meshOf(*terrain->lod, scene.terrain.lodRes);
+  S.gridShadow = terrainLod == ReferenceTerrainLod::Frame;
+  S.gridSpacing = std::max(terrain->lod->gridSpacing().x, terrain->lod->gridSpacing().y);
+  if (S.gridShadow && scene.sun.enabled && scene.terrain.shadows)
+    S.horizon = sunHorizon(*terrain->lod, glm::dvec3(scene.sun.direction));
   const TerrainMesh& tm = S.terrain;
   const size_t nv = tm.positions.size();
   S.world.resize(nv);
@@ -547,8 +557,48 @@ SurfaceHit ReferenceRenderer::terrainHit(const glm::dvec3& eye, const glm::dvec3
     out.albedo = (1 - fy) * ((1 - fx) * texel(x0, y0) + fx * texel(x0 + 1, y0)) +
                  fy * ((1 - fx) * texel(x0, y0 + 1) + fx * texel(x0 + 1, y0 + 1));
   }
-  out.radiance = surfaceRadiance(scene_, out.albedo, out.normal);
+  out.radiance = surfaceRadiance(scene_, out.albedo, out.normal, sunPastTerrain(eye + bestT * dir, out.normal) ? 1.0 : 0.0);
   return out;
+}
+
+bool ReferenceRenderer::sunPastTerrain(const glm::dvec3& p, const glm::dvec3& normal) const {
+  // The terrain's shadow, exactly: a ray from the point towards the sun meets the terrain's mesh or not
+  // (the GPU's terrain/sun_horizon.h grid approximates it). None with the sun overhead (no ray up meets
+  // a height field) or terrain.shadows off; none lit with the sun at or below the horizon.
+  if (!scene_.sun.enabled || !scene_.terrain.shadows || !surfaces_ || !surfaces_->hasTerrain) return true;
+  if (surfaces_->gridShadow) return surfaces_->horizon.surfaceLit(p.x, p.z);
+  const glm::dvec3 toSun = glm::normalize(glm::dvec3(scene_.sun.direction));
+  if (!(toSun.y > 0.0)) return false;
+  // Hits within one grid cell of the point (horizontally) do not count: there the triangles' facets
+  // turn from the sun where the shading's interpolated normal does not (the shadow terminator: speckles
+  // on lit slopes), and the smooth normal's n.l is the shading there, as the GPU's horizon takes it
+  // from one cell away.
+  const double horizontal = std::hypot(toSun.x, toSun.z);
+  if (!(horizontal > 1e-9)) return true;
+  const double eps = surfaces_->gridSpacing / horizontal;  // one cell along the ray, metres
+  const glm::dvec3 origin = p + 1e-7 * (glm::length(p) + 1.0) * normal;
+  bool blocked = false;
+  const Surfaces& S = *surfaces_;
+  const TerrainMesh& m = S.terrain;
+  S.triangles.query(origin, toSun, 0.0, std::numeric_limits<double>::infinity(), [&](uint32_t tri, double& tm) {
+    if (blocked) return;
+    const glm::dvec3& a = S.world[m.indices[3 * size_t(tri)]];
+    const glm::dvec3& b = S.world[m.indices[3 * size_t(tri) + 1]];
+    const glm::dvec3& c = S.world[m.indices[3 * size_t(tri) + 2]];
+    const glm::dvec3 e1 = b - a, e2 = c - a;
+    const glm::dvec3 q = glm::cross(toSun, e2);
+    const double det = glm::dot(e1, q);
+    if (det == 0.0) return;
+    const glm::dvec3 s = origin - a;
+    const double u = glm::dot(s, q) / det;
+    if (u < 0.0 || u > 1.0) return;
+    const glm::dvec3 r = glm::cross(s, e1);
+    const double v = glm::dot(toSun, r) / det;
+    if (v < 0.0 || u + v > 1.0) return;
+    const double t = glm::dot(e2, r) / det;
+    if (t > eps) blocked = true, tm = -1.0;  // any hit: prune the rest of the query
+  });
+  return !blocked;
 }
 
 ReferenceRenderer::Scratch& ReferenceRenderer::threadScratch() {

@@ -162,6 +162,10 @@ class ReferenceRenderer {
                                double hazeFrom) const;
   // The nearest terrain point with t in [tMin, tMax] (front faces only).
   SurfaceHit terrainHit(const glm::dvec3& eye, const glm::dvec3& dir, double tMin, double tMax) const;
+  // Whether the sun reaches surface point p (unit normal there) past the terrain (its shadow): a ray to
+  // the sun against the full-resolution mesh, or with the frame's LOD mesh the grid's sun horizon, as
+  // the renderer shades it.
+  bool sunPastTerrain(const glm::dvec3& p, const glm::dvec3& normal) const;
   // The mesh terrainHit intersects (null without terrain), and fog layer k's (the ground fog first,
   // then fog.layers: the scene's order) with its union's intervals along a ray within [t0, t1].
   const TerrainMesh* terrainMesh() const;

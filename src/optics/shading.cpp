@@ -24,10 +24,10 @@ glm::vec3 groundRadiance(const SceneDesc& scene, double worldX, double worldZ) {
   return albedo * irradiance;
 }
 
-glm::dvec3 surfaceRadiance(const SceneDesc& scene, const glm::dvec3& albedo, const glm::dvec3& normal) {
+glm::dvec3 surfaceRadiance(const SceneDesc& scene, const glm::dvec3& albedo, const glm::dvec3& normal, double sunVisible) {
   glm::dvec3 irradiance(scene.ambient);
   if (scene.sun.enabled)
-    irradiance += glm::dvec3(scene.sun.color * scene.sun.intensity) *
+    irradiance += sunVisible * glm::dvec3(scene.sun.color * scene.sun.intensity) *
                   std::max(0.0, glm::dot(normal, glm::dvec3(scene.sun.direction)));
   return albedo * irradiance;
 }

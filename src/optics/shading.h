@@ -16,8 +16,10 @@ glm::vec3 skyRadiance(const SceneDesc& scene, const glm::vec3& dir);
 glm::vec3 groundRadiance(const SceneDesc& scene, double worldX, double worldZ);
 
 // glsl/shading.glsl surfaceRadiance in double: albedo x (ambient + sun radiance x max(n.l, 0)), the sun's
-// radiance color x intensity as the frame uniforms hold it (a float product); `normal` unit.
-glm::dvec3 surfaceRadiance(const SceneDesc& scene, const glm::dvec3& albedo, const glm::dvec3& normal);
+// radiance color x intensity as the frame uniforms hold it (a float product); `normal` unit;
+// `sunVisible` 0 in a shadow.
+glm::dvec3 surfaceRadiance(const SceneDesc& scene, const glm::dvec3& albedo, const glm::dvec3& normal,
+                           double sunVisible = 1.0);
 
 // Planar depth t of the ground plane along eye + t * dir (dir as Camera::rayDirection gives it);
 // returns a negative value where the ray misses it or the scene has no ground.

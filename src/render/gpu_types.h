@@ -7,7 +7,7 @@
 
 namespace nebel::gpu {
 
-static_assert(sizeof(FrameUniforms) == 3 * 64 + 17 * 16, "FrameUniforms layout must match glsl/shared.h");
+static_assert(sizeof(FrameUniforms) == 3 * 64 + 19 * 16, "FrameUniforms layout must match glsl/shared.h");
 static_assert(offsetof(FrameUniforms, hazeEye) == 192 + 13 * 16);
 static_assert(offsetof(FrameUniforms, clipFromWorld) == 128);
 static_assert(offsetof(FrameUniforms, eyeWorld) == 192);

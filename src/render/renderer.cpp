@@ -236,6 +236,7 @@ gpu::FrameUniforms Renderer::uniformsFor(const Camera& camera) const {
     f.mediaBoxMin = glm::vec4(glm::vec3(mediaLo_ - camera.eye), 1.0f);
     f.mediaBoxMax = glm::vec4(glm::vec3(mediaHi_ - camera.eye), 0.0f);
   }
+  if (terrain_) terrain_->shadowUniforms(camera, f);
   return f;
 }
 

@@ -221,11 +221,26 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, std::
     glm::vec4 albedo(terrain_.albedo, 1.0f);  // linear albedo: a 1x1 float texture
     texture_ = vk::uploadImage2D(ctx, VK_FORMAT_R32G32B32A32_SFLOAT, 1, 1, &albedo, sizeof albedo, "terrain albedo");
   }
+  // The terrain's shadow: the sun's horizon over its grid (terrain/sun_horizon.h), once; none without a
+  // sun, with the sun overhead or with terrain.shadows off (a 1 x 1 stand-in, never read: the frame's
+  // terrainShadowParams.z is 0).
+  if (scene.sun.enabled && scene.terrain.shadows) horizon_ = sunHorizon(*data_->lod, glm::dvec3(scene.sun.direction));
+  if (!horizon_.empty()) {
+    const uint32_t S = uint32_t(horizon_.size);
+    vk::checkImageFits(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32_SFLOAT, {S, S, 1},
+                       VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, "terrain shadows (terrain.shadows)");
+    horizonImage_ = vk::uploadImage2D(ctx, VK_FORMAT_R32G32_SFLOAT, S, S, horizon_.texels.data(),
+                                      horizon_.texels.size() * sizeof(glm::vec2), "sun horizon");
+  } else {
+    const glm::vec2 none(kSunHorizonNone, 0.0f);
+    horizonImage_ = vk::uploadImage2D(ctx, VK_FORMAT_R32G32_SFLOAT, 1, 1, &none, sizeof none, "sun horizon");
+  }
 
   vk::GraphicsPipelineDesc t;
   t.vertexShader = "opaque.vert";
   t.fragmentShader = "terrain.frag";
-  t.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
+  t.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
+                VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
   t.vertexBindings = {{0, sizeof(gpu::OpaqueVertex), VK_VERTEX_INPUT_RATE_VERTEX}};
   t.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::OpaqueVertex, position)},
                         {1, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::OpaqueVertex, normal)},
@@ -464,7 +479,8 @@ void TerrainRenderer::buildFogGeometry(const FrameMeshes& meshes, const Camera& 
 void TerrainRenderer::recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms) {
   if (indexCount_ == 0) return;
   vk::bindPipeline(ctx, cmd, terrainPipeline_,
-                   {vk::Descriptor::uniformBuffer(frameUniforms), vk::Descriptor::sampledImage(linear_.handle(), texture_.view())});
+                   {vk::Descriptor::uniformBuffer(frameUniforms), vk::Descriptor::sampledImage(linear_.handle(), texture_.view()),
+                    vk::Descriptor::sampledImage(linear_.handle(), horizonImage_.view())});
   VkDeviceSize offset = 0;
   VkBuffer vb = vertices_.handle();
   vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
@@ -550,6 +566,13 @@ glm::dvec2 TerrainRenderer::fogPassHeightRange() const {
     r = glm::dvec2(std::min(r.x, h.x), std::max(r.y, h.y));
   }
   return r;
+}
+
+void TerrainRenderer::shadowUniforms(const Camera& camera, gpu::FrameUniforms& f) const {
+  if (horizon_.empty()) return;
+  f.terrainShadow = glm::vec4(float(horizon_.origin.x - camera.eye.x), float(horizon_.origin.y - camera.eye.z),
+                              float(1.0 / horizon_.spacing.x), float(1.0 / horizon_.spacing.y));
+  f.terrainShadowParams = glm::vec4(float(horizon_.size), 0.0f, 1.0f, 0.0f);
 }
 
 bool TerrainRenderer::hasFogPassLayers() const {

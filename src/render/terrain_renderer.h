@@ -10,6 +10,7 @@
 #include "core/camera.h"
 #include "core/scene.h"
 #include "terrain/fog_prisms.h"
+#include "terrain/sun_horizon.h"
 #include "terrain/terrain_data.h"
 #include "render/volume_renderer.h"
 #include "vk/pipeline.h"
@@ -72,6 +73,10 @@ class TerrainRenderer {
   void prefetch(const Camera& next);
 
   bool hasFog() const { return !layers_.empty(); }
+  // The terrain's shadow in the frame's uniforms (terrainShadow*: glsl/shading.glsl sunPastTerrain);
+  // untouched (off) without one.
+  void shadowUniforms(const Camera& camera, gpu::FrameUniforms& f) const;
+  const SunHorizon& horizon() const { return horizon_; }
   bool hasFogPassLayers() const;  // a layer that recordFog draws in the `fog` pass
   // The heights (world y, metres) the fog of the fog pass's layers can reach: none lies outside.
   glm::dvec2 fogPassHeightRange() const;
@@ -107,6 +112,8 @@ class TerrainRenderer {
   std::shared_ptr<const TerrainData> data_;  // the maps and LODs (shared: a viewer may keep it)
   std::vector<FogLayer> layers_;  // empty: no fog
   vk::Image texture_;
+  SunHorizon horizon_;       // the terrain's shadow (empty: none)
+  vk::Image horizonImage_;   // its texels, RG32F S x S (1 x 1 without)
   vk::Sampler linear_, nearest_;
   vk::Pipeline terrainPipeline_;
   std::vector<vk::Pipeline> fogPipelines_;  // per fog method (the table's order), made when a layer draws it

@@ -5,6 +5,7 @@ add_library(nebel_terrain STATIC
   fog_tets.cpp
   geotiff.cpp
   heightmap.cpp
+  sun_horizon.cpp
   terrain_data.cpp
   terrain_lod.cpp
 )

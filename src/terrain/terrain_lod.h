@@ -83,6 +83,11 @@ class TerrainLod {
   size_t fullResolutionTriangles() const;
 
   int gridSize() const { return S_; }                  // S = 2^n + 1
+  // The resampled grid the full-resolution mesh stands on: S x S heights (metres, row j on z = Z(j)),
+  // grid point (i, j) at x = origin.x + i spacing.x, z = origin.y + j spacing.y.
+  const std::vector<float>& gridHeights() const { return y_; }
+  glm::dvec2 gridOrigin() const { return {X(0), Z(0)}; }
+  glm::dvec2 gridSpacing() const { return {dx_, dz_}; }
   double heightAt(double x, double z) const;           // bilinear on the resampled grid, metres
   // The heights every LOD mesh's fog can span, [lowest ground, highest ground + thickness] in metres
   // (geomorphing blends grid values, so it stays inside); without fog, the ground's range.

@@ -527,7 +527,8 @@ SceneDesc bumpyScene() {
 // the same; the hits of both against a brute-force loop over the mesh's triangles (depth 1e-9
 // relative, normal 1e-9, radiance 1e-9), and the BVH's queries against the same loop on random rays.
 TEST(ReferenceMedia, TerrainLodFrameAgainstFullAndBruteForce) {
-  const SceneDesc s = bumpyScene();
+  SceneDesc s = bumpyScene();
+  s.terrain.shadows = false;  // the hits' shading without the terrain's shadow (TerrainShadow tests it)
   const TerrainData data = loadTerrain(s);
   ReferenceRenderer full(s, {}, ReferenceTerrainLod::Full, &data), frame(s, {}, ReferenceTerrainLod::Frame, &data);
   EXPECT_EQ(full.terrainMesh()->triangleCount(), data.lod->fullResolutionTriangles());
