@@ -14,6 +14,9 @@
 //              buffer as it is: xyz = world position minus the lattice origin, w = value. The shader
 //              recovers the integer lattice coordinate as round(latticeFromRel x xyz).
 //   binding 3  writeonly storage buffer vec4 per vertex: rgb = g, a = transmittance to the sun.
+//   binding 4  readonly storage buffer float per vertex: 1 where the sun reaches it past the terrain, 0
+//              in the terrain's shadow (optics/lighting.h sunPastTerrain, computed on the CPU), read
+//              when coarse.w = 1; its sun terms (and a) are multiplied by it.
 // Dispatch: (ceil(vertexCount / 64), 1, 1) groups; above 65535 groups use (65535, ceil(groups / 65535), 1):
 // the vertex index is x + y x (groups in x) x 64. Then a compute->vertex/fragment (or compute->compute)
 // barrier before the volume passes read binding 3.
@@ -31,7 +34,7 @@ layout(std140, set = 0, binding = 0) uniform LightingUniforms {
   vec4 albedo;          // rgb; w = octave contribution b
   ivec4 vertexDims;     // xyz; w = vertex count
   ivec4 counts;         // x = octaves N, y = sky directions K, z = marchSteps, w = escape ring R
-  vec4 coarse;          // x = sky-ray step, y = escape-ray depth cap, z = escape-ray step
+  vec4 coarse;          // x = sky-ray step, y = escape-ray depth cap, z = escape-ray step, w = 1: binding 4
   vec4 escapeU;         // xyz = u: the escape ring is cos(2 pi j/R) u + sin(2 pi j/R) v
   vec4 escapeV;         // xyz = v ((u, v, sun) orthonormal)
 } u;
@@ -43,6 +46,7 @@ struct VolumeVertex {
 };
 layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer Radiance { vec4 radiance[]; };
+layout(std430, set = 0, binding = 4) readonly buffer Visibility { float sunVisible[]; };
 
 const float kMaxDepth = 120.0;  // lighting.h kLightingMaxDepth
 
@@ -129,8 +133,9 @@ void main() {
     octA[n] = octA[n - 1] * u.ambient.w;
   }
 
+  const float visible = u.coarse.w != 0.0 ? sunVisible[v] : 1.0;  // past the terrain
   vec3 g = vec3(0.0);
-  if (any(notEqual(u.sunRadiance.rgb, vec3(0.0)))) g += u.sunRadiance.rgb * octaves(tauS);
+  if (any(notEqual(u.sunRadiance.rgb, vec3(0.0)))) g += visible * u.sunRadiance.rgb * octaves(tauS);
   if (any(notEqual(u.ambient.rgb, vec3(0.0)))) {
     int K = u.counts.y;
     vec3 m = vec3(0.0);
@@ -148,5 +153,5 @@ void main() {
     }
     g += u.ambient.rgb * m;
   }
-  radiance[v] = vec4(g, exp(-tauS));
+  radiance[v] = vec4(g, visible * exp(-tauS));
 }

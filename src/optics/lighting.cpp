@@ -1,6 +1,8 @@
 // Cloud lighting on the CPU (model and march: lighting.h; GPU twin: glsl/radiance.comp).
 #include "optics/lighting.h"
 
+#include "terrain/sun_horizon.h"
+
 #include "core/error.h"
 
 #include <tbb/blocked_range.h>
@@ -286,7 +288,8 @@ glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dve
   // Single scattering only: no escape rays.
   const VertexOctaves oct(pr.oct, pr.oct.n > 1 ? scatterAgain(grid, pr, p, params, tauS) : 0.0);
   glm::dvec3 g(0.0);
-  if (pr.sunTerm != glm::dvec3(0.0)) g += pr.sunTerm * oct.eval(tauS);
+  if (pr.sunTerm != glm::dvec3(0.0))
+    g += sunPastTerrain(params, glm::dvec3(grid.worldFromLattice * glm::dvec4(p, 1.0))) * pr.sunTerm * oct.eval(tauS);
   if (pr.skyTerm != glm::dvec3(0.0)) {
     glm::dvec3 m(0.0);
     if (pr.sky.empty()) {
@@ -302,6 +305,10 @@ glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dve
 }
 
 }  // namespace
+
+double sunPastTerrain(const LightingParams& params, const glm::dvec3& p) {
+  return params.terrainShadow && !params.terrainShadow->lit(p) ? 0.0 : 1.0;
+}
 
 double scatterAgainProbability(const DensityGrid& grid, const glm::dvec3& p, const LightingParams& params) {
   const Prepared pr(grid, params);

@@ -64,6 +64,8 @@
 
 namespace nebel {
 
+struct SunHorizon;
+
 struct LightingParams {
   glm::vec3 sunDirection{0.0f, 1.0f, 0.0f};  // world, towards the sun (normalised here; 0 -> +y)
   glm::vec3 sunRadiance{0.0f};               // color x intensity (E = pi x this); 0 = no sun
@@ -79,7 +81,13 @@ struct LightingParams {
   double octaveExtinction = 0.82;            // a (fitted, docs/lighting.md)
   double octaveContribution = 0.89;          // b (fitted, docs/lighting.md)
   int escapeRing = 6;                        // R: escape directions around the sun's equator (plus +-s)
+  // The terrain's shadow (not owned; null or empty: none): the sun's terms of a vertex the terrain hides
+  // the sun from are 0 (terrain/sun_horizon.h SunHorizon::lit at its world position; the sky's stay).
+  const SunHorizon* terrainShadow = nullptr;
 };
+
+// 1 where the sun reaches world point p past the terrain (params.terrainShadow), 0 in its shadow.
+double sunPastTerrain(const LightingParams& params, const glm::dvec3& p);
 
 // Stop marching beyond this optical depth (see above).
 inline constexpr double kLightingMaxDepth = 120.0;
@@ -140,7 +148,8 @@ struct GpuLightingUniforms {
   glm::ivec4 vertexDims;     // xyz lattice bbox; w = vertex count
   glm::ivec4 counts;         // x = octaves N, y = sky directions K, z = marchSteps, w = escape ring R
   glm::vec4 coarse;          // x = sky step (stepVoxels x skyStepFactor), y = escape-ray depth cap (7),
-                             // z = escape step (stepVoxels x escapeStepFactor), w = 0
+                             // z = escape step (stepVoxels x escapeStepFactor), w = 1 when binding 4
+                             // holds the terrain's visibility of the sun per vertex (RadiancePass)
   glm::vec4 escapeU;         // xyz = u, the escape ring's first axis (world unit, _|_ s); w = 0
   glm::vec4 escapeV;         // xyz = v, its second axis ((u, v, s) orthonormal); w = 0
 };

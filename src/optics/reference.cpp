@@ -155,7 +155,7 @@ ReferenceRenderer::ReferenceRenderer(const SceneDesc& scene, const std::vector<L
       vol.cloud = true;
       vol.cloudK = scene.volumes[v].cloudExtinction;
       vol.albedo = glm::dvec3(scene.volumes[v].albedo);
-      vol.radiance = computeVertexRadiance(m, cloudLighting(scene, scene.volumes[v]));
+      // vol.radiance: lightClouds, once the terrain (its shadow) is known.
     }
     double det = glm::determinant(m.worldFromLattice);
     NEBEL_CHECK(std::isfinite(det) && det != 0.0, "volume {}: singular worldFromLattice (det {})", v, det);
@@ -173,6 +173,7 @@ ReferenceRenderer::ReferenceRenderer(const SceneDesc& scene, const std::vector<L
     }
   }
 
+  if (!scene.terrain.enabled) lightClouds(nullptr);
   const bool haze = scene.haze.enabled && scene.haze.density > 0.0;
   if (!scene.terrain.enabled && !haze) return;
   surfaces_ = std::make_unique<Surfaces>();
@@ -202,8 +203,10 @@ ReferenceRenderer::ReferenceRenderer(const SceneDesc& scene, const std::vector<L
   S.terrain = meshOf(*terrain->lod, scene.terrain.lodRes);
   S.gridShadow = terrainLod == ReferenceTerrainLod::Frame;
   S.gridSpacing = std::max(terrain->lod->gridSpacing().x, terrain->lod->gridSpacing().y);
-  if (S.gridShadow && scene.sun.enabled && scene.terrain.shadows)
-    S.horizon = sunHorizon(*terrain->lod, glm::dvec3(scene.sun.direction));
+  // The grid's sun horizon: the clouds' shadow from the terrain (the renderer's, vertex for vertex), and
+  // with the frame's mesh the terrain's own.
+  if (scene.sun.enabled && scene.terrain.shadows) S.horizon = sunHorizon(*terrain->lod, glm::dvec3(scene.sun.direction));
+  lightClouds(&S.horizon);
   const TerrainMesh& tm = S.terrain;
   const size_t nv = tm.positions.size();
   S.world.resize(nv);
@@ -283,6 +286,16 @@ void ReferenceRenderer::setRadiance(int v, std::vector<glm::vec3> g) {
   NEBEL_CHECK(vol.cloud && g.size() == vol.mesh->values.size(), "volume {}: {} radiance values for {} vertices", v,
               g.size(), vol.mesh->values.size());
   vol.radiance = std::move(g);
+}
+
+void ReferenceRenderer::lightClouds(const SunHorizon* terrainShadow) {
+  for (size_t v = 0; v < volumes_.size(); ++v) {
+    Volume& vol = volumes_[v];
+    if (!vol.cloud) continue;
+    LightingParams lighting = cloudLighting(scene_, scene_.volumes[v]);
+    lighting.terrainShadow = terrainShadow;
+    vol.radiance = computeVertexRadiance(*vol.mesh, lighting);
+  }
 }
 
 const TerrainMesh* ReferenceRenderer::terrainMesh() const {

@@ -98,6 +98,7 @@
 
 namespace nebel {
 
+struct SunHorizon;
 struct TerrainData;
 struct TerrainMesh;
 
@@ -162,6 +163,9 @@ class ReferenceRenderer {
                                double hazeFrom) const;
   // The nearest terrain point with t in [tMin, tMax] (front faces only).
   SurfaceHit terrainHit(const glm::dvec3& eye, const glm::dvec3& dir, double tMin, double tMax) const;
+  // Each `optics: cloud` volume's g per vertex (the CPU twin of the radiance pass), in the terrain's
+  // shadow where given (the grid's sun horizon, as the renderer takes it).
+  void lightClouds(const SunHorizon* terrainShadow);
   // Whether the sun reaches surface point p (unit normal there) past the terrain (its shadow): a ray to
   // the sun against the full-resolution mesh, or with the frame's LOD mesh the grid's sun horizon, as
   // the renderer shades it.

@@ -4,6 +4,7 @@
 #include "core/error.h"
 #include "optics/gpu_layout.h"
 #include "render/gpu_types.h"
+#include "terrain/sun_horizon.h"
 
 #include <algorithm>
 
@@ -69,6 +70,25 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
     vertexCount_ = uint32_t(points);
     latticeDims_ = grid.dims;
   }
+  // The terrain's shadow per vertex (the CPU twin's sunPastTerrain at the same points, so the two agree).
+  std::vector<float> visible;
+  if (lit_ && lighting.terrainShadow && !lighting.terrainShadow->empty()) {
+    visible.resize(vertexCount_);
+    for (uint32_t v = 0; v < vertexCount_; ++v) {
+      glm::dvec3 lattice;
+      if (latticePoints) {
+        const size_t nx = size_t(grid.dims.x), nxy = nx * size_t(grid.dims.y);
+        lattice = glm::dvec3(double(v % nx), double((v % nxy) / nx), double(v / nxy));
+      } else {
+        lattice = glm::dvec3(mesh.vertexLattice[v]);
+      }
+      visible[v] = float(sunPastTerrain(lighting, glm::dvec3(mesh.worldFromLattice * glm::dvec4(lattice, 1.0))));
+    }
+  }
+  const float stand = 1.0f;
+  visibility_ = visible.empty() ? vk::uploadBuffer(ctx_, &stand, sizeof stand, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "sun visibility")
+                                : vk::uploadBuffer(ctx_, visible.data(), visible.size() * sizeof(float),
+                                                   VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "sun visibility");
   radiance_ = vk::Buffer(ctx_, std::max<VkDeviceSize>(VkDeviceSize(vertexCount_) * 16, 16),
                          VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                          false, "radiance");
@@ -88,10 +108,12 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
   densitySampler_ = vk::Sampler(ctx_, VK_FILTER_LINEAR);
   GpuLightingUniforms lu = packLightingUniforms(mesh, lighting);
   lu.vertexDims.w = int(vertexCount_);  // with LOD: every lattice point
+  lu.coarse.w = visible.empty() ? 0.0f : 1.0f;
   lightingUniforms_ = vk::uploadBuffer(ctx_, &lu, sizeof lu, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, "lighting");
   pipeline_ = &ctx_.pipelines().compute("radiance.comp",
                                       {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
-                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
                                       0);
 }
 
@@ -110,7 +132,8 @@ void RadiancePass::record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer me
                    {vk::Descriptor::uniformBuffer(lightingUniforms_.handle()),
                     vk::Descriptor::sampledImage(densitySampler_.handle(), density_.view()),
                     vk::Descriptor::storageBuffer(latticePoints_ ? denseVertices_.handle() : meshVertices),
-                    vk::Descriptor::storageBuffer(radiance_.handle())});
+                    vk::Descriptor::storageBuffer(radiance_.handle()),
+                    vk::Descriptor::storageBuffer(visibility_.handle())});
   uint32_t groups = (vertexCount_ + 63) / 64;
   uint32_t gx = std::min<uint32_t>(std::max(groups, 1u), 65535u), gy = (groups + gx - 1) / gx;
   vkCmdDispatch(cmd, gx, std::max(gy, 1u), 1);

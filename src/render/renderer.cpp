@@ -161,6 +161,7 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     const VolumeDesc& v = scene_.volumes[i];
     const LatticeMesh& mesh = meshes[i];
     LightingParams lighting = cloudLighting(scene_, v);
+    if (terrain_) lighting.terrainShadow = &terrain_->horizon();  // the terrain's shadow on the cloud
     const LightingParams* lit = v.optics == VolumeOptics::Cloud ? &lighting : nullptr;
     glm::dvec3 lo, hi;
     mesh.worldBounds(lo, hi);
