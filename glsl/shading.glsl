@@ -17,17 +17,17 @@ vec3 surfaceRadiance(FrameUniforms f, vec3 albedo, vec3 normal, float sunVisible
 
 vec3 surfaceRadiance(FrameUniforms f, vec3 albedo, vec3 normal) { return surfaceRadiance(f, albedo, normal, 1.0); }
 
-// Whether the sun reaches the camera-relative point `rel` past the terrain (src/terrain/sun_horizon.h:
-// lit where its height is at least the horizon's there; outside the grid, lit), `onSurface` for a
-// point of the terrain itself (its height the grid's there, not the LOD mesh's). `horizon`: the grid's
-// (horizon, height) per grid point (RG32F, S x S, texel (i, j) = grid point (i, j)).
-float sunPastTerrain(FrameUniforms f, sampler2D horizon, vec3 rel, bool onSurface) {
+// Whether the sun reaches the terrain's surface at the camera-relative point `rel` past the terrain
+// (src/terrain/sun_horizon.h SunHorizon::surfaceLit: lit where the grid's height there, not the LOD
+// mesh's, is at least the horizon's; outside the grid, lit). `horizon`: the grid's (horizon, height)
+// per grid point (RG32F, S x S, texel (i, j) = grid point (i, j)).
+float sunPastTerrain(FrameUniforms f, sampler2D horizon, vec3 rel) {
   if (f.terrainShadowParams.z == 0.0) return 1.0;
   const vec2 g = (rel.xz - f.terrainShadow.xy) * f.terrainShadow.zw;  // grid coordinates
   const float last = f.terrainShadowParams.x - 1.0;
   if (any(lessThan(g, vec2(0.0))) || any(greaterThan(g, vec2(last)))) return 1.0;
   const vec2 h = texture(horizon, (g + 0.5) / f.terrainShadowParams.x).rg;
-  return (onSurface ? h.y : rel.y + f.eyeWorld.y) >= h.x ? 1.0 : 0.0;
+  return h.y >= h.x ? 1.0 : 0.0;
 }
 
 #endif

@@ -18,6 +18,6 @@ layout(location = 0) out vec4 outColor;
 
 void main() {
   vec3 albedo = texture(albedoTexture, inAlbedo.xy).rgb;
-  const float sun = sunPastTerrain(frame, sunHorizon, inRelative, true);
+  const float sun = sunPastTerrain(frame, sunHorizon, inRelative);
   outColor = hazedSurface(surfaceRadiance(frame, albedo, normalize(inNormal), sun), inRelative);
 }

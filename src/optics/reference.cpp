@@ -513,6 +513,29 @@ std::vector<std::pair<double, double>> ReferenceRenderer::fogIntervals(size_t k,
   return out;
 }
 
+namespace {
+
+// Moller-Trumbore: where the ray o + t d meets triangle (a, b, c), t and the barycentrics (u, v) of b
+// and c; false where it misses. `frontOnly`: only from the side its counter-clockwise normal faces
+// (det > 0); `edge`: the edges inclusive by this much.
+bool rayTriangle(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c,
+                 bool frontOnly, double edge, double& t, double& u, double& v) {
+  const glm::dvec3 e1 = b - a, e2 = c - a;
+  const glm::dvec3 p = glm::cross(d, e2);
+  const double det = glm::dot(e1, p);
+  if (frontOnly ? !(det > 0.0) : det == 0.0) return false;
+  const glm::dvec3 s = o - a;
+  u = glm::dot(s, p) / det;
+  if (u < -edge || u > 1.0 + edge) return false;
+  const glm::dvec3 q = glm::cross(s, e1);
+  v = glm::dot(d, q) / det;
+  if (v < -edge || u + v > 1.0 + edge) return false;
+  t = glm::dot(e2, q) / det;
+  return true;
+}
+
+}  // namespace
+
 SurfaceHit ReferenceRenderer::terrainHit(const glm::dvec3& eye, const glm::dvec3& dir, double tMin, double tMax) const {
   SurfaceHit out;
   if (!surfaces_ || !surfaces_->hasTerrain) return out;
@@ -520,25 +543,14 @@ SurfaceHit ReferenceRenderer::terrainHit(const glm::dvec3& eye, const glm::dvec3
   const TerrainMesh& m = S.terrain;
   uint32_t best = std::numeric_limits<uint32_t>::max();
   double bestT = 0.0, bestU = 0.0, bestV = 0.0;
-  // Moller-Trumbore, front faces only (det > 0: the ray meets the side the CCW-from-above normal faces,
-  // as the GPU's back-face culling keeps), edges inclusive by 1e-12 so that no ray slips between two
-  // triangles sharing an edge.
+  // Front faces only (the ray meets the side the CCW-from-above normal faces, as the GPU's back-face
+  // culling keeps), edges inclusive by 1e-12 so that no ray slips between two triangles sharing an edge.
   constexpr double kEdge = 1e-12;
   S.triangles.query(eye, dir, tMin, tMax, [&](uint32_t tri, double& tm) {
-    const glm::dvec3& a = S.world[m.indices[3 * size_t(tri)]];
-    const glm::dvec3& b = S.world[m.indices[3 * size_t(tri) + 1]];
-    const glm::dvec3& c = S.world[m.indices[3 * size_t(tri) + 2]];
-    const glm::dvec3 e1 = b - a, e2 = c - a;
-    const glm::dvec3 p = glm::cross(dir, e2);
-    const double det = glm::dot(e1, p);
-    if (!(det > 0.0)) return;
-    const glm::dvec3 s = eye - a;
-    const double u = glm::dot(s, p) / det;
-    if (u < -kEdge || u > 1.0 + kEdge) return;
-    const glm::dvec3 q = glm::cross(s, e1);
-    const double v = glm::dot(dir, q) / det;
-    if (v < -kEdge || u + v > 1.0 + kEdge) return;
-    const double t = glm::dot(e2, q) / det;
+    double t = 0.0, u = 0.0, v = 0.0;
+    if (!rayTriangle(eye, dir, S.world[m.indices[3 * size_t(tri)]], S.world[m.indices[3 * size_t(tri) + 1]],
+                     S.world[m.indices[3 * size_t(tri) + 2]], true, kEdge, t, u, v))
+      return;
     if (t < tMin || t > tm) return;
     if (best != std::numeric_limits<uint32_t>::max() && t >= bestT) return;
     best = tri, bestT = t, bestU = u, bestV = v;
@@ -595,21 +607,11 @@ bool ReferenceRenderer::sunPastTerrain(const glm::dvec3& p, const glm::dvec3& no
   const TerrainMesh& m = S.terrain;
   S.triangles.query(origin, toSun, 0.0, std::numeric_limits<double>::infinity(), [&](uint32_t tri, double& tm) {
     if (blocked) return;
-    const glm::dvec3& a = S.world[m.indices[3 * size_t(tri)]];
-    const glm::dvec3& b = S.world[m.indices[3 * size_t(tri) + 1]];
-    const glm::dvec3& c = S.world[m.indices[3 * size_t(tri) + 2]];
-    const glm::dvec3 e1 = b - a, e2 = c - a;
-    const glm::dvec3 q = glm::cross(toSun, e2);
-    const double det = glm::dot(e1, q);
-    if (det == 0.0) return;
-    const glm::dvec3 s = origin - a;
-    const double u = glm::dot(s, q) / det;
-    if (u < 0.0 || u > 1.0) return;
-    const glm::dvec3 r = glm::cross(s, e1);
-    const double v = glm::dot(toSun, r) / det;
-    if (v < 0.0 || u + v > 1.0) return;
-    const double t = glm::dot(e2, r) / det;
-    if (t > eps) blocked = true, tm = -1.0;  // any hit: prune the rest of the query
+    double t = 0.0, u = 0.0, v = 0.0;  // either face blocks the sun
+    if (rayTriangle(origin, toSun, S.world[m.indices[3 * size_t(tri)]], S.world[m.indices[3 * size_t(tri) + 1]],
+                    S.world[m.indices[3 * size_t(tri) + 2]], false, 0.0, t, u, v) &&
+        t > eps)
+      blocked = true, tm = -1.0;  // any hit: prune the rest of the query
   });
   return !blocked;
 }

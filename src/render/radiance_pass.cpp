@@ -48,6 +48,9 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
   gMax_ = std::max(radianceUpperBound(lighting), 1e-6);
   rhoMax_ = cloudK_ * std::max<double>(whole.maxValue(), 1e-30);
   DensityGrid grid = denseGridOf(whole);  // the shadows of every slab
+  // The terrain's shadow per vertex (the CPU twin's sunPastTerrain at the same points, so the two agree).
+  const bool shadowed = lit_ && lighting.terrainShadow && !lighting.terrainShadow->empty();
+  std::vector<float> visible;
   if (latticePoints) {
     // The hierarchy's tets have lattice points for vertices: g at every point of the grid.
     size_t points = grid.values.size(), range = ctx_.properties.limits.maxStorageBufferRange;
@@ -57,38 +60,28 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
            "{} bytes)",
            label, points, range / sizeof(gpu::VolumeVertex), range);
     std::vector<gpu::VolumeVertex> dense(lit_ ? points : 0);
+    visible.resize(shadowed ? points : 0);
     for (int z = 0; lit_ && z < grid.dims.z; ++z)
       for (int y = 0; y < grid.dims.y; ++y)
         for (int x = 0; x < grid.dims.x; ++x) {
           size_t i = size_t(x) + size_t(grid.dims.x) * (size_t(y) + size_t(grid.dims.y) * size_t(z));
-          glm::dvec3 w = glm::dvec3(mesh.worldFromLattice * glm::dvec4(x, y, z, 1.0)) - originWorld;
-          dense[i].positionValue = glm::vec4(glm::vec3(w), grid.values[i]);
+          const glm::dvec3 world(mesh.worldFromLattice * glm::dvec4(x, y, z, 1.0));
+          dense[i].positionValue = glm::vec4(glm::vec3(world - originWorld), grid.values[i]);
+          if (shadowed) visible[i] = float(sunPastTerrain(lighting, world));
         }
     if (lit_)
       denseVertices_ = vk::uploadBuffer(ctx_, dense.data(), dense.size() * sizeof(gpu::VolumeVertex),
                                         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "dense vertices");
     vertexCount_ = uint32_t(points);
     latticeDims_ = grid.dims;
-  }
-  // The terrain's shadow per vertex (the CPU twin's sunPastTerrain at the same points, so the two agree).
-  std::vector<float> visible;
-  if (lit_ && lighting.terrainShadow && !lighting.terrainShadow->empty()) {
+  } else if (shadowed) {
     visible.resize(vertexCount_);
-    for (uint32_t v = 0; v < vertexCount_; ++v) {
-      glm::dvec3 lattice;
-      if (latticePoints) {
-        const size_t nx = size_t(grid.dims.x), nxy = nx * size_t(grid.dims.y);
-        lattice = glm::dvec3(double(v % nx), double((v % nxy) / nx), double(v / nxy));
-      } else {
-        lattice = glm::dvec3(mesh.vertexLattice[v]);
-      }
-      visible[v] = float(sunPastTerrain(lighting, glm::dvec3(mesh.worldFromLattice * glm::dvec4(lattice, 1.0))));
-    }
+    for (uint32_t v = 0; v < vertexCount_; ++v)
+      visible[v] = float(sunPastTerrain(lighting, glm::dvec3(mesh.worldFromLattice * glm::dvec4(glm::dvec3(mesh.vertexLattice[v]), 1.0))));
   }
-  const float stand = 1.0f;
-  visibility_ = visible.empty() ? vk::uploadBuffer(ctx_, &stand, sizeof stand, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "sun visibility")
-                                : vk::uploadBuffer(ctx_, visible.data(), visible.size() * sizeof(float),
-                                                   VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "sun visibility");
+  const float none = 1.0f;  // a stand-in, never read (coarse.w 0)
+  visibility_ = vk::uploadBuffer(ctx_, visible.empty() ? &none : visible.data(), std::max<size_t>(visible.size(), 1) * sizeof(float),
+                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "sun visibility");
   radiance_ = vk::Buffer(ctx_, std::max<VkDeviceSize>(VkDeviceSize(vertexCount_) * 16, 16),
                          VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                          false, "radiance");
