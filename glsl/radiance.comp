@@ -14,9 +14,10 @@
 //              buffer as it is: xyz = world position minus the lattice origin, w = value. The shader
 //              recovers the integer lattice coordinate as round(latticeFromRel x xyz).
 //   binding 3  writeonly storage buffer vec4 per vertex: rgb = g, a = transmittance to the sun.
-//   binding 4  readonly storage buffer float per vertex: 1 where the sun reaches it past the terrain, 0
-//              in the terrain's shadow (optics/lighting.h sunPastTerrain, computed on the CPU), read
-//              when coarse.w = 1; its sun terms (and a) are multiplied by it.
+//   binding 4  readonly storage buffer float per vertex: the optical depth between it and the sun outside
+//              the cloud's own lattice (optics/lighting.h sunDepthOutside, computed on the CPU: the other
+//              volumes' shadow maps, 1e30 in the terrain's shadow), read when coarse.w = 1; it adds to
+//              the march's tau_s in the sun's terms (and in a).
 // Dispatch: (ceil(vertexCount / 64), 1, 1) groups; above 65535 groups use (65535, ceil(groups / 65535), 1):
 // the vertex index is x + y x (groups in x) x 64. Then a compute->vertex/fragment (or compute->compute)
 // barrier before the volume passes read binding 3.
@@ -46,7 +47,7 @@ struct VolumeVertex {
 };
 layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer Radiance { vec4 radiance[]; };
-layout(std430, set = 0, binding = 4) readonly buffer Visibility { float sunVisible[]; };
+layout(std430, set = 0, binding = 4) readonly buffer Outside { float sunDepthOutside[]; };
 
 const float kMaxDepth = 120.0;  // lighting.h kLightingMaxDepth
 
@@ -55,10 +56,9 @@ float march(vec3 p, vec3 dirWorld, float stepVoxels, float maxDepth) {
   vec3 d = mat3(u.latticeFromRel) * dirWorld;  // lattice units per metre
   vec3 hi = vec3(u.vertexDims.xyz - 1);
   float tExit = 3.0e38;
-  float dmax = 0.0;
+  const float dmax = max(abs(d.x), max(abs(d.y), abs(d.z)));
   for (int a = 0; a < 3; ++a) {
-    float da = d[a];
-    dmax = max(dmax, abs(da));
+    const float da = abs(d[a]) > 1e-5 * dmax ? d[a] : 0.0;  // lighting.cpp: all but parallel: no clip
     if (da > 0.0) tExit = min(tExit, (hi[a] - p[a]) / da);
     else if (da < 0.0) tExit = min(tExit, -p[a] / da);
   }
@@ -133,9 +133,9 @@ void main() {
     octA[n] = octA[n - 1] * u.ambient.w;
   }
 
-  const float visible = u.coarse.w != 0.0 ? sunVisible[v] : 1.0;  // past the terrain
+  const float tauSun = tauS + (u.coarse.w != 0.0 ? sunDepthOutside[v] : 0.0);  // the terrain, the other volumes
   vec3 g = vec3(0.0);
-  if (any(notEqual(u.sunRadiance.rgb, vec3(0.0)))) g += visible * u.sunRadiance.rgb * octaves(tauS);
+  if (any(notEqual(u.sunRadiance.rgb, vec3(0.0)))) g += u.sunRadiance.rgb * octaves(tauSun);
   if (any(notEqual(u.ambient.rgb, vec3(0.0)))) {
     int K = u.counts.y;
     vec3 m = vec3(0.0);
@@ -153,5 +153,5 @@ void main() {
     }
     g += u.ambient.rgb * m;
   }
-  radiance[v] = vec4(g, visible * exp(-tauS));
+  radiance[v] = vec4(g, exp(-tauSun));
 }

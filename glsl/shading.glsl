@@ -30,4 +30,29 @@ float sunPastTerrain(FrameUniforms f, sampler2D horizon, vec3 rel) {
   return h.y >= h.x ? 1.0 : 0.0;
 }
 
+// The optical depth between the camera-relative point `rel` and the sun through the volumes
+// (src/optics/volume_shadow.h VolumeShadowMap::opticalDepth, per map): `maps` holds map m in the
+// slices [m (K + 2), (m + 1) (K + 2)) (K = slices, res x res columns each): its columns' t_in and t_out,
+// then tau at the K depths between them; the rows give the column coordinates (a, b) and the depth t.
+float volumeShadowDepth(FrameUniforms f, sampler3D maps, vec3 rel) {
+  const int count = int(f.volumeShadowParams.x);
+  if (count == 0) return 0.0;
+  const float res = f.volumeShadowParams.y, K = f.volumeShadowParams.z, last = res - 1.0;
+  const float depth = (K + 2.0) * float(count);
+  const vec4 p = vec4(rel, 1.0);
+  float tau = 0.0;
+  for (int m = 0; m < count; ++m) {
+    const vec3 c = vec3(dot(f.volumeShadowRows[3 * m], p), dot(f.volumeShadowRows[3 * m + 1], p),
+                        dot(f.volumeShadowRows[3 * m + 2], p));
+    if (any(lessThan(c.xy, vec2(0.0))) || any(greaterThan(c.xy, vec2(last)))) continue;
+    const vec2 xy = (c.xy + 0.5) / res;
+    const float block = float(m) * (K + 2.0);
+    const float tIn = texture(maps, vec3(xy, (block + 0.5) / depth)).r;
+    const float tOut = texture(maps, vec3(xy, (block + 1.5) / depth)).r;
+    const float g = tOut > tIn ? clamp((c.z - tIn) / (tOut - tIn), 0.0, 1.0) : (c.z >= tIn ? 1.0 : 0.0);
+    tau += texture(maps, vec3(xy, (block + 2.5 + g * (K - 1.0)) / depth)).r;
+  }
+  return tau;
+}
+
 #endif

@@ -16,6 +16,9 @@ using uint = uint32_t;
 using ivec4 = glm::ivec4;
 #endif
 
+// The most volumes whose shadow the terrain and the ground receive (optics/volume_shadow.h).
+#define NEBEL_MAX_SHADOW_MAPS 8
+
 // Per-frame constants. All positions the GPU sees are camera-relative (world minus eye), so a scene far
 // from the origin keeps float precision.
 struct FrameUniforms {
@@ -46,6 +49,11 @@ struct FrameUniforms {
   // size S, z = 1 when on.
   vec4 terrainShadow;
   vec4 terrainShadowParams;
+  // The volumes' shadow (src/optics/volume_shadow.h, glsl/shading.glsl volumeShadowDepth): x the maps
+  // (0: none), y columns a side (res), z slices a map; rows 3m..3m+2: map m's coordinates
+  // (column a, column b, depth t in metres) of a camera-relative point p as dot(row, vec4(p, 1)).
+  vec4 volumeShadowParams;
+  vec4 volumeShadowRows[3 * NEBEL_MAX_SHADOW_MAPS];
 };
 
 // FrameUniforms.layer.x: the frame (0), or one of the opaque pass's render layers.

@@ -15,6 +15,7 @@
 #include "core/tonemap.h"
 #include "core/version.h"
 #include "optics/reference.h"
+#include "optics/volume_shadow.h"
 #include "render/renderer.h"
 #include "render/volume_renderer.h"
 #include "terrain/geotiff.h"
@@ -220,6 +221,10 @@ nlohmann::ordered_json renderStats(const vk::Context& ctx, const Renderer& rende
   j["bytes_per_tet"] = meshTets ? double(renderer.volumeGpuBytes()) / double(meshTets) : 0.0;
   j["cpu_mesh_bytes_per_tet"] = meshTets ? double(meshBytes) / double(meshTets) : 0.0;
   j["volume_gpu_bytes"] = renderer.volumeGpuBytes();
+  // The volumes' shadow maps (optics/volume_shadow.h): how many, their bytes and their build (CPU, once).
+  j["volume_shadow_maps"] = renderer.volumeShadows().maps.size();
+  j["volume_shadow_bytes"] = renderer.volumeShadows().bytes();
+  j["volume_shadow_ms"] = renderer.volumeShadowMs();
   // What the scene made on the device: pre-integration tables, and the device memory held after the
   // frames (Buffer and Image allocations, total and by allocation name).
   std::set<VkImage> tables;  // volumes alike share one
@@ -701,6 +706,15 @@ std::vector<BenchSetting> benchSettings(const SceneDesc& scene) {
       for (int n : {1, 4, 8, 16, 32, 64})
         if (n != scene.quality.overlapSlices)
           out.push_back({fmt::format("overlap_slices={}", n), {fmt::format("quality.overlap_slices={}", n)}});
+    // The volumes' shadow maps (a row only where the scene has them): columns a side, and off.
+    if (sceneHasVolumeShadows(scene)) {
+      for (int n : {0, 64, 128, 512})
+        if (n != scene.quality.shadowMap)
+          out.push_back({fmt::format("shadow_map={}", n), {fmt::format("quality.shadow_map={}", n)}});
+      for (int n : {8, 64})
+        if (n != scene.quality.shadowSlices)
+          out.push_back({fmt::format("shadow_slices={}", n), {fmt::format("quality.shadow_slices={}", n)}});
+    }
   }
   if (scene.terrain.enabled) {
     std::vector<std::string> finer = {

@@ -455,6 +455,9 @@ void readQuality(const Reader& r, QualityDesc& q) {
   q.brickSize = int(r.integer("brick_size", q.brickSize, 2, 64));
   q.brickLodPixels = r.numberIn("brick_lod", q.brickLodPixels, 0.0, 1e6, false, false);
   q.overlapSlices = int(r.integer("overlap_slices", q.overlapSlices, 1, 256));
+  q.shadowMap = int(r.integer("shadow_map", q.shadowMap, 0, 4096));
+  if (q.shadowMap == 1) r.invalid("shadow_map", "must be 0 (no volume shadows) or at least 2 columns a side");
+  q.shadowSlices = int(r.integer("shadow_slices", q.shadowSlices, 2, 256));
   if (r.has("preint_table")) {
     glm::dvec3 t = r.vector<3>("preint_table", glm::dvec3(q.preintTable));
     for (int i = 0; i < 3; ++i)
@@ -800,7 +803,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
   if (root.has("quality"))
     readQuality(child(root, "quality",
                       {"preint_table", "primitive", "lod_error", "preint_precision", "preint_l_axis", "sort_key", "brick_size",
-                       "brick_lod", "overlap_slices"}),
+                       "brick_lod", "overlap_slices", "shadow_map", "shadow_slices"}),
                 scene.quality);
   return scene;
 }

@@ -288,6 +288,10 @@ struct QualityDesc {
   // interleaved, once per depth slice of their overlap, in alternating order (src/render/renderer.cpp
   // overlappingMedia): the slices across it.
   int overlapSlices = 32;
+  // The volumes' shadow (optics/volume_shadow.h): each lit volume's sun-space map of optical depth,
+  // shadowMap x shadowMap columns and shadowSlices planes along the sun; 0 = no volume casts a shadow.
+  int shadowMap = 256;
+  int shadowSlices = 32;
 };
 
 struct SceneDesc {

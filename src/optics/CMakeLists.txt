@@ -6,5 +6,6 @@ add_library(nebel_optics STATIC
   reference.cpp
   bvh.cpp
   lighting.cpp
+  volume_shadow.cpp
 )
 target_link_libraries(nebel_optics PUBLIC nebel_core nebel_volume nebel_terrain PRIVATE TBB::tbb)

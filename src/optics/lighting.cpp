@@ -1,6 +1,7 @@
 // Cloud lighting on the CPU (model and march: lighting.h; GPU twin: glsl/radiance.comp).
 #include "optics/lighting.h"
 
+#include "optics/volume_shadow.h"
 #include "terrain/sun_horizon.h"
 
 #include "core/error.h"
@@ -54,6 +55,8 @@ struct VertexOctaves {
   }
 };
 
+}  // namespace
+
 // Frisvad, "Building an Orthonormal Basis from a 3D Unit Vector Without Normalization", JGT 16(3), 2012,
 // with y (up) as the pole: (u, v, s) orthonormal, continuous in s except near s = -y (a sun straight
 // below), where a fixed basis takes over.
@@ -68,7 +71,6 @@ void orthonormalBasis(const glm::dvec3& s, glm::dvec3& u, glm::dvec3& v) {
   v = glm::dvec3(b, -s.z, 1.0 - s.z * s.z * a);
 }
 
-}  // namespace
 
 LightingParams lightingFromScene(const SceneDesc& scene, double extinctionPerDensity) {
   LightingParams p;
@@ -179,11 +181,13 @@ double march(const DensityGrid& grid, const FastSampler& sampler, const glm::dma
              double maxDepth) {
   const glm::dvec3 d = latticeFromWorld * dirWorld;  // lattice units per metre
   // Clip to the bbox [0, dims - 1]: exit parameter (metres).
+  // An axis the ray all but parallels (below 1e-5 of the largest component: a sun a rounding off the
+  // vertical, the escape ring's float directions on the GPU) does not clip it: a vertex on the box's
+  // face there keeps its ray inside (it drifts 1e-5 of a voxel per voxel across it: the clamped sample).
   double tExit = std::numeric_limits<double>::infinity();
-  double dmax = 0.0;
+  const double dmax = std::max({std::abs(d.x), std::abs(d.y), std::abs(d.z)});
   for (int a = 0; a < 3; ++a) {
-    const double da = d[a];
-    dmax = std::max(dmax, std::abs(da));
+    const double da = std::abs(d[a]) > 1e-5 * dmax ? d[a] : 0.0;
     if (da > 0.0) tExit = std::min(tExit, (double(grid.dims[a] - 1) - p[a]) / da);
     else if (da < 0.0) tExit = std::min(tExit, -p[a] / da);
   }
@@ -288,8 +292,11 @@ glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dve
   // Single scattering only: no escape rays.
   const VertexOctaves oct(pr.oct, pr.oct.n > 1 ? scatterAgain(grid, pr, p, params, tauS) : 0.0);
   glm::dvec3 g(0.0);
-  if (pr.sunTerm != glm::dvec3(0.0))
-    g += sunPastTerrain(params, glm::dvec3(grid.worldFromLattice * glm::dvec4(p, 1.0))) * pr.sunTerm * oct.eval(tauS);
+  if (pr.sunTerm != glm::dvec3(0.0)) {
+    // The sum in float, as the shader adds its float binding 4.
+    const float outside = float(sunDepthOutside(params, glm::dvec3(grid.worldFromLattice * glm::dvec4(p, 1.0))));
+    g += pr.sunTerm * oct.eval(double(float(tauS) + outside));
+  }
   if (pr.skyTerm != glm::dvec3(0.0)) {
     glm::dvec3 m(0.0);
     if (pr.sky.empty()) {
@@ -306,8 +313,17 @@ glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dve
 
 }  // namespace
 
-double sunPastTerrain(const LightingParams& params, const glm::dvec3& p) {
-  return params.terrainShadow && !params.terrainShadow->lit(p) ? 0.0 : 1.0;
+double sunDepthOutside(const LightingParams& params, const glm::dvec3& p) {
+  if (params.terrainShadow && !params.terrainShadow->lit(p)) return kBehindTerrain;
+  return params.volumeShadows ? params.volumeShadows->opticalDepth(p, params.shadowSelf) : 0.0;
+}
+
+bool hasSunDepthOutside(const LightingParams& params) {
+  if (params.terrainShadow && !params.terrainShadow->empty()) return true;
+  if (!params.volumeShadows) return false;
+  for (int v : params.volumeShadows->volume)
+    if (v != params.shadowSelf) return true;
+  return false;
 }
 
 double scatterAgainProbability(const DensityGrid& grid, const glm::dvec3& p, const LightingParams& params) {

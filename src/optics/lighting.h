@@ -65,6 +65,7 @@
 namespace nebel {
 
 struct SunHorizon;
+struct VolumeShadows;
 
 struct LightingParams {
   glm::vec3 sunDirection{0.0f, 1.0f, 0.0f};  // world, towards the sun (normalised here; 0 -> +y)
@@ -84,10 +85,20 @@ struct LightingParams {
   // The terrain's shadow (not owned; null or empty: none): the sun's terms of a vertex the terrain hides
   // the sun from are 0 (terrain/sun_horizon.h SunHorizon::lit at its world position; the sky's stay).
   const SunHorizon* terrainShadow = nullptr;
+  // The other volumes' shadow (not owned; null: none): their optical depth towards the sun
+  // (optics/volume_shadow.h) at a vertex adds to its own tau_s in the sun's terms (M(tau_s + outside):
+  // the octaves see the other cloud as more of the medium on the sun's path; W stays the cloud's own).
+  const VolumeShadows* volumeShadows = nullptr;
+  int shadowSelf = -1;  // the scene volume lit: its own map is not counted (its march is)
 };
 
-// 1 where the sun reaches world point p past the terrain (params.terrainShadow), 0 in its shadow.
-double sunPastTerrain(const LightingParams& params, const glm::dvec3& p);
+// Optical depth between world point p and the sun outside the lit volume's own lattice: the other
+// volumes' (params.volumeShadows), or kBehindTerrain where the terrain hides the sun
+// (params.terrainShadow). radiance.comp's binding 4 holds it per vertex.
+inline constexpr double kBehindTerrain = 1e30;
+double sunDepthOutside(const LightingParams& params, const glm::dvec3& p);
+// Whether params has anything sunDepthOutside would not give 0 for.
+bool hasSunDepthOutside(const LightingParams& params);
 
 // Stop marching beyond this optical depth (see above).
 inline constexpr double kLightingMaxDepth = 120.0;
@@ -121,6 +132,10 @@ DensityGrid denseGridOf(const LatticeMesh& mesh);
 double marchOpticalDepth(const DensityGrid& grid, const glm::dmat3& latticeFromWorld, const glm::dvec3& p,
                          const glm::dvec3& dirWorld, const LightingParams& params, double maxDepth = kLightingMaxDepth);
 
+// Frisvad's orthonormal basis (u, v, s) of the unit vector s with +y as its pole (JGT 16(3), 2012):
+// continuous in s except near s = -y, where a fixed basis takes over.
+void orthonormalBasis(const glm::dvec3& s, glm::dvec3& u, glm::dvec3& v);
+
 // The K upward directions (world) of the sky estimate.
 std::vector<glm::dvec3> skyDirections(int k);
 // The escape directions (world) for the sun direction s: +s, -s, then the ring of `ring` around s.
@@ -149,7 +164,7 @@ struct GpuLightingUniforms {
   glm::ivec4 counts;         // x = octaves N, y = sky directions K, z = marchSteps, w = escape ring R
   glm::vec4 coarse;          // x = sky step (stepVoxels x skyStepFactor), y = escape-ray depth cap (7),
                              // z = escape step (stepVoxels x escapeStepFactor), w = 1 when binding 4
-                             // holds the terrain's visibility of the sun per vertex (RadiancePass)
+                             // holds sunDepthOutside per vertex (RadiancePass)
   glm::vec4 escapeU;         // xyz = u, the escape ring's first axis (world unit, _|_ s); w = 0
   glm::vec4 escapeV;         // xyz = v, its second axis ((u, v, s) orthonormal); w = 0
 };

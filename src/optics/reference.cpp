@@ -173,6 +173,7 @@ ReferenceRenderer::ReferenceRenderer(const SceneDesc& scene, const std::vector<L
     }
   }
 
+  volumeShadows_ = buildVolumeShadows(scene, meshes, kMaxVolumeShadowMaps);
   if (!scene.terrain.enabled) lightClouds(nullptr);
   const bool haze = scene.haze.enabled && scene.haze.density > 0.0;
   if (!scene.terrain.enabled && !haze) return;
@@ -294,6 +295,8 @@ void ReferenceRenderer::lightClouds(const SunHorizon* terrainShadow) {
     if (!vol.cloud) continue;
     LightingParams lighting = cloudLighting(scene_, scene_.volumes[v]);
     lighting.terrainShadow = terrainShadow;
+    lighting.volumeShadows = &volumeShadows_;
+    lighting.shadowSelf = int(v);
     vol.radiance = computeVertexRadiance(*vol.mesh, lighting);
   }
 }
@@ -582,8 +585,42 @@ SurfaceHit ReferenceRenderer::terrainHit(const glm::dvec3& eye, const glm::dvec3
     out.albedo = (1 - fy) * ((1 - fx) * texel(x0, y0) + fx * texel(x0 + 1, y0)) +
                  fy * ((1 - fx) * texel(x0, y0 + 1) + fx * texel(x0 + 1, y0 + 1));
   }
-  out.radiance = surfaceRadiance(scene_, out.albedo, out.normal, sunPastTerrain(eye + bestT * dir, out.normal) ? 1.0 : 0.0);
+  const glm::dvec3 p = eye + bestT * dir;
+  out.radiance = surfaceRadiance(scene_, out.albedo, out.normal, sunPastTerrain(p, out.normal) ? sunThroughVolumes(p) : 0.0);
   return out;
+}
+
+double ReferenceRenderer::sunThroughVolumes(const glm::dvec3& p) const {
+  if (volumeShadows_.empty()) return 1.0;
+  const glm::dvec3 toSun = glm::normalize(glm::dvec3(scene_.sun.direction));
+  std::vector<Piece> pieces;
+  double tau = 0.0;
+  for (int v : volumeShadows_.volume) {
+    const Volume& vol = volumes_[size_t(v)];
+    pieces.clear();
+    volumePieces(v, p, toSun, 0.0, std::numeric_limits<double>::max(), pieces);
+    for (const Piece& q : pieces) {
+      const double len = q.t1 - q.t0;  // metres: toSun is a unit vector
+      if (!(len > 0.0)) continue;
+      if (vol.cloud) {
+        tau += vol.cloudK * 0.5 * (std::max(q.s0, 0.0) + std::max(q.s1, 0.0)) * len;
+        continue;
+      }
+      // rho(s) is piecewise linear in s, s linear along the piece: exact between the knots it crosses.
+      const TransferScalar& a = scene_.volumes[size_t(v)].absorption;
+      std::vector<double> cuts{0.0, 1.0};
+      for (float k : a.knots) {
+        const double f = (double(k) - q.s0) / (q.s1 - q.s0);
+        if (f > 0.0 && f < 1.0) cuts.push_back(f);
+      }
+      std::sort(cuts.begin(), cuts.end());
+      for (size_t c = 0; c + 1 < cuts.size(); ++c) {
+        const double sa = q.s0 + cuts[c] * (q.s1 - q.s0), sb = q.s0 + cuts[c + 1] * (q.s1 - q.s0);
+        tau += 0.5 * (std::max(0.0, double(a.eval(float(sa)))) + std::max(0.0, double(a.eval(float(sb))))) * (cuts[c + 1] - cuts[c]) * len;
+      }
+    }
+  }
+  return std::exp(-tau);
 }
 
 bool ReferenceRenderer::sunPastTerrain(const glm::dvec3& p, const glm::dvec3& normal) const {
@@ -830,7 +867,7 @@ glm::dvec4 ReferenceRenderer::tracePixel(const Camera& camera, double x, double 
     tEnd = hit;
     surface = true;
     glm::dvec3 p = camera.eye + hit * dir;
-    behind = glm::dvec3(groundRadiance(scene_, p.x, p.z));
+    behind = glm::dvec3(groundRadiance(scene_, p.x, p.z, sunThroughVolumes(p)));
   }
   const SurfaceHit t = terrainHit(camera.eye, dir, nearT, tEnd);
   if (t.t >= 0.0 && (!surface || t.t < tEnd)) {

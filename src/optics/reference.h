@@ -87,6 +87,7 @@
 #include "core/progress.h"
 #include "core/scene.h"
 #include "optics/segment.h"
+#include "optics/volume_shadow.h"
 #include "volume/lattice_mesh.h"
 
 #include <glm/glm.hpp>
@@ -170,6 +171,10 @@ class ReferenceRenderer {
   // the sun against the full-resolution mesh, or with the frame's LOD mesh the grid's sun horizon, as
   // the renderer shades it.
   bool sunPastTerrain(const glm::dvec3& p, const glm::dvec3& normal) const;
+  // The sun's transmittance from point p through the volumes that cast a shadow (the renderer's:
+  // optics/volume_shadow.h), exactly: the optical depth of each one's tets along the ray to the sun
+  // (the GPU samples their sun-space maps). 1 where the scene has no volume shadows.
+  double sunThroughVolumes(const glm::dvec3& p) const;
   // The mesh terrainHit intersects (null without terrain), and fog layer k's (the ground fog first,
   // then fog.layers: the scene's order) with its union's intervals along a ray within [t0, t1].
   const TerrainMesh* terrainMesh() const;
@@ -221,6 +226,7 @@ class ReferenceRenderer {
 
   const SceneDesc& scene_;
   std::vector<Volume> volumes_;
+  VolumeShadows volumeShadows_;  // the maps the clouds' lighting sees the other volumes through
   std::unique_ptr<Surfaces> surfaces_;
   bool leafDiagonals_ = false;
   double maxSubDepth_ = 0.25, maxHazeStep_ = 0.25;

@@ -12,7 +12,7 @@ glm::vec3 skyRadiance(const SceneDesc& scene, const glm::vec3& dir) {
   return scene.sky.horizon + t * (scene.sky.zenith - scene.sky.horizon);
 }
 
-glm::vec3 groundRadiance(const SceneDesc& scene, double worldX, double worldZ) {
+glm::vec3 groundRadiance(const SceneDesc& scene, double worldX, double worldZ, double sunVisible) {
   glm::vec3 albedo = scene.ground.albedo;
   if (scene.ground.checkerMetres > 0.0) {
     long long ix = (long long)std::floor(worldX / scene.ground.checkerMetres);
@@ -20,7 +20,8 @@ glm::vec3 groundRadiance(const SceneDesc& scene, double worldX, double worldZ) {
     if ((ix + iz) & 1) albedo *= 0.6f;
   }
   glm::vec3 irradiance = scene.ambient;
-  if (scene.sun.enabled) irradiance += scene.sun.color * scene.sun.intensity * std::max(0.0f, scene.sun.direction.y);
+  if (scene.sun.enabled)
+    irradiance += float(sunVisible) * (scene.sun.color * scene.sun.intensity) * std::max(0.0f, scene.sun.direction.y);
   return albedo * irradiance;
 }
 

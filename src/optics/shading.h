@@ -12,8 +12,8 @@ namespace nebel {
 glm::vec3 skyRadiance(const SceneDesc& scene, const glm::vec3& dir);
 
 // Radiance leaving the ground plane at world point (x, z) towards the camera (Lambertian: albedo x
-// (sun radiance x cos + ambient)).
-glm::vec3 groundRadiance(const SceneDesc& scene, double worldX, double worldZ);
+// (sun radiance x cos + ambient)); `sunVisible` the sun's transmittance to it (the volumes' shadow).
+glm::vec3 groundRadiance(const SceneDesc& scene, double worldX, double worldZ, double sunVisible = 1.0);
 
 // glsl/shading.glsl surfaceRadiance in double: albedo x (ambient + sun radiance x max(n.l, 0)), the sun's
 // radiance color x intensity as the frame uniforms hold it (a float product); `normal` unit;

@@ -10,4 +10,4 @@ add_library(nebel_render STATIC
   terrain_renderer.cpp
   radix_sort.cpp
 )
-target_link_libraries(nebel_render PUBLIC nebel_vk nebel_core nebel_volume nebel_optics nebel_terrain PRIVATE nebel_shaders)
+target_link_libraries(nebel_render PUBLIC nebel_vk nebel_core nebel_volume nebel_optics nebel_terrain PRIVATE nebel_shaders TBB::tbb)

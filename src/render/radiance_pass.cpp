@@ -6,6 +6,9 @@
 #include "render/gpu_types.h"
 #include "terrain/sun_horizon.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 
 namespace nebel {
@@ -48,9 +51,10 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
   gMax_ = std::max(radianceUpperBound(lighting), 1e-6);
   rhoMax_ = cloudK_ * std::max<double>(whole.maxValue(), 1e-30);
   DensityGrid grid = denseGridOf(whole);  // the shadows of every slab
-  // The terrain's shadow per vertex (the CPU twin's sunPastTerrain at the same points, so the two agree).
-  const bool shadowed = lit_ && lighting.terrainShadow && !lighting.terrainShadow->empty();
-  std::vector<float> visible;
+  // The terrain's shadow and the other volumes' depth towards the sun per vertex (the CPU twin's
+  // sunDepthOutside at the same points, so the two agree).
+  const bool shadowed = lit_ && lighting.sunRadiance != glm::vec3(0.0f) && hasSunDepthOutside(lighting);
+  std::vector<float> outside;
   if (latticePoints) {
     // The hierarchy's tets have lattice points for vertices: g at every point of the grid.
     size_t points = grid.values.size(), range = ctx_.properties.limits.maxStorageBufferRange;
@@ -60,28 +64,32 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
            "{} bytes)",
            label, points, range / sizeof(gpu::VolumeVertex), range);
     std::vector<gpu::VolumeVertex> dense(lit_ ? points : 0);
-    visible.resize(shadowed ? points : 0);
-    for (int z = 0; lit_ && z < grid.dims.z; ++z)
-      for (int y = 0; y < grid.dims.y; ++y)
-        for (int x = 0; x < grid.dims.x; ++x) {
-          size_t i = size_t(x) + size_t(grid.dims.x) * (size_t(y) + size_t(grid.dims.y) * size_t(z));
-          const glm::dvec3 world(mesh.worldFromLattice * glm::dvec4(x, y, z, 1.0));
-          dense[i].positionValue = glm::vec4(glm::vec3(world - originWorld), grid.values[i]);
-          if (shadowed) visible[i] = float(sunPastTerrain(lighting, world));
-        }
+    outside.resize(shadowed ? points : 0);
+    if (lit_)
+      tbb::parallel_for(0, grid.dims.z, [&](int z) {
+        for (int y = 0; y < grid.dims.y; ++y)
+          for (int x = 0; x < grid.dims.x; ++x) {
+            size_t i = size_t(x) + size_t(grid.dims.x) * (size_t(y) + size_t(grid.dims.y) * size_t(z));
+            const glm::dvec3 world(mesh.worldFromLattice * glm::dvec4(x, y, z, 1.0));
+            dense[i].positionValue = glm::vec4(glm::vec3(world - originWorld), grid.values[i]);
+            if (shadowed) outside[i] = float(sunDepthOutside(lighting, world));
+          }
+      });
     if (lit_)
       denseVertices_ = vk::uploadBuffer(ctx_, dense.data(), dense.size() * sizeof(gpu::VolumeVertex),
                                         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "dense vertices");
     vertexCount_ = uint32_t(points);
     latticeDims_ = grid.dims;
   } else if (shadowed) {
-    visible.resize(vertexCount_);
-    for (uint32_t v = 0; v < vertexCount_; ++v)
-      visible[v] = float(sunPastTerrain(lighting, glm::dvec3(mesh.worldFromLattice * glm::dvec4(glm::dvec3(mesh.vertexLattice[v]), 1.0))));
+    outside.resize(vertexCount_);
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, vertexCount_, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
+      for (uint32_t v = r.begin(); v != r.end(); ++v)
+        outside[v] = float(sunDepthOutside(lighting, glm::dvec3(mesh.worldFromLattice * glm::dvec4(glm::dvec3(mesh.vertexLattice[v]), 1.0))));
+    });
   }
-  const float none = 1.0f;  // a stand-in, never read (coarse.w 0)
-  visibility_ = vk::uploadBuffer(ctx_, visible.empty() ? &none : visible.data(), std::max<size_t>(visible.size(), 1) * sizeof(float),
-                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "sun visibility");
+  const float none = 0.0f;  // a stand-in, never read (coarse.w 0)
+  outside_ = vk::uploadBuffer(ctx_, outside.empty() ? &none : outside.data(), std::max<size_t>(outside.size(), 1) * sizeof(float),
+                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "sun depth outside");
   radiance_ = vk::Buffer(ctx_, std::max<VkDeviceSize>(VkDeviceSize(vertexCount_) * 16, 16),
                          VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                          false, "radiance");
@@ -101,7 +109,7 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
   densitySampler_ = vk::Sampler(ctx_, VK_FILTER_LINEAR);
   GpuLightingUniforms lu = packLightingUniforms(mesh, lighting);
   lu.vertexDims.w = int(vertexCount_);  // with LOD: every lattice point
-  lu.coarse.w = visible.empty() ? 0.0f : 1.0f;
+  lu.coarse.w = outside.empty() ? 0.0f : 1.0f;
   lightingUniforms_ = vk::uploadBuffer(ctx_, &lu, sizeof lu, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, "lighting");
   pipeline_ = &ctx_.pipelines().compute("radiance.comp",
                                       {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
@@ -126,7 +134,7 @@ void RadiancePass::record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer me
                     vk::Descriptor::sampledImage(densitySampler_.handle(), density_.view()),
                     vk::Descriptor::storageBuffer(latticePoints_ ? denseVertices_.handle() : meshVertices),
                     vk::Descriptor::storageBuffer(radiance_.handle()),
-                    vk::Descriptor::storageBuffer(visibility_.handle())});
+                    vk::Descriptor::storageBuffer(outside_.handle())});
   uint32_t groups = (vertexCount_ + 63) / 64;
   uint32_t gx = std::min<uint32_t>(std::max(groups, 1u), 65535u), gy = (groups + gx - 1) / gx;
   vkCmdDispatch(cmd, gx, std::max(gy, 1u), 1);

@@ -56,7 +56,7 @@ class RadiancePass {
   vk::Buffer radiance_;     // vec4 per vertex (rgb g, a = sun transmittance)
   vk::Buffer lightingUniforms_;
   vk::Buffer denseVertices_;  // latticePoints: a VolumeVertex per lattice point (the pass's input)
-  vk::Buffer visibility_;     // the terrain's shadow: a float per vertex (1 x 1.0 without)
+  vk::Buffer outside_;        // sunDepthOutside per vertex: the terrain's shadow, the other volumes' depth
   const vk::Pipeline* pipeline_ = nullptr;  // shared (ctx.pipelines())
 };
 

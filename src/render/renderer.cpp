@@ -7,6 +7,7 @@
 #include "render/volume_renderer.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <set>
@@ -104,6 +105,40 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
   depth_ = makeDepthTarget(ctx, width, height);
   frameUniforms_ = vk::Buffer(ctx, sizeof(gpu::FrameUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true, "frame");
 
+  // The volumes' shadow: their sun-space maps of optical depth, once (CPU), where something receives it
+  // (the terrain, the ground, another volume).
+  if (sceneHasVolumeShadows(scene_)) {
+    const int maxDim = int(std::min<uint32_t>(ctx.properties.limits.maxImageDimension3D, 1u << 30));
+    QualityDesc& q = scene_.quality;
+    if (q.shadowMap > maxDim || q.shadowSlices + 2 > maxDim) {
+      notices_.push_back(fmt::format("quality.shadow_map {} x shadow_slices {} exceeds maxImageDimension3D {}: clamped",
+                                     q.shadowMap, q.shadowSlices, maxDim));
+      q.shadowMap = std::min(q.shadowMap, maxDim);
+      q.shadowSlices = std::min(q.shadowSlices, maxDim - 2);
+    }
+    const size_t maxMaps = std::min(kMaxVolumeShadowMaps, size_t(maxDim / (q.shadowSlices + 2)));
+    const auto t0 = std::chrono::steady_clock::now();
+    volumeShadows_ = buildVolumeShadows(scene_, meshes, maxMaps, &notices_);
+    volumeShadowMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  }
+  volumeShadowSampler_ = vk::Sampler(ctx, VK_FILTER_LINEAR);
+  if (volumeShadows_.empty()) {
+    const float none = 0.0f;
+    volumeShadowImage_ = vk::uploadImage3D(ctx, VK_FORMAT_R32_SFLOAT, {1, 1, 1}, &none, sizeof none, "volume shadow");
+  } else {
+    // Per map K + 2 slices (shading.glsl volumeShadowDepth): t_in, t_out, then tau.
+    const uint32_t res = uint32_t(scene_.quality.shadowMap), K = uint32_t(scene_.quality.shadowSlices);
+    std::vector<float> texels;
+    texels.reserve(volumeShadows_.bytes() / sizeof(float));
+    for (const VolumeShadowMap& m : volumeShadows_.maps) {
+      for (int e = 0; e < 2; ++e)
+        for (const glm::vec2& x : m.extent) texels.push_back(x[e]);
+      texels.insert(texels.end(), m.tau.begin(), m.tau.end());
+    }
+    volumeShadowImage_ = vk::uploadImage3D(ctx, VK_FORMAT_R32_SFLOAT, {res, res, (K + 2) * uint32_t(volumeShadows_.maps.size())},
+                                           texels.data(), texels.size() * sizeof(float), "volume shadow");
+  }
+
   if (scene_.sky.enabled) {
     vk::GraphicsPipelineDesc d;
     d.vertexShader = "fullscreen.vert";
@@ -118,7 +153,7 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     vk::GraphicsPipelineDesc d;
     d.vertexShader = "opaque.vert";
     d.fragmentShader = "ground.frag";
-    d.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER};
+    d.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
     d.vertexBindings = {{0, sizeof(gpu::OpaqueVertex), VK_VERTEX_INPUT_RATE_VERTEX}};
     d.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::OpaqueVertex, position)},
                           {1, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::OpaqueVertex, normal)},
@@ -162,6 +197,8 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     const LatticeMesh& mesh = meshes[i];
     LightingParams lighting = cloudLighting(scene_, v);
     if (terrain_) lighting.terrainShadow = &terrain_->horizon();  // the terrain's shadow on the cloud
+    lighting.volumeShadows = &volumeShadows_;                       // and the other volumes'
+    lighting.shadowSelf = int(i);
     const LightingParams* lit = v.optics == VolumeOptics::Cloud ? &lighting : nullptr;
     glm::dvec3 lo, hi;
     mesh.worldBounds(lo, hi);
@@ -238,6 +275,21 @@ gpu::FrameUniforms Renderer::uniformsFor(const Camera& camera) const {
     f.mediaBoxMax = glm::vec4(glm::vec3(mediaHi_ - camera.eye), 0.0f);
   }
   if (terrain_) terrain_->shadowUniforms(camera, f);
+  // The volumes' maps: column and slice coordinates of camera-relative points (offsets in double).
+  const std::vector<VolumeShadowMap>& maps = volumeShadows_.maps;
+  if (!maps.empty()) {
+    f.volumeShadowParams = glm::vec4(float(maps.size()), float(scene_.quality.shadowMap), float(scene_.quality.shadowSlices), 0.0f);
+    for (size_t m = 0; m < maps.size(); ++m) {
+      const VolumeShadowMap& sm = maps[m];
+      const glm::dvec3 scale((sm.res - 1) / (sm.hi.x - sm.lo.x), (sm.res - 1) / (sm.hi.y - sm.lo.y), -1.0);
+      const glm::dvec3 axes[3] = {sm.u, sm.v, sm.s};
+      const double origin[3] = {sm.lo.x, sm.lo.y, sm.hi.z};
+      for (int r = 0; r < 3; ++r) {
+        const glm::dvec3 row = scale[r] * axes[r];
+        f.volumeShadowRows[3 * m + r] = glm::vec4(glm::vec3(row), float(glm::dot(row, camera.eye) - scale[r] * origin[r]));
+      }
+    }
+  }
   return f;
 }
 
@@ -622,15 +674,16 @@ void Renderer::opaquePass(VkCommandBuffer cmd, const Camera&, FrameStats& stats,
     vk::bindPipeline(ctx_, cmd, skyPipeline_, frame);
     vkCmdDraw(cmd, 3, 1, 0, 0);
   }
+  const vk::Descriptor volumeShadow = vk::Descriptor::sampledImage(volumeShadowSampler_.handle(), volumeShadowImage_.view());
   if (opaquePipeline_) {
-    vk::bindPipeline(ctx_, cmd, opaquePipeline_, frame);
+    vk::bindPipeline(ctx_, cmd, opaquePipeline_, {frame[0], volumeShadow});
     VkDeviceSize offset = 0;
     VkBuffer vb = groundVertices_.handle();
     vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
     vkCmdDraw(cmd, 4, 1, 0, 0);
     stats.triangles += 2;
   }
-  if (terrain_) terrain_->recordTerrain(ctx_, cmd, frameUniforms_.handle());
+  if (terrain_) terrain_->recordTerrain(ctx_, cmd, frameUniforms_.handle(), volumeShadow);
   vkCmdEndRendering(cmd);
   timer_.end(cmd);
 }

@@ -5,6 +5,7 @@
 #include "core/camera.h"
 #include "core/image_io.h"
 #include "core/scene.h"
+#include "optics/volume_shadow.h"
 #include "render/frame.h"
 #include "render/gpu_types.h"
 #include "render/preint_table.h"
@@ -86,6 +87,10 @@ class Renderer {
   int width() const { return width_; }
   int height() const { return height_; }
   const vk::Image& colorTarget() const { return color_; }
+  // The volumes' shadow (optics/volume_shadow.h): its maps (empty: none) and the CPU milliseconds their
+  // build took at construction.
+  const VolumeShadows& volumeShadows() const { return volumeShadows_; }
+  double volumeShadowMs() const { return volumeShadowMs_; }
 
  private:
   void recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats& stats);
@@ -125,6 +130,10 @@ class Renderer {
   };
   std::vector<DrawnVolume> drawn_;  // parallel to volumes_
   std::vector<std::string> notices_;
+  VolumeShadows volumeShadows_;
+  double volumeShadowMs_ = 0.0;
+  vk::Image volumeShadowImage_;  // the maps' slices stacked along z (a 1x1x1 stand-in without)
+  vk::Sampler volumeShadowSampler_;
   std::unique_ptr<TerrainRenderer> terrain_;
   vk::PassTimer timer_;
   vk::Submitter submitter_;  // the frame's command buffer and fence

@@ -36,7 +36,8 @@ class TerrainRenderer {
   // CPU and written to host-visible buffers.
   void prepare(const Camera& camera, FrameStats& stats, bool measureLodError = false);
   // Inside the opaque pass's rendering: the terrain mesh, writing depth.
-  void recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms);
+  // `volumeShadow`: the volumes' shadow maps (terrain.frag binding 3; Renderer's).
+  void recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Descriptor& volumeShadow);
   // Every fog layer drawn in the `fog` pass (its method's stage is not the volume engine), in scene order,
   // into `color` (depth read-only and sampled); begins and ends its own renderings: consecutive layers
   // of shared-rendering methods (pcp_prisms, mip) share one, each signed-depth layer (pcp,

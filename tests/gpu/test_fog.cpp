@@ -392,6 +392,10 @@ class Haze : public Fog {
     s.haze.density = 40.0;
     s.haze.scaleHeightMetres = 250.0;
     s.haze.seaLevelMetres = 20.0;
+    // The media's mixing is what these tests measure: the terrain lit as if nothing lay above it (the
+    // volumes' shadow, with its own tests in test_volume_shadow.cpp, would put the edges of a box that
+    // reaches below the terrain in the comparison: there its map is approximate).
+    s.quality.shadowMap = 0;
     return s;
   }
   // Optical depth from the eye along unit d for `length` metres: the closed form, and by quadrature.

@@ -153,8 +153,10 @@ TEST_F(TerrainShadow, ACloudInTheStepsShadowLosesItsSunBelowTheShadowsTop) {
   const ImageRGBA ref = renderReference(s, meshes);
   const ImageDiff e = compareImages(got, ref, 2.0 / 255.0);
   // Over the default budget only where the ground's shadow edge falls between the reference's rays
-  // and the GPU's grid horizon (measured: 2 pixels, at its far end), not on the cloud.
-  EXPECT_LE(e.pixelsOver, 4u) << "max " << e.maxAbs;
+  // and the GPU's grid horizon (measured: 2 pixels, at its far end), and at the edge of the cloud's own
+  // shadow on the ground (its sun-space map's columns against the reference's exact rays: 4 pixels),
+  // not on the cloud.
+  EXPECT_LE(e.pixelsOver, 8u) << "max " << e.maxAbs;
   EXPECT_LT(e.rms, 1e-3);
   if (HasFailure()) test::writeDiff("cloud-in-terrain-shadow", got, ref);
   SceneDesc off = s;

@@ -85,6 +85,7 @@ SceneDesc flatTerrainScene() {
   s.terrain.sizeMetres = {1000.0, 1000.0};
   s.terrain.heightScale = 100.0;
   s.terrain.albedo = glm::vec3(0.4f, 0.3f, 0.2f);
+  s.quality.shadowMap = 0;  // the closed forms here light the terrain by the sun whatever lies above it
   return s;
 }
 
@@ -369,6 +370,7 @@ TEST(ReferenceMedia, VolumeInHazeAgainstIndependentQuadrature) {
   s.camera.farMetres = 100.0;
   s.sky.enabled = true;
   s.ground.enabled = true;
+  s.quality.shadowMap = 0;  // the closed form lights the ground by the sun whatever lies above it
   s.ground.heightMetres = -2.0;
   s.sun.enabled = true;
   s.sun.direction = glm::normalize(glm::vec3(-0.3f, 0.7f, 0.4f));
@@ -647,6 +649,7 @@ TEST(ReferenceMedia, VolumesAloneAreBitForBitThePreviousComposite) {
   s.ground.checkerMetres = 0.5;
   s.sun.enabled = true;
   s.sun.direction = glm::normalize(glm::vec3(0.3f, 0.8f, 0.5f));
+  s.quality.shadowMap = 0;  // the previous composite had no volume shadows
   TransferRGB ramp{{0.0f, 1.5f, 4.0f}, {glm::vec3(0.0f), glm::vec3(1.0f, 0.5f, 0.25f), glm::vec3(0.2f, 0.9f, 2.0f)}};
   TransferScalar rho{{0.5f, 2.5f, 3.5f}, {0.1f, 2.0f, 0.3f}};
   s.volumes.push_back(volume(ramp, rho));

@@ -1,0 +1,180 @@
+// The volumes' shadow (step 12, optics/volume_shadow.h) in the image: a uniform deck over the ground
+// plane and over a flat terrain, the sun overhead and slanted: under it the ground shows exactly
+// exp(-tau) of its sunlit radiance (no sky light here), tau = k x thickness / sin(elevation), beyond it
+// the full sun, and the shadow's edge where the sun's rays leave the deck; against the closed form and
+// against the CPU reference (a ray to the sun through the deck's tets from every hit). And a cloud under
+// another one: its radiance pass sees the deck's depth at every vertex, as the CPU twin does.
+#include "gpu_test.h"
+
+#include "../optics/box_mesh.h"
+
+#include "core/camera.h"
+#include "optics/lighting.h"
+#include "optics/reference.h"
+#include "optics/volume_shadow.h"
+#include "render/renderer.h"
+#include "render/volume_renderer.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+using namespace nebel;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kDeckK = 0.625;  // 2 m thick: tau = 1.25 overhead, exp(-1.25) = 0.287
+
+// A uniform deck 40 x 2 x 40 m (1 m voxels) at heights [10, 12] over x, z in [-20, 20].
+LatticeMesh deckMesh() {
+  return test::makeBox({41, 3, 41}, [](glm::ivec3) { return 1.0f; },
+                       glm::translate(glm::dmat4(1.0), glm::dvec3(-20.0, 10.0, -20.0)));
+}
+
+// The camera under the deck, looking down at the ground (the deck out of view): x, z in about
+// [-30, 30] x [-52, 4] of the ground in the image.
+SceneDesc deckScene(double elevationDeg) {
+  SceneDesc s;
+  s.image.width = 64;
+  s.image.height = 48;
+  s.camera.position = {0.0, 9.0, 12.0};
+  s.camera.lookAt = {0.0, 0.0, -5.0};
+  s.camera.fovYDeg = 40.0;
+  s.camera.nearMetres = 0.5;
+  s.camera.farMetres = 500.0;
+  s.ground.enabled = true;
+  s.ground.checkerMetres = 0.0;
+  s.sun.enabled = true;
+  const double e = elevationDeg * M_PI / 180.0;
+  s.sun.direction = glm::vec3(0.0f, float(std::sin(e)), float(-std::cos(e)));  // towards -z
+  s.sun.intensity = 2.0f;
+  s.ambient = glm::vec3(0.0f);
+  VolumeDesc v;
+  v.optics = VolumeOptics::Cloud;
+  v.cloudExtinction = kDeckK;
+  s.volumes.push_back(v);
+  return s;
+}
+
+class VolumeShadowPixels : public test::GpuTest {
+ protected:
+  // The ground (at y = 0) seen in pixel (x, y) of s's camera: in the deck's full shadow (1), out of it
+  // (0), or too near its edge to say (-1: a map column, 0.35 m across the sun, and a pixel either side).
+  static int shadowClass(const SceneDesc& s, const Camera& cam, int x, int y, glm::dvec3& p) {
+    const glm::dvec3 d = cam.rayDirection(x + 0.5, y + 0.5);
+    if (!(d.y < 0.0)) return -1;
+    p = cam.eye + (-cam.eye.y / d.y) * d;
+    const glm::dvec3 sun = glm::normalize(glm::dvec3(s.sun.direction));
+    const glm::dvec3 pixelFoot = cam.eye + (-cam.eye.y / cam.rayDirection(x + 1.5, y + 1.5).y) * cam.rayDirection(x + 1.5, y + 1.5);
+    // One column of the default 256 across the deck's 40 m (and its 2 m across a slanted sun) is under
+    // 0.17 m, 0.17 / sin(e) along the ground; a pixel's footprint either side of its centre.
+    const double margin = 0.17 / sun.y + glm::length(pixelFoot - p);
+    // The sun's ray from p crosses the deck's bottom and top at these horizontal points.
+    const glm::dvec2 h(sun.x / sun.y, sun.z / sun.y);
+    const glm::dvec2 bottom = glm::dvec2(p.x, p.z) + 10.0 * h, top = glm::dvec2(p.x, p.z) + 12.0 * h;
+    auto inside = [&](glm::dvec2 q, double m) { return std::abs(q.x) < 20.0 - m && std::abs(q.y) < 20.0 - m; };
+    auto outside = [&](glm::dvec2 q, double m) { return std::abs(q.x) > 20.0 + m || std::abs(q.y) > 20.0 + m; };
+    if (inside(bottom, margin) && inside(top, margin)) return 1;
+    if (outside(bottom, margin) && outside(top, margin)) return 0;
+    return -1;
+  }
+
+  void checkDeck(SceneDesc s, double elevationDeg, const char* what) {
+    const std::vector<LatticeMesh> meshes{deckMesh()};
+    const ImageRGBA got = test::renderGpu(*ctx, s, nullptr, meshes);
+    const Camera cam = Camera::fromDesc(s.camera, s.image.width, s.image.height);
+    const double sinE = std::sin(elevationDeg * M_PI / 180.0);
+    const double lit = double(s.terrain.enabled ? s.terrain.albedo.r : s.ground.albedo.r) * s.sun.intensity * sinE;
+    const double shadowed = lit * std::exp(-kDeckK * 2.0 / sinE);
+    size_t inShadow = 0, inSun = 0;
+    double worst = 0.0;
+    for (int y = 0; y < s.image.height; ++y)
+      for (int x = 0; x < s.image.width; ++x) {
+        glm::dvec3 p;
+        const int c = shadowClass(s, cam, x, y, p);
+        if (c < 0) continue;
+        const double want = c == 1 ? shadowed : lit;
+        (c == 1 ? inShadow : inSun)++;
+        worst = std::max(worst, std::abs(got.at(x, y)[0] - want) / want);
+      }
+    EXPECT_GT(inShadow, 300u) << what;
+    EXPECT_GT(inSun, 100u) << what;
+    EXPECT_LT(worst, 1e-4) << what << ": the closed form exp(-k h / sin e) (the issue's bound: 1%)";
+    // The reference: the same but near the edge (its exact shadow rays against the map's columns).
+    const ImageRGBA ref = renderReference(s, meshes);
+    const ImageDiff e = compareImages(got, ref, 2.0 / 255.0);
+    EXPECT_LE(e.pixelsOver, size_t(2 * s.image.width)) << what << ": max " << e.maxAbs;
+    if (HasFailure()) test::writeDiff(std::string("volume-shadow-") + what, got, ref);
+    std::printf("%s: %zu px in the shadow, %zu in the sun; closed form: worst relative %.2e (ratio %.4f, exp(-tau) %.4f); reference: max %.2e, rms %.2e, %zu px over 2/255\n",
+                what, inShadow, inSun, worst, shadowed / lit, std::exp(-kDeckK * 2.0 / sinE), e.maxAbs, e.rms, e.pixelsOver);
+  }
+};
+
+}  // namespace
+
+TEST_F(VolumeShadowPixels, ADeckDimsTheGroundToExpMinusTauUnderAnOverheadSun) { checkDeck(deckScene(90.0), 90.0, "overhead"); }
+
+TEST_F(VolumeShadowPixels, ASlantedSunShiftsTheShadowAndLengthensItsPath) { checkDeck(deckScene(50.0), 50.0, "slanted"); }
+
+// The same deck over a flat terrain (every grid height 0): terrain.frag samples the maps as ground.frag does.
+TEST_F(VolumeShadowPixels, TheTerrainReceivesTheShadowToo) {
+  const fs::path dir = fs::temp_directory_path() / ("nebel_volume_shadow_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  {
+    std::ofstream f(dir / "flat.pgm", std::ios::binary);
+    f << "P5\n33 33\n255\n" << std::string(33 * 33, '\0');
+  }
+  SceneDesc s = deckScene(50.0);
+  s.ground.enabled = false;
+  s.terrain.enabled = true;
+  s.terrain.heightMap = dir / "flat.pgm";
+  s.terrain.sizeMetres = {200.0, 200.0};
+  s.terrain.heightScale = 10.0;
+  checkDeck(s, 50.0, "terrain");
+  // quality.shadow_map 0: no shadow.
+  s.quality.shadowMap = 0;
+  const ImageRGBA off = test::renderGpu(*ctx, s, nullptr, {deckMesh()});
+  const Camera cam = Camera::fromDesc(s.camera, s.image.width, s.image.height);
+  glm::dvec3 p;
+  for (int y = 0; y < s.image.height; ++y)
+    for (int x = 0; x < s.image.width; ++x)
+      if (shadowClass(s, cam, x, y, p) == 1) ASSERT_NEAR(off.at(x, y)[0], s.terrain.albedo.r * 2.0 * std::sin(50.0 * M_PI / 180.0), 1e-5);
+  fs::remove_all(dir);
+}
+
+// A cloud 5 m below the deck: each of its vertices sees the deck's depth towards the sun in its
+// radiance pass, as the CPU twin computes it from the same maps (the twins' usual 1e-3), and is
+// darker than without the deck by exp(-tau_deck) in its single-scattering term.
+TEST_F(VolumeShadowPixels, ACloudUnderTheDeckIsLitThroughIt) {
+  SceneDesc s = deckScene(90.0);
+  s.camera.position = {0.0, 2.0, 30.0};
+  s.camera.lookAt = {0.0, 6.0, 0.0};
+  VolumeDesc v = s.volumes[0];
+  v.cloudExtinction = 0.1;
+  v.albedo = glm::vec3(0.8f);
+  s.volumes.push_back(v);
+  const LatticeMesh small = test::makeBox({5, 3, 5}, [](glm::ivec3) { return 1.0f; },
+                                          glm::translate(glm::dmat4(1.0), glm::dvec3(-2.0, 3.0, -2.0)));
+  std::vector<LatticeMesh> meshes{deckMesh(), small};
+  Renderer r(*ctx, s, s.image.width, s.image.height, meshes);
+  ASSERT_EQ(r.volumeShadows().maps.size(), 2u);
+  FrameStats stats;
+  r.renderFrame(s.camera, stats);
+  LightingParams lit = cloudLighting(s, s.volumes[1]);
+  lit.volumeShadows = &r.volumeShadows();
+  lit.shadowSelf = 1;
+  const std::vector<glm::vec3> want = computeVertexRadiance(small, lit), free = computeVertexRadiance(small, cloudLighting(s, s.volumes[1]));
+  const std::vector<glm::vec4> got = r.volume(1).readRadiance();
+  ASSERT_EQ(got.size(), want.size());
+  double worst = 0.0;
+  for (size_t k = 0; k < got.size(); ++k) {
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(got[k][c]) - want[k][c]) / (1e-3 + want[k][c]));
+    EXPECT_LT(want[k].x, free[k].x * 0.5) << "the deck's shadow (tau 1.25 overhead)";
+    // The sun's transmittance the pass writes: exp(-(own + deck)).
+    const double own = 0.1 * (2 - small.vertexLattice[k].y);
+    EXPECT_NEAR(got[k].a, std::exp(-(own + 1.25)), 2e-6) << k;
+  }
+  EXPECT_LT(worst, 1e-3) << "GPU g against the CPU twin";
+  std::printf("cloud under the deck: GPU g within %.2e of the CPU twin\n", worst);
+}
