@@ -719,10 +719,15 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
       fail("{}: 'terrain' needs exactly one of \"height_map\" and \"procedural\"", r.whereSelf());
     if (r.has("height_map")) t.heightMap = r.file("height_map", baseDir);
     if (r.has("procedural")) {
-      Reader p = child(r, "procedural", {"seed", "resolution"});
+      Reader p = child(r, "procedural", {"seed", "resolution", "shape"});
       t.procedural = true;
       t.seed = uint32_t(p.integer("seed", 1, 0, 2147483647));
       t.proceduralResolution = p.integer("resolution", 513, 17, 8193);
+      if (p.has("shape")) {
+        const std::string shape = p.string("shape", "hills");
+        if (shape != "hills" && shape != "island") p.invalid("shape", fmt::format("must be \"hills\" or \"island\", got \"{}\"", shape));
+        t.island = shape == "island";
+      }
     }
     glm::dvec2 size = r.vector<2>("size", t.sizeMetres);
     if (!(size.x > 0 && size.y > 0 && size.x <= kMaxTerrainExtentMetres && size.y <= kMaxTerrainExtentMetres))

@@ -327,6 +327,32 @@ HeightField proceduralTerrain(uint32_t seed, int size) {
   return f;
 }
 
+HeightField proceduralIsland(uint32_t seed, int size) {
+  if (size < 2 || uint64_t(size) * uint64_t(size) > kMaxImagePixels)
+    fail("procedural island: size {} out of range (2..16384)", size);
+  HeightField f{size, size, {}};
+  f.values.resize(size_t(size) * size_t(size));
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      const double u = 2.0 * x / (size - 1) - 1.0, v = 2.0 * y / (size - 1) - 1.0;  // [-1, 1]^2
+      // A ragged coast: the radius warped by low-frequency noise; the island spans ~0.7 of the map.
+      const double wu = u + 0.18 * fbm(1.6 * u + 3.1, 1.6 * v - 1.7, seed ^ 0x51A7u, 4);
+      const double wv = v + 0.18 * fbm(1.6 * u - 6.3, 1.6 * v + 2.9, seed ^ 0x2E91u, 4);
+      const double r = std::sqrt(wu * wu + wv * wv) / 0.72;
+      // A shield volcano: concave flanks, a summit caldera, the sea floor beyond the coast.
+      double h = r < 1.0 ? std::pow(1.0 - r, 1.5) : -0.04 * std::min(r - 1.0, 1.0);
+      h -= 0.10 * std::exp(-(r / 0.09) * (r / 0.09));
+      // Gullies down the flanks (ridged noise stretched along the radius) and fine roughness.
+      const double angle = std::atan2(wv, wu);
+      const double gully = ridged(3.0 * std::cos(angle) + 7.0, 3.0 * std::sin(angle) + 2.0 * r, seed, 5);
+      if (h > 0.0) h *= 0.82 + 0.18 * gully;
+      h += 0.012 * fbm(12.0 * u, 12.0 * v, seed + 77u, 3);
+      f.values[size_t(y) * size_t(size) + size_t(x)] = float(h);
+    }
+  normalise(f.values);
+  return f;
+}
+
 HeightField proceduralFogMap(const HeightField& terrain, uint32_t seed, int size) {
   if (size < 2 || uint64_t(size) * uint64_t(size) > kMaxImagePixels)
     fail("procedural fog map: size {} out of range (2..16384)", size);

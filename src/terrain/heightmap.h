@@ -47,6 +47,11 @@ ColorImage readColorImage(const std::filesystem::path& path);
 // fBm gradient noise with ridged mountains, domain warping and flattened valleys; size x size,
 // values normalised to exactly [0,1]. size >= 2.
 HeightField proceduralTerrain(uint32_t seed, int size);
+// A volcanic island (terrain.procedural.shape "island"): a shield volcano with a summit caldera,
+// gullies down its flanks and a noise-warped coast, spanning about 0.7 of the map, the sea floor
+// around it the lowest values; deterministic like proceduralTerrain, normalised to exactly [0,1]
+// (the coast at about 0.04: a ground plane there is the sea).
+HeightField proceduralIsland(uint32_t seed, int size);
 
 // Ground fog pooled in the valleys of `terrain`: thickness in [0,1], high where the (smoothed) terrain
 // is low, exactly 0 on ridges and high ground, smooth (C1 smoothstep of a blurred height), lightly

@@ -54,7 +54,8 @@ TerrainData loadTerrain(const SceneDesc& scene) {
   NEBEL_CHECK(scene.terrain.enabled, "loadTerrain on a scene without terrain");
   const TerrainDesc& terrain = scene.terrain;
   TerrainData data;
-  data.heights = terrain.procedural ? proceduralTerrain(terrain.seed, terrain.proceduralResolution)
+  data.heights = terrain.procedural ? (terrain.island ? proceduralIsland(terrain.seed, terrain.proceduralResolution)
+                                                     : proceduralTerrain(terrain.seed, terrain.proceduralResolution))
                                     : readMap(terrain.heightMap, terrain.heightScale, {"terrain.height_map", "terrain.height_scale"});
   // The ground fog: its roughness merged into the terrain's own LOD, its prisms on the terrain mesh.
   const bool ground = scene.fog.hasGround();

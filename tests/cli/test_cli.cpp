@@ -272,7 +272,7 @@ TEST_F(Cli, RendersTheStormSeriesOneImagePerStep) {
 
 TEST_F(Cli, ShippedCloudScenesRender) {
   // Every shipped scene renders (small), clouds are lit, and only what a scene holds runs.
-  for (const char* name : {"default.json", "cirrus.json", "cumulus_field.json", "smoke.json"}) {
+  for (const char* name : {"default.json", "cirrus.json", "cumulus_field.json", "smoke.json", "island.json"}) {
     fs::path scene = fs::path(NEBEL_SOURCE_DIR) / "scenes" / name;
     if (std::string(name) == "smoke.json" && !fs::exists(fs::path(NEBEL_SHARED_DATA) / "vdb" / "fluid_data_0190.vdb"))
       continue;
@@ -283,6 +283,9 @@ TEST_F(Cli, ShippedCloudScenesRender) {
     EXPECT_TRUE(st["passes"].contains("radiance")) << name;
     EXPECT_GT(st["tets"].get<int>(), 0) << name;
     EXPECT_EQ(st["passes"].contains("fog"), std::string(name) == "default.json") << name;
+    // Over a terrain every cloud shadows it (and the other clouds): a sun-space map each.
+    const std::map<std::string, int> maps{{"default.json", 1}, {"cumulus_field.json", 4}, {"island.json", 5}};
+    if (maps.count(name)) EXPECT_EQ(st["volume_shadow_maps"].get<int>(), maps.at(name)) << name;
   }
 }
 

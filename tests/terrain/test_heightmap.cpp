@@ -173,6 +173,31 @@ TEST(Procedural, TerrainDeterministicAndInRange) {
   EXPECT_LT(sumStep / (129.0 * 128.0), 0.03);
 }
 
+// terrain.procedural.shape "island": land in the middle, sea floor (the lowest values) at the map's
+// edges, a summit caldera (the highest point not at the centre, a dip there), smooth like the hills.
+TEST(Procedural, IslandHasACoastAndACaldera) {
+  HeightField a = proceduralIsland(7, 257), b = proceduralIsland(7, 257), c = proceduralIsland(8, 257);
+  EXPECT_EQ(a.values, b.values);
+  EXPECT_NE(a.values, c.values);
+  const auto [mn, mx] = std::minmax_element(a.values.begin(), a.values.end());
+  EXPECT_EQ(*mn, 0.0f);
+  EXPECT_EQ(*mx, 1.0f);
+  for (int k = 0; k < 256; k += 16) {
+    EXPECT_LT(a.at(k, 0), 0.04f) << "sea at the edge";
+    EXPECT_LT(a.at(0, k), 0.04f) << "sea at the edge";
+  }
+  size_t land = 0;
+  for (float v : a.values) land += v > 0.06f;
+  EXPECT_GT(land, a.values.size() / 5) << "an island, not an atoll";
+  EXPECT_LT(land, a.values.size() * 3 / 4) << "the sea around it";
+  const size_t top = size_t(mx - a.values.begin());
+  EXPECT_GT(a.values[top], a.at(128, 128) + 0.02f) << "a caldera at the summit";
+  double maxStep = 0;
+  for (int y = 0; y < 257; ++y)
+    for (int x = 1; x < 257; ++x) maxStep = std::max(maxStep, double(std::abs(a.at(x, y) - a.at(x - 1, y))));
+  EXPECT_LT(maxStep, 0.25);
+}
+
 TEST(Procedural, FogPoolsInValleys) {
   HeightField t = proceduralTerrain(3, 257);
   HeightField f = proceduralFogMap(t, 3, 129), g = proceduralFogMap(t, 3, 129);
