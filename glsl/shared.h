@@ -85,6 +85,8 @@ struct VolumeUniforms {
                         // z, w: 1 / u and u, the unit of the scalars the fans carry (s / u, interpolated by
                         // the rasteriser; volume_classify.comp): a power of two, 1 up to values of 2^64
   vec4 cloud;           // optics cloud: rgb albedo, a = k (rho(f) = k x f per metre)
+  vec4 phase;           // optics cloud: its phase (volume_raster.glsl phase4pi): x g_forward, y g_back,
+                        // z the forward lobe's weight, w 0 isotropic, 1 Henyey-Greenstein, 2 two-lobe
 };
 
 // A segment whose optical depth changes by more than this between neighbouring Sf (or Sb) texels

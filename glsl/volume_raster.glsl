@@ -425,6 +425,23 @@ vec4 integrateCell(CellCorners k, vec3 o, vec3 d, float a, float b, vec4 va, flo
 }
 #endif
 
+// optics/lighting.h phase4pi: 4 pi p(mu), mu = cos of the angle between the sun's direction and the
+// view ray's (1: looking into the sun). The radiance buffer holds the isotropic g and the sun's
+// transmittance T per vertex; a phase adds (4 pi p(mu) - 1) x E/(4 pi) x T to a vertex's g for this
+// pixel's ray (the single-scattering term, per pixel: exact for the ray; the octaves stay isotropic).
+float phase4pi(float mu) {
+  const vec4 ph = volume.phase;
+  const float g0 = ph.x, g1 = ph.y;
+  const float d0 = 1.0 + g0 * g0 - 2.0 * g0 * mu, d1 = 1.0 + g1 * g1 - 2.0 * g1 * mu;
+  const float hg0 = (1.0 - g0 * g0) / (d0 * sqrt(d0)), hg1 = (1.0 - g1 * g1) / (d1 * sqrt(d1));
+  return ph.w == 1.0 ? hg0 : ph.z * hg0 + (1.0 - ph.z) * hg1;
+}
+// The sun's single-scattering gain of this ray: g_vertex += gain x T_vertex (0 for the isotropic phase).
+vec3 phaseGain(vec3 dir) {
+  if (volume.phase.w == 0.0 || frame.sunDirection.w == 0.0) return vec3(0.0);
+  return (phase4pi(dot(frame.sunDirection.xyz, normalize(dir))) - 1.0) * 0.25 * frame.sunRadiance.rgb;
+}
+
 #if NEBEL_PRIMITIVE == 1
 void main() {
   vec3 dir = pixelRay();  // planar depth t: point = t dir
@@ -432,12 +449,15 @@ void main() {
   CellCorners k;
   k.c0.x = inValuesLo.x, k.c1.x = inValuesLo.y, k.c2.x = inValuesLo.z, k.c3.x = inValuesLo.w;
   k.c4.x = inValuesHi.x, k.c5.x = inValuesHi.y, k.c6.x = inValuesHi.z, k.c7.x = inValuesHi.w;
-  if (kCloud) {  // the corners' radiance
+  if (kCloud) {  // the corners' radiance (with the phase of this ray)
     uint at = inCellIndex * NEBEL_CELL_STRIDE;
-    k.c0.yzw = radiance[cells[at]].rgb, k.c1.yzw = radiance[cells[at + 1u]].rgb;
-    k.c2.yzw = radiance[cells[at + 2u]].rgb, k.c3.yzw = radiance[cells[at + 3u]].rgb;
-    k.c4.yzw = radiance[cells[at + 4u]].rgb, k.c5.yzw = radiance[cells[at + 5u]].rgb;
-    k.c6.yzw = radiance[cells[at + 6u]].rgb, k.c7.yzw = radiance[cells[at + 7u]].rgb;
+    const vec3 gain = phaseGain(dir);
+    vec4 r0 = radiance[cells[at]], r1 = radiance[cells[at + 1u]], r2 = radiance[cells[at + 2u]], r3 = radiance[cells[at + 3u]];
+    vec4 r4 = radiance[cells[at + 4u]], r5 = radiance[cells[at + 5u]], r6 = radiance[cells[at + 6u]], r7 = radiance[cells[at + 7u]];
+    k.c0.yzw = max(r0.rgb + gain * r0.a, 0.0), k.c1.yzw = max(r1.rgb + gain * r1.a, 0.0);
+    k.c2.yzw = max(r2.rgb + gain * r2.a, 0.0), k.c3.yzw = max(r3.rgb + gain * r3.a, 0.0);
+    k.c4.yzw = max(r4.rgb + gain * r4.a, 0.0), k.c5.yzw = max(r5.rgb + gain * r5.a, 0.0);
+    k.c6.yzw = max(r6.rgb + gain * r6.a, 0.0), k.c7.yzw = max(r7.rgb + gain * r7.a, 0.0);
   } else {
     k.c0.yzw = k.c1.yzw = k.c2.yzw = k.c3.yzw = k.c4.yzw = k.c5.yzw = k.c6.yzw = k.c7.yzw = vec3(0.0);
   }
@@ -489,11 +509,13 @@ const float kStopDepth = 10.0;
 // and, for a lit cloud, g at the full-resolution point p << shift (the radiance pass lights every point;
 // its buffer copied into an image: on lavapipe a texel fetch costs much less than a buffer load, 31 against
 // 47 ms for the default scene's cumulus).
+vec3 rayPhaseGain = vec3(0.0);  // phaseGain of this fragment's ray (main)
 vec4 brickCorner(ivec3 p, int z0, int shift) {
   float f = texelFetch(grid, ivec3(p.x, p.y, p.z + z0), 0).r;
   if (!kCloud) return vec4(f, 0.0, 0.0, 0.0);
   ivec3 q = min(p << shift, volume.vertexDims.xyz - 1);
-  return vec4(f, texelFetch(radianceGrid, q, 0).rgb);
+  const vec4 r = texelFetch(radianceGrid, q, 0);  // g, T
+  return vec4(f, max(r.rgb + rayPhaseGain * r.a, 0.0));
 }
 
 // The brick walk from the ray's entry at t (field v there, corners k of cell c) to b, onto (light, tau):
@@ -562,6 +584,7 @@ void walkBrick(ivec3 c, CellCorners k, vec4 v, float t, float b, vec3 o, vec3 d,
 void main() {
   vec3 dir = pixelRay();  // planar depth t: point = t dir
   float metresPerDepth = length(dir);
+  if (kCloud) rayPhaseGain = phaseGain(dir);
   int z0 = int(inBrick.w);
   float scale = exp2(-float(inBrick.z));  // cells of the brick's level a lattice cell (exact)
   ivec3 lo = unpackCell(inBrick.x), hi = unpackCell(inBrick.y);
@@ -628,8 +651,10 @@ void main() {
     if (!tetSegmentWeights(inId & ~NEBEL_FAN_EXACT, dir, tIn, tOut, wIn, wOut, index, sv)) discard;
     sf = dot(wIn, sv);
     sb = dot(wOut, sv);
+    const vec3 gain = phaseGain(dir);
     for (int i = 0; i < 4; ++i) {
-      vec3 gi = radiance[index[i]].rgb;
+      const vec4 ri = radiance[index[i]];
+      vec3 gi = max(ri.rgb + gain * ri.a, 0.0);  // >= g - E/(4 pi) T >= 0 but for rounding
       gf += wIn[i] * gi;
       gb += wOut[i] * gi;
     }

@@ -361,6 +361,32 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
     glm::dvec3 a = r.vector<3>("albedo", glm::dvec3(1.0));
     if (a.x < 0 || a.y < 0 || a.z < 0 || a.x > 1 || a.y > 1 || a.z > 1) r.invalid("albedo", "components must be in [0, 1]");
     vol.albedo = glm::vec3(a);
+    if (r.has("phase")) {
+      const json& ph = r.raw("phase");
+      if (ph.is_string()) {
+        vol.phase.type = r.choice("phase", vol.phase.type);
+        if (vol.phase.type != PhaseType::Isotropic)
+          r.invalid("phase", "\"henyey_greenstein\" and \"two_lobe\" take an object: {\"type\": ..., \"g\" or \"g_forward\", \"g_back\", \"weight\"}");
+      } else {
+        Reader p = child(r, "phase", {"type", "g", "g_forward", "g_back", "weight"});
+        vol.phase.type = p.choice("type", PhaseType::Isotropic);
+        // |g| < 1: HG's peak (1 + g) / (1 - g)^2 grows without bound at 1 (0.99 gives 19900).
+        auto eccentricity = [&](const char* key, double def) { return p.numberIn(key, def, -0.99, 0.99, false, false); };
+        if (vol.phase.type == PhaseType::HenyeyGreenstein) {
+          for (const char* k : {"g_forward", "g_back", "weight"})
+            if (p.has(k)) p.invalid(k, "belongs to \"two_lobe\" (\"henyey_greenstein\" takes \"g\")");
+          vol.phase.gForward = eccentricity("g", 0.0);
+        } else if (vol.phase.type == PhaseType::TwoLobe) {
+          if (p.has("g")) p.invalid("g", "\"two_lobe\" takes \"g_forward\", \"g_back\" and \"weight\"");
+          vol.phase.gForward = eccentricity("g_forward", 0.8);
+          vol.phase.gBack = eccentricity("g_back", -0.3);
+          vol.phase.weight = p.numberIn("weight", 0.7, 0.0, 1.0, false, false);
+        } else {
+          for (const char* k : {"g", "g_forward", "g_back", "weight"})
+            if (p.has(k)) p.invalid(k, "the isotropic phase takes no parameter");
+        }
+      }
+    }
     // No transfer functions: the renderers integrate albedo x g x rho(f) and rho(f) themselves.
     vol.emission.knots = {0.0f};
     vol.emission.values = {glm::vec3(0.0f)};
@@ -368,6 +394,7 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
     vol.absorption.values = {0.0f};
   } else {
     if (r.has("albedo")) r.invalid("albedo", "only applies to \"optics\": \"cloud\"");
+    if (r.has("phase")) r.invalid("phase", "only applies to \"optics\": \"cloud\"");
     if (r.has("emission")) {
       vol.emission = readTransfer<glm::vec3>(r, "emission", [&](const json& c) {
         glm::dvec3 v = r.asVector<3>(c, "emission");
@@ -704,7 +731,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
     for (size_t i = 0; i < vols.size(); ++i) {
       std::string idx = std::to_string(i);
       Reader r(doc, vols[i], "/volumes/" + idx, "volumes." + idx,
-               {"file", "procedural", "array", "grid", "optics", "emission", "extinction", "absorption", "albedo", "method",
+               {"file", "procedural", "array", "grid", "optics", "emission", "extinction", "absorption", "albedo", "phase", "method",
                 "series", "transform", "up_axis", "units", "density_scale"});
       VolumeDesc v;
       readVolume(r, baseDir, v, arrays);

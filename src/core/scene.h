@@ -145,6 +145,19 @@ struct ArrayVolume {
 };
 using ArrayVolumes = std::map<std::string, std::shared_ptr<const ArrayVolume>>;
 
+// A cloud's phase function (docs/lighting.md "Phase functions"): isotropic, Henyey-Greenstein of
+// eccentricity gForward, or the two-lobe mix weight x HG(gForward) + (1 - weight) x HG(gBack).
+enum class PhaseType { Isotropic, HenyeyGreenstein, TwoLobe };
+constexpr EnumName<PhaseType> kPhaseTypeNames[] = {{PhaseType::Isotropic, "isotropic"},
+                                                   {PhaseType::HenyeyGreenstein, "henyey_greenstein"},
+                                                   {PhaseType::TwoLobe, "two_lobe"}};
+constexpr auto enumTable(PhaseType) { return std::span(kPhaseTypeNames); }
+struct PhaseDesc {
+  PhaseType type = PhaseType::Isotropic;
+  double gForward = 0.0, gBack = 0.0, weight = 1.0;
+  bool isotropic() const { return type == PhaseType::Isotropic; }
+};
+
 struct VolumeDesc {
   std::filesystem::path file;  // absolute (resolved against the scene file's folder); empty when procedural
   std::shared_ptr<const ArrayVolume> array;  // "array": voxels in memory (parseScene's `arrays`)
@@ -157,6 +170,7 @@ struct VolumeDesc {
   VolumeOptics optics = VolumeOptics::Emissive;
   double cloudExtinction = 0.1;  // cloud: rho(f) = this x f per metre ("absorption": a number)
   glm::vec3 albedo{1.0f};        // cloud: single-scattering albedo
+  PhaseDesc phase;               // cloud: its phase function
   // "series": {"first", "last"}: a time series, one file per step; `file` then holds the pattern with
   // a {frame} field in fmt syntax (e.g. "Storm.pvm-t{frame:02}"), formatted with frame = first..last.
   bool series = false;

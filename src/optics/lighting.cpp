@@ -84,7 +84,31 @@ LightingParams lightingFromScene(const SceneDesc& scene, double extinctionPerDen
 LightingParams cloudLighting(const SceneDesc& scene, const VolumeDesc& volume) {
   LightingParams p = lightingFromScene(scene, volume.cloudExtinction);
   p.albedo = volume.albedo;
+  p.phase = volume.phase;
   return p;
+}
+
+double phase4pi(const PhaseDesc& phase, double mu) {
+  auto hg = [mu](double g) { const double d = 1.0 + g * g - 2.0 * g * mu; return (1.0 - g * g) / (d * std::sqrt(d)); };
+  switch (phase.type) {
+    case PhaseType::Isotropic: return 1.0;
+    case PhaseType::HenyeyGreenstein: return hg(phase.gForward);
+    case PhaseType::TwoLobe: return phase.weight * hg(phase.gForward) + (1.0 - phase.weight) * hg(phase.gBack);
+  }
+  return 1.0;
+}
+
+double phase4piMax(const PhaseDesc& phase) {
+  // HG(g) peaks at mu = sign(g): (1 + |g|) / (1 - |g|)^2; the two-lobe mix is at most its lobes' peaks'
+  // sum (they peak at opposite ends when g_forward and g_back differ in sign).
+  auto peak = [](double g) { const double a = std::abs(g); return (1.0 + a) / ((1.0 - a) * (1.0 - a)); };
+  switch (phase.type) {
+    case PhaseType::Isotropic: return 1.0;
+    case PhaseType::HenyeyGreenstein: return peak(phase.gForward);
+    case PhaseType::TwoLobe: return std::max({phase4pi(phase, 1.0), phase4pi(phase, -1.0),
+                                              phase.weight * peak(phase.gForward) + (1.0 - phase.weight) * peak(phase.gBack)});
+  }
+  return 1.0;
 }
 
 double radianceUpperBound(const LightingParams& params) {
@@ -95,7 +119,8 @@ double radianceUpperBound(const LightingParams& params) {
       term *= params.octaveContribution * double(params.albedo[c]);
       m += term;
     }
-    bound = std::max(bound, (0.25 * double(params.sunRadiance[c]) + 0.5 * double(params.ambient[c])) * m);
+    bound = std::max(bound, (0.25 * double(params.sunRadiance[c]) + 0.5 * double(params.ambient[c])) * m +
+                                0.25 * double(params.sunRadiance[c]) * (phase4piMax(params.phase) - 1.0));
   }
   return bound;
 }
@@ -285,17 +310,20 @@ double scatterAgain(const DensityGrid& grid, const Prepared& pr, const glm::dvec
   return w / double(pr.escape.size() + 1);
 }
 
-glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dvec3& p, const LightingParams& params) {
+glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dvec3& p, const LightingParams& params,
+                     float* sunTransmittance = nullptr) {
   const double maxDepth = pr.oct.maxDepth(), k = params.extinctionPerDensity;
   const glm::dmat3& L = pr.latticeFromWorld;
   const double tauS = march(grid, pr.sampler, L, p, pr.sun, params.stepVoxels, params.marchSteps, k, maxDepth);
   // Single scattering only: no escape rays.
   const VertexOctaves oct(pr.oct, pr.oct.n > 1 ? scatterAgain(grid, pr, p, params, tauS) : 0.0);
   glm::dvec3 g(0.0);
-  if (pr.sunTerm != glm::dvec3(0.0)) {
+  if (pr.sunTerm != glm::dvec3(0.0) || sunTransmittance) {
     // The sum in float, as the shader adds its float binding 4.
     const float outside = float(sunDepthOutside(params, glm::dvec3(grid.worldFromLattice * glm::dvec4(p, 1.0))));
-    g += pr.sunTerm * oct.eval(double(float(tauS) + outside));
+    const float tauSun = float(tauS) + outside;
+    if (pr.sunTerm != glm::dvec3(0.0)) g += pr.sunTerm * oct.eval(double(tauSun));
+    if (sunTransmittance) *sunTransmittance = std::exp(-tauSun);
   }
   if (pr.skyTerm != glm::dvec3(0.0)) {
     glm::dvec3 m(0.0);
@@ -336,6 +364,20 @@ double scatterAgainProbability(const DensityGrid& grid, const glm::dvec3& p, con
 glm::vec3 vertexRadianceAt(const DensityGrid& grid, const glm::dvec3& p, const LightingParams& params) {
   const Prepared pr(grid, params);
   return radianceAt(grid, pr, p, params);
+}
+
+std::vector<glm::vec3> computeVertexRadiance(const LatticeMesh& mesh, const LightingParams& params,
+                                             std::vector<float>& sunTransmittance) {
+  std::vector<glm::vec3> out(mesh.values.size());
+  sunTransmittance.assign(mesh.values.size(), 1.0f);
+  if (out.empty()) return out;
+  const DensityGrid grid = denseGridOf(mesh);
+  const Prepared pr(grid, params);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t v = r.begin(); v != r.end(); ++v)
+      out[v] = radianceAt(grid, pr, glm::dvec3(mesh.vertexLattice[v]), params, &sunTransmittance[v]);
+  });
+  return out;
 }
 
 std::vector<glm::vec3> computeVertexRadiance(const LatticeMesh& mesh, const LightingParams& params) {

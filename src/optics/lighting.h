@@ -90,7 +90,18 @@ struct LightingParams {
   // the octaves see the other cloud as more of the medium on the sun's path; W stays the cloud's own).
   const VolumeShadows* volumeShadows = nullptr;
   int shadowSelf = -1;  // the scene volume lit: its own map is not counted (its march is)
+  // The phase function of single scattering (docs/lighting.md "Phase functions"). g itself is always the
+  // isotropic source; a view of direction w adds (4 pi p(s . w) - 1) x E/(4 pi) x T_sun per vertex
+  // (singleScatteringPhaseGain), per pixel in the raster and per ray in the reference.
+  PhaseDesc phase;
 };
+
+// 4 pi p(mu) for mu = cos of the angle between the sun's direction s and a view ray's direction w
+// (mu = 1: looking into the sun, forward scattering); 1 for the isotropic phase. Henyey-Greenstein:
+// (1 - g^2) / (1 + g^2 - 2 g mu)^1.5; two-lobe: weight HG(g_forward) + (1 - weight) HG(g_back).
+double phase4pi(const PhaseDesc& phase, double mu);
+// Its largest value over mu (the pre-integration table's g axis: radianceUpperBound).
+double phase4piMax(const PhaseDesc& phase);
 
 // Optical depth between world point p and the sun outside the lit volume's own lattice: the other
 // volumes' (params.volumeShadows), or kBehindTerrain where the terrain hides the sun
@@ -110,7 +121,8 @@ LightingParams lightingFromScene(const SceneDesc& scene, double extinctionPerDen
 // The lighting of one `optics: cloud` volume: the scene's sun and sky, the volume's k and albedo.
 LightingParams cloudLighting(const SceneDesc& scene, const VolumeDesc& volume);
 // An upper bound of every channel of g: every term of M decreases with tau and W <= 1, so
-// M(tau) <= M(0)|_{W=1} = 1 + sum_{n=1}^{N-1} (b albedo)^n; the pre-integration table's g axis.
+// M(tau) <= M(0)|_{W=1} = 1 + sum_{n=1}^{N-1} (b albedo)^n; the pre-integration table's g axis (with a
+// phase, the single-scattering term's gain up to phase4piMax - 1 added).
 double radianceUpperBound(const LightingParams& params);
 
 // A dense box of density values in lattice coordinates (x fastest): the march's random-access input,
@@ -150,6 +162,9 @@ glm::vec3 vertexRadianceAt(const DensityGrid& grid, const glm::dvec3& p, const L
 // g at every vertex of the mesh (index = vertex index), and at every point of a dense grid (x fastest).
 // Deterministic: each vertex is computed on its own.
 std::vector<glm::vec3> computeVertexRadiance(const LatticeMesh& mesh, const LightingParams& params);
+// And each vertex's transmittance to the sun, exp(-(tau_s + sunDepthOutside)) (the radiance pass's alpha).
+std::vector<glm::vec3> computeVertexRadiance(const LatticeMesh& mesh, const LightingParams& params,
+                                             std::vector<float>& sunTransmittance);
 std::vector<glm::vec3> computeGridRadiance(const DensityGrid& grid, const LightingParams& params);
 
 // Uniform block of glsl/radiance.comp (std140; binding 0). See the shader's header for the rest.

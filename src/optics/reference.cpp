@@ -155,6 +155,7 @@ ReferenceRenderer::ReferenceRenderer(const SceneDesc& scene, const std::vector<L
       vol.cloud = true;
       vol.cloudK = scene.volumes[v].cloudExtinction;
       vol.albedo = glm::dvec3(scene.volumes[v].albedo);
+      vol.phase = scene.volumes[v].phase;
       // vol.radiance: lightClouds, once the terrain (its shadow) is known.
     }
     double det = glm::determinant(m.worldFromLattice);
@@ -297,7 +298,7 @@ void ReferenceRenderer::lightClouds(const SunHorizon* terrainShadow) {
     lighting.terrainShadow = terrainShadow;
     lighting.volumeShadows = &volumeShadows_;
     lighting.shadowSelf = int(v);
-    vol.radiance = computeVertexRadiance(*vol.mesh, lighting);
+    vol.radiance = computeVertexRadiance(*vol.mesh, lighting, vol.sunTransmittance);
   }
 }
 
@@ -327,6 +328,10 @@ void ReferenceRenderer::volumePieces(int v, const glm::dvec3& eye, const glm::dv
                                      std::vector<Piece>& out) const {
   const Volume& vol = volumes_[size_t(v)];
   if (vol.mesh->cells.empty()) return;
+  glm::dvec3 gain(0.0);  // the phase's single-scattering gain of this ray (0: isotropic, or no sun)
+  if (vol.cloud && !vol.phase.isotropic() && scene_.sun.enabled)
+    gain = (phase4pi(vol.phase, glm::dot(glm::normalize(glm::dvec3(scene_.sun.direction)), glm::normalize(dir))) - 1.0) *
+           0.25 * glm::dvec3(scene_.sun.color * scene_.sun.intensity);
   const glm::dvec3 o = glm::dvec3(vol.latticeFromWorld * glm::dvec4(eye, 1.0));
   const glm::dvec3 d = glm::dvec3(vol.latticeFromWorld * glm::dvec4(dir, 0.0));
   // Clip to the vertex bbox [0, vertexDims - 1].
@@ -423,8 +428,10 @@ void ReferenceRenderer::volumePieces(int v, const glm::dvec3& eye, const glm::dv
       }
       if (vol.cloud)
         for (int j = 0; j < 4; ++j) {
-          piece.g0 += wa[j] * glm::dvec3(vol.radiance[corner[j]]);
-          piece.g1 += wb[j] * glm::dvec3(vol.radiance[corner[j]]);
+          // The phase of this ray: g + (4 pi p(mu) - 1) E/(4 pi) T per vertex (lighting.h LightingParams::phase).
+          const glm::dvec3 g = glm::dvec3(vol.radiance[corner[j]]) + gain * double(vol.sunTransmittance[corner[j]]);
+          piece.g0 += wa[j] * g;
+          piece.g1 += wb[j] * g;
         }
       out.push_back(piece);
     }

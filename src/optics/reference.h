@@ -200,6 +200,8 @@ class ReferenceRenderer {
     bool emissiveOnly = false;
     bool cloud = false;                  // VolumeOptics::Cloud: g per vertex, rho = k f
     std::vector<glm::vec3> radiance;     // g per mesh vertex (computeVertexRadiance)
+    std::vector<float> sunTransmittance; // and its sun transmittance (the phase's single scattering)
+    PhaseDesc phase;
     double cloudK = 0.0;
     glm::dvec3 albedo{1.0};
   };

@@ -15,7 +15,7 @@ static_assert(offsetof(FrameUniforms, clipFromWorld) == 128);
 static_assert(offsetof(FrameUniforms, eyeWorld) == 192);
 static_assert(offsetof(FrameUniforms, ground) == 192 + 12 * 16);
 static_assert(sizeof(OpaqueVertex) == 48);
-static_assert(sizeof(VolumeUniforms) == 2 * 64 + 7 * 16, "VolumeUniforms layout must match glsl/shared.h");
+static_assert(sizeof(VolumeUniforms) == 2 * 64 + 8 * 16, "VolumeUniforms layout must match glsl/shared.h");
 static_assert(offsetof(VolumeUniforms, eyeLattice) == 128);
 // std430: a vec3 followed by a uint packs into 16 bytes; arrays of these structs have no padding.
 static_assert(sizeof(FanVertex) == 32 && offsetof(FanVertex, id) == 28, "FanVertex layout must match glsl/shared.h");

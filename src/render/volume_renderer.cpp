@@ -21,6 +21,7 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
       method_(desc.method),
       label_(desc.file.empty() ? std::string("a procedural volume") : desc.file.string()),
       mixing_(mixing) {
+  if (lighting) phase_ = lighting->phase;
   tetCount_ = mesh.tetCount();
   if (mesh.cells.size() > (size_t(1) << 32) / 6)
     fail("{}: {} cells are more than one volume can hold (715 M)", desc.file.string(), mesh.cells.size());
@@ -234,6 +235,8 @@ void VolumeRenderer::writeUniforms(const Camera& camera) {
                             1.0f / fanUnit_, fanUnit_);
   u.cloud = glm::vec4(radiance_ ? radiance_->albedo() : glm::vec3(1.0f),
                       float(radiance_ ? radiance_->extinctionPerDensity() : 0.0));
+  u.phase = glm::vec4(float(phase_.gForward), float(phase_.gBack), float(phase_.weight),
+                      radiance_ ? float(int(phase_.type)) : 0.0f);
   uniforms_.write(&u, 1);
 }
 

@@ -92,6 +92,7 @@ class VolumeRenderer {
   VolumeMethod method() const { return method_; }
 
  private:
+  PhaseDesc phase_;  // optics cloud: applied per pixel by the raster (volumeUniforms.phase)
   // The table (method preintegrated), the raster stage and the byte count, once the source is made.
   void setUpStages(const TransferRGB& emission, const TransferScalar& absorption, double sMax, double lMaxMetres,
                    const QualityDesc& quality, bool opaqueDepth, VolumePrimitive primitive, PreintTableCache* tables);

@@ -127,6 +127,26 @@ TEST(Scene, VolumePathsResolveAgainstTheSceneFolder) {
   EXPECT_NE(errorOf(R"({"volumes": [{"file": "a.vdb", "method": "fast"}]})").find("volumes.0.method"), std::string::npos);
 }
 
+// volumes[].phase (docs/scene-format.md): a name or an object per type, each type's own keys, |g| <= 0.99.
+TEST(Scene, CloudPhaseKeys) {
+  const std::string pre = R"({"volumes": [{"file": "c.vdb", "optics": "cloud", "phase": )", post = "}]}";
+  EXPECT_TRUE(parse(pre + R"("isotropic")" + post).volumes[0].phase.isotropic());
+  EXPECT_TRUE(parse(R"({"volumes": [{"file": "c.vdb", "optics": "cloud"}]})").volumes[0].phase.isotropic()) << "the default";
+  const PhaseDesc hg = parse(pre + R"({"type": "henyey_greenstein", "g": 0.85})" + post).volumes[0].phase;
+  EXPECT_EQ(hg.type, PhaseType::HenyeyGreenstein);
+  EXPECT_DOUBLE_EQ(hg.gForward, 0.85);
+  const PhaseDesc two = parse(pre + R"({"type": "two_lobe", "g_forward": 0.7, "g_back": -0.2, "weight": 0.6})" + post).volumes[0].phase;
+  EXPECT_EQ(two.type, PhaseType::TwoLobe);
+  EXPECT_DOUBLE_EQ(two.gBack, -0.2);
+  EXPECT_DOUBLE_EQ(two.weight, 0.6);
+  EXPECT_NE(errorOf(pre + R"({"type": "henyey_greenstein", "g": 1.0})" + post).find("volumes.0.phase.g"), std::string::npos);
+  EXPECT_NE(errorOf(pre + R"({"type": "henyey_greenstein", "weight": 0.5})" + post).find("two_lobe"), std::string::npos);
+  EXPECT_NE(errorOf(pre + R"({"type": "two_lobe", "g": 0.5})" + post).find("g_forward"), std::string::npos);
+  EXPECT_NE(errorOf(pre + R"("henyey_greenstein")" + post).find("object"), std::string::npos);
+  EXPECT_NE(errorOf(pre + R"({"type": "mie"})" + post).find("volumes.0.phase.type"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"volumes": [{"file": "c.vdb", "phase": "isotropic"}]})").find("only applies"), std::string::npos);
+}
+
 TEST(Scene, CloudOpticsKeys) {
   SceneDesc s = parse(R"({"volumes": [{"file": "c.vdb", "optics": "cloud", "absorption": 0.25, "albedo": [0.9, 0.8, 0.7]}]})");
   ASSERT_EQ(s.volumes.size(), 1u);
