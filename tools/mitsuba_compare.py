@@ -3,11 +3,13 @@
 
 The same cloud (deterministic 32^3 blobs of Gaussian lobes with noise, zero on the border: "lobes", and a
 held-out "towers"), the same light (a directional sun with irradiance E = pi x sunRadiance, see
-lighting.h, or a uniform sky over the upper hemisphere), an isotropic phase and albedo 0.99 in both.
+lighting.h, or a uniform sky over the upper hemisphere), the same phase (--phase: isotropic by default,
+Henyey-Greenstein or the two-lobe mix) and albedo 0.99 in both.
 nebel's side: the test binary's Lighting.ExternalCloud hook computes g at every lattice vertex
 (computeVertexRadiance, timed); this script then integrates the renderer's model, emission
 albedo x g x rho and absorption rho along camera rays (f and g trilinear, midpoint rule, step 1/4 voxel),
-in numpy. Mitsuba's side: volpath, unbounded depth, heterogeneous medium with a trilinear grid of the
+in numpy, with the phase as the raster applies it per pixel: g + (4 pi p(mu) - 1) E/(4 pi) T per vertex
+(T the vertex's sun transmittance, marched here in numpy; docs/lighting.md "Phase functions"). Mitsuba's side: volpath, unbounded depth, heterogeneous medium with a trilinear grid of the
 same vertex values, inside a null-BSDF cube. SETUPS lists the views; those marked "fit" are the only
 ones --fit scores, the "check" ones (other optical thicknesses, the other cloud, the sky) are printed
 beside. Results and their reading: docs/lighting.md.
@@ -95,8 +97,67 @@ def camera_rays(eye, target, fov_deg, size):
     return d / np.linalg.norm(d, axis=-1, keepdims=True)
 
 
-def render_nebel(f, g, eye, dirs, extinction, step_vox=0.25):
-    """L = integral albedo g rho T dt, rho = extinction f; returns (rgb, alpha)."""
+def parse_phase(text):
+    """"isotropic" | "hg:G" | "two_lobe:GF:GB:W" -> (kind, params)."""
+    parts = text.split(":")
+    if parts[0] == "isotropic":
+        return ("isotropic", ())
+    if parts[0] == "hg":
+        return ("hg", (float(parts[1]),))
+    if parts[0] == "two_lobe":
+        return ("two_lobe", tuple(float(x) for x in parts[1:4]))
+    raise SystemExit(f"--phase {text}: isotropic, hg:G or two_lobe:GF:GB:W")
+
+
+def phase4pi(phase, mu):
+    """optics/lighting.h phase4pi: 4 pi p(mu), mu = cos(sun direction, view direction)."""
+    def hg(g):
+        d = 1 + g * g - 2 * g * mu
+        return (1 - g * g) / (d * np.sqrt(d))
+    kind, p = phase
+    if kind == "isotropic":
+        return np.ones_like(mu)
+    if kind == "hg":
+        return hg(p[0])
+    return p[2] * hg(p[0]) + (1 - p[2]) * hg(p[1])
+
+
+def mitsuba_phase(phase):
+    kind, p = phase
+    if kind == "isotropic":
+        return {"type": "isotropic"}
+    if kind == "hg":
+        return {"type": "hg", "g": p[0]}
+    # blendphase: (1 - weight) phase1 + weight phase2
+    return {"type": "blendphase", "weight": 1 - p[2], "phase1": {"type": "hg", "g": p[0]}, "phase2": {"type": "hg", "g": p[1]}}
+
+
+def sun_transmittance(f, sun_dir, extinction, step_vox=0.5):
+    """exp(-tau) from every vertex towards the sun, tau through the trilinear f (midpoint rule, clipped to the box)."""
+    n = f.shape[0]
+    z, y, x = np.meshgrid(np.arange(n), np.arange(n), np.arange(n), indexing="ij")
+    p = np.stack([x, y, z], -1).astype(np.float64)  # lattice xyz, [z, y, x] order
+    d = np.asarray(sun_dir, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_exit = np.min(np.where(d > 1e-9, (n - 1 - p) / d, np.where(d < -1e-9, -p / d, np.inf)), -1)
+    tau = np.zeros(p.shape[:3])
+    steps = int(np.ceil(np.max(t_exit) / step_vox))
+    for k in range(steps):
+        ta, tb = k * step_vox, np.minimum((k + 1) * step_vox, t_exit)
+        seg = np.maximum(tb - ta, 0)
+        if not (seg > 0).any():
+            break
+        q = p + (0.5 * (ta + tb))[..., None] * d
+        tau += extinction * VOXEL * trilinear(f, q) * seg
+    return np.exp(-tau)
+
+
+def render_nebel(f, g, eye, dirs, extinction, step_vox=0.25, phase=("isotropic", ()), sun_dir=None, sun_t=None):
+    """L = integral albedo g rho T dt, rho = extinction f; returns (rgb, alpha). A phase adds
+    (4 pi p(mu) - 1) E/(4 pi) T_sun per vertex along each ray (mu per ray)."""
+    gain = None
+    if phase[0] != "isotropic" and sun_dir is not None:
+        gain = (phase4pi(phase, dirs @ np.asarray(sun_dir)) - 1) * 0.25 * SUN_RADIANCE
     n = f.shape[0]
     lo, hi = np.zeros(3), np.full(3, (n - 1) * VOXEL)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -119,6 +180,8 @@ def render_nebel(f, g, eye, dirs, extinction, step_vox=0.25):
         q = (eye + tm[..., None] * dirs) / VOXEL
         rho = extinction * trilinear(f, q)
         gg = trilinear(g, q)
+        if gain is not None:
+            gg = np.maximum(gg + (gain * trilinear(sun_t, q))[..., None], 0)
         seg = np.where(live, tb - ta, 0)
         # exact within the step for constant rho and g: g (1 - exp(-rho l)) x albedo
         a = -np.expm1(-rho * seg)
@@ -127,7 +190,8 @@ def render_nebel(f, g, eye, dirs, extinction, step_vox=0.25):
     return L, 1 - np.exp(-tau)
 
 
-def render_mitsuba(f, eye, target, fov, size, spp, sun_dir, variant, extinction, seed=0, light="sun"):
+def render_mitsuba(f, eye, target, fov, size, spp, sun_dir, variant, extinction, seed=0, light="sun",
+                   phase=("isotropic", ())):
     """light "sun": a directional sun of irradiance pi x SUN_RADIANCE; "sky": no sun, a uniform sky of
     radiance SKY_RADIANCE over the upper hemisphere (an envmap: its top half rows are +y, Mitsuba's
     latitude-longitude convention), black below."""
@@ -160,7 +224,7 @@ def render_mitsuba(f, eye, target, fov, size, spp, sun_dir, variant, extinction,
                 "scale": extinction,
                 "sigma_t": {"type": "gridvolume", "grid": grid, "filter_type": "trilinear",
                             "to_world": T().translate([box_lo] * 3).scale(ext)},
-                "phase": {"type": "isotropic"},
+                "phase": mitsuba_phase(phase),
             },
         },
     })
@@ -267,8 +331,11 @@ def main():
     ap.add_argument("--fit", action="store_true", help="grid-search the --fit-grid keys, scored on the fit setups only")
     ap.add_argument("--fit-grid", default="", help="key=v1:v2:...;key2=... (cartesian product)")
     ap.add_argument("--mitsuba-only", action="store_true", help="render (and cache) the references, nothing else")
+    ap.add_argument("--phase", default="isotropic", help="isotropic, hg:G or two_lobe:GF:GB:W (both renderers)")
     args = ap.parse_args()
     names = args.setups.split(",")
+    phase = parse_phase(args.phase)
+    phase_tag = "" if phase[0] == "isotropic" else "_" + args.phase.replace(":", "_")
     clouds = {c: make_cloud(cloud=c) for c in {SETUPS[n][4] for n in names}}
     for c, f in clouds.items():
         print(f"cloud {c}: {N}^3, voxel {VOXEL} m, max optical depth along an axis at extinction {EXTINCTION}: "
@@ -279,13 +346,13 @@ def main():
         sun = sun / np.linalg.norm(sun)
         centre = np.full(3, (N - 1) * VOXEL / 2)
         suffix = f"_s{args.seed}" if args.seed else ""
-        cache = os.path.join(args.out, f"mitsuba_{name}_{args.size}_{args.spp}{suffix}.npy")
+        cache = os.path.join(args.out, f"mitsuba_{name}_{args.size}_{args.spp}{suffix}{phase_tag}.npy")
         if os.path.exists(cache):
             img, secs = np.load(cache), float(open(cache + ".time").read())
         else:
             print(f"rendering {name} with Mitsuba ({args.spp} spp)...", flush=True)
             img, secs = render_mitsuba(clouds[cloud], eye, centre, fov, args.size, args.spp, sun, args.variant,
-                                       kx * EXTINCTION, args.seed, light_of(name))
+                                       kx * EXTINCTION, args.seed, light_of(name), phase)
             os.makedirs(args.out, exist_ok=True)
             np.save(cache, img)
             open(cache + ".time", "w").write(str(secs))
@@ -302,7 +369,10 @@ def main():
         if name not in dirs_cache:
             dirs_cache[name] = camera_rays(eye, centre, fov, args.size)
         t = time.perf_counter()
-        L, alpha = render_nebel(clouds[cloud], g, eye, dirs_cache[name], kx * EXTINCTION)
+        lit = phase[0] != "isotropic" and light_of(name) == "sun"
+        sun_t = sun_transmittance(clouds[cloud], sun, kx * EXTINCTION) if lit else None
+        L, alpha = render_nebel(clouds[cloud], g, eye, dirs_cache[name], kx * EXTINCTION, phase=phase,
+                                sun_dir=sun if lit else None, sun_t=sun_t)
         rsecs = time.perf_counter() - t
         return L, alpha, gsecs, rsecs
 
