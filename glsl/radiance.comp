@@ -36,7 +36,8 @@ layout(std140, set = 0, binding = 0) uniform LightingUniforms {
   ivec4 vertexDims;     // xyz; w = vertex count
   ivec4 counts;         // x = octaves N, y = sky directions K, z = marchSteps, w = escape ring R
   vec4 coarse;          // x = sky-ray step, y = escape-ray depth cap, z = escape-ray step, w = 1: binding 4
-  vec4 escapeU;         // xyz = u: the escape ring is cos(2 pi j/R) u + sin(2 pi j/R) v
+  vec4 escapeU;         // xyz = u: the escape ring is cos(2 pi j/R) u + sin(2 pi j/R) v; w = the octaves'
+                        // depth scale s (lighting.h octaveDepthScale: 1 for the isotropic phase)
   vec4 escapeV;         // xyz = v ((u, v, sun) orthonormal)
 } u;
 
@@ -105,8 +106,9 @@ void main() {
   vec3 p = round(mat3(u.latticeFromRel) * vertices[v].positionValue.xyz);
 
   int N = u.counts.x;
-  float aLast = pow(u.ambient.w, float(max(N - 1, 0)));
-  float maxDepth = min(kMaxDepth, 13.9 / max(aLast, 1e-30));
+  const float s = u.escapeU.w;  // the octaves (n >= 1) and W see s tau
+  float aLast = N > 1 ? pow(u.ambient.w, float(N - 1)) * s : 1.0;
+  float maxDepth = min(kMaxDepth / min(s, 1.0), 13.9 / max(aLast, 1e-30));
   float step = u.sunRadiance.w, coarse = u.coarse.x;
   vec3 sun = u.sunDirection.xyz;
 
@@ -117,11 +119,12 @@ void main() {
   if (N > 1) {
     int R = u.counts.w;
     float escStep = u.coarse.z;
-    float sumW = oneMinusExp(tauS) + oneMinusExp(march(p, -sun, escStep, u.coarse.y));
+    const float escMax = u.coarse.y / min(s, 1.0);
+    float sumW = oneMinusExp(s * tauS) + oneMinusExp(s * march(p, -sun, escStep, escMax));
     for (int j = 0; j < R; ++j) {
       float phi = 6.28318530717959 * float(j) / float(R);
       vec3 dir = cos(phi) * u.escapeU.xyz + sin(phi) * u.escapeV.xyz;
-      sumW += oneMinusExp(march(p, dir, escStep, u.coarse.y));
+      sumW += oneMinusExp(s * march(p, dir, escStep, escMax));
     }
     W = sumW / float(R + 2);
   }
@@ -132,6 +135,7 @@ void main() {
     octC[n] = octC[n - 1] * bAlbedoW;
     octA[n] = octA[n - 1] * u.ambient.w;
   }
+  for (int n = 1; n < N; ++n) octA[n] *= s;
 
   const float tauSun = tauS + (u.coarse.w != 0.0 ? sunDepthOutside[v] : 0.0);  // the terrain, the other volumes
   vec3 g = vec3(0.0);

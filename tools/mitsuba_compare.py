@@ -332,8 +332,6 @@ def main():
     ap.add_argument("--fit-grid", default="", help="key=v1:v2:...;key2=... (cartesian product)")
     ap.add_argument("--mitsuba-only", action="store_true", help="render (and cache) the references, nothing else")
     ap.add_argument("--phase", default="isotropic", help="isotropic, hg:G or two_lobe:GF:GB:W (both renderers)")
-    ap.add_argument("--similarity", action="store_true",
-                    help="experiment: nebel's octaves at the similarity-scaled extinction (1 - g) k (docs/lighting.md)")
     args = ap.parse_args()
     names = args.setups.split(",")
     phase = parse_phase(args.phase)
@@ -367,16 +365,10 @@ def main():
         sun, eye, fov, kx, cloud = SETUPS[name][:5]
         sun = sun / np.linalg.norm(sun)
         centre = np.full(3, (N - 1) * VOXEL / 2)
+        if phase[0] != "isotropic":  # the radiance pass sees the phase's mean cosine (lighting.h octaveDepthScale)
+            params = dict(params, phase_g=str(phase[1][0] if phase[0] == "hg" else
+                                              phase[1][2] * phase[1][0] + (1 - phase[1][2]) * phase[1][1]))
         g, gsecs = nebel_g(args.test_binary, args.out, clouds[cloud], sun, kx * EXTINCTION, params, light_of(name))
-        if args.similarity and phase[0] != "isotropic" and light_of(name) == "sun":
-            # An experiment (not the renderer's model): the multiple scattering of a forward phase by
-            # similarity, the octaves lit at the transport extinction (1 - g) k, the single scattering at k.
-            gbar = phase[1][0] if phase[0] == "hg" else phase[1][2] * phase[1][0] + (1 - phase[1][2]) * phase[1][1]
-            ks = (1 - gbar) * kx * EXTINCTION
-            gs, _ = nebel_g(args.test_binary, args.out, clouds[cloud], sun, ks, params, light_of(name))
-            t_full = sun_transmittance(clouds[cloud], sun, kx * EXTINCTION)
-            t_scaled = sun_transmittance(clouds[cloud], sun, ks)
-            g = gs - (0.25 * SUN_RADIANCE * t_scaled)[..., None] + (0.25 * SUN_RADIANCE * t_full)[..., None]
         if name not in dirs_cache:
             dirs_cache[name] = camera_rays(eye, centre, fov, args.size)
         t = time.perf_counter()

@@ -28,14 +28,18 @@ struct Octaves {
   int n = 1;
   double a[16];
   glm::dvec3 bAlbedo;
+  double scale = 1.0;  // octaveDepthScale: the octaves n >= 1 see s tau
   explicit Octaves(const LightingParams& p) {
     n = std::clamp(p.octaves, 1, 16);
     bAlbedo = p.octaveContribution * glm::dvec3(p.albedo);
+    scale = octaveDepthScale(p.phase);
     a[0] = 1.0;
-    for (int k = 1; k < n; ++k) a[k] = a[k - 1] * p.octaveExtinction;
+    double an = 1.0;
+    for (int k = 1; k < n; ++k) an *= p.octaveExtinction, a[k] = an * scale;
   }
-  // Beyond this depth every term is below 1e-6 x its tau = 0 value (a^(N-1) tau > 13.8).
-  double maxDepth() const { return std::min(kLightingMaxDepth, 13.9 / a[n - 1]); }
+  // Beyond this depth every term is below 1e-6 x its tau = 0 value (a^(N-1) s tau > 13.8).
+  double maxDepth() const { return std::min(kLightingMaxDepth / std::min(scale, 1.0), 13.9 / a[n - 1]); }
+  double escapeMaxDepth() const { return kEscapeMaxDepth / std::min(scale, 1.0); }
 };
 
 // The octaves at one vertex: c[k] = (b albedo W)^k.
@@ -96,6 +100,13 @@ double phase4pi(const PhaseDesc& phase, double mu) {
     case PhaseType::TwoLobe: return phase.weight * hg(phase.gForward) + (1.0 - phase.weight) * hg(phase.gBack);
   }
   return 1.0;
+}
+
+double octaveDepthScale(const PhaseDesc& phase) {
+  const double mean = phase.type == PhaseType::HenyeyGreenstein ? phase.gForward
+                      : phase.type == PhaseType::TwoLobe        ? phase.weight * phase.gForward + (1.0 - phase.weight) * phase.gBack
+                                                                : 0.0;
+  return std::clamp(1.0 - mean, 0.01, 1.99);
 }
 
 double phase4piMax(const PhaseDesc& phase) {
@@ -304,9 +315,10 @@ double oneMinusExp(double tau) {
 double scatterAgain(const DensityGrid& grid, const Prepared& pr, const glm::dvec3& p, const LightingParams& params,
                     double tauS) {
   const double coarse = params.stepVoxels * params.escapeStepFactor, k = params.extinctionPerDensity;
-  double w = oneMinusExp(tauS);
+  const double s = pr.oct.scale;  // W is the octaves' weight: their depths
+  double w = oneMinusExp(s * tauS);
   for (const glm::dvec3& dir : pr.escape)
-    w += oneMinusExp(march(grid, pr.sampler, pr.latticeFromWorld, p, dir, coarse, params.marchSteps, k, kEscapeMaxDepth));
+    w += oneMinusExp(s * march(grid, pr.sampler, pr.latticeFromWorld, p, dir, coarse, params.marchSteps, k, pr.oct.escapeMaxDepth()));
   return w / double(pr.escape.size() + 1);
 }
 
@@ -420,7 +432,7 @@ GpuLightingUniforms packLightingUniforms(const LatticeMesh& mesh, const Lighting
                        0.0f);
   glm::dvec3 eu, ev;
   orthonormalBasis(sunDir(p), eu, ev);
-  u.escapeU = glm::vec4(glm::vec3(eu), 0.0f);
+  u.escapeU = glm::vec4(glm::vec3(eu), float(octaveDepthScale(p.phase)));
   u.escapeV = glm::vec4(glm::vec3(ev), 0.0f);
   return u;
 }

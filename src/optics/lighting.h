@@ -102,6 +102,10 @@ struct LightingParams {
 double phase4pi(const PhaseDesc& phase, double mu);
 // Its largest value over mu (the pre-integration table's g axis: radianceUpperBound).
 double phase4piMax(const PhaseDesc& phase);
+// The octaves' depth scale s = 1 - mean cosine of the phase (similarity: a forward phase's multiply
+// scattered light sees the transport extinction (1 - g) rho; 1 for the isotropic phase, clamped to
+// [0.01, 1.99]): every octave n >= 1 and the escape weight W see s tau, the single scattering tau.
+double octaveDepthScale(const PhaseDesc& phase);
 
 // Optical depth between world point p and the sun outside the lit volume's own lattice: the other
 // volumes' (params.volumeShadows), or kBehindTerrain where the terrain hides the sun
@@ -180,7 +184,7 @@ struct GpuLightingUniforms {
   glm::vec4 coarse;          // x = sky step (stepVoxels x skyStepFactor), y = escape-ray depth cap (7),
                              // z = escape step (stepVoxels x escapeStepFactor), w = 1 when binding 4
                              // holds sunDepthOutside per vertex (RadiancePass)
-  glm::vec4 escapeU;         // xyz = u, the escape ring's first axis (world unit, _|_ s); w = 0
+  glm::vec4 escapeU;         // xyz = u, the escape ring's first axis (world unit, _|_ s); w = octaveDepthScale
   glm::vec4 escapeV;         // xyz = v, its second axis ((u, v, s) orthonormal); w = 0
 };
 static_assert(sizeof(GpuLightingUniforms) == 208);

@@ -375,6 +375,7 @@ TEST(Lighting, ExternalCloud) {
   if (kv.count("sky")) p.skyDirections = int(kv["sky"][0]);
   if (kv.count("escape")) p.escapeRing = int(kv["escape"][0]);
   if (kv.count("escape_step")) p.escapeStepFactor = kv["escape_step"][0];
+  if (kv.count("phase_g")) p.phase = {PhaseType::HenyeyGreenstein, kv["phase_g"][0], 0.0, 1.0};  // its mean cosine
   computeVertexRadiance(m, p);  // warm-up (TBB threads)
   const int reps = 3;
   const auto t0 = std::chrono::steady_clock::now();

@@ -65,3 +65,29 @@ TEST(Phase, SunTransmittancePerVertexIsBeerLambert) {
     EXPECT_EQ(g[v], g2[v]) << "the same g with or without T";
   }
 }
+
+// The octaves of a forward phase see the transport extinction (similarity, lighting.h octaveDepthScale):
+// a Henyey-Greenstein cloud's multiple scattering (g less its single scattering E/(4 pi) T) is the
+// isotropic cloud's at extinction (1 - g) k; its single scattering keeps k. An overhead sun on an
+// unrotated slab: the marches are exact, so the two agree to float rounding.
+TEST(Phase, ForwardOctavesSeeTheTransportExtinction) {
+  const LatticeMesh m = test::makeBox({6, 9, 6}, [](glm::ivec3 q) { return 0.5f + 0.1f * float(q.x); }, glm::dmat4(1.0));
+  LightingParams hgParams;
+  hgParams.sunRadiance = glm::vec3(2.0f);
+  hgParams.extinctionPerDensity = 0.8;
+  hgParams.phase = hg(0.6);
+  EXPECT_NEAR(octaveDepthScale(hgParams.phase), 0.4, 1e-12);
+  EXPECT_EQ(octaveDepthScale(PhaseDesc{}), 1.0);
+  EXPECT_NEAR(octaveDepthScale(twoLobe(0.8, -0.3, 0.7)), 1.0 - (0.7 * 0.8 - 0.3 * 0.3), 1e-12);
+  LightingParams iso = hgParams;
+  iso.phase = PhaseDesc{};
+  iso.extinctionPerDensity = 0.8 * 0.4;
+  std::vector<float> tHg, tIso;
+  const std::vector<glm::vec3> gHg = computeVertexRadiance(m, hgParams, tHg), gIso = computeVertexRadiance(m, iso, tIso);
+  for (size_t v = 0; v < gHg.size(); ++v) {
+    const double msHg = gHg[v].x - 0.5 * tHg[v], msIso = gIso[v].x - 0.5 * tIso[v];
+    EXPECT_NEAR(msHg, msIso, 2e-5 * (1.0 + msIso)) << v;
+    // T keeps the full extinction: T_iso = T_hg^0.4.
+    EXPECT_NEAR(tIso[v], std::pow(double(tHg[v]), 0.4), 2e-6) << v;
+  }
+}
