@@ -393,15 +393,8 @@ std::vector<glm::vec3> computeVertexRadiance(const LatticeMesh& mesh, const Ligh
 }
 
 std::vector<glm::vec3> computeVertexRadiance(const LatticeMesh& mesh, const LightingParams& params) {
-  std::vector<glm::vec3> out(mesh.values.size());
-  if (out.empty()) return out;
-  const DensityGrid grid = denseGridOf(mesh);
-  const Prepared pr(grid, params);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t v = r.begin(); v != r.end(); ++v)
-      out[v] = radianceAt(grid, pr, glm::dvec3(mesh.vertexLattice[v]), params);
-  });
-  return out;
+  std::vector<float> sunTransmittance;
+  return computeVertexRadiance(mesh, params, sunTransmittance);
 }
 
 std::vector<glm::vec3> computeGridRadiance(const DensityGrid& grid, const LightingParams& params) {

@@ -613,18 +613,8 @@ double ReferenceRenderer::sunThroughVolumes(const glm::dvec3& p) const {
         tau += vol.cloudK * 0.5 * (std::max(q.s0, 0.0) + std::max(q.s1, 0.0)) * len;
         continue;
       }
-      // rho(s) is piecewise linear in s, s linear along the piece: exact between the knots it crosses.
-      const TransferScalar& a = scene_.volumes[size_t(v)].absorption;
-      std::vector<double> cuts{0.0, 1.0};
-      for (float k : a.knots) {
-        const double f = (double(k) - q.s0) / (q.s1 - q.s0);
-        if (f > 0.0 && f < 1.0) cuts.push_back(f);
-      }
-      std::sort(cuts.begin(), cuts.end());
-      for (size_t c = 0; c + 1 < cuts.size(); ++c) {
-        const double sa = q.s0 + cuts[c] * (q.s1 - q.s0), sb = q.s0 + cuts[c + 1] * (q.s1 - q.s0);
-        tau += 0.5 * (std::max(0.0, double(a.eval(float(sa)))) + std::max(0.0, double(a.eval(float(sb))))) * (cuts[c + 1] - cuts[c]) * len;
-      }
+      // An emissive volume's absorption(s): the segment integral's optical depth (exact between knots).
+      tau += vol.integrator.integrate(q.s0, q.s1, len).opticalDepth;
     }
   }
   return std::exp(-tau);
