@@ -2,9 +2,9 @@
 // Lambertian shading of opaque surfaces; the ground's checker pattern in world coordinates.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
+layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
 #include "shading.glsl"
 
-layout(set = 0, binding = 0) uniform Frame { FrameUniforms frame; };
 layout(location = 0) in vec3 inRelative;
 layout(location = 1) in vec3 inNormal;
 layout(location = 2) in vec4 inAlbedo;
@@ -21,5 +21,5 @@ void main() {
   const int layer = int(frame.layer.x);
   if (layer == NEBEL_LAYER_DISTANCE) outColor = vec4(length(inRelative), 0.0, 0.0, 0.0);
   else if (layer != NEBEL_LAYER_FRAME) outColor = vec4(0.0);
-  else outColor = vec4(surfaceRadiance(frame, albedo, normalize(inNormal)), 0.0);
+  else outColor = vec4(surfaceRadiance(albedo, normalize(inNormal)), 0.0);
 }

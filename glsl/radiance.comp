@@ -14,10 +14,12 @@
 //              buffer as it is: xyz = world position minus the lattice origin, w = value. The shader
 //              recovers the integer lattice coordinate as round(latticeFromRel x xyz).
 //   binding 3  writeonly storage buffer vec4 per vertex: rgb = g, a = transmittance to the sun.
-//   binding 4  readonly storage buffer float per vertex: the optical depth between it and the sun outside
-//              the cloud's own lattice (optics/lighting.h sunDepthOutside, computed on the CPU: the other
-//              volumes' shadow maps, 1e30 in the terrain's shadow), read when coarse.w = 1; it adds to
-//              the march's tau_s in the sun's terms (and in a).
+//   binding 4  readonly storage buffer, 1 + escapeV.w floats per vertex, read when coarse.w = 1
+//              (optics/lighting.h depthsOutside, computed on the CPU): the optical depth between the
+//              vertex and the sun outside the cloud's own lattice (sunDepthOutside: the other volumes'
+//              shadow maps, 1e30 in the terrain's shadow), added to the march's tau_s in the sun's
+//              terms (and in a); then, where escapeV.w = K, the other volumes' depth along each sky
+//              direction (params.skyShadows), added to that direction's tau_i.
 // Dispatch: (ceil(vertexCount / 64), 1, 1) groups; above 65535 groups use (65535, ceil(groups / 65535), 1):
 // the vertex index is x + y x (groups in x) x 64. Then a compute->vertex/fragment (or compute->compute)
 // barrier before the volume passes read binding 3.
@@ -38,7 +40,7 @@ layout(std140, set = 0, binding = 0) uniform LightingUniforms {
   vec4 coarse;          // x = sky-ray step, y = escape-ray depth cap, z = escape-ray step, w = 1: binding 4
   vec4 escapeU;         // xyz = u: the escape ring is cos(2 pi j/R) u + sin(2 pi j/R) v; w = the octaves'
                         // depth scale s (lighting.h octaveDepthScale: 1 for the isotropic phase)
-  vec4 escapeV;         // xyz = v ((u, v, sun) orthonormal)
+  vec4 escapeV;         // xyz = v ((u, v, sun) orthonormal); w = sky depths per vertex in binding 4 (0 or K)
 } u;
 
 layout(set = 0, binding = 1) uniform sampler3D density;
@@ -48,7 +50,7 @@ struct VolumeVertex {
 };
 layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer Radiance { vec4 radiance[]; };
-layout(std430, set = 0, binding = 4) readonly buffer Outside { float sunDepthOutside[]; };
+layout(std430, set = 0, binding = 4) readonly buffer Outside { float depthOutside[]; };
 
 const float kMaxDepth = 120.0;  // lighting.h kLightingMaxDepth
 
@@ -137,7 +139,8 @@ void main() {
   }
   for (int n = 1; n < N; ++n) octA[n] *= s;
 
-  const float tauSun = tauS + (u.coarse.w != 0.0 ? sunDepthOutside[v] : 0.0);  // the terrain, the other volumes
+  const uint stride = 1u + uint(u.escapeV.w), at = v * stride;  // binding 4: the sun's depth, then the sky's
+  const float tauSun = tauS + (u.coarse.w != 0.0 ? depthOutside[at] : 0.0);  // the terrain, the other volumes
   vec3 g = vec3(0.0);
   if (any(notEqual(u.sunRadiance.rgb, vec3(0.0)))) g += u.sunRadiance.rgb * octaves(tauSun);
   if (any(notEqual(u.ambient.rgb, vec3(0.0)))) {
@@ -151,7 +154,8 @@ void main() {
         float c = 1.0 - (float(i) + 0.5) / float(K);
         float sn = sqrt(max(0.0, 1.0 - c * c));
         float phi = float(i) * golden;
-        m += octaves(march(p, vec3(sn * cos(phi), c, sn * sin(phi)), coarse, maxDepth));
+        const float tau = march(p, vec3(sn * cos(phi), c, sn * sin(phi)), coarse, maxDepth);
+        m += octaves(stride > 1u ? tau + depthOutside[at + 1u + uint(i)] : tau);  // the other volumes
       }
       m /= float(K);
     }

@@ -54,6 +54,11 @@ struct FrameUniforms {
   // (column a, column b, depth t in metres) of a camera-relative point p as dot(row, vec4(p, 1)).
   vec4 volumeShadowParams;
   vec4 volumeShadowRows[3 * NEBEL_MAX_SHADOW_MAPS];
+  // The sky's visibility on the surfaces (src/optics/volume_shadow.h SkyVisibilityGrid, glsl/shading.glsl
+  // skyVisibility): xy the camera-relative x, z of its grid point (0, 0), zw 1 / its spacing; params:
+  // x the grid's size, z = 1 when on.
+  vec4 skyVisibility;
+  vec4 skyVisibilityParams;
 };
 
 // FrameUniforms.layer.x: the frame (0), or one of the opaque pass's render layers.

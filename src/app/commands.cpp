@@ -225,6 +225,14 @@ nlohmann::ordered_json renderStats(const vk::Context& ctx, const Renderer& rende
   j["volume_shadow_maps"] = renderer.volumeShadows().maps.size();
   j["volume_shadow_bytes"] = renderer.volumeShadows().bytes();
   j["volume_shadow_ms"] = renderer.volumeShadowMs();
+  // The sky maps (the volumes' occlusion of the sky): how many, their bytes on the CPU (the device holds
+  // the surfaces' visibility grid: device_bytes_by_name "sky visibility") and their build (CPU, once).
+  j["sky_shadow_maps"] = renderer.skyShadows().mapCount();
+  j["sky_shadow_bytes"] = renderer.skyShadows().bytes();
+  j["sky_shadow_ms"] = renderer.skyShadowMs();
+  if (!renderer.skyVisibility().empty())  // the surfaces' grid: points a side and their spacing (metres)
+    j["sky_visibility_grid"] = {{"size", renderer.skyVisibility().size},
+                                {"spacing", {renderer.skyVisibility().spacing.x, renderer.skyVisibility().spacing.y}}};
   // What the scene made on the device: pre-integration tables, and the device memory held after the
   // frames (Buffer and Image allocations, total and by allocation name).
   std::set<VkImage> tables;  // volumes alike share one
@@ -715,6 +723,11 @@ std::vector<BenchSetting> benchSettings(const SceneDesc& scene) {
         if (n != scene.quality.shadowSlices)
           out.push_back({fmt::format("shadow_slices={}", n), {fmt::format("quality.shadow_slices={}", n)}});
     }
+    // The sky's occlusion maps (a row only where the scene has them): columns a side, and off.
+    if (sceneHasSkyShadows(scene))
+      for (int n : {0, 16, 256})
+        if (n != scene.quality.skyMap)
+          out.push_back({fmt::format("sky_map={}", n), {fmt::format("quality.sky_map={}", n)}});
   }
   if (scene.terrain.enabled) {
     std::vector<std::string> finer = {

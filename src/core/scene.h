@@ -307,6 +307,10 @@ struct QualityDesc {
   // shadowMap x shadowMap columns and shadowSlices planes along the sun; 0 = no volume casts a shadow.
   int shadowMap = 256;
   int shadowSlices = 32;
+  // The sky's occlusion by the volumes (optics/volume_shadow.h SkyShadows): each lit volume's maps of
+  // optical depth along the lighting's K sky directions, skyMap x skyMap columns (shadowSlices planes);
+  // 0 = the volumes do not occlude the sky (`ambient` reaches the terrain, ground and clouds unoccluded).
+  int skyMap = 64;
 };
 
 struct SceneDesc {

@@ -330,10 +330,13 @@ glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dve
   // Single scattering only: no escape rays.
   const VertexOctaves oct(pr.oct, pr.oct.n > 1 ? scatterAgain(grid, pr, p, params, tauS) : 0.0);
   glm::dvec3 g(0.0);
+  // What lies outside the lattice (radiance.comp binding 4): the sun's depth, then the sky's per direction.
+  // The sums in float, as the shader adds its float binding 4.
+  float outside[1 + kMaxSkyDirectionsOutside] = {};
+  const int stride = depthOutsideStride(params);
+  if (stride > 0) depthsOutside(params, glm::dvec3(grid.worldFromLattice * glm::dvec4(p, 1.0)), outside);
   if (pr.sunTerm != glm::dvec3(0.0) || sunTransmittance) {
-    // The sum in float, as the shader adds its float binding 4.
-    const float outside = float(sunDepthOutside(params, glm::dvec3(grid.worldFromLattice * glm::dvec4(p, 1.0))));
-    const float tauSun = float(tauS) + outside;
+    const float tauSun = float(tauS) + outside[0];
     if (pr.sunTerm != glm::dvec3(0.0)) g += pr.sunTerm * oct.eval(double(tauSun));
     if (sunTransmittance) *sunTransmittance = std::exp(-tauSun);
   }
@@ -343,7 +346,10 @@ glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dve
       m = oct.eval(0.0);
     } else {
       const double coarse = params.stepVoxels * params.skyStepFactor;
-      for (const glm::dvec3& dir : pr.sky) m += oct.eval(march(grid, pr.sampler, L, p, dir, coarse, params.marchSteps, k, maxDepth));
+      for (size_t i = 0; i < pr.sky.size(); ++i) {
+        const double tau = march(grid, pr.sampler, L, p, pr.sky[i], coarse, params.marchSteps, k, maxDepth);
+        m += oct.eval(stride > 1 ? double(float(tau) + outside[1 + i]) : tau);
+      }
       m /= double(pr.sky.size());
     }
     g += pr.skyTerm * m;
@@ -356,6 +362,30 @@ glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dve
 double sunDepthOutside(const LightingParams& params, const glm::dvec3& p) {
   if (params.terrainShadow && !params.terrainShadow->lit(p)) return kBehindTerrain;
   return params.volumeShadows ? params.volumeShadows->opticalDepth(p, params.shadowSelf) : 0.0;
+}
+
+bool hasSkyDepthOutside(const LightingParams& params) {
+  const SkyShadows* sky = params.skyShadows;
+  if (!sky || sky->empty() || params.ambient == glm::vec3(0.0f)) return false;
+  if (params.skyDirections < 1 || params.skyDirections > kMaxSkyDirectionsOutside ||
+      sky->directions.size() != size_t(params.skyDirections))
+    return false;
+  for (int v : sky->along.front().volume)
+    if (v != params.shadowSelf) return true;
+  return false;
+}
+
+int depthOutsideStride(const LightingParams& params) {
+  const bool sun = params.sunRadiance != glm::vec3(0.0f) && hasSunDepthOutside(params);
+  if (hasSkyDepthOutside(params)) return 1 + params.skyDirections;
+  return sun ? 1 : 0;
+}
+
+void depthsOutside(const LightingParams& params, const glm::dvec3& p, float* out) {
+  const int stride = depthOutsideStride(params);
+  if (stride == 0) return;
+  out[0] = params.sunRadiance != glm::vec3(0.0f) ? float(sunDepthOutside(params, p)) : 0.0f;
+  for (int i = 1; i < stride; ++i) out[i] = float(params.skyShadows->opticalDepth(size_t(i - 1), p, params.shadowSelf));
 }
 
 bool hasSunDepthOutside(const LightingParams& params) {

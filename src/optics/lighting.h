@@ -66,6 +66,7 @@ namespace nebel {
 
 struct SunHorizon;
 struct VolumeShadows;
+struct SkyShadows;
 
 struct LightingParams {
   glm::vec3 sunDirection{0.0f, 1.0f, 0.0f};  // world, towards the sun (normalised here; 0 -> +y)
@@ -90,6 +91,9 @@ struct LightingParams {
   // the octaves see the other cloud as more of the medium on the sun's path; W stays the cloud's own).
   const VolumeShadows* volumeShadows = nullptr;
   int shadowSelf = -1;  // the scene volume lit: its own map is not counted (its march is)
+  // The other volumes' occlusion of the sky (not owned; null: none; used where its directions are the K
+  // sky directions): their optical depth along sky direction i at a vertex adds to its own tau_i.
+  const SkyShadows* skyShadows = nullptr;
   // The phase function of single scattering (docs/lighting.md "Phase functions"). g itself is always the
   // isotropic source; a view of direction w adds (4 pi p(s . w) - 1) x E/(4 pi) x T_sun per vertex
   // (singleScatteringPhaseGain), per pixel in the raster and per ray in the reference.
@@ -111,9 +115,19 @@ double octaveDepthScale(const PhaseDesc& phase);
 // volumes' (params.volumeShadows), or kBehindTerrain where the terrain hides the sun
 // (params.terrainShadow). radiance.comp's binding 4 holds it per vertex.
 inline constexpr double kBehindTerrain = 1e30;
+// The most sky directions whose other volumes' depths binding 4 carries (more: the sky unoccluded by them).
+inline constexpr int kMaxSkyDirectionsOutside = 8;
 double sunDepthOutside(const LightingParams& params, const glm::dvec3& p);
 // Whether params has anything sunDepthOutside would not give 0 for.
 bool hasSunDepthOutside(const LightingParams& params);
+// Whether the sky's terms see other volumes: an ambient, params.skyShadows along the K sky directions,
+// and a volume in it other than params.shadowSelf.
+bool hasSkyDepthOutside(const LightingParams& params);
+// radiance.comp binding 4 per vertex: 0 floats (nothing outside), or 1 (sunDepthOutside) + K (where
+// hasSkyDepthOutside: the other volumes' optical depth along each sky direction, skyDirections(K)).
+int depthOutsideStride(const LightingParams& params);
+// Those floats at world point p (out[0, depthOutsideStride)).
+void depthsOutside(const LightingParams& params, const glm::dvec3& p, float* out);
 
 // Stop marching beyond this optical depth (see above).
 inline constexpr double kLightingMaxDepth = 120.0;
@@ -183,9 +197,10 @@ struct GpuLightingUniforms {
   glm::ivec4 counts;         // x = octaves N, y = sky directions K, z = marchSteps, w = escape ring R
   glm::vec4 coarse;          // x = sky step (stepVoxels x skyStepFactor), y = escape-ray depth cap (7),
                              // z = escape step (stepVoxels x escapeStepFactor), w = 1 when binding 4
-                             // holds sunDepthOutside per vertex (RadiancePass)
+                             // holds depthsOutside per vertex (RadiancePass)
   glm::vec4 escapeU;         // xyz = u, the escape ring's first axis (world unit, _|_ s); w = octaveDepthScale
-  glm::vec4 escapeV;         // xyz = v, its second axis ((u, v, s) orthonormal); w = 0
+  glm::vec4 escapeV;         // xyz = v, its second axis ((u, v, s) orthonormal); w = the sky depths per
+                             // vertex in binding 4 after the sun's (0 or K: depthOutsideStride - 1)
 };
 static_assert(sizeof(GpuLightingUniforms) == 208);
 GpuLightingUniforms packLightingUniforms(const LatticeMesh& mesh, const LightingParams& params);

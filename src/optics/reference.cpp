@@ -175,6 +175,7 @@ ReferenceRenderer::ReferenceRenderer(const SceneDesc& scene, const std::vector<L
   }
 
   volumeShadows_ = buildVolumeShadows(scene, meshes, kMaxVolumeShadowMaps);
+  skyShadows_ = buildSkyShadows(scene, meshes, LightingParams{}.skyDirections, kMaxVolumeShadowMaps);  // the renderer's
   if (!scene.terrain.enabled) lightClouds(nullptr);
   const bool haze = scene.haze.enabled && scene.haze.density > 0.0;
   if (!scene.terrain.enabled && !haze) return;
@@ -297,6 +298,7 @@ void ReferenceRenderer::lightClouds(const SunHorizon* terrainShadow) {
     LightingParams lighting = cloudLighting(scene_, scene_.volumes[v]);
     lighting.terrainShadow = terrainShadow;
     lighting.volumeShadows = &volumeShadows_;
+    lighting.skyShadows = &skyShadows_;
     lighting.shadowSelf = int(v);
     vol.radiance = computeVertexRadiance(*vol.mesh, lighting, vol.sunTransmittance);
   }
@@ -593,21 +595,34 @@ SurfaceHit ReferenceRenderer::terrainHit(const glm::dvec3& eye, const glm::dvec3
                  fy * ((1 - fx) * texel(x0, y0 + 1) + fx * texel(x0 + 1, y0 + 1));
   }
   const glm::dvec3 p = eye + bestT * dir;
-  out.radiance = surfaceRadiance(scene_, out.albedo, out.normal, sunPastTerrain(p, out.normal) ? sunThroughVolumes(p) : 0.0);
+  out.radiance = surfaceRadiance(scene_, out.albedo, out.normal, sunPastTerrain(p, out.normal) ? sunThroughVolumes(p) : 0.0,
+                                 skyThroughVolumes(p));
   return out;
 }
 
 double ReferenceRenderer::sunThroughVolumes(const glm::dvec3& p) const {
   if (volumeShadows_.empty()) return 1.0;
-  const glm::dvec3 toSun = glm::normalize(glm::dvec3(scene_.sun.direction));
+  return transmittanceThroughVolumes(p, glm::normalize(glm::dvec3(scene_.sun.direction)), volumeShadows_.volume);
+}
+
+double ReferenceRenderer::skyThroughVolumes(const glm::dvec3& p) const {
+  if (skyShadows_.empty()) return 1.0;
+  double occluded = 0.0;
+  for (size_t k = 0; k < skyShadows_.directions.size(); ++k)
+    occluded += skyShadows_.weights[k] * (1.0 - transmittanceThroughVolumes(p, skyShadows_.directions[k], skyShadows_.along[k].volume));
+  return 1.0 - occluded;
+}
+
+double ReferenceRenderer::transmittanceThroughVolumes(const glm::dvec3& p, const glm::dvec3& dir,
+                                                      const std::vector<int>& volumes) const {
   std::vector<Piece> pieces;
   double tau = 0.0;
-  for (int v : volumeShadows_.volume) {
+  for (int v : volumes) {
     const Volume& vol = volumes_[size_t(v)];
     pieces.clear();
-    volumePieces(v, p, toSun, 0.0, std::numeric_limits<double>::max(), pieces);
+    volumePieces(v, p, dir, 0.0, std::numeric_limits<double>::max(), pieces);
     for (const Piece& q : pieces) {
-      const double len = q.t1 - q.t0;  // metres: toSun is a unit vector
+      const double len = q.t1 - q.t0;  // metres: dir is a unit vector
       if (!(len > 0.0)) continue;
       if (vol.cloud) {
         tau += vol.cloudK * 0.5 * (std::max(q.s0, 0.0) + std::max(q.s1, 0.0)) * len;
@@ -864,7 +879,7 @@ glm::dvec4 ReferenceRenderer::tracePixel(const Camera& camera, double x, double 
     tEnd = hit;
     surface = true;
     glm::dvec3 p = camera.eye + hit * dir;
-    behind = glm::dvec3(groundRadiance(scene_, p.x, p.z, sunThroughVolumes(p)));
+    behind = glm::dvec3(groundRadiance(scene_, p.x, p.z, sunThroughVolumes(p), skyThroughVolumes(p)));
   }
   const SurfaceHit t = terrainHit(camera.eye, dir, nearT, tEnd);
   if (t.t >= 0.0 && (!surface || t.t < tEnd)) {

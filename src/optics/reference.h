@@ -175,6 +175,13 @@ class ReferenceRenderer {
   // optics/volume_shadow.h), exactly: the optical depth of each one's tets along the ray to the sun
   // (the GPU samples their sun-space maps). 1 where the scene has no volume shadows.
   double sunThroughVolumes(const glm::dvec3& p) const;
+  // The fraction of the sky's light that reaches a horizontal surface at p past the volumes that occlude
+  // it (the renderer's: optics/volume_shadow.h SkyShadows, the same K directions and weights), exactly:
+  // 1 - sum_k c_k (1 - exp(-tau_k)), tau_k the optical depth of their tets along direction k. 1 where
+  // the scene has no sky maps.
+  double skyThroughVolumes(const glm::dvec3& p) const;
+  // exp(-the optical depth of scene volumes `volumes`' tets from p along the unit direction `dir`).
+  double transmittanceThroughVolumes(const glm::dvec3& p, const glm::dvec3& dir, const std::vector<int>& volumes) const;
   // The mesh terrainHit intersects (null without terrain), and fog layer k's (the ground fog first,
   // then fog.layers: the scene's order) with its union's intervals along a ray within [t0, t1].
   const TerrainMesh* terrainMesh() const;
@@ -229,6 +236,7 @@ class ReferenceRenderer {
   const SceneDesc& scene_;
   std::vector<Volume> volumes_;
   VolumeShadows volumeShadows_;  // the maps the clouds' lighting sees the other volumes through
+  SkyShadows skyShadows_;        // and their sky maps
   std::unique_ptr<Surfaces> surfaces_;
   bool leafDiagonals_ = false;
   double maxSubDepth_ = 0.25, maxHazeStep_ = 0.25;

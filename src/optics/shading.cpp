@@ -12,21 +12,22 @@ glm::vec3 skyRadiance(const SceneDesc& scene, const glm::vec3& dir) {
   return scene.sky.horizon + t * (scene.sky.zenith - scene.sky.horizon);
 }
 
-glm::vec3 groundRadiance(const SceneDesc& scene, double worldX, double worldZ, double sunVisible) {
+glm::vec3 groundRadiance(const SceneDesc& scene, double worldX, double worldZ, double sunVisible, double skyVisible) {
   glm::vec3 albedo = scene.ground.albedo;
   if (scene.ground.checkerMetres > 0.0) {
     long long ix = (long long)std::floor(worldX / scene.ground.checkerMetres);
     long long iz = (long long)std::floor(worldZ / scene.ground.checkerMetres);
     if ((ix + iz) & 1) albedo *= 0.6f;
   }
-  glm::vec3 irradiance = scene.ambient;
+  glm::vec3 irradiance = float(skyVisible) * scene.ambient;
   if (scene.sun.enabled)
     irradiance += float(sunVisible) * (scene.sun.color * scene.sun.intensity) * std::max(0.0f, scene.sun.direction.y);
   return albedo * irradiance;
 }
 
-glm::dvec3 surfaceRadiance(const SceneDesc& scene, const glm::dvec3& albedo, const glm::dvec3& normal, double sunVisible) {
-  glm::dvec3 irradiance(scene.ambient);
+glm::dvec3 surfaceRadiance(const SceneDesc& scene, const glm::dvec3& albedo, const glm::dvec3& normal, double sunVisible,
+                           double skyVisible) {
+  glm::dvec3 irradiance = skyVisible * glm::dvec3(scene.ambient);
   if (scene.sun.enabled)
     irradiance += sunVisible * glm::dvec3(scene.sun.color * scene.sun.intensity) *
                   std::max(0.0, glm::dot(normal, glm::dvec3(scene.sun.direction)));

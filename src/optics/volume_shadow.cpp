@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <numbers>
 
 namespace nebel {
 
@@ -68,14 +70,33 @@ VolumeShadowMap buildVolumeShadowMap(const DensityGrid& grid, const std::functio
   m.slices = std::max(slices, 2);
   const double n = glm::length(sunDirection);
   m.s = n > 0.0 && std::isfinite(n) ? sunDirection / n : glm::dvec3(0.0, 1.0, 0.0);
-  orthonormalBasis(m.s, m.u, m.v);
-  // The lattice box's corners in (u, v, s).
+  // The lattice box's corners.
   const glm::dvec3 top(glm::max(grid.dims - 1, glm::ivec3(0)));
+  glm::dvec3 corners[8];
+  for (int c = 0; c < 8; ++c)
+    corners[c] = glm::dvec3(grid.worldFromLattice * glm::dvec4(c & 1 ? top.x : 0.0, c & 2 ? top.y : 0.0, c & 4 ? top.z : 0.0, 1.0));
+  // The columns' axes (u, v) _|_ s: of the rotations of Frisvad's basis in steps of half a degree, the one
+  // whose rectangle around the box's projection is the smallest, so that the columns cover the box and
+  // not the empty corners of a rectangle around its slanted projection (a thin deck seen along a grazing
+  // direction projects to a long narrow band: across it the columns are then res to the band's width).
+  glm::dvec3 u0, v0;
+  orthonormalBasis(m.s, u0, v0);
+  double bestArea = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 180; ++a) {
+    const double angle = a * std::numbers::pi / 360.0;  // [0, pi/2): a rectangle's symmetry
+    const glm::dvec3 u = std::cos(angle) * u0 + std::sin(angle) * v0, v = glm::cross(m.s, u);
+    glm::dvec2 lo(std::numeric_limits<double>::infinity()), hi = -lo;
+    for (const glm::dvec3& w : corners) {
+      const glm::dvec2 q(glm::dot(w, u), glm::dot(w, v));
+      lo = glm::min(lo, q), hi = glm::max(hi, q);
+    }
+    const double area = (hi.x - lo.x) * (hi.y - lo.y);
+    if (area < bestArea * (1.0 - 1e-9)) bestArea = area, m.u = u, m.v = v;
+  }
+  // The box's corners in (u, v, s).
   m.lo = glm::dvec3(std::numeric_limits<double>::infinity());
   m.hi = -m.lo;
-  for (int c = 0; c < 8; ++c) {
-    const glm::dvec3 l(c & 1 ? top.x : 0.0, c & 2 ? top.y : 0.0, c & 4 ? top.z : 0.0);
-    const glm::dvec3 w(grid.worldFromLattice * glm::dvec4(l, 1.0));
+  for (const glm::dvec3& w : corners) {
     const glm::dvec3 q(glm::dot(w, m.u), glm::dot(w, m.v), glm::dot(w, m.s));
     m.lo = glm::min(m.lo, q);
     m.hi = glm::max(m.hi, q);
@@ -159,15 +180,84 @@ VolumeShadowMap buildVolumeShadowMap(const DensityGrid& grid, const std::functio
   return m;
 }
 
+double SkyShadows::visibility(const glm::dvec3& p) const {
+  if (empty()) return 1.0;
+  double occluded = 0.0;
+  for (size_t k = 0; k < along.size(); ++k) occluded += weights[k] * -std::expm1(-along[k].opticalDepth(p));
+  return 1.0 - occluded;
+}
+
+size_t SkyShadows::bytes() const {
+  size_t b = 0;
+  for (const VolumeShadows& v : along) b += v.bytes();
+  return b;
+}
+
+double SkyVisibilityGrid::at(double x, double z) const {
+  if (empty()) return 1.0;
+  const double gi = (x - origin.x) / spacing.x, gj = (z - origin.y) / spacing.y, last = double(size - 1);
+  if (!(gi >= 0.0 && gi <= last && gj >= 0.0 && gj <= last)) return 1.0;
+  const int i = std::min(int(gi), size - 2), j = std::min(int(gj), size - 2);
+  const double fx = gi - i, fz = gj - j;
+  auto V = [&](int a, int b) { return double(texels[size_t(b) * size_t(size) + size_t(a)]); };
+  return (1 - fz) * ((1 - fx) * V(i, j) + fx * V(i + 1, j)) + fz * ((1 - fx) * V(i, j + 1) + fx * V(i + 1, j + 1));
+}
+
+int skyVisibilityGridSize(const QualityDesc& quality) { return std::clamp(8 * quality.skyMap, 2, 4096); }
+
+SkyVisibilityGrid skyVisibilityGrid(const SkyShadows& sky, const std::vector<LatticeMesh>& meshes, double lowest,
+                                    const std::function<double(double, double)>& height, int size) {
+  SkyVisibilityGrid out;
+  if (sky.empty() || size < 2) return out;
+  // Where a ray from a surface point at height >= lowest along w_k can meet a volume's box: the box's
+  // own (x, z) extent and its projection along -w_k onto y = lowest (the shadow volume's sections at
+  // every height lie between the two).
+  glm::dvec2 lo(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (int v : sky.along.front().volume) {
+    const LatticeMesh& m = meshes[size_t(v)];
+    const glm::dvec3 top(glm::max(m.vertexDims - 1, glm::ivec3(0)));
+    for (int c = 0; c < 8; ++c) {
+      const glm::dvec3 p(m.worldFromLattice * glm::dvec4(c & 1 ? top.x : 0.0, c & 2 ? top.y : 0.0, c & 4 ? top.z : 0.0, 1.0));
+      lo = glm::min(lo, glm::dvec2(p.x, p.z)), hi = glm::max(hi, glm::dvec2(p.x, p.z));
+      for (const glm::dvec3& w : sky.directions) {
+        const double t = std::max(p.y - lowest, 0.0) / w.y;
+        const glm::dvec2 q(p.x - t * w.x, p.z - t * w.z);
+        lo = glm::min(lo, q), hi = glm::max(hi, q);
+      }
+    }
+  }
+  if (!(hi.x > lo.x)) hi.x = lo.x + 1.0;
+  if (!(hi.y > lo.y)) hi.y = lo.y + 1.0;
+  out.size = size;
+  out.origin = lo;
+  out.spacing = (hi - lo) / double(size - 1);
+  out.texels.assign(size_t(size) * size_t(size), 1.0f);
+  tbb::parallel_for(0, size, [&](int j) {
+    for (int i = 0; i < size; ++i) {
+      const double x = out.origin.x + i * out.spacing.x, z = out.origin.y + j * out.spacing.y;
+      out.texels[size_t(j) * size_t(size) + size_t(i)] = float(sky.visibility({x, height(x, z), z}));
+    }
+  });
+  return out;
+}
+
 bool sceneHasVolumeShadows(const SceneDesc& scene) {
   return scene.sun.enabled && scene.quality.shadowMap >= 2 && !scene.volumes.empty() &&
          (scene.terrain.enabled || scene.ground.enabled || scene.volumes.size() > 1);
 }
 
-VolumeShadows buildVolumeShadows(const SceneDesc& scene, const std::vector<LatticeMesh>& meshes, size_t maxMaps,
-                                 std::vector<std::string>* notices) {
+bool sceneHasSkyShadows(const SceneDesc& scene) {
+  return scene.ambient != glm::vec3(0.0f) && scene.quality.skyMap >= 2 && !scene.volumes.empty() &&
+         (scene.terrain.enabled || scene.ground.enabled || scene.volumes.size() > 1);
+}
+
+namespace {
+
+// The maps of the scene's volumes that take light, along `direction`, res x res columns.
+VolumeShadows buildMaps(const SceneDesc& scene, const std::vector<LatticeMesh>& meshes, size_t maxMaps,
+                        const glm::dvec3& direction, int res, std::vector<std::string>* notices, const char* what,
+                        const char* effect) {
   VolumeShadows out;
-  if (!sceneHasVolumeShadows(scene)) return out;
   for (size_t i = 0; i < meshes.size() && i < scene.volumes.size(); ++i) {
     const VolumeDesc& desc = scene.volumes[i];
     const bool cloud = desc.optics == VolumeOptics::Cloud;
@@ -175,7 +265,7 @@ VolumeShadows buildVolumeShadows(const SceneDesc& scene, const std::vector<Latti
     if (meshes[i].values.empty()) continue;
     if (out.maps.size() == maxMaps) {
       if (notices)
-        notices->push_back(fmt::format("volumes.{}: beyond the {} volumes the shadow maps hold: it casts no shadow", i, maxMaps));
+        notices->push_back(fmt::format("volumes.{}: beyond the {} volumes the {} maps hold: it {}", i, maxMaps, what, effect));
       continue;
     }
     const DensityGrid grid = denseGridOf(meshes[i]);
@@ -187,10 +277,31 @@ VolumeShadows buildVolumeShadows(const SceneDesc& scene, const std::vector<Latti
       const TransferScalar& a = desc.absorption;
       rho = [&a](float f) { return std::max(0.0, double(a.eval(f))); };
     }
-    out.maps.push_back(buildVolumeShadowMap(grid, rho, glm::dvec3(scene.sun.direction), scene.quality.shadowMap,
-                                            scene.quality.shadowSlices));
+    out.maps.push_back(buildVolumeShadowMap(grid, rho, direction, res, scene.quality.shadowSlices));
     out.volume.push_back(int(i));
   }
+  return out;
+}
+
+}  // namespace
+
+VolumeShadows buildVolumeShadows(const SceneDesc& scene, const std::vector<LatticeMesh>& meshes, size_t maxMaps,
+                                 std::vector<std::string>* notices) {
+  if (!sceneHasVolumeShadows(scene)) return {};
+  return buildMaps(scene, meshes, maxMaps, glm::dvec3(scene.sun.direction), scene.quality.shadowMap, notices, "shadow", "casts no shadow");
+}
+
+SkyShadows buildSkyShadows(const SceneDesc& scene, const std::vector<LatticeMesh>& meshes, int directions,
+                           size_t maxVolumes, std::vector<std::string>* notices) {
+  SkyShadows out;
+  if (!sceneHasSkyShadows(scene) || directions < 1) return out;
+  out.directions = skyDirections(directions);
+  double sum = 0.0;
+  for (const glm::dvec3& w : out.directions) sum += w.y;
+  for (const glm::dvec3& w : out.directions) out.weights.push_back(w.y / sum);
+  for (size_t k = 0; k < out.directions.size(); ++k)  // the notices once (the same volumes each time)
+    out.along.push_back(buildMaps(scene, meshes, maxVolumes, out.directions[k], scene.quality.skyMap,
+                                  k == 0 ? notices : nullptr, "sky", "occludes no sky"));
   return out;
 }
 

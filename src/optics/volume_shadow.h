@@ -5,8 +5,9 @@
 // and the radiance passes of the clouds read the other volumes' depth per vertex
 // (LightingParams::volumeShadows). docs/lighting.md "Shadows between media".
 //
-// One volume's map. (u, v, s) is the orthonormal basis of the sun direction s (lighting.h
-// orthonormalBasis); the volume's lattice box [0, dims - 1]^3 in world, projected on it, spans
+// One volume's map. (u, v, s) is an orthonormal basis of the sun direction s (lighting.h
+// orthonormalBasis turned about s to the smallest rectangle around the box's projection); the volume's
+// lattice box [0, dims - 1]^3 in world, projected on it, spans
 // [lo, hi] (lo.z the side away from the sun, hi.z the side facing it). The map's res x res columns are
 // the lines along s through u = lo.x + i (hi.x - lo.x)/(res - 1), v = lo.y + j (hi.y - lo.y)/(res - 1)
 // (the rectangle's edges are columns); depth t along a column is measured from the plane s = hi.z
@@ -67,6 +68,55 @@ struct VolumeShadows {
   size_t bytes() const;
 };
 
+// The volumes' occlusion of the sky (docs/lighting.md "Sky light through the volumes"): the same maps,
+// built along each of the lighting's K sky directions w_k (lighting.h skyDirections: equal-area points
+// on the upper hemisphere) instead of the sun's. The uniform sky of radiance `ambient` reaches a point
+// p along w_k with the transmittance exp(-tau_k(p)), tau_k the sum over the volumes' maps along w_k;
+//   a horizontal surface (terrain, ground): V(p) = 1 - sum_k c_k (1 - exp(-tau_k(p))),
+//     c_k = cos(w_k) / sum_j cos(w_j) (the cosine-weighted quadrature of its irradiance; V = 1 exactly
+//     where no volume is in the way); its `ambient` term becomes ambient x V;
+//   a cloud vertex: the sky term's tau_i of direction i gains the other volumes' tau_i (radiance.comp
+//     binding 4 holds them after the sun's depth).
+// Direct transmission only (the light the volumes scatter down is not added), like the sun's shadow.
+// Closed form of the quadrature under a uniform deck of vertical optical depth tau:
+// sum_k c_k exp(-tau / cos(w_k)), against the exact 2 E_3(tau) of the direct transmission.
+struct SkyShadows {
+  std::vector<glm::dvec3> directions;  // w_k (world, upward)
+  std::vector<double> weights;         // c_k, sum 1
+  std::vector<VolumeShadows> along;    // along[k]: the volumes' maps along w_k (same volumes for every k)
+  bool empty() const { return along.empty() || along.front().empty(); }
+  size_t mapCount() const { return along.empty() ? 0 : along.size() * along.front().maps.size(); }
+  // Optical depth from p along w_k through every mapped volume but scene volume `skip`.
+  double opticalDepth(size_t k, const glm::dvec3& p, int skip = -1) const { return along[k].opticalDepth(p, skip); }
+  // V(p) of a horizontal surface (see above); 1 without maps.
+  double visibility(const glm::dvec3& p) const;
+  size_t bytes() const;
+};
+
+// The sky's visibility V on the surfaces (terrain, ground plane), for their shading: V(x, h(x, z), z)
+// at size x size grid points over the rectangle [lo, hi] of the (x, z) plane, h the surface's height
+// there; bilinear between them (the GPU's texture, R32F, texel (i, j) = grid point (i, j)), 1 outside.
+// One fetch a fragment whatever the number of maps; V is soft (the sky maps are), so the grid's spacing
+// blurs little of it.
+struct SkyVisibilityGrid {
+  int size = 0;
+  glm::dvec2 origin{0.0}, spacing{1.0};  // grid point (i, j) at x = origin.x + i spacing.x, z = origin.y + j spacing.y
+  std::vector<float> texels;             // V, row j on z
+  bool empty() const { return texels.empty(); }
+  double at(double x, double z) const;
+};
+// The grid of `sky` over the rectangle where its maps can occlude a surface no lower than `lowest`: each
+// map's box and its projection along its direction onto the plane y = lowest (the union of their (x, z)
+// bounds); `height(x, z)` the surface's height. Empty for empty maps.
+// Its size for a quality: 8 x quality.sky_map points a side (at most 4096).
+int skyVisibilityGridSize(const QualityDesc& quality);
+SkyVisibilityGrid skyVisibilityGrid(const SkyShadows& sky, const std::vector<LatticeMesh>& meshes, double lowest,
+                                    const std::function<double(double, double)>& height, int size);
+
+// Whether the renderer builds the sky maps for this scene: an `ambient` not 0, quality.sky_map >= 2,
+// volumes, and something to receive their occlusion (the terrain, the ground plane, a second volume).
+bool sceneHasSkyShadows(const SceneDesc& scene);
+
 // The map of one volume: its vertex values on the lattice box (denseGridOf), rho(value) its extinction
 // per metre (monotone or not; called per sample), s the unit direction towards the sun.
 VolumeShadowMap buildVolumeShadowMap(const DensityGrid& grid, const std::function<double(float)>& rho,
@@ -77,5 +127,10 @@ VolumeShadowMap buildVolumeShadowMap(const DensityGrid& grid, const std::functio
 // notice in `notices`); none without a sun or with quality.shadow_map 0.
 VolumeShadows buildVolumeShadows(const SceneDesc& scene, const std::vector<LatticeMesh>& meshes, size_t maxMaps,
                                  std::vector<std::string>* notices = nullptr);
+// The sky maps of the same volumes along the K = `directions` sky directions (lighting.h
+// skyDirections(directions)), quality.sky_map columns a side and quality.shadow_slices slices, up to
+// `maxVolumes` volumes; none where sceneHasSkyShadows is false.
+SkyShadows buildSkyShadows(const SceneDesc& scene, const std::vector<LatticeMesh>& meshes, int directions,
+                           size_t maxVolumes, std::vector<std::string>* notices = nullptr);
 
 }  // namespace nebel

@@ -9,7 +9,8 @@
 namespace nebel::gpu {
 
 static_assert(nebel::kMaxVolumeShadowMaps == NEBEL_MAX_SHADOW_MAPS);
-static_assert(sizeof(FrameUniforms) == 3 * 64 + 20 * 16 + 3 * NEBEL_MAX_SHADOW_MAPS * 16, "FrameUniforms layout must match glsl/shared.h");
+static_assert(sizeof(FrameUniforms) == 3 * 64 + 22 * 16 + 3 * NEBEL_MAX_SHADOW_MAPS * 16, "FrameUniforms layout must match glsl/shared.h");
+static_assert(offsetof(FrameUniforms, skyVisibility) == 3 * 64 + 20 * 16 + 3 * NEBEL_MAX_SHADOW_MAPS * 16);
 static_assert(offsetof(FrameUniforms, hazeEye) == 192 + 13 * 16);
 static_assert(offsetof(FrameUniforms, clipFromWorld) == 128);
 static_assert(offsetof(FrameUniforms, eyeWorld) == 192);

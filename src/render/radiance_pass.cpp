@@ -51,9 +51,10 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
   gMax_ = std::max(radianceUpperBound(lighting), 1e-6);
   rhoMax_ = cloudK_ * std::max<double>(whole.maxValue(), 1e-30);
   DensityGrid grid = denseGridOf(whole);  // the shadows of every slab
-  // The terrain's shadow and the other volumes' depth towards the sun per vertex (the CPU twin's
-  // sunDepthOutside at the same points, so the two agree).
-  const bool shadowed = lit_ && lighting.sunRadiance != glm::vec3(0.0f) && hasSunDepthOutside(lighting);
+  // The terrain's shadow and the other volumes' depth towards the sun, and along the sky directions, per
+  // vertex (the CPU twin's depthsOutside at the same points, so the two agree).
+  const size_t stride = lit_ ? size_t(depthOutsideStride(lighting)) : 0;
+  const bool shadowed = stride > 0;
   std::vector<float> outside;
   if (latticePoints) {
     // The hierarchy's tets have lattice points for vertices: g at every point of the grid.
@@ -64,7 +65,7 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
            "{} bytes)",
            label, points, range / sizeof(gpu::VolumeVertex), range);
     std::vector<gpu::VolumeVertex> dense(lit_ ? points : 0);
-    outside.resize(shadowed ? points : 0);
+    outside.resize(stride * points);
     if (lit_)
       tbb::parallel_for(0, grid.dims.z, [&](int z) {
         for (int y = 0; y < grid.dims.y; ++y)
@@ -72,7 +73,7 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
             size_t i = size_t(x) + size_t(grid.dims.x) * (size_t(y) + size_t(grid.dims.y) * size_t(z));
             const glm::dvec3 world(mesh.worldFromLattice * glm::dvec4(x, y, z, 1.0));
             dense[i].positionValue = glm::vec4(glm::vec3(world - originWorld), grid.values[i]);
-            if (shadowed) outside[i] = float(sunDepthOutside(lighting, world));
+            if (shadowed) depthsOutside(lighting, world, &outside[stride * i]);
           }
       });
     if (lit_)
@@ -81,15 +82,16 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
     vertexCount_ = uint32_t(points);
     latticeDims_ = grid.dims;
   } else if (shadowed) {
-    outside.resize(vertexCount_);
+    outside.resize(stride * vertexCount_);
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, vertexCount_, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
       for (uint32_t v = r.begin(); v != r.end(); ++v)
-        outside[v] = float(sunDepthOutside(lighting, glm::dvec3(mesh.worldFromLattice * glm::dvec4(glm::dvec3(mesh.vertexLattice[v]), 1.0))));
+        depthsOutside(lighting, glm::dvec3(mesh.worldFromLattice * glm::dvec4(glm::dvec3(mesh.vertexLattice[v]), 1.0)),
+                      &outside[stride * v]);
     });
   }
   const float none = 0.0f;  // a stand-in, never read (coarse.w 0)
   outside_ = vk::uploadBuffer(ctx_, outside.empty() ? &none : outside.data(), std::max<size_t>(outside.size(), 1) * sizeof(float),
-                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "sun depth outside");
+                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "depths outside");
   radiance_ = vk::Buffer(ctx_, std::max<VkDeviceSize>(VkDeviceSize(vertexCount_) * 16, 16),
                          VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                          false, "radiance");
@@ -110,6 +112,7 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
   GpuLightingUniforms lu = packLightingUniforms(mesh, lighting);
   lu.vertexDims.w = int(vertexCount_);  // with LOD: every lattice point
   lu.coarse.w = outside.empty() ? 0.0f : 1.0f;
+  lu.escapeV.w = outside.empty() ? 0.0f : float(stride - 1);
   lightingUniforms_ = vk::uploadBuffer(ctx_, &lu, sizeof lu, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, "lighting");
   pipeline_ = &ctx_.pipelines().compute("radiance.comp",
                                       {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,

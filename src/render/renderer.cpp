@@ -121,23 +121,35 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     volumeShadows_ = buildVolumeShadows(scene_, meshes, maxMaps, &notices_);
     volumeShadowMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
-  volumeShadowSampler_ = vk::Sampler(ctx, VK_FILTER_LINEAR);
-  if (volumeShadows_.empty()) {
-    const float none = 0.0f;
-    volumeShadowImage_ = vk::uploadImage3D(ctx, VK_FORMAT_R32_SFLOAT, {1, 1, 1}, &none, sizeof none, "volume shadow");
-  } else {
-    // Per map K + 2 slices (shading.glsl volumeShadowDepth): t_in, t_out, then tau.
-    const uint32_t res = uint32_t(scene_.quality.shadowMap), K = uint32_t(scene_.quality.shadowSlices);
-    std::vector<float> texels;
-    texels.reserve(volumeShadows_.bytes() / sizeof(float));
-    for (const VolumeShadowMap& m : volumeShadows_.maps) {
-      for (int e = 0; e < 2; ++e)
-        for (const glm::vec2& x : m.extent) texels.push_back(x[e]);
-      texels.insert(texels.end(), m.tau.begin(), m.tau.end());
-    }
-    volumeShadowImage_ = vk::uploadImage3D(ctx, VK_FORMAT_R32_SFLOAT, {res, res, (K + 2) * uint32_t(volumeShadows_.maps.size())},
-                                           texels.data(), texels.size() * sizeof(float), "volume shadow");
+  // The volumes' occlusion of the sky: the same maps along the lighting's sky directions (on the CPU:
+  // the clouds' radiance passes and the surfaces' visibility grid below read them).
+  const int skyK = LightingParams{}.skyDirections;
+  if (sceneHasSkyShadows(scene_) && skyK >= 1 && skyK <= kMaxSkyDirectionsOutside) {
+    const auto t0 = std::chrono::steady_clock::now();
+    skyShadows_ = buildSkyShadows(scene_, meshes, skyK, kMaxVolumeShadowMaps, &notices_);
+    skyShadowMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
+  volumeShadowSampler_ = vk::Sampler(ctx, VK_FILTER_LINEAR);
+  // A stack of maps as one image: per map K + 2 slices (shading.glsl mapDepth): t_in, t_out, then tau.
+  auto uploadMaps = [&](const std::vector<const VolumeShadowMap*>& maps, const char* label) {
+    if (maps.empty()) {
+      const float none = 0.0f;
+      return vk::uploadImage3D(ctx, VK_FORMAT_R32_SFLOAT, {1, 1, 1}, &none, sizeof none, label);
+    }
+    const uint32_t res = uint32_t(maps.front()->res), K = uint32_t(maps.front()->slices);
+    std::vector<float> texels;
+    texels.reserve(size_t(res) * res * (K + 2) * maps.size());
+    for (const VolumeShadowMap* m : maps) {
+      for (int e = 0; e < 2; ++e)
+        for (const glm::vec2& x : m->extent) texels.push_back(x[e]);
+      texels.insert(texels.end(), m->tau.begin(), m->tau.end());
+    }
+    return vk::uploadImage3D(ctx, VK_FORMAT_R32_SFLOAT, {res, res, (K + 2) * uint32_t(maps.size())}, texels.data(),
+                             texels.size() * sizeof(float), label);
+  };
+  std::vector<const VolumeShadowMap*> sunMaps;
+  for (const VolumeShadowMap& m : volumeShadows_.maps) sunMaps.push_back(&m);
+  volumeShadowImage_ = uploadMaps(sunMaps, "volume shadow");
 
   if (scene_.sky.enabled) {
     vk::GraphicsPipelineDesc d;
@@ -153,7 +165,8 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     vk::GraphicsPipelineDesc d;
     d.vertexShader = "opaque.vert";
     d.fragmentShader = "ground.frag";
-    d.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
+    d.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
+                  VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
     d.vertexBindings = {{0, sizeof(gpu::OpaqueVertex), VK_VERTEX_INPUT_RATE_VERTEX}};
     d.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::OpaqueVertex, position)},
                           {1, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::OpaqueVertex, normal)},
@@ -170,6 +183,40 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
   if (scene_.terrain.enabled) {
     if (!terrain) terrain = std::make_shared<const TerrainData>(loadTerrain(scene_));
     terrain_ = std::make_unique<TerrainRenderer>(ctx, scene_, std::move(terrain), kColorFormat, kDepthFormat, width, height);
+  }
+  // The surfaces' visibility of the sky past the volumes: V on a grid over where the sky maps reach the
+  // terrain (the LOD's grid heights) or the ground plane (the higher of the two where both are).
+  if (!skyShadows_.empty() && (terrain_ || scene_.ground.enabled)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const TerrainLod* lod = terrain_ ? &terrain_->lod() : nullptr;
+    const bool ground = scene_.ground.enabled;
+    const double groundY = scene_.ground.heightMetres;
+    glm::dvec2 lodLo(0.0), lodHi(0.0);
+    double lowest = ground ? groundY : std::numeric_limits<double>::infinity();
+    if (lod) {
+      const std::vector<float>& h = lod->gridHeights();
+      lowest = std::min(lowest, double(*std::min_element(h.begin(), h.end())));
+      lodLo = lod->gridOrigin();
+      lodHi = lodLo + lod->gridSpacing() * double(lod->gridSize() - 1);
+    }
+    auto height = [&](double x, double z) {
+      const bool onTerrain = lod && x >= lodLo.x && x <= lodHi.x && z >= lodLo.y && z <= lodHi.y;
+      if (!onTerrain) return ground ? groundY : lod->heightAt(x, z);  // (off the terrain without ground: unseen)
+      const double t = lod->heightAt(x, z);
+      return ground ? std::max(t, groundY) : t;
+    };
+    skyVisibility_ = skyVisibilityGrid(skyShadows_, meshes, lowest, height, skyVisibilityGridSize(scene_.quality));
+    skyShadowMs_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  }
+  if (skyVisibility_.empty()) {
+    const float none = 1.0f;
+    skyVisibilityImage_ = vk::uploadImage2D(ctx, VK_FORMAT_R32_SFLOAT, 1, 1, &none, sizeof none, "sky visibility");
+  } else {
+    const uint32_t S = uint32_t(skyVisibility_.size);
+    vk::checkImageFits(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32_SFLOAT, {S, S, 1},
+                       VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, "the sky's visibility (quality.sky_map)");
+    skyVisibilityImage_ = vk::uploadImage2D(ctx, VK_FORMAT_R32_SFLOAT, S, S, skyVisibility_.texels.data(),
+                                            skyVisibility_.texels.size() * sizeof(float), "sky visibility");
   }
   bool opaqueSurfaces = scene_.ground.enabled || scene_.terrain.enabled;
   // PCP fog (the fog pass's methods) with volumes: the fog in front of each volume piece is drawn too;
@@ -198,6 +245,7 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     LightingParams lighting = cloudLighting(scene_, v);
     if (terrain_) lighting.terrainShadow = &terrain_->horizon();  // the terrain's shadow on the cloud
     lighting.volumeShadows = &volumeShadows_;                       // and the other volumes'
+    lighting.skyShadows = &skyShadows_;                             // and their occlusion of the sky
     lighting.shadowSelf = int(i);
     const LightingParams* lit = v.optics == VolumeOptics::Cloud ? &lighting : nullptr;
     glm::dvec3 lo, hi;
@@ -276,19 +324,25 @@ gpu::FrameUniforms Renderer::uniformsFor(const Camera& camera) const {
   }
   if (terrain_) terrain_->shadowUniforms(camera, f);
   // The volumes' maps: column and slice coordinates of camera-relative points (offsets in double).
+  auto rows = [&](const VolumeShadowMap& sm, glm::vec4* out) {
+    const glm::dvec3 scale((sm.res - 1) / (sm.hi.x - sm.lo.x), (sm.res - 1) / (sm.hi.y - sm.lo.y), -1.0);
+    const glm::dvec3 axes[3] = {sm.u, sm.v, sm.s};
+    const double origin[3] = {sm.lo.x, sm.lo.y, sm.hi.z};
+    for (int r = 0; r < 3; ++r) {
+      const glm::dvec3 row = scale[r] * axes[r];
+      out[r] = glm::vec4(glm::vec3(row), float(glm::dot(row, camera.eye) - scale[r] * origin[r]));
+    }
+  };
   const std::vector<VolumeShadowMap>& maps = volumeShadows_.maps;
   if (!maps.empty()) {
-    f.volumeShadowParams = glm::vec4(float(maps.size()), float(scene_.quality.shadowMap), float(scene_.quality.shadowSlices), 0.0f);
-    for (size_t m = 0; m < maps.size(); ++m) {
-      const VolumeShadowMap& sm = maps[m];
-      const glm::dvec3 scale((sm.res - 1) / (sm.hi.x - sm.lo.x), (sm.res - 1) / (sm.hi.y - sm.lo.y), -1.0);
-      const glm::dvec3 axes[3] = {sm.u, sm.v, sm.s};
-      const double origin[3] = {sm.lo.x, sm.lo.y, sm.hi.z};
-      for (int r = 0; r < 3; ++r) {
-        const glm::dvec3 row = scale[r] * axes[r];
-        f.volumeShadowRows[3 * m + r] = glm::vec4(glm::vec3(row), float(glm::dot(row, camera.eye) - scale[r] * origin[r]));
-      }
-    }
+    f.volumeShadowParams = glm::vec4(float(maps.size()), float(maps.front().res), float(maps.front().slices), 0.0f);
+    for (size_t m = 0; m < maps.size(); ++m) rows(maps[m], &f.volumeShadowRows[3 * m]);
+  }
+  if (!skyVisibility_.empty()) {
+    const SkyVisibilityGrid& v = skyVisibility_;
+    f.skyVisibility = glm::vec4(float(v.origin.x - camera.eye.x), float(v.origin.y - camera.eye.z), float(1.0 / v.spacing.x),
+                                float(1.0 / v.spacing.y));
+    f.skyVisibilityParams = glm::vec4(float(v.size), 0.0f, 1.0f, 0.0f);
   }
   return f;
 }
@@ -675,15 +729,16 @@ void Renderer::opaquePass(VkCommandBuffer cmd, const Camera&, FrameStats& stats,
     vkCmdDraw(cmd, 3, 1, 0, 0);
   }
   const vk::Descriptor volumeShadow = vk::Descriptor::sampledImage(volumeShadowSampler_.handle(), volumeShadowImage_.view());
+  const vk::Descriptor skyShadow = vk::Descriptor::sampledImage(volumeShadowSampler_.handle(), skyVisibilityImage_.view());
   if (opaquePipeline_) {
-    vk::bindPipeline(ctx_, cmd, opaquePipeline_, {frame[0], volumeShadow});
+    vk::bindPipeline(ctx_, cmd, opaquePipeline_, {frame[0], volumeShadow, skyShadow});
     VkDeviceSize offset = 0;
     VkBuffer vb = groundVertices_.handle();
     vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
     vkCmdDraw(cmd, 4, 1, 0, 0);
     stats.triangles += 2;
   }
-  if (terrain_) terrain_->recordTerrain(ctx_, cmd, frameUniforms_.handle(), volumeShadow);
+  if (terrain_) terrain_->recordTerrain(ctx_, cmd, frameUniforms_.handle(), volumeShadow, skyShadow);
   vkCmdEndRendering(cmd);
   timer_.end(cmd);
 }

@@ -91,6 +91,9 @@ class Renderer {
   // build took at construction.
   const VolumeShadows& volumeShadows() const { return volumeShadows_; }
   double volumeShadowMs() const { return volumeShadowMs_; }
+  const SkyShadows& skyShadows() const { return skyShadows_; }
+  const SkyVisibilityGrid& skyVisibility() const { return skyVisibility_; }
+  double skyShadowMs() const { return skyShadowMs_; }
 
  private:
   void recordFrame(VkCommandBuffer cmd, const Camera& camera, FrameStats& stats);
@@ -134,6 +137,10 @@ class Renderer {
   double volumeShadowMs_ = 0.0;
   vk::Image volumeShadowImage_;  // the maps' slices stacked along z (a 1x1x1 stand-in without)
   vk::Sampler volumeShadowSampler_;
+  SkyShadows skyShadows_;             // the volumes' occlusion of the sky (the clouds read its maps)
+  SkyVisibilityGrid skyVisibility_;   // and the surfaces' visibility of the sky past them
+  double skyShadowMs_ = 0.0;
+  vk::Image skyVisibilityImage_;      // skyVisibility_'s texels (a 1x1 stand-in without)
   std::unique_ptr<TerrainRenderer> terrain_;
   vk::PassTimer timer_;
   vk::Submitter submitter_;  // the frame's command buffer and fence

@@ -240,7 +240,8 @@ TerrainRenderer::TerrainRenderer(vk::Context& ctx, const SceneDesc& scene, std::
   t.vertexShader = "opaque.vert";
   t.fragmentShader = "terrain.frag";
   t.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
-                VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
+                VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
+                VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER};
   t.vertexBindings = {{0, sizeof(gpu::OpaqueVertex), VK_VERTEX_INPUT_RATE_VERTEX}};
   t.vertexAttributes = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::OpaqueVertex, position)},
                         {1, 0, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(gpu::OpaqueVertex, normal)},
@@ -477,11 +478,11 @@ void TerrainRenderer::buildFogGeometry(const FrameMeshes& meshes, const Camera& 
 }
 
 void TerrainRenderer::recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms,
-                                    const vk::Descriptor& volumeShadow) {
+                                    const vk::Descriptor& volumeShadow, const vk::Descriptor& skyShadow) {
   if (indexCount_ == 0) return;
   vk::bindPipeline(ctx, cmd, terrainPipeline_,
                    {vk::Descriptor::uniformBuffer(frameUniforms), vk::Descriptor::sampledImage(linear_.handle(), texture_.view()),
-                    vk::Descriptor::sampledImage(linear_.handle(), horizonImage_.view()), volumeShadow});
+                    vk::Descriptor::sampledImage(linear_.handle(), horizonImage_.view()), volumeShadow, skyShadow});
   VkDeviceSize offset = 0;
   VkBuffer vb = vertices_.handle();
   vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);

@@ -36,8 +36,9 @@ class TerrainRenderer {
   // CPU and written to host-visible buffers.
   void prepare(const Camera& camera, FrameStats& stats, bool measureLodError = false);
   // Inside the opaque pass's rendering: the terrain mesh, writing depth.
-  // `volumeShadow`: the volumes' shadow maps (terrain.frag binding 3; Renderer's).
-  void recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Descriptor& volumeShadow);
+  // `volumeShadow`, `skyShadow`: the volumes' shadow and sky maps (terrain.frag bindings 3 and 4; Renderer's).
+  void recordTerrain(vk::Context& ctx, VkCommandBuffer cmd, VkBuffer frameUniforms, const vk::Descriptor& volumeShadow,
+                     const vk::Descriptor& skyShadow);
   // Every fog layer drawn in the `fog` pass (its method's stage is not the volume engine), in scene order,
   // into `color` (depth read-only and sampled); begins and ends its own renderings: consecutive layers
   // of shared-rendering methods (pcp_prisms, mip) share one, each signed-depth layer (pcp,
@@ -78,6 +79,7 @@ class TerrainRenderer {
   // untouched (off) without one.
   void shadowUniforms(const Camera& camera, gpu::FrameUniforms& f) const;
   const SunHorizon& horizon() const { return horizon_; }
+  const TerrainLod& lod() const { return *data_->lod; }
   bool hasFogPassLayers() const;  // a layer that recordFog draws in the `fog` pass
   // The heights (world y, metres) the fog of the fog pass's layers can reach: none lies outside.
   glm::dvec2 fogPassHeightRange() const;

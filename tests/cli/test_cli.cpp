@@ -286,7 +286,22 @@ TEST_F(Cli, ShippedCloudScenesRender) {
     // Over a terrain every cloud shadows it (and the other clouds): a sun-space map each.
     const std::map<std::string, int> maps{{"default.json", 1}, {"cumulus_field.json", 4}, {"island.json", 5}};
     if (maps.count(name)) EXPECT_EQ(st["volume_shadow_maps"].get<int>(), maps.at(name)) << name;
+    // And dims the sky light of the terrain and the other clouds: 6 sky maps each and the surfaces' grid.
+    if (maps.count(name)) {
+      EXPECT_EQ(st["sky_shadow_maps"].get<int>(), 6 * maps.at(name)) << name;
+      EXPECT_EQ(st["sky_visibility_grid"]["size"].get<int>(), 512) << name;
+      EXPECT_EQ(st["device_bytes_by_name"]["sky visibility"].get<int>(), 512 * 512 * 4) << name;
+    }
   }
+  // quality.sky_map 0: none of it (a 1-texel stand-in).
+  fs::path scene = fs::path(NEBEL_SOURCE_DIR) / "scenes" / "default.json", stats = dir / "nosky.st.json";
+  Result r = run("render " + scene.string() + " -o " + (dir / "nosky.png").string() +
+                 " --width 48 --height 36 --set quality.sky_map=0 --stats " + stats.string());
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  nlohmann::json st = nlohmann::json::parse(std::ifstream(stats));
+  EXPECT_EQ(st["sky_shadow_maps"].get<int>(), 0);
+  EXPECT_FALSE(st.contains("sky_visibility_grid"));
+  EXPECT_LE(st["device_bytes_by_name"]["sky visibility"].get<int>(), 256);  // the stand-in's one allocation
 }
 
 namespace {

@@ -178,3 +178,117 @@ TEST_F(VolumeShadowPixels, ACloudUnderTheDeckIsLitThroughIt) {
   EXPECT_LT(worst, 1e-3) << "GPU g against the CPU twin";
   std::printf("cloud under the deck: GPU g within %.2e of the CPU twin\n", worst);
 }
+
+namespace {
+
+// The sky's occlusion: a deck 400 m wide (10 m voxels across, 1 m up), 2 m thick at heights [10, 12],
+// k = 0.625 (vertical tau 1.25), no sun, a uniform sky of radiance 1; the camera under it looks down at
+// the ground.
+LatticeMesh wideDeckMesh() {
+  return test::makeBox({41, 3, 41}, [](glm::ivec3) { return 1.0f; },
+                       glm::translate(glm::dmat4(1.0), glm::dvec3(-200.0, 10.0, -200.0)) *
+                           glm::scale(glm::dmat4(1.0), glm::dvec3(10.0, 1.0, 10.0)));
+}
+
+SceneDesc skyDeckScene() {
+  SceneDesc s = deckScene(90.0);
+  s.sun.enabled = false;
+  s.ambient = glm::vec3(1.0f);
+  return s;
+}
+
+}  // namespace
+
+// Under the deck's middle every sky direction's ray crosses its top and bottom (the lowest, 85 degrees
+// from the zenith, 143 m off at 12 m up), so the ground shows albedo x V with the closed form
+// V = 1 - sum_k c_k (1 - exp(-tau / cos w_k)) = 0.156 (2 E_3(1.25) = 0.157: CPU test
+// SkyShadows.ADeckOccludes...), within float rounding, on the ground plane and on a flat terrain alike
+// (both read the surfaces' visibility grid); against the reference's exact rays along the same
+// directions 0 pixels over 2/255; quality.sky_map 0: the sky unoccluded (albedo x 1).
+TEST_F(VolumeShadowPixels, TheGroundUnderADeckSeesTheSkyThroughIt) {
+  const fs::path dir = fs::temp_directory_path() / ("nebel_sky_shadow_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  {
+    std::ofstream f(dir / "flat.pgm", std::ios::binary);
+    f << "P5\n33 33\n255\n" << std::string(33 * 33, '\0');
+  }
+  for (bool terrain : {false, true}) {
+    SceneDesc s = skyDeckScene();
+    const char* what = terrain ? "terrain" : "ground";
+    if (terrain) {
+      s.ground.enabled = false;
+      s.terrain.enabled = true;
+      s.terrain.heightMap = dir / "flat.pgm";
+      s.terrain.sizeMetres = {200.0, 200.0};
+      s.terrain.heightScale = 10.0;
+    }
+    const double albedo = terrain ? s.terrain.albedo.r : s.ground.albedo.r;
+    const std::vector<LatticeMesh> meshes{wideDeckMesh()};
+    Renderer r(*ctx, s, s.image.width, s.image.height, meshes);
+    ASSERT_TRUE(r.volumeShadows().empty()) << "no sun: no sun map";
+    ASSERT_EQ(r.skyShadows().mapCount(), 6u);
+    ASSERT_FALSE(r.skyVisibility().empty());
+    const ImageRGBA got = test::renderGpu(*ctx, s, nullptr, meshes);
+    double want = 1.0;
+    for (size_t k = 0; k < 6; ++k) want -= r.skyShadows().weights[k] * -std::expm1(-1.25 / r.skyShadows().directions[k].y);
+    want *= albedo;
+    const Camera cam = Camera::fromDesc(s.camera, s.image.width, s.image.height);
+    size_t inside = 0;
+    double worst = 0.0;
+    for (int y = 0; y < s.image.height; ++y)
+      for (int x = 0; x < s.image.width; ++x) {
+        const glm::dvec3 d = cam.rayDirection(x + 0.5, y + 0.5);
+        if (!(d.y < 0.0)) continue;
+        const glm::dvec3 p = cam.eye + (-cam.eye.y / d.y) * d;
+        if (std::abs(p.x) > 45.0 || std::abs(p.z) > 45.0) continue;  // 200 - 143 - a map column (6.5 m) and more
+        ++inside;
+        worst = std::max(worst, std::abs(got.at(x, y)[0] - want) / want);
+      }
+    EXPECT_GT(inside, 1000u) << what;
+    EXPECT_LT(worst, 1e-4) << what << ": the closed form of the quadrature";
+    const ImageRGBA ref = renderReference(s, meshes);
+    const ImageDiff e = compareImages(got, ref, 2.0 / 255.0);
+    EXPECT_EQ(e.pixelsOver, 0u) << what << ": max " << e.maxAbs;
+    if (HasFailure()) test::writeDiff(std::string("sky-shadow-deck-") + what, got, ref);
+    SceneDesc off = s;
+    off.quality.skyMap = 0;
+    const ImageRGBA free = test::renderGpu(*ctx, off, nullptr, meshes);
+    EXPECT_NEAR(free.at(32, 40)[0], albedo, 1e-6) << what << ": sky_map 0: unoccluded";
+    std::printf("sky through the deck, %s: %zu px, worst %.2e of the closed form %.4f (unoccluded %.4f); reference max %.2e, rms %.2e\n",
+                what, inside, worst, want, albedo, e.maxAbs, e.rms);
+  }
+  fs::remove_all(dir);
+}
+
+// A cloud under the wide deck, sky only: its radiance pass adds the deck's depth along each sky
+// direction (binding 4, after the sun's) to its own, as the CPU twin does with the same maps (the
+// twins' usual 1e-3); it is darker than without the deck.
+TEST_F(VolumeShadowPixels, ACloudUnderTheDeckSeesTheSkyThroughIt) {
+  SceneDesc s = skyDeckScene();
+  s.camera.position = {0.0, 2.0, 30.0};
+  s.camera.lookAt = {0.0, 6.0, 0.0};
+  VolumeDesc v = s.volumes[0];
+  v.cloudExtinction = 0.1;
+  v.albedo = glm::vec3(0.8f);
+  s.volumes.push_back(v);
+  const LatticeMesh small = test::makeBox({5, 3, 5}, [](glm::ivec3) { return 1.0f; },
+                                          glm::translate(glm::dmat4(1.0), glm::dvec3(-2.0, 3.0, -2.0)));
+  std::vector<LatticeMesh> meshes{wideDeckMesh(), small};
+  Renderer r(*ctx, s, s.image.width, s.image.height, meshes);
+  ASSERT_EQ(r.skyShadows().mapCount(), 12u);
+  FrameStats stats;
+  r.renderFrame(s.camera, stats);
+  LightingParams lit = cloudLighting(s, s.volumes[1]);
+  lit.skyShadows = &r.skyShadows();
+  lit.shadowSelf = 1;
+  const std::vector<glm::vec3> want = computeVertexRadiance(small, lit), free = computeVertexRadiance(small, cloudLighting(s, s.volumes[1]));
+  const std::vector<glm::vec4> got = r.volume(1).readRadiance();
+  ASSERT_EQ(got.size(), want.size());
+  double worst = 0.0;
+  for (size_t k = 0; k < got.size(); ++k) {
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(got[k][c]) - want[k][c]) / (1e-3 + want[k][c]));
+    EXPECT_LT(want[k].x, free[k].x * 0.5) << "the deck's occlusion of the sky";
+  }
+  EXPECT_LT(worst, 1e-3) << "GPU g against the CPU twin";
+  std::printf("cloud under the deck, sky only: GPU g within %.2e of the CPU twin\n", worst);
+}

@@ -196,6 +196,7 @@ TEST(Reference, GroundCutsVolume) {
   s.ground.albedo = glm::vec3(0.5f, 0.4f, 0.3f);
   s.ground.checkerMetres = 0.5;
   s.ambient = glm::vec3(0.8f);
+  s.quality.skyMap = 0;  // the closed form below: the ground under the volume sees the whole sky
   const double rho = 0.9;
   const glm::vec3 e(0.3f, 0.2f, 0.1f);
   s.volumes.push_back(volume(constE(e), constRho(float(rho))));

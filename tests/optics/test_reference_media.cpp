@@ -86,6 +86,7 @@ SceneDesc flatTerrainScene() {
   s.terrain.heightScale = 100.0;
   s.terrain.albedo = glm::vec3(0.4f, 0.3f, 0.2f);
   s.quality.shadowMap = 0;  // the closed forms here light the terrain by the sun whatever lies above it
+  s.quality.skyMap = 0;     // and by the whole sky
   return s;
 }
 
@@ -371,6 +372,7 @@ TEST(ReferenceMedia, VolumeInHazeAgainstIndependentQuadrature) {
   s.sky.enabled = true;
   s.ground.enabled = true;
   s.quality.shadowMap = 0;  // the closed form lights the ground by the sun whatever lies above it
+  s.quality.skyMap = 0;     // and by the whole sky
   s.ground.heightMetres = -2.0;
   s.sun.enabled = true;
   s.sun.direction = glm::normalize(glm::vec3(-0.3f, 0.7f, 0.4f));
@@ -650,6 +652,7 @@ TEST(ReferenceMedia, VolumesAloneAreBitForBitThePreviousComposite) {
   s.sun.enabled = true;
   s.sun.direction = glm::normalize(glm::vec3(0.3f, 0.8f, 0.5f));
   s.quality.shadowMap = 0;  // the previous composite had no volume shadows
+  s.quality.skyMap = 0;     // and no occlusion of the sky
   TransferRGB ramp{{0.0f, 1.5f, 4.0f}, {glm::vec3(0.0f), glm::vec3(1.0f, 0.5f, 0.25f), glm::vec3(0.2f, 0.9f, 2.0f)}};
   TransferScalar rho{{0.5f, 2.5f, 3.5f}, {0.1f, 2.0f, 0.3f}};
   s.volumes.push_back(volume(ramp, rho));
