@@ -94,7 +94,7 @@ struct SkyShadows {
 };
 
 // The sky's visibility V on the surfaces (terrain, ground plane), for their shading: V(x, h(x, z), z)
-// at size x size grid points over the rectangle [lo, hi] of the (x, z) plane, h the surface's height
+// at size x size grid points over a rectangle of the (x, z) plane, h the surface's height
 // there; bilinear between them (the GPU's texture, R32F, texel (i, j) = grid point (i, j)), 1 outside.
 // One fetch a fragment whatever the number of maps; V is soft (the sky maps are), so the grid's spacing
 // blurs little of it.
@@ -105,11 +105,11 @@ struct SkyVisibilityGrid {
   bool empty() const { return texels.empty(); }
   double at(double x, double z) const;
 };
+// Its size for a quality: 8 x quality.sky_map points a side (at most 4096).
+int skyVisibilityGridSize(const QualityDesc& quality);
 // The grid of `sky` over the rectangle where its maps can occlude a surface no lower than `lowest`: each
 // map's box and its projection along its direction onto the plane y = lowest (the union of their (x, z)
 // bounds); `height(x, z)` the surface's height. Empty for empty maps.
-// Its size for a quality: 8 x quality.sky_map points a side (at most 4096).
-int skyVisibilityGridSize(const QualityDesc& quality);
 SkyVisibilityGrid skyVisibilityGrid(const SkyShadows& sky, const std::vector<LatticeMesh>& meshes, double lowest,
                                     const std::function<double(double, double)>& height, int size);
 
