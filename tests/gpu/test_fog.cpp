@@ -89,8 +89,8 @@ class Fog : public test::GpuTest {
     s.fog.emission = {0.01f, 0.02f, 0.03f};
     s.fog.method = method;
     // The media's mixing is what these tests measure: the terrain lit by the whole sky whatever lies
-    // above it (the volumes' occlusion of the sky has its own tests in test_volume_shadow.cpp; its maps
-    // differ from the reference's exact rays by up to 1.4e-3 along the edges of a box's sky shadow).
+    // above it (the volumes' occlusion of the sky has its own tests in test_volume_shadow.cpp; its grid
+    // differs from the reference's exact rays by up to 3.1e-3 along the edges of a box's sky shadow).
     s.quality.skyMap = 0;
     return s;
   }
