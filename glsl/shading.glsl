@@ -1,6 +1,6 @@
 // GLSL twin of src/optics/shading.cpp: sky gradient and Lambertian surfaces. Reads the frame's uniform
-// block `frame` (declare it before including this; a FrameUniforms passed by value is copied per call
-// on lavapipe: 3 KB a fragment).
+// block `frame` (declare it before including this: a FrameUniforms passed by value is copied whole per
+// call on lavapipe).
 #ifndef NEBEL_SHADING_GLSL
 #define NEBEL_SHADING_GLSL
 
@@ -33,32 +33,28 @@ float sunPastTerrain(sampler2D horizon, vec3 rel) {
   return h.y >= h.x ? 1.0 : 0.0;
 }
 
-// The optical depth at p = vec4(rel, 1) of one map of a stack in `maps` (src/optics/volume_shadow.h
-// VolumeShadowMap::opticalDepth): map m holds the slices [m (K + 2), (m + 1) (K + 2)) (K = slices, res x
-// res columns each): its columns' t_in and t_out, then tau at the K depths between them; the rows give
-// the column coordinates (a, b) and the depth t. params: x maps, y res, z K.
-float mapDepth(sampler3D maps, vec4 params, int m, vec4 row0, vec4 row1, vec4 row2, vec4 p) {
-  const float res = params.y, K = params.z, last = res - 1.0;
-  const vec3 c = vec3(dot(row0, p), dot(row1, p), dot(row2, p));
-  if (any(lessThan(c.xy, vec2(0.0))) || any(greaterThan(c.xy, vec2(last)))) return 0.0;
-  const float depth = (K + 2.0) * params.x;
-  const vec2 xy = (c.xy + 0.5) / res;
-  const float block = float(m) * (K + 2.0);
-  const float tIn = texture(maps, vec3(xy, (block + 0.5) / depth)).r;
-  const float tOut = texture(maps, vec3(xy, (block + 1.5) / depth)).r;
-  const float g = tOut > tIn ? clamp((c.z - tIn) / (tOut - tIn), 0.0, 1.0) : (c.z >= tIn ? 1.0 : 0.0);
-  return texture(maps, vec3(xy, (block + 2.5 + g * (K - 1.0)) / depth)).r;
-}
-
-// The optical depth between the camera-relative point `rel` and the sun through the volumes (the sum
-// of their maps).
+// The optical depth between the camera-relative point `rel` and the sun through the volumes
+// (src/optics/volume_shadow.h VolumeShadowMap::opticalDepth, per map): `maps` holds map m in the
+// slices [m (K + 2), (m + 1) (K + 2)) (K = slices, res x res columns each): its columns' t_in and t_out,
+// then tau at the K depths between them; the rows give the column coordinates (a, b) and the depth t.
 float volumeShadowDepth(sampler3D maps, vec3 rel) {
   const int count = int(frame.volumeShadowParams.x);
+  if (count == 0) return 0.0;
+  const float res = frame.volumeShadowParams.y, K = frame.volumeShadowParams.z, last = res - 1.0;
+  const float depth = (K + 2.0) * float(count);
   const vec4 p = vec4(rel, 1.0);
   float tau = 0.0;
-  for (int m = 0; m < count; ++m)
-    tau += mapDepth(maps, frame.volumeShadowParams, m, frame.volumeShadowRows[3 * m], frame.volumeShadowRows[3 * m + 1],
-                    frame.volumeShadowRows[3 * m + 2], p);
+  for (int m = 0; m < count; ++m) {
+    const vec3 c = vec3(dot(frame.volumeShadowRows[3 * m], p), dot(frame.volumeShadowRows[3 * m + 1], p),
+                        dot(frame.volumeShadowRows[3 * m + 2], p));
+    if (any(lessThan(c.xy, vec2(0.0))) || any(greaterThan(c.xy, vec2(last)))) continue;
+    const vec2 xy = (c.xy + 0.5) / res;
+    const float block = float(m) * (K + 2.0);
+    const float tIn = texture(maps, vec3(xy, (block + 0.5) / depth)).r;
+    const float tOut = texture(maps, vec3(xy, (block + 1.5) / depth)).r;
+    const float g = tOut > tIn ? clamp((c.z - tIn) / (tOut - tIn), 0.0, 1.0) : (c.z >= tIn ? 1.0 : 0.0);
+    tau += texture(maps, vec3(xy, (block + 2.5 + g * (K - 1.0)) / depth)).r;
+  }
   return tau;
 }
 

@@ -292,6 +292,7 @@ struct Prepared {
   std::vector<glm::dvec3> escape;  // -s, then the ring (+s is the sun ray itself)
   Octaves oct;
   FastSampler sampler;
+  int outsideStride;  // depthOutsideStride
   Prepared(const DensityGrid& g, const LightingParams& p)
       : latticeFromWorld(glm::inverse(glm::dmat3(g.worldFromLattice))),
         sun(sunDir(p)),
@@ -299,7 +300,8 @@ struct Prepared {
         skyTerm(0.5 * glm::dvec3(p.ambient)),
         sky(skyDirections(std::max(p.skyDirections, 0))),
         oct(p),
-        sampler(g) {
+        sampler(g),
+        outsideStride(depthOutsideStride(p)) {
     escape = escapeDirections(sun, std::max(p.escapeRing, 0));
     escape.erase(escape.begin());
   }
@@ -333,8 +335,8 @@ glm::vec3 radianceAt(const DensityGrid& grid, const Prepared& pr, const glm::dve
   // What lies outside the lattice (radiance.comp binding 4): the sun's depth, then the sky's per direction.
   // The sums in float, as the shader adds its float binding 4.
   float outside[1 + kMaxSkyDirectionsOutside] = {};
-  const int stride = depthOutsideStride(params);
-  if (stride > 0) depthsOutside(params, glm::dvec3(grid.worldFromLattice * glm::dvec4(p, 1.0)), outside);
+  const int stride = pr.outsideStride;
+  if (stride > 0) depthsOutside(params, stride, glm::dvec3(grid.worldFromLattice * glm::dvec4(p, 1.0)), outside);
   if (pr.sunTerm != glm::dvec3(0.0) || sunTransmittance) {
     const float tauSun = float(tauS) + outside[0];
     if (pr.sunTerm != glm::dvec3(0.0)) g += pr.sunTerm * oct.eval(double(tauSun));
@@ -381,8 +383,7 @@ int depthOutsideStride(const LightingParams& params) {
   return sun ? 1 : 0;
 }
 
-void depthsOutside(const LightingParams& params, const glm::dvec3& p, float* out) {
-  const int stride = depthOutsideStride(params);
+void depthsOutside(const LightingParams& params, int stride, const glm::dvec3& p, float* out) {
   if (stride == 0) return;
   out[0] = params.sunRadiance != glm::vec3(0.0f) ? float(sunDepthOutside(params, p)) : 0.0f;
   for (int i = 1; i < stride; ++i) out[i] = float(params.skyShadows->opticalDepth(size_t(i - 1), p, params.shadowSelf));

@@ -126,8 +126,9 @@ bool hasSkyDepthOutside(const LightingParams& params);
 // radiance.comp binding 4 per vertex: 0 floats (nothing outside), or 1 (sunDepthOutside) + K (where
 // hasSkyDepthOutside: the other volumes' optical depth along each sky direction, skyDirections(K)).
 int depthOutsideStride(const LightingParams& params);
-// Those floats at world point p (out[0, depthOutsideStride)).
-void depthsOutside(const LightingParams& params, const glm::dvec3& p, float* out);
+// Those floats at world point p (out[0, stride)), stride = depthOutsideStride(params) (computed once by
+// the caller: it is the same for every point).
+void depthsOutside(const LightingParams& params, int stride, const glm::dvec3& p, float* out);
 
 // Stop marching beyond this optical depth (see above).
 inline constexpr double kLightingMaxDepth = 120.0;

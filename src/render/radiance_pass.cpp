@@ -73,7 +73,7 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
             size_t i = size_t(x) + size_t(grid.dims.x) * (size_t(y) + size_t(grid.dims.y) * size_t(z));
             const glm::dvec3 world(mesh.worldFromLattice * glm::dvec4(x, y, z, 1.0));
             dense[i].positionValue = glm::vec4(glm::vec3(world - originWorld), grid.values[i]);
-            if (shadowed) depthsOutside(lighting, world, &outside[stride * i]);
+            if (shadowed) depthsOutside(lighting, int(stride), world, &outside[stride * i]);
           }
       });
     if (lit_)
@@ -85,7 +85,8 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
     outside.resize(stride * vertexCount_);
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, vertexCount_, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
       for (uint32_t v = r.begin(); v != r.end(); ++v)
-        depthsOutside(lighting, glm::dvec3(mesh.worldFromLattice * glm::dvec4(glm::dvec3(mesh.vertexLattice[v]), 1.0)),
+        depthsOutside(lighting, int(stride),
+                      glm::dvec3(mesh.worldFromLattice * glm::dvec4(glm::dvec3(mesh.vertexLattice[v]), 1.0)),
                       &outside[stride * v]);
     });
   }

@@ -130,26 +130,22 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     skyShadowMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
   volumeShadowSampler_ = vk::Sampler(ctx, VK_FILTER_LINEAR);
-  // A stack of maps as one image: per map K + 2 slices (shading.glsl mapDepth): t_in, t_out, then tau.
-  auto uploadMaps = [&](const std::vector<const VolumeShadowMap*>& maps, const char* label) {
-    if (maps.empty()) {
-      const float none = 0.0f;
-      return vk::uploadImage3D(ctx, VK_FORMAT_R32_SFLOAT, {1, 1, 1}, &none, sizeof none, label);
-    }
-    const uint32_t res = uint32_t(maps.front()->res), K = uint32_t(maps.front()->slices);
+  if (volumeShadows_.empty()) {
+    const float none = 0.0f;
+    volumeShadowImage_ = vk::uploadImage3D(ctx, VK_FORMAT_R32_SFLOAT, {1, 1, 1}, &none, sizeof none, "volume shadow");
+  } else {
+    // Per map K + 2 slices (shading.glsl volumeShadowDepth): t_in, t_out, then tau.
+    const uint32_t res = uint32_t(scene_.quality.shadowMap), K = uint32_t(scene_.quality.shadowSlices);
     std::vector<float> texels;
-    texels.reserve(size_t(res) * res * (K + 2) * maps.size());
-    for (const VolumeShadowMap* m : maps) {
+    texels.reserve(volumeShadows_.bytes() / sizeof(float));
+    for (const VolumeShadowMap& m : volumeShadows_.maps) {
       for (int e = 0; e < 2; ++e)
-        for (const glm::vec2& x : m->extent) texels.push_back(x[e]);
-      texels.insert(texels.end(), m->tau.begin(), m->tau.end());
+        for (const glm::vec2& x : m.extent) texels.push_back(x[e]);
+      texels.insert(texels.end(), m.tau.begin(), m.tau.end());
     }
-    return vk::uploadImage3D(ctx, VK_FORMAT_R32_SFLOAT, {res, res, (K + 2) * uint32_t(maps.size())}, texels.data(),
-                             texels.size() * sizeof(float), label);
-  };
-  std::vector<const VolumeShadowMap*> sunMaps;
-  for (const VolumeShadowMap& m : volumeShadows_.maps) sunMaps.push_back(&m);
-  volumeShadowImage_ = uploadMaps(sunMaps, "volume shadow");
+    volumeShadowImage_ = vk::uploadImage3D(ctx, VK_FORMAT_R32_SFLOAT, {res, res, (K + 2) * uint32_t(volumeShadows_.maps.size())},
+                                           texels.data(), texels.size() * sizeof(float), "volume shadow");
+  }
 
   if (scene_.sky.enabled) {
     vk::GraphicsPipelineDesc d;
@@ -324,19 +320,19 @@ gpu::FrameUniforms Renderer::uniformsFor(const Camera& camera) const {
   }
   if (terrain_) terrain_->shadowUniforms(camera, f);
   // The volumes' maps: column and slice coordinates of camera-relative points (offsets in double).
-  auto rows = [&](const VolumeShadowMap& sm, glm::vec4* out) {
-    const glm::dvec3 scale((sm.res - 1) / (sm.hi.x - sm.lo.x), (sm.res - 1) / (sm.hi.y - sm.lo.y), -1.0);
-    const glm::dvec3 axes[3] = {sm.u, sm.v, sm.s};
-    const double origin[3] = {sm.lo.x, sm.lo.y, sm.hi.z};
-    for (int r = 0; r < 3; ++r) {
-      const glm::dvec3 row = scale[r] * axes[r];
-      out[r] = glm::vec4(glm::vec3(row), float(glm::dot(row, camera.eye) - scale[r] * origin[r]));
-    }
-  };
   const std::vector<VolumeShadowMap>& maps = volumeShadows_.maps;
   if (!maps.empty()) {
-    f.volumeShadowParams = glm::vec4(float(maps.size()), float(maps.front().res), float(maps.front().slices), 0.0f);
-    for (size_t m = 0; m < maps.size(); ++m) rows(maps[m], &f.volumeShadowRows[3 * m]);
+    f.volumeShadowParams = glm::vec4(float(maps.size()), float(scene_.quality.shadowMap), float(scene_.quality.shadowSlices), 0.0f);
+    for (size_t m = 0; m < maps.size(); ++m) {
+      const VolumeShadowMap& sm = maps[m];
+      const glm::dvec3 scale((sm.res - 1) / (sm.hi.x - sm.lo.x), (sm.res - 1) / (sm.hi.y - sm.lo.y), -1.0);
+      const glm::dvec3 axes[3] = {sm.u, sm.v, sm.s};
+      const double origin[3] = {sm.lo.x, sm.lo.y, sm.hi.z};
+      for (int r = 0; r < 3; ++r) {
+        const glm::dvec3 row = scale[r] * axes[r];
+        f.volumeShadowRows[3 * m + r] = glm::vec4(glm::vec3(row), float(glm::dot(row, camera.eye) - scale[r] * origin[r]));
+      }
+    }
   }
   if (!skyVisibility_.empty()) {
     const SkyVisibilityGrid& v = skyVisibility_;

@@ -16,6 +16,7 @@
 #include "render/volume_renderer.h"
 
 #include <cmath>
+#include <functional>
 #include <filesystem>
 #include <fstream>
 
@@ -109,6 +110,46 @@ class VolumeShadowPixels : public test::GpuTest {
     std::printf("%s: %zu px in the shadow, %zu in the sun; closed form: worst relative %.2e (ratio %.4f, exp(-tau) %.4f); reference: max %.2e, rms %.2e, %zu px over 2/255\n",
                 what, inShadow, inSun, worst, shadowed / lit, std::exp(-kDeckK * 2.0 / sinE), e.maxAbs, e.rms, e.pixelsOver);
   }
+
+  // A small cloud (k 0.1, albedo 0.8, 4 x 2 x 4 m at heights [3, 5]) added to s under `deck` and seen
+  // from below, one frame rendered: its radiance pass's output, the CPU twin's g with the renderer's
+  // maps (`withMaps` sets them on the twin's params), the twin's without them, and the worst relative
+  // difference of the GPU's g from the twin's.
+  struct CloudUnderDeck {
+    LatticeMesh small;
+    std::vector<glm::vec4> got;
+    std::vector<glm::vec3> want, free;
+    double worst = 0.0;
+  };
+  CloudUnderDeck cloudUnderDeck(SceneDesc s, LatticeMesh deck, size_t sunMaps, size_t skyMaps,
+                                const std::function<void(const Renderer&, LightingParams&)>& withMaps) {
+    s.camera.position = {0.0, 2.0, 30.0};
+    s.camera.lookAt = {0.0, 6.0, 0.0};
+    VolumeDesc v = s.volumes[0];
+    v.cloudExtinction = 0.1;
+    v.albedo = glm::vec3(0.8f);
+    s.volumes.push_back(v);
+    CloudUnderDeck c;
+    c.small = test::makeBox({5, 3, 5}, [](glm::ivec3) { return 1.0f; },
+                            glm::translate(glm::dmat4(1.0), glm::dvec3(-2.0, 3.0, -2.0)));
+    const std::vector<LatticeMesh> meshes{std::move(deck), c.small};
+    Renderer r(*ctx, s, s.image.width, s.image.height, meshes);
+    EXPECT_EQ(r.volumeShadows().maps.size(), sunMaps);
+    EXPECT_EQ(r.skyShadows().mapCount(), skyMaps);
+    FrameStats stats;
+    r.renderFrame(s.camera, stats);
+    LightingParams lit = cloudLighting(s, s.volumes[1]);
+    withMaps(r, lit);
+    lit.shadowSelf = 1;
+    c.want = computeVertexRadiance(c.small, lit);
+    c.free = computeVertexRadiance(c.small, cloudLighting(s, s.volumes[1]));
+    c.got = r.volume(1).readRadiance();
+    EXPECT_EQ(c.got.size(), c.want.size());
+    for (size_t k = 0; k < std::min(c.got.size(), c.want.size()); ++k)
+      for (int ch = 0; ch < 3; ++ch)
+        c.worst = std::max(c.worst, std::abs(double(c.got[k][ch]) - c.want[k][ch]) / (1e-3 + c.want[k][ch]));
+    return c;
+  }
 };
 
 }  // namespace
@@ -147,36 +188,17 @@ TEST_F(VolumeShadowPixels, TheTerrainReceivesTheShadowToo) {
 // radiance pass, as the CPU twin computes it from the same maps (the twins' usual 1e-3), and is
 // darker than without the deck by exp(-tau_deck) in its single-scattering term.
 TEST_F(VolumeShadowPixels, ACloudUnderTheDeckIsLitThroughIt) {
-  SceneDesc s = deckScene(90.0);
-  s.camera.position = {0.0, 2.0, 30.0};
-  s.camera.lookAt = {0.0, 6.0, 0.0};
-  VolumeDesc v = s.volumes[0];
-  v.cloudExtinction = 0.1;
-  v.albedo = glm::vec3(0.8f);
-  s.volumes.push_back(v);
-  const LatticeMesh small = test::makeBox({5, 3, 5}, [](glm::ivec3) { return 1.0f; },
-                                          glm::translate(glm::dmat4(1.0), glm::dvec3(-2.0, 3.0, -2.0)));
-  std::vector<LatticeMesh> meshes{deckMesh(), small};
-  Renderer r(*ctx, s, s.image.width, s.image.height, meshes);
-  ASSERT_EQ(r.volumeShadows().maps.size(), 2u);
-  FrameStats stats;
-  r.renderFrame(s.camera, stats);
-  LightingParams lit = cloudLighting(s, s.volumes[1]);
-  lit.volumeShadows = &r.volumeShadows();
-  lit.shadowSelf = 1;
-  const std::vector<glm::vec3> want = computeVertexRadiance(small, lit), free = computeVertexRadiance(small, cloudLighting(s, s.volumes[1]));
-  const std::vector<glm::vec4> got = r.volume(1).readRadiance();
-  ASSERT_EQ(got.size(), want.size());
-  double worst = 0.0;
-  for (size_t k = 0; k < got.size(); ++k) {
-    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(got[k][c]) - want[k][c]) / (1e-3 + want[k][c]));
-    EXPECT_LT(want[k].x, free[k].x * 0.5) << "the deck's shadow (tau 1.25 overhead)";
+  const CloudUnderDeck c = cloudUnderDeck(deckScene(90.0), deckMesh(), 2, 0,
+                                          [](const Renderer& r, LightingParams& lit) { lit.volumeShadows = &r.volumeShadows(); });
+  ASSERT_EQ(c.got.size(), c.want.size());
+  for (size_t k = 0; k < c.got.size(); ++k) {
+    EXPECT_LT(c.want[k].x, c.free[k].x * 0.5) << "the deck's shadow (tau 1.25 overhead)";
     // The sun's transmittance the pass writes: exp(-(own + deck)).
-    const double own = 0.1 * (2 - small.vertexLattice[k].y);
-    EXPECT_NEAR(got[k].a, std::exp(-(own + 1.25)), 2e-6) << k;
+    const double own = 0.1 * (2 - c.small.vertexLattice[k].y);
+    EXPECT_NEAR(c.got[k].a, std::exp(-(own + 1.25)), 2e-6) << k;
   }
-  EXPECT_LT(worst, 1e-3) << "GPU g against the CPU twin";
-  std::printf("cloud under the deck: GPU g within %.2e of the CPU twin\n", worst);
+  EXPECT_LT(c.worst, 1e-3) << "GPU g against the CPU twin";
+  std::printf("cloud under the deck: GPU g within %.2e of the CPU twin\n", c.worst);
 }
 
 namespace {
@@ -264,31 +286,10 @@ TEST_F(VolumeShadowPixels, TheGroundUnderADeckSeesTheSkyThroughIt) {
 // direction (binding 4, after the sun's) to its own, as the CPU twin does with the same maps (the
 // twins' usual 1e-3); it is darker than without the deck.
 TEST_F(VolumeShadowPixels, ACloudUnderTheDeckSeesTheSkyThroughIt) {
-  SceneDesc s = skyDeckScene();
-  s.camera.position = {0.0, 2.0, 30.0};
-  s.camera.lookAt = {0.0, 6.0, 0.0};
-  VolumeDesc v = s.volumes[0];
-  v.cloudExtinction = 0.1;
-  v.albedo = glm::vec3(0.8f);
-  s.volumes.push_back(v);
-  const LatticeMesh small = test::makeBox({5, 3, 5}, [](glm::ivec3) { return 1.0f; },
-                                          glm::translate(glm::dmat4(1.0), glm::dvec3(-2.0, 3.0, -2.0)));
-  std::vector<LatticeMesh> meshes{wideDeckMesh(), small};
-  Renderer r(*ctx, s, s.image.width, s.image.height, meshes);
-  ASSERT_EQ(r.skyShadows().mapCount(), 12u);
-  FrameStats stats;
-  r.renderFrame(s.camera, stats);
-  LightingParams lit = cloudLighting(s, s.volumes[1]);
-  lit.skyShadows = &r.skyShadows();
-  lit.shadowSelf = 1;
-  const std::vector<glm::vec3> want = computeVertexRadiance(small, lit), free = computeVertexRadiance(small, cloudLighting(s, s.volumes[1]));
-  const std::vector<glm::vec4> got = r.volume(1).readRadiance();
-  ASSERT_EQ(got.size(), want.size());
-  double worst = 0.0;
-  for (size_t k = 0; k < got.size(); ++k) {
-    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(got[k][c]) - want[k][c]) / (1e-3 + want[k][c]));
-    EXPECT_LT(want[k].x, free[k].x * 0.5) << "the deck's occlusion of the sky";
-  }
-  EXPECT_LT(worst, 1e-3) << "GPU g against the CPU twin";
-  std::printf("cloud under the deck, sky only: GPU g within %.2e of the CPU twin\n", worst);
+  const CloudUnderDeck c = cloudUnderDeck(skyDeckScene(), wideDeckMesh(), 0, 12,
+                                          [](const Renderer& r, LightingParams& lit) { lit.skyShadows = &r.skyShadows(); });
+  ASSERT_EQ(c.got.size(), c.want.size());
+  for (size_t k = 0; k < c.got.size(); ++k) EXPECT_LT(c.want[k].x, c.free[k].x * 0.5) << "the deck's occlusion of the sky";
+  EXPECT_LT(c.worst, 1e-3) << "GPU g against the CPU twin";
+  std::printf("cloud under the deck, sky only: GPU g within %.2e of the CPU twin\n", c.worst);
 }
