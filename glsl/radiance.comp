@@ -3,7 +3,7 @@
 // (model, units and march: src/optics/lighting.h and docs/lighting.md). One invocation per vertex.
 //
 // What the renderer provides (descriptor set 0):
-//   binding 0  uniform LightingUniforms (std140, 208 bytes) = nebel::GpuLightingUniforms, filled by
+//   binding 0  uniform LightingUniforms (std140, 224 bytes) = nebel::GpuLightingUniforms, filled by
 //              nebel::packLightingUniforms(mesh, params) (src/optics/lighting.h).
 //   binding 1  sampler3D density: the mesh's vertex values on its lattice bbox, extent = vertexDims,
 //              texel (i, j, k) = value of the vertex at lattice (i, j, k), 0 where the mesh has no vertex
@@ -20,6 +20,9 @@
 //              shadow maps, 1e30 in the terrain's shadow), added to the march's tau_s in the sun's
 //              terms (and in a); then, where escapeV.w = K, the other volumes' depth along each sky
 //              direction (params.skyShadows), added to that direction's tau_i.
+//   binding 5  readonly storage buffer vec4 per vertex, read when walks.x = 1 (the accurate setting,
+//              optics/walks.h, computed on the CPU): rgb = the walks' multiply scattered J_ms, added to
+//              g (the octaves are then off: counts.x = 1).
 // Dispatch: (ceil(vertexCount / 64), 1, 1) groups; above 65535 groups use (65535, ceil(groups / 65535), 1):
 // the vertex index is x + y x (groups in x) x 64. Then a compute->vertex/fragment (or compute->compute)
 // barrier before the volume passes read binding 3.
@@ -41,6 +44,7 @@ layout(std140, set = 0, binding = 0) uniform LightingUniforms {
   vec4 escapeU;         // xyz = u: the escape ring is cos(2 pi j/R) u + sin(2 pi j/R) v; w = the octaves'
                         // depth scale s (lighting.h octaveDepthScale: 1 for the isotropic phase)
   vec4 escapeV;         // xyz = v ((u, v, sun) orthonormal); w = sky depths per vertex in binding 4 (0 or K)
+  vec4 walks;           // x = 1: binding 5 holds the walks' J_ms per vertex
 } u;
 
 layout(set = 0, binding = 1) uniform sampler3D density;
@@ -51,6 +55,7 @@ struct VolumeVertex {
 layout(std430, set = 0, binding = 2) readonly buffer Vertices { VolumeVertex vertices[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer Radiance { vec4 radiance[]; };
 layout(std430, set = 0, binding = 4) readonly buffer Outside { float depthOutside[]; };
+layout(std430, set = 0, binding = 5) readonly buffer Walks { vec4 walkSource[]; };
 
 const float kMaxDepth = 120.0;  // lighting.h kLightingMaxDepth
 
@@ -161,5 +166,6 @@ void main() {
     }
     g += u.ambient.rgb * m;
   }
+  if (u.walks.x != 0.0) g += walkSource[v].rgb;
   radiance[v] = vec4(g, exp(-tauSun));
 }

@@ -331,7 +331,8 @@ def main():
     ap.add_argument("--variant", default="scalar_rgb")
     ap.add_argument("--seed", type=int, default=0, help="Mitsuba sampler seed (a second seed measures its noise)")
     ap.add_argument("--setups", default=",".join(SETUPS))
-    ap.add_argument("--params", default="", help="LightingParams overrides, e.g. 'octaves=1' (default: the defaults)")
+    ap.add_argument("--params", default="", help="LightingParams overrides, e.g. 'octaves=1', or 'walks=128' (the random "
+                    "walks; with a phase add 'walk_eye=camera': towards the setup's camera) (default: the defaults)")
     ap.add_argument("--fit", action="store_true", help="grid-search the --fit-grid keys, scored on the fit setups only")
     ap.add_argument("--fit-grid", default="", help="key=v1:v2:...;key2=... (cartesian product)")
     ap.add_argument("--mitsuba-only", action="store_true", help="render (and cache) the references, nothing else")
@@ -372,6 +373,8 @@ def main():
         if phase[0] != "isotropic":  # the radiance pass sees the phase's mean cosine (lighting.h octaveDepthScale)
             params = dict(params, phase_g=str(phase[1][0] if phase[0] == "hg" else
                                               phase[1][2] * phase[1][0] + (1 - phase[1][2]) * phase[1][1]))
+        if params.get("walk_eye") == "camera":  # view-dependent walks towards this setup's camera
+            params = dict(params, walk_eye="{} {} {}".format(*eye))
         g, gsecs = nebel_g(args.test_binary, args.out, clouds[cloud], sun, kx * EXTINCTION, params, light_of(name))
         if name not in dirs_cache:
             dirs_cache[name] = camera_rays(eye, centre, fov, args.size)

@@ -311,6 +311,9 @@ struct QualityDesc {
   // optical depth along the lighting's K sky directions, skyMap x skyMap columns (shadowSlices planes);
   // 0 = the volumes do not occlude the sky (`ambient` reaches the terrain, ground and clouds unoccluded).
   int skyMap = 64;
+  // Clouds' multiple scattering (docs/lighting.md): 0 = the octaves (fast); above 0 = this many random
+  // walks from every lattice point of a lit cloud, on the CPU before the first frame (optics/walks.h).
+  int walks = 0;
 };
 
 struct SceneDesc {

@@ -7,5 +7,6 @@ add_library(nebel_optics STATIC
   bvh.cpp
   lighting.cpp
   volume_shadow.cpp
+  walks.cpp
 )
 target_link_libraries(nebel_optics PUBLIC nebel_core nebel_volume nebel_terrain PRIVATE TBB::tbb)

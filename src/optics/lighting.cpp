@@ -1,7 +1,9 @@
 // Cloud lighting on the CPU (model and march: lighting.h; GPU twin: glsl/radiance.comp).
 #include "optics/lighting.h"
 
+#include "optics/grid_sampler.h"
 #include "optics/volume_shadow.h"
+#include "optics/walks.h"
 #include "terrain/sun_horizon.h"
 
 #include "core/error.h"
@@ -89,6 +91,10 @@ LightingParams cloudLighting(const SceneDesc& scene, const VolumeDesc& volume) {
   LightingParams p = lightingFromScene(scene, volume.cloudExtinction);
   p.albedo = volume.albedo;
   p.phase = volume.phase;
+  p.walkPaths = scene.quality.walks;
+  // A forward (or any non-isotropic) phase: the multiply scattered light towards the scene's camera.
+  p.walkTowardsEye = p.walkPaths > 0 && !p.phase.isotropic();
+  p.walkEye = scene.camera.position;
   return p;
 }
 
@@ -126,7 +132,7 @@ double radianceUpperBound(const LightingParams& params) {
   double bound = 0.0;
   for (int c = 0; c < 3; ++c) {
     double m = 1.0, term = 1.0;
-    for (int n = 1; n < params.octaves; ++n) {
+    for (int n = 1; n < (params.walkPaths > 0 ? 1 : params.octaves); ++n) {
       term *= params.octaveContribution * double(params.albedo[c]);
       m += term;
     }
@@ -177,40 +183,6 @@ DensityGrid denseGridOf(const LatticeMesh& mesh) {
 }
 
 namespace {
-
-// Trilinear sample at a point already clipped to [0, dims - 1] (float, the GPU's precision class).
-struct FastSampler {
-  const float* v;
-  size_t sy, sz;
-  int mx, my, mz;  // dims - 2 (the last cell's corner 0), at least 0
-  int ox, oy, oz;  // offset to the +1 neighbour: 0 on a 1-wide axis
-  explicit FastSampler(const DensityGrid& g)
-      : v(g.values.data()),
-        sy(size_t(g.dims.x)),
-        sz(size_t(g.dims.x) * size_t(g.dims.y)),
-        mx(std::max(g.dims.x - 2, 0)),
-        my(std::max(g.dims.y - 2, 0)),
-        mz(std::max(g.dims.z - 2, 0)),
-        ox(g.dims.x > 1 ? 1 : 0),
-        oy(g.dims.y > 1 ? 1 : 0),
-        oz(g.dims.z > 1 ? 1 : 0) {}
-  float operator()(float x, float y, float z) const {
-    x = std::max(x, 0.0f);
-    y = std::max(y, 0.0f);
-    z = std::max(z, 0.0f);
-    const int ix = std::min(int(x), mx), iy = std::min(int(y), my), iz = std::min(int(z), mz);
-    const float fx = std::min(x - float(ix), 1.0f) * float(ox), fy = std::min(y - float(iy), 1.0f) * float(oy),
-                fz = std::min(z - float(iz), 1.0f) * float(oz);
-    const float* c = v + size_t(ix) + sy * size_t(iy) + sz * size_t(iz);
-    const size_t dy = sy * size_t(oy), dz = sz * size_t(oz);
-    const float c00 = c[0] + fx * (c[ox] - c[0]);
-    const float c10 = c[dy] + fx * (c[dy + ox] - c[dy]);
-    const float c01 = c[dz] + fx * (c[dz + ox] - c[dz]);
-    const float c11 = c[dy + dz] + fx * (c[dy + dz + ox] - c[dy + dz]);
-    const float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
-    return c0 + fz * (c1 - c0);
-  }
-};
 
 double march(const DensityGrid& grid, const FastSampler& sampler, const glm::dmat3& latticeFromWorld,
              const glm::dvec3& p, const glm::dvec3& dirWorld, double stepVoxels, int maxSteps, double scale,
@@ -409,36 +381,52 @@ glm::vec3 vertexRadianceAt(const DensityGrid& grid, const glm::dvec3& p, const L
   return radianceAt(grid, pr, p, params);
 }
 
+LightingParams deterministicPart(const LightingParams& params) {
+  LightingParams p = params;
+  if (p.walkPaths > 0) p.octaves = 1;  // the walks are the multiply scattered light
+  return p;
+}
+
 std::vector<glm::vec3> computeVertexRadiance(const LatticeMesh& mesh, const LightingParams& params,
-                                             std::vector<float>& sunTransmittance) {
+                                             std::vector<float>& sunTransmittance, WalkStats* walkStats) {
   std::vector<glm::vec3> out(mesh.values.size());
   sunTransmittance.assign(mesh.values.size(), 1.0f);
   if (out.empty()) return out;
   const DensityGrid grid = denseGridOf(mesh);
-  const Prepared pr(grid, params);
+  const LightingParams single = deterministicPart(params);
+  const Prepared pr(grid, single);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t v = r.begin(); v != r.end(); ++v)
-      out[v] = radianceAt(grid, pr, glm::dvec3(mesh.vertexLattice[v]), params, &sunTransmittance[v]);
+      out[v] = radianceAt(grid, pr, glm::dvec3(mesh.vertexLattice[v]), single, &sunTransmittance[v]);
   });
+  const std::vector<glm::vec3> walks = multipleScatteringWalks(grid, params, walkStats);
+  if (!walks.empty())
+    for (size_t v = 0; v < out.size(); ++v) {
+      const glm::ivec3 q = mesh.vertexLattice[v];
+      out[v] += walks[size_t(q.x) + size_t(grid.dims.x) * (size_t(q.y) + size_t(grid.dims.y) * size_t(q.z))];
+    }
   return out;
 }
 
 std::vector<glm::vec3> computeVertexRadiance(const LatticeMesh& mesh, const LightingParams& params) {
   std::vector<float> sunTransmittance;
-  return computeVertexRadiance(mesh, params, sunTransmittance);
+  return computeVertexRadiance(mesh, params, sunTransmittance, nullptr);
 }
 
 std::vector<glm::vec3> computeGridRadiance(const DensityGrid& grid, const LightingParams& params) {
   std::vector<glm::vec3> out(grid.values.size());
   if (out.empty()) return out;
-  const Prepared pr(grid, params);
+  const LightingParams single = deterministicPart(params);
+  const Prepared pr(grid, single);
   const size_t nx = size_t(grid.dims.x), nxy = nx * size_t(grid.dims.y);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
       const glm::dvec3 p(double(i % nx), double((i % nxy) / nx), double(i / nxy));
-      out[i] = radianceAt(grid, pr, p, params);
+      out[i] = radianceAt(grid, pr, p, single);
     }
   });
+  const std::vector<glm::vec3> walks = multipleScatteringWalks(grid, params);
+  for (size_t i = 0; i < walks.size(); ++i) out[i] += walks[i];
   return out;
 }
 
@@ -450,7 +438,7 @@ GpuLightingUniforms packLightingUniforms(const LatticeMesh& mesh, const Lighting
   u.ambient = glm::vec4(0.5f * p.ambient, float(p.octaveExtinction));
   u.albedo = glm::vec4(p.albedo, float(p.octaveContribution));
   u.vertexDims = glm::ivec4(glm::max(mesh.vertexDims, glm::ivec3(1)), int(mesh.values.size()));
-  u.counts = glm::ivec4(std::clamp(p.octaves, 1, 16), std::max(p.skyDirections, 0), p.marchSteps,
+  u.counts = glm::ivec4(p.walkPaths > 0 ? 1 : std::clamp(p.octaves, 1, 16), std::max(p.skyDirections, 0), p.marchSteps,
                         std::max(p.escapeRing, 0));
   u.coarse = glm::vec4(float(p.stepVoxels * p.skyStepFactor), float(kEscapeMaxDepth), float(p.stepVoxels * p.escapeStepFactor),
                        0.0f);

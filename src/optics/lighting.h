@@ -98,6 +98,15 @@ struct LightingParams {
   // isotropic source; a view of direction w adds (4 pi p(s . w) - 1) x E/(4 pi) x T_sun per vertex
   // (singleScatteringPhaseGain), per pixel in the raster and per ray in the reference.
   PhaseDesc phase;
+  // The accurate setting (scene key quality.walks; optics/walks.h): above 0, the multiply scattered light
+  // is this many random walks per vertex instead of the octaves (which are then off: N = 1 above).
+  int walkPaths = 0;
+  int walkMaxCollisions = 1024;  // a walk ends after this many collisions (its later light is dropped)
+  uint32_t walkSeed = 1;
+  // View-dependent walks (cloudLighting: walks with a phase other than isotropic): J_ms per vertex
+  // towards this eye (world) instead of its mean over directions (optics/walks.h).
+  bool walkTowardsEye = false;
+  glm::dvec3 walkEye{0.0};
 };
 
 // 4 pi p(mu) for mu = cos of the angle between the sun's direction s and a view ray's direction w
@@ -139,7 +148,8 @@ inline constexpr double kEscapeMaxDepth = 7.0;
 LightingParams lightingFromScene(const SceneDesc& scene, double extinctionPerDensity);
 // The lighting of one `optics: cloud` volume: the scene's sun and sky, the volume's k and albedo.
 LightingParams cloudLighting(const SceneDesc& scene, const VolumeDesc& volume);
-// An upper bound of every channel of g: every term of M decreases with tau and W <= 1, so
+// An upper bound of every channel of g (with walks, of the deterministic part: the walks' J_ms not
+// included, the caller adds its largest value): every term of M decreases with tau and W <= 1, so
 // M(tau) <= M(0)|_{W=1} = 1 + sum_{n=1}^{N-1} (b albedo)^n; the pre-integration table's g axis (with a
 // phase, the single-scattering term's gain up to phase4piMax - 1 added).
 double radianceUpperBound(const LightingParams& params);
@@ -182,8 +192,14 @@ glm::vec3 vertexRadianceAt(const DensityGrid& grid, const glm::dvec3& p, const L
 // Deterministic: each vertex is computed on its own.
 std::vector<glm::vec3> computeVertexRadiance(const LatticeMesh& mesh, const LightingParams& params);
 // And each vertex's transmittance to the sun, exp(-(tau_s + sunDepthOutside)) (the radiance pass's alpha).
+// With params.walkPaths > 0 the octaves are off and the walks' J_ms (optics/walks.h) is added; walkStats
+// (may be null) then gets their counts.
+struct WalkStats;
 std::vector<glm::vec3> computeVertexRadiance(const LatticeMesh& mesh, const LightingParams& params,
-                                             std::vector<float>& sunTransmittance);
+                                             std::vector<float>& sunTransmittance, WalkStats* walkStats = nullptr);
+// params with the octaves off where the walks replace them (walkPaths > 0): the deterministic terms'
+// parameters (what radiance.comp computes; the walks' J_ms is added to it).
+LightingParams deterministicPart(const LightingParams& params);
 std::vector<glm::vec3> computeGridRadiance(const DensityGrid& grid, const LightingParams& params);
 
 // Uniform block of glsl/radiance.comp (std140; binding 0). See the shader's header for the rest.
@@ -202,8 +218,9 @@ struct GpuLightingUniforms {
   glm::vec4 escapeU;         // xyz = u, the escape ring's first axis (world unit, _|_ s); w = octaveDepthScale
   glm::vec4 escapeV;         // xyz = v, its second axis ((u, v, s) orthonormal); w = the sky depths per
                              // vertex in binding 4 after the sun's (0 or K: depthOutsideStride - 1)
+  glm::vec4 walks;           // x = 1 when binding 5 holds the walks' J_ms per vertex (RadiancePass); yzw 0
 };
-static_assert(sizeof(GpuLightingUniforms) == 208);
+static_assert(sizeof(GpuLightingUniforms) == 224);
 GpuLightingUniforms packLightingUniforms(const LatticeMesh& mesh, const LightingParams& params);
 
 }  // namespace nebel

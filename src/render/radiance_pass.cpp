@@ -4,6 +4,7 @@
 #include "core/error.h"
 #include "optics/gpu_layout.h"
 #include "render/gpu_types.h"
+#include "optics/walks.h"
 #include "terrain/sun_horizon.h"
 
 #include <tbb/blocked_range.h>
@@ -90,6 +91,39 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
                       &outside[stride * v]);
     });
   }
+  // The accurate setting: the walks' multiply scattered light per vertex (binding 5), from the full grid.
+  std::vector<glm::vec4> walkSource;
+  if (lit_ && lighting.walkPaths > 0) {
+    walkParams_ = lighting;
+    walkedEye_ = lighting.walkEye;
+    if (!latticePoints) {
+      walkIndex_.resize(vertexCount_);
+      const size_t nx = size_t(grid.dims.x), nxy = nx * size_t(grid.dims.y);
+      for (uint32_t v = 0; v < vertexCount_; ++v) {
+        const glm::ivec3 q = mesh.vertexLattice[v];
+        walkIndex_[v] = size_t(q.x) + nx * size_t(q.y) + nxy * size_t(q.z);
+      }
+    }
+    walkSource = walkSourceOf(grid);
+    if (!walkSource.empty()) {
+      float jMax = 0.0f;
+      for (const glm::vec4& j : walkSource) jMax = std::max({jMax, j.x, j.y, j.z});
+      // View-dependent walks are redone when the eye moves: the table's g axis keeps room for twice the
+      // first view's largest J_ms (a later view's values beyond it are clamped there, with a notice).
+      walkLimit_ = lighting.walkTowardsEye ? 2.0f * jMax : jMax;
+      gMax_ += double(walkLimit_);
+      if (lighting.walkTowardsEye) {
+        walkGrid_ = grid;
+        glm::dvec3 lo, hi;
+        whole.worldBounds(lo, hi);
+        walkBoxLo_ = lo, walkBoxHi_ = hi;
+      }
+    }
+  }
+  const glm::vec4 noWalks(0.0f);  // a stand-in, never read (walks.x 0)
+  walkSource_ = vk::uploadBuffer(ctx_, walkSource.empty() ? &noWalks : walkSource.data(),
+                                 std::max<size_t>(walkSource.size(), 1) * sizeof(glm::vec4),
+                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, "walk source");
   const float none = 0.0f;  // a stand-in, never read (coarse.w 0)
   outside_ = vk::uploadBuffer(ctx_, outside.empty() ? &none : outside.data(), std::max<size_t>(outside.size(), 1) * sizeof(float),
                               VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "depths outside");
@@ -110,7 +144,8 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
   density_ = vk::uploadImage3D(ctx_, VK_FORMAT_R32_SFLOAT, {uint32_t(grid.dims.x), uint32_t(grid.dims.y), uint32_t(grid.dims.z)},
                                grid.values.data(), grid.values.size() * sizeof(float), "density");
   densitySampler_ = vk::Sampler(ctx_, VK_FILTER_LINEAR);
-  GpuLightingUniforms lu = packLightingUniforms(mesh, lighting);
+  GpuLightingUniforms lu = packLightingUniforms(mesh, lighting);  // with walks: the octaves off (N = 1)
+  lu.walks.x = walkSource.empty() ? 0.0f : 1.0f;
   lu.vertexDims.w = int(vertexCount_);  // with LOD: every lattice point
   lu.coarse.w = outside.empty() ? 0.0f : 1.0f;
   lu.escapeV.w = outside.empty() ? 0.0f : float(stride - 1);
@@ -118,19 +153,71 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
   pipeline_ = &ctx_.pipelines().compute("radiance.comp",
                                       {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
                                       0);
 }
 
-void RadiancePass::record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer meshVertices) {
-  if (done_) return;
+std::vector<glm::vec4> RadiancePass::walkSourceOf(const DensityGrid& grid) {
+  WalkStats stats;
+  const std::vector<glm::vec3> walks = multipleScatteringWalks(grid, walkParams_, &stats);
+  walkStats_.points = stats.points;
+  walkStats_.collisions += stats.collisions;
+  walkStats_.ms += stats.ms;
+  ++walkStats_.runs;
+  std::vector<glm::vec4> out;
+  if (walks.empty()) return out;
+  out.resize(vertexCount_);
+  bool clamped = false;
+  for (uint32_t v = 0; v < vertexCount_; ++v) {
+    glm::vec3 j = walks[walkIndex_.empty() ? size_t(v) : walkIndex_[v]];
+    if (walkLimit_ > 0.0f && glm::any(glm::greaterThan(j, glm::vec3(walkLimit_)))) j = glm::min(j, glm::vec3(walkLimit_)), clamped = true;
+    out[v] = glm::vec4(j, 0.0f);
+  }
+  if (clamped && !walkClampNoticed_) {
+    walkClampNoticed_ = true;
+    notices_.push_back(fmt::format("a view's random-walk light exceeds twice the first view's; clamped to {:.4g} (the "
+                                   "pre-integration axis)",
+                                   walkLimit_));
+  }
+  return out;
+}
+
+namespace {
+
+// The distance from p to the box [lo, hi] (0 inside).
+double distanceToBox(const glm::dvec3& p, const glm::dvec3& lo, const glm::dvec3& hi) {
+  return glm::length(glm::max(glm::max(lo - p, p - hi), glm::dvec3(0.0)));
+}
+
+}  // namespace
+
+bool RadiancePass::record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer meshVertices, const glm::dvec3& eye) {
+  // View-dependent walks: redone once the eye has moved by 0.5% of its distance to the cloud's box (about
+  // 0.3 degrees as seen from its nearest point), then the pass runs again.
+  if (done_ && !walkGrid_.values.empty() &&
+      glm::length(eye - walkedEye_) > 0.005 * distanceToBox(eye, walkBoxLo_, walkBoxHi_) && eye != walkedEye_) {
+    walkedEye_ = eye;
+    walkParams_.walkEye = eye;
+    const std::vector<glm::vec4> source = walkSourceOf(walkGrid_);
+    // The last frames' reads of binding 5 and of the radiance buffer come first (write after read).
+    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+                      0, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_CLEAR_BIT, 0);
+    const size_t bytes = source.size() * sizeof(glm::vec4), chunk = 65536;  // vkCmdUpdateBuffer's limit
+    for (size_t at = 0; at < bytes; at += chunk)
+      vkCmdUpdateBuffer(cmd, walkSource_.handle(), at, std::min(chunk, bytes - at),
+                        reinterpret_cast<const char*>(source.data()) + at);
+    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                      VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+    done_ = false;
+  }
+  if (done_) return false;
   done_ = true;
   if (!lit_) {  // no sun and no sky: g = 0, no lighting pass
     vkCmdFillBuffer(cmd, radiance_.handle(), 0, VK_WHOLE_SIZE, 0);
     vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
                       VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT);
-    return;
+    return true;
   }
   timer.begin(cmd, "radiance");
   vk::bindPipeline(ctx_, cmd, *pipeline_,
@@ -138,7 +225,8 @@ void RadiancePass::record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer me
                     vk::Descriptor::sampledImage(densitySampler_.handle(), density_.view()),
                     vk::Descriptor::storageBuffer(latticePoints_ ? denseVertices_.handle() : meshVertices),
                     vk::Descriptor::storageBuffer(radiance_.handle()),
-                    vk::Descriptor::storageBuffer(outside_.handle())});
+                    vk::Descriptor::storageBuffer(outside_.handle()),
+                    vk::Descriptor::storageBuffer(walkSource_.handle())});
   uint32_t groups = (vertexCount_ + 63) / 64;
   uint32_t gx = std::min<uint32_t>(std::max(groups, 1u), 65535u), gy = (groups + gx - 1) / gx;
   vkCmdDispatch(cmd, gx, std::max(gy, 1u), 1);
@@ -147,6 +235,7 @@ void RadiancePass::record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer me
                     VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
                     VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT);
   timer.end(cmd);
+  return true;
 }
 
 std::vector<glm::vec4> RadiancePass::read() const {

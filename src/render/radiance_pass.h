@@ -5,6 +5,7 @@
 #pragma once
 
 #include "optics/lighting.h"
+#include "optics/walks.h"
 #include "volume/lattice_mesh.h"
 #include "vk/pipeline.h"
 #include "vk/resources.h"
@@ -22,9 +23,10 @@ class RadiancePass {
   RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const LatticeMesh& whole, const LightingParams& lighting,
                bool latticePoints, glm::dvec3 originWorld, const std::string& label);
 
-  // Records the pass (once: later calls record nothing). `meshVertices`: the lattice source's vertex
-  // buffer, the positions lit unless latticePoints.
-  void record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer meshVertices);
+  // Records the pass (once: later calls record nothing, except with view-dependent walks once the eye
+  // has moved: the walks are redone for it and the pass runs again). `meshVertices`: the lattice source's
+  // vertex buffer, the positions lit unless latticePoints. True when it recorded the pass (g changes).
+  bool record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer meshVertices, const glm::dvec3& eye);
   VkBuffer radiance() const { return radiance_.handle(); }
   // latticePoints: the grid the radiance buffer covers (x fastest), else 0.
   glm::ivec3 latticeDims() const { return latticeDims_; }
@@ -37,6 +39,8 @@ class RadiancePass {
   glm::vec3 albedo() const { return albedo_; }
   size_t gpuBytes() const;
   const std::vector<std::string>& notices() const { return notices_; }
+  // The accurate setting (LightingParams::walkPaths): the walks' counts and time (zero without them).
+  const WalkStats& walkStats() const { return walkStats_; }
 
  private:
   vk::Context& ctx_;
@@ -51,12 +55,22 @@ class RadiancePass {
   double rhoMax_ = 0.0;
   double gMax_ = 0.0;
   std::vector<std::string> notices_;
+  // The accurate setting's walks (walkParams_.walkPaths > 0): binding 5 per vertex.
+  std::vector<glm::vec4> walkSourceOf(const DensityGrid& grid);  // walks, per pass vertex, clamped to walkLimit_
+  WalkStats walkStats_;            // summed over the runs
+  LightingParams walkParams_;
+  std::vector<size_t> walkIndex_;  // pass vertex -> lattice point (empty: latticePoints, the identity)
+  float walkLimit_ = 0.0f;         // J_ms at most this (the table's g axis holds it)
+  bool walkClampNoticed_ = false;
+  DensityGrid walkGrid_;           // view-dependent walks: the grid they are redone on (else empty)
+  glm::dvec3 walkedEye_{0.0}, walkBoxLo_{0.0}, walkBoxHi_{0.0};
   vk::Image density_;       // f on the lattice bbox (halved until it fits maxImageDimension3D)
   vk::Sampler densitySampler_;
   vk::Buffer radiance_;     // vec4 per vertex (rgb g, a = sun transmittance)
   vk::Buffer lightingUniforms_;
   vk::Buffer denseVertices_;  // latticePoints: a VolumeVertex per lattice point (the pass's input)
   vk::Buffer outside_;        // sunDepthOutside per vertex: the terrain's shadow, the other volumes' depth
+  vk::Buffer walkSource_;     // the walks' J_ms per vertex (vec4; a stand-in without walks)
   const vk::Pipeline* pipeline_ = nullptr;  // shared (ctx.pipelines())
 };
 

@@ -206,6 +206,8 @@ const PreintParams& VolumeRenderer::preintParams() const {
   return table_ ? table_->params : none;
 }
 
+WalkStats VolumeRenderer::walkStats() const { return radiance_ ? radiance_->walkStats() : WalkStats{}; }
+
 std::vector<glm::vec4> VolumeRenderer::readRadiance() const {
   return radiance_ ? radiance_->read() : std::vector<glm::vec4>{};
 }
@@ -249,11 +251,17 @@ void VolumeRenderer::record(VkCommandBuffer cmd, const Camera& camera, const Vol
 void VolumeRenderer::prepare(VkCommandBuffer cmd, const Camera& camera, const VolumeTargets& targets,
                              vk::PassTimer& timer) {
   // 0. a lit cloud's radiance, in the first frame.
-  if (radiance_) radiance_->record(cmd, timer, lattice_ ? lattice_->vertices() : VK_NULL_HANDLE);
-  if (radianceGrid_.handle() && !radianceGridCopied_) {  // bricks: g into its image, once (x fastest, like the image)
+  // (Again where view-dependent walks follow the eye: RadiancePass::record.)
+  if (radiance_ && radiance_->record(cmd, timer, lattice_ ? lattice_->vertices() : VK_NULL_HANDLE, camera.eye)) {
+    radianceGridCopied_ = false;
+    for (const std::string& n : radiance_->notices())  // a later view's (RadiancePass::walkSourceOf)
+      if (std::find(notices_.begin(), notices_.end(), n) == notices_.end()) notices_.push_back(n);
+  }
+  if (radianceGrid_.handle() && !radianceGridCopied_) {  // bricks: g into its image (x fastest, like the image)
     radianceGridCopied_ = true;
+    // After the last frame's reads of it (a copy again: the walks followed the eye).
     vk::imageBarrier(cmd, radianceGrid_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
-                     VK_PIPELINE_STAGE_2_NONE, 0, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+                     VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, 0, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
     VkBufferImageCopy region{};
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     region.imageExtent = radianceGrid_.extent();

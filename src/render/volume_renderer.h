@@ -82,6 +82,8 @@ class VolumeRenderer {
   // Optics cloud: g (rgb) and the sun's transmittance per mesh vertex, as the radiance pass wrote them
   // (after the first frame; empty before it and for emissive volumes).
   std::vector<glm::vec4> readRadiance() const;
+  // The accurate lighting's walks (quality.walks): counts and time; zero for other volumes.
+  WalkStats walkStats() const;
   bool cloud() const { return radiance_ != nullptr; }
   const PreintParams& preintParams() const;
 

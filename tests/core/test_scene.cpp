@@ -314,6 +314,11 @@ TEST(Scene, QualitySpeedAccuracyKeys) {
   EXPECT_NE(errorOf(R"({"quality": {"preint_l_axis": "log"}})").find("quality.preint_l_axis"), std::string::npos);
   EXPECT_NE(errorOf(R"({"quality": {"sort_key": 1}})").find("quality.sort_key"), std::string::npos);
   EXPECT_NE(errorOf(R"({"quality": {"sort_kee": "exact"}})").find("did you mean 'sort_key'"), std::string::npos);
+  // quality.walks: 0 (the octaves) by default, paths a lattice point otherwise.
+  EXPECT_EQ(d.quality.walks, 0);
+  EXPECT_EQ(parse(R"({"quality": {"walks": 256}})").quality.walks, 256);
+  EXPECT_NE(errorOf(R"({"quality": {"walks": -1}})").find("quality.walks"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"quality": {"walks": 1.5}})").find("quality.walks"), std::string::npos);
 }
 
 // Step 9: ill-conditioned transforms are rejected at load, naming the key; the accepted range is

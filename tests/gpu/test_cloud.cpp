@@ -205,6 +205,77 @@ TEST_F(Cloud, EndToEndAgainstReferenceWithItsOwnLighting) {
   EXPECT_LE(d.maxAbs, 2.0 / 255.0);
 }
 
+// The accurate lighting (quality.walks): the radiance pass adds the CPU walks' J_ms (binding 5) to its
+// single-scattering terms, so the GPU's g equals the CPU twin's with the same walks (the budget of
+// RadiancePassMatchesCpuLighting), and the image the reference's with its own lighting (2/255, as end
+// to end). A forward phase makes the walks view-dependent: a second frame from another eye redoes them
+// (runs 2) and g is then the CPU twin's for that eye.
+TEST_F(Cloud, AccurateLightingWalksMatchTheCpuTwinAndFollowTheEye) {
+  LatticeMesh mesh = cloudMesh();
+  SceneDesc s = cloudScene(VolumeMethod::Exact, VolumePrimitive::Bricks);
+  s.quality.walks = 16;
+  s.volumes[0].phase = {PhaseType::HenyeyGreenstein, 0.6, 0.0, 1.0};
+  std::vector<LatticeMesh> meshes{mesh};
+  Renderer r(*ctx, s, s.image.width, s.image.height, meshes);
+  auto gOf = [&] {
+    std::vector<glm::vec4> rad = r.volume(0).readRadiance();
+    std::vector<glm::vec3> g(mesh.values.size());
+    const glm::ivec3 n = mesh.vertexDims;
+    for (size_t v = 0; v < g.size(); ++v) {
+      const glm::ivec3 p = mesh.vertexLattice[v];
+      g[v] = glm::vec3(rad.at(size_t(p.x) + size_t(n.x) * (size_t(p.y) + size_t(n.y) * size_t(p.z))));
+    }
+    return g;
+  };
+  auto maxDiff = [](const std::vector<glm::vec3>& a, const std::vector<glm::vec3>& b, double& gMax) {
+    double d = 0.0;
+    gMax = 0.0;
+    for (size_t i = 0; i < a.size(); ++i)
+      for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(double(a[i][c]) - double(b[i][c]))), gMax = std::max(gMax, double(b[i][c]));
+    return d;
+  };
+  FrameStats stats;
+  r.renderFrame(s.camera, stats);
+  ImageRGBA gpu = r.readback();
+  const std::vector<glm::vec3> g1 = gOf();
+  const std::vector<glm::vec3> cpu1 = computeVertexRadiance(mesh, cloudLighting(s, s.volumes[0]));
+  double gMax = 0.0;
+  const double d1 = maxDiff(g1, cpu1, gMax);
+  SceneDesc octaves = s;
+  octaves.quality.walks = 0;
+  const std::vector<glm::vec3> gOct = computeVertexRadiance(mesh, cloudLighting(octaves, octaves.volumes[0]));
+  double gMaxOct = 0.0;
+  const double dOct = maxDiff(gOct, cpu1, gMaxOct);
+  std::printf("walks: GPU vs CPU twin max |diff| %.2e of max g %.3f; octaves differ by up to %.3f\n", d1, gMax, dOct);
+  EXPECT_GT(gMax, 0.1);
+  EXPECT_LE(d1, 1e-3 * gMax);
+  EXPECT_GT(dOct, 0.02 * gMax) << "the walks are in use";
+  EXPECT_EQ(r.volume(0).walkStats().runs, 1);
+  EXPECT_GT(r.volume(0).walkStats().points, mesh.values.size() / 2);
+  ImageRGBA expected = renderReference(s, {mesh});
+  test::ImageDiff d = test::compareImages(gpu, expected, 2.0 / 255.0, true, true);
+  std::printf("walks end to end: max %.2e rms %.2e\n", d.maxAbs, d.rms);
+  EXPECT_EQ(d.nonFinite, 0u);
+  EXPECT_LE(d.maxAbs, 2.0 / 255.0);
+  if (HasFailure()) test::writeDiff("cloud-walks", gpu, expected);
+
+  // Another eye: the walks again, towards it.
+  SceneDesc moved = s;
+  moved.camera.position = glm::dvec3(-2.6, 1.4, 3.9);
+  r.renderFrame(moved.camera, stats);
+  EXPECT_EQ(r.volume(0).walkStats().runs, 2);
+  const std::vector<glm::vec3> g2 = gOf();
+  const std::vector<glm::vec3> cpu2 = computeVertexRadiance(mesh, cloudLighting(moved, moved.volumes[0]));
+  double gMax2 = 0.0;
+  const double d2 = maxDiff(g2, cpu2, gMax2), dMoved = maxDiff(cpu1, cpu2, gMax2);
+  std::printf("walks, moved eye: GPU vs CPU twin %.2e; the first eye's g differs by %.3f\n", d2, dMoved);
+  EXPECT_LE(d2, 1e-3 * gMax2);
+  EXPECT_GT(dMoved, 0.02 * gMax2) << "the view changes the forward-scattered light";
+  // The same eye again: nothing is redone.
+  r.renderFrame(moved.camera, stats);
+  EXPECT_EQ(r.volume(0).walkStats().runs, 2);
+}
+
 TEST_F(Cloud, RhoMaxTrickErrorAcrossOpticalThickness) {
   // What the seed's trick costs: preintegrated (table at rho_max, stretched segments) and exact against
   // the reference (given the GPU's g), from a thin cloud to one whose cells are optically thick. The

@@ -1,0 +1,166 @@
+// Random walks for the multiply scattered light (walks.h).
+#include "optics/walks.h"
+
+#include "optics/grid_sampler.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+namespace nebel {
+namespace {
+
+// The sun's optical depth per point is stored up to this (exp(-50) ~ 2e-22: none; the terrain's 1e30 too).
+constexpr double kMaxSunDepth = 50.0;
+
+// PCG32 (O'Neill, "PCG: A Family of Simple Fast Space-Efficient Statistically Good Algorithms for Random
+// Number Generation", 2014): XSH RR output, one stream per lattice point.
+struct Pcg32 {
+  uint64_t state = 0, inc = 1;
+  Pcg32(uint64_t seed, uint64_t stream) : inc((stream << 1u) | 1u) {
+    next();
+    state += seed;
+    next();
+  }
+  uint32_t next() {
+    const uint64_t old = state;
+    state = old * 6364136223846793005ULL + inc;
+    const uint32_t xorshifted = uint32_t(((old >> 18u) ^ old) >> 27u), rot = uint32_t(old >> 59u);
+    return (xorshifted >> rot) | (xorshifted << ((32u - rot) & 31u));
+  }
+  double uniform() { return double(next()) * 0x1p-32; }  // [0, 1)
+};
+
+double hgCosine(double g, double u) {
+  if (std::abs(g) < 1e-3) return 1.0 - 2.0 * u;
+  const double s = (1.0 - g * g) / (1.0 - g + 2.0 * g * u);
+  return std::clamp((1.0 + g * g - s * s) / (2.0 * g), -1.0, 1.0);
+}
+
+}  // namespace
+
+glm::dvec3 samplePhase(const PhaseDesc& phase, const glm::dvec3& w, double u1, double u2, double u3) {
+  double c = 1.0 - 2.0 * u1;
+  if (phase.type == PhaseType::HenyeyGreenstein) c = hgCosine(phase.gForward, u1);
+  else if (phase.type == PhaseType::TwoLobe) c = hgCosine(u3 < phase.weight ? phase.gForward : phase.gBack, u1);
+  const double s = std::sqrt(std::max(0.0, 1.0 - c * c)), phi = 2.0 * std::numbers::pi * u2;
+  glm::dvec3 u, v;
+  orthonormalBasis(w, u, v);
+  return glm::normalize(c * w + s * std::cos(phi) * u + s * std::sin(phi) * v);
+}
+
+std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const LightingParams& params, WalkStats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<glm::vec3> out;
+  const glm::dvec3 sunTerm = 0.25 * glm::dvec3(params.sunRadiance), sky(params.ambient);  // E p = sunRadiance / 4 x 4 pi p
+  const double k = params.extinctionPerDensity;
+  float fMax = 0.0f;
+  for (float f : grid.values) fMax = std::max(fMax, f);
+  if (params.walkPaths <= 0 || grid.values.empty() || !(k * fMax > 0.0) || (sunTerm == glm::dvec3(0.0) && sky == glm::dvec3(0.0)))
+    return out;
+  out.assign(grid.values.size(), glm::vec3(0.0f));
+  const glm::ivec3 n = grid.dims;
+  const size_t nx = size_t(n.x), nxy = nx * size_t(n.y);
+  auto index = [&](int x, int y, int z) { return size_t(x) + nx * size_t(y) + nxy * size_t(z); };
+
+  // The points within one cell of a nonzero value (every corner of a cell with density is one).
+  std::vector<size_t> points;
+  for (int z = 0; z < n.z; ++z)
+    for (int y = 0; y < n.y; ++y)
+      for (int x = 0; x < n.x; ++x) {
+        bool near = false;
+        for (int dz = -1; dz <= 1 && !near; ++dz)
+          for (int dy = -1; dy <= 1 && !near; ++dy)
+            for (int dx = -1; dx <= 1 && !near; ++dx) {
+              const int a = x + dx, b = y + dy, c = z + dz;
+              near = a >= 0 && b >= 0 && c >= 0 && a < n.x && b < n.y && c < n.z && grid.at(a, b, c) > 0.0f;
+            }
+        if (near) points.push_back(index(x, y, z));
+      }
+
+  // The transmittance to the sun at those points: the cloud's own march and what lies outside it.
+  const glm::dmat3 latticeFromWorld = glm::inverse(glm::dmat3(grid.worldFromLattice));
+  glm::dvec3 sun(params.sunDirection);
+  sun = glm::length(sun) > 0.0 ? glm::normalize(sun) : glm::dvec3(0.0, 1.0, 0.0);
+  DensityGrid sunT;  // the optical depth, interpolated before the exponential (exact for a linear depth)
+  sunT.dims = n;
+  sunT.values.assign(grid.values.size(), 0.0f);
+  const bool lit = sunTerm != glm::dvec3(0.0);
+  auto position = [&](size_t i) { return glm::dvec3(double(i % nx), double((i % nxy) / nx), double(i / nxy)); };
+  if (lit)
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t j = r.begin(); j != r.end(); ++j) {
+        const glm::dvec3 p = position(points[j]);
+        const double tau = marchOpticalDepth(grid, latticeFromWorld, p, sun, params, 13.9) +
+                           sunDepthOutside(params, glm::dvec3(grid.worldFromLattice * glm::dvec4(p, 1.0)));
+        sunT.values[points[j]] = float(std::min(tau, kMaxSunDepth));
+      }
+    });
+
+  const FastSampler density(grid), sunDepth(sunT);
+  const double majorant = k * double(fMax);
+  const glm::dvec3 hi(n - 1);
+  const glm::dvec3 albedo(params.albedo);
+  const int paths = params.walkPaths, maxCollisions = std::max(params.walkMaxCollisions, 1);
+  std::atomic<uint64_t> collisionsTotal{0};
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size(), 8), [&](const tbb::blocked_range<size_t>& r) {
+    uint64_t collisions = 0;
+    for (size_t j = r.begin(); j != r.end(); ++j) {
+      const size_t i = points[j];
+      Pcg32 rng(params.walkSeed, i);
+      const glm::dvec3 start = position(i);
+      glm::dvec3 acc(0.0);
+      for (int path = 0; path < paths; ++path) {
+        const double cz = 1.0 - 2.0 * rng.uniform(), phi = 2.0 * std::numbers::pi * rng.uniform();
+        const double sz = std::sqrt(std::max(0.0, 1.0 - cz * cz));
+        glm::dvec3 w(sz * std::cos(phi), cz, sz * std::sin(phi)), p = start, weight(1.0);
+        if (params.walkTowardsEye) {
+          const glm::dvec3 v = glm::normalize(glm::dvec3(grid.worldFromLattice * glm::dvec4(start, 1.0)) - params.walkEye);
+          w = samplePhase(params.phase, v, 0.5 * (1.0 - cz), phi / (2.0 * std::numbers::pi), rng.uniform());
+        }
+        glm::dvec3 d = latticeFromWorld * w;  // lattice units per metre
+        int hits = 0;
+        for (;;) {
+          p += (-std::log1p(-rng.uniform()) / majorant) * d;
+          if (p.x < 0.0 || p.y < 0.0 || p.z < 0.0 || p.x > hi.x || p.y > hi.y || p.z > hi.z) {
+            if (hits > 0 && w.y > 0.0) acc += weight * sky;  // out of the box: the field is 0 beyond it
+            break;
+          }
+          const double rho = k * double(density(float(p.x), float(p.y), float(p.z)));
+          if (rng.uniform() * majorant >= rho) continue;  // a null collision
+          ++hits;
+          weight *= albedo;
+          if (lit)
+            acc += weight * sunTerm *
+                   (phase4pi(params.phase, glm::dot(w, sun)) * std::exp(-double(sunDepth(float(p.x), float(p.y), float(p.z)))));
+          if (hits >= maxCollisions) break;
+          const double wMax = std::max({weight.x, weight.y, weight.z});
+          if (wMax < 1e-3) {
+            if (rng.uniform() >= 0.1) break;
+            weight *= 10.0;
+          }
+          const double u1 = rng.uniform(), u2 = rng.uniform(), u3 = rng.uniform();
+          w = samplePhase(params.phase, w, u1, u2, u3);
+          d = latticeFromWorld * w;
+        }
+        collisions += uint64_t(hits);
+      }
+      out[i] = glm::vec3(acc / double(paths));
+    }
+    collisionsTotal += collisions;
+  });
+  if (stats) {
+    stats->points = points.size();
+    stats->collisions = collisionsTotal.load();
+    stats->ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    stats->runs = 1;
+  }
+  return out;
+}
+
+}  // namespace nebel

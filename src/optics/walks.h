@@ -1,0 +1,57 @@
+// The accurate lighting setting (scene key `quality.walks`; docs/lighting.md "Random walks"): the multiply
+// scattered part of a cloud's source function, J_ms, by Monte Carlo random walks from every lattice point,
+// on the CPU (TBB) once before the first frame. It replaces the octaves (lighting.h: N = 1 then), so
+//   g = E / (4 pi) T_sun + ambient / 2 x (1/K) sum_i exp(-tau_i) + J_ms,
+// the first two terms as lighting.h computes them (single scattering of the sun, its phase per pixel; the
+// unscattered sky), J_ms the light that scattered at least once more before reaching the vertex:
+//   J_ms(x) = (1 / 4 pi) integral over the sphere of L_ms(x, w) dw   (its mean over outgoing directions).
+// With a phase other than isotropic (LightingParams::walkTowardsEye) the mean over directions loses the
+// forward lobe of the multiply scattered light (measured: 30-170% per pixel at g = 0.6-0.85), so J_ms is
+// then the in-scattered radiance towards the eye, J_ms(x, v) = integral p(v . w) L_ms(x, w) dw with
+// v = (x - eye) / |x - eye|, and the per-pixel phase of the single scattering stays as it is.
+// Estimator, per path (adjoint: the path follows the light backwards from x):
+//   - a direction w uniform on the sphere (J is the mean over directions), or drawn from the phase around
+//     v (towards the eye), weight 1 (per colour channel);
+//   - free flights by delta tracking in the trilinear field rho = k f (the lighting's field, lighting.h)
+//     with the majorant k max f: a tentative collision at y is real with probability rho(y) / majorant;
+//   - at a real collision: weight x= albedo; next-event estimation of the sun,
+//       weight x E x p(w . s) x T_sun(y),   p the volume's phase (HG or two-lobe, normalised: 1/(4 pi) iso),
+//     T_sun(y) trilinear in the per-point transmittance to the sun (the cloud's own march plus what lies
+//     outside it: the other volumes' shadow maps, the terrain's shadow; lighting.h sunDepthOutside);
+//     then a new direction from the phase around w (the scattering angle's cosine w . w');
+//   - on leaving the lattice box after at least one collision, going up (w.y > 0): weight x ambient (the
+//     sky's radiance; the other volumes' occlusion of it and light from below are not counted, as in the
+//     octaves); a path ends there, or after LightingParams::walkMaxCollisions collisions; below a weight
+//     of 1e-3 Russian roulette (survival 1/10) ends it without bias.
+// Each point's random numbers depend only on its lattice index and the seed (PCG32), so the result is
+// the same with any number of threads, and the GPU renderer and the reference read the same values.
+#pragma once
+
+#include "optics/lighting.h"
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace nebel {
+
+struct WalkStats {
+  size_t points = 0;        // lattice points walked from (within one cell of a nonzero value)
+  uint64_t collisions = 0;  // real collisions over all paths
+  double ms = 0.0;          // wall time
+  int runs = 0;             // the calls summed (a view-dependent pass redoes its walks as the eye moves)
+};
+
+// J_ms (rgb) at every point of `grid` (x fastest), params.walkPaths paths from each point within one cell
+// (Chebyshev distance) of a nonzero value, 0 elsewhere (no cell containing such a point has any density).
+// Empty when params.walkPaths <= 0 or nothing lights the cloud.
+std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const LightingParams& params,
+                                               WalkStats* stats = nullptr);
+
+// A direction drawn from the phase function around the unit vector w (cos(w, result) distributed as the
+// phase: Henyey-Greenstein's inversion; a two-lobe mix picks its lobe with u3 < weight), from uniform
+// numbers u1 (the cosine), u2 (the azimuth) and u3 in [0, 1).
+glm::dvec3 samplePhase(const PhaseDesc& phase, const glm::dvec3& w, double u1, double u2, double u3);
+
+}  // namespace nebel
