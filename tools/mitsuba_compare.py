@@ -299,6 +299,10 @@ SETUPS = {
     "A_thin": (np.array([0.5, 0.7071, 0.5]), np.array([155.0, 255.0, 1100.0]), 30.0, 0.06, "lobes", "check"),
     "B_thin": (np.array([-0.6, 0.35, -0.72]), np.array([1000.0, 300.0, 700.0]), 30.0, 0.06, "lobes", "check"),
     "C_thin": (np.array([0.0, 1.0, 0.0]), np.array([155.0, 1200.0, 500.0]), 30.0, 0.06, "lobes", "check"),
+    # held out: a very thick cloud (5.6 x the extinction: optical depth ~100 across; session 13)
+    "A_thick": (np.array([0.5, 0.7071, 0.5]), np.array([155.0, 255.0, 1100.0]), 30.0, 5.6, "lobes", "check"),
+    "B_thick": (np.array([-0.6, 0.35, -0.72]), np.array([1000.0, 300.0, 700.0]), 30.0, 5.6, "lobes", "check"),
+    "C_thick": (np.array([0.0, 1.0, 0.0]), np.array([155.0, 1200.0, 500.0]), 30.0, 5.6, "lobes", "check"),
     # held out: another cloud shape, other sun directions and views
     "D_towers_side": (np.array([-0.7, 0.5, 0.5]), np.array([-300.0, 350.0, 1000.0]), 30.0, 1.0, "towers", "check"),
     "E_towers_back": (np.array([0.3, 0.25, -0.92]), np.array([300.0, 200.0, 1150.0]), 30.0, 1.0, "towers", "check"),

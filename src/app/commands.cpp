@@ -240,9 +240,10 @@ nlohmann::ordered_json renderStats(const vk::Context& ctx, const Renderer& rende
     for (size_t i = 0; i < renderer.volumeCount(); ++i) {
       const WalkStats w = renderer.volume(i).walkStats();
       walks.points += w.points, walks.collisions += w.collisions, walks.ms += w.ms, walks.runs += w.runs;
+      walks.truncated += w.truncated;
     }
     j["lighting_walks"] = {{"paths", scene.quality.walks}, {"points", walks.points}, {"collisions", walks.collisions},
-                           {"ms", walks.ms}, {"runs", walks.runs}};
+                           {"ms", walks.ms}, {"runs", walks.runs}, {"truncated", walks.truncated}};
   }
   // What the scene made on the device: pre-integration tables, and the device memory held after the
   // frames (Buffer and Image allocations, total and by allocation name).

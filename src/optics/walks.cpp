@@ -18,6 +18,9 @@ namespace {
 // The sun's optical depth per point is stored up to this (exp(-50) ~ 2e-22: none; the terrain's 1e30 too).
 constexpr double kMaxSunDepth = 50.0;
 
+// A path ends after kStepsPerCollision x walkMaxCollisions + kMinSteps tentative collisions (WalkStats::truncated).
+constexpr int64_t kStepsPerCollision = 64, kMinSteps = 65536;
+
 // PCG32 (O'Neill, "PCG: A Family of Simple Fast Space-Efficient Statistically Good Algorithms for Random
 // Number Generation", 2014): XSH RR output, one stream per lattice point.
 struct Pcg32 {
@@ -107,9 +110,12 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
   const glm::dvec3 hi(n - 1);
   const glm::dvec3 albedo(params.albedo);
   const int paths = params.walkPaths, maxCollisions = std::max(params.walkMaxCollisions, 1);
-  std::atomic<uint64_t> collisionsTotal{0};
+  // The tentative collisions a path may take: null ones cost as much as real ones, and a majorant set
+  // by a dense core makes many of them across the thin rest of the box.
+  const int64_t maxSteps = int64_t(kStepsPerCollision) * maxCollisions + kMinSteps;
+  std::atomic<uint64_t> collisionsTotal{0}, truncatedTotal{0};
   tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size(), 8), [&](const tbb::blocked_range<size_t>& r) {
-    uint64_t collisions = 0;
+    uint64_t collisions = 0, truncated = 0;
     for (size_t j = r.begin(); j != r.end(); ++j) {
       const size_t i = points[j];
       Pcg32 rng(params.walkSeed, i);
@@ -125,7 +131,11 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
         }
         glm::dvec3 d = latticeFromWorld * w;  // lattice units per metre
         int hits = 0;
-        for (;;) {
+        for (int64_t steps = 0;; ++steps) {
+          if (steps >= maxSteps) {  // a thin path through a box with a far denser core: given up
+            ++truncated;
+            break;
+          }
           p += (-std::log1p(-rng.uniform()) / majorant) * d;
           if (p.x < 0.0 || p.y < 0.0 || p.z < 0.0 || p.x > hi.x || p.y > hi.y || p.z > hi.z) {
             if (hits > 0 && w.y > 0.0) acc += weight * sky;  // out of the box: the field is 0 beyond it
@@ -153,10 +163,12 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
       out[i] = glm::vec3(acc / double(paths));
     }
     collisionsTotal += collisions;
+    truncatedTotal += truncated;
   });
   if (stats) {
     stats->points = points.size();
     stats->collisions = collisionsTotal.load();
+    stats->truncated = truncatedTotal.load();
     stats->ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     stats->runs = 1;
   }

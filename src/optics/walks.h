@@ -22,7 +22,9 @@
 //   - on leaving the lattice box after at least one collision, going up (w.y > 0): weight x ambient (the
 //     sky's radiance; the other volumes' occlusion of it and light from below are not counted, as in the
 //     octaves); a path ends there, or after LightingParams::walkMaxCollisions collisions; below a weight
-//     of 1e-3 Russian roulette (survival 1/10) ends it without bias.
+//     of 1e-3 Russian roulette (survival 1/10) ends it without bias. A path that makes 64 x
+//     walkMaxCollisions + 65536 tentative collisions (a majorant set by a far denser core, crossing the
+//     thin rest of the box) is given up (WalkStats::truncated; RadiancePass names it in a notice).
 // Each point's random numbers depend only on its lattice index and the seed (PCG32), so the result is
 // the same with any number of threads, and the GPU renderer and the reference read the same values.
 #pragma once
@@ -39,6 +41,7 @@ namespace nebel {
 struct WalkStats {
   size_t points = 0;        // lattice points walked from (within one cell of a nonzero value)
   uint64_t collisions = 0;  // real collisions over all paths
+  uint64_t truncated = 0;   // paths given up after 64 x walkMaxCollisions + 65536 tentative collisions
   double ms = 0.0;          // wall time
   int runs = 0;             // the calls summed (a view-dependent pass redoes its walks as the eye moves)
 };

@@ -162,6 +162,13 @@ std::vector<glm::vec4> RadiancePass::walkSourceOf(const DensityGrid& grid) {
   const std::vector<glm::vec3> walks = multipleScatteringWalks(grid, walkParams_, &stats);
   walkStats_.points = stats.points;
   walkStats_.collisions += stats.collisions;
+  walkStats_.truncated += stats.truncated;
+  if (stats.truncated > 0 && !walkTruncationNoticed_) {
+    walkTruncationNoticed_ = true;
+    notices_.push_back(fmt::format("quality.walks: {} of the random walks crossed so much thin medium under the "
+                                   "densest value's majorant that they were given up (their light is missing)",
+                                   stats.truncated));
+  }
   walkStats_.ms += stats.ms;
   ++walkStats_.runs;
   std::vector<glm::vec4> out;
@@ -195,18 +202,18 @@ bool RadiancePass::record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer me
   // View-dependent walks: redone once the eye has moved by 0.5% of its distance to the cloud's box (about
   // 0.3 degrees as seen from its nearest point), then the pass runs again.
   if (done_ && !walkGrid_.values.empty() &&
-      glm::length(eye - walkedEye_) > 0.005 * distanceToBox(eye, walkBoxLo_, walkBoxHi_) && eye != walkedEye_) {
+      glm::length(eye - walkedEye_) > 0.005 * distanceToBox(eye, walkBoxLo_, walkBoxHi_)) {
     walkedEye_ = eye;
     walkParams_.walkEye = eye;
     const std::vector<glm::vec4> source = walkSourceOf(walkGrid_);
     // The last frames' reads of binding 5 and of the radiance buffer come first (write after read).
     vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
-                      0, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_CLEAR_BIT, 0);
+                      0, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, 0);
     const size_t bytes = source.size() * sizeof(glm::vec4), chunk = 65536;  // vkCmdUpdateBuffer's limit
     for (size_t at = 0; at < bytes; at += chunk)
       vkCmdUpdateBuffer(cmd, walkSource_.handle(), at, std::min(chunk, bytes - at),
                         reinterpret_cast<const char*>(source.data()) + at);
-    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
     done_ = false;
   }

@@ -61,7 +61,7 @@ class RadiancePass {
   LightingParams walkParams_;
   std::vector<size_t> walkIndex_;  // pass vertex -> lattice point (empty: latticePoints, the identity)
   float walkLimit_ = 0.0f;         // J_ms at most this (the table's g axis holds it)
-  bool walkClampNoticed_ = false;
+  bool walkClampNoticed_ = false, walkTruncationNoticed_ = false;
   DensityGrid walkGrid_;           // view-dependent walks: the grid they are redone on (else empty)
   glm::dvec3 walkedEye_{0.0}, walkBoxLo_{0.0}, walkBoxHi_{0.0};
   vk::Image density_;       // f on the lattice bbox (halved until it fits maxImageDimension3D)

@@ -271,3 +271,20 @@ TEST(Walks, ReplaceTheOctavesInTheLighting) {
   EXPECT_EQ(packLightingUniforms(m, p).counts.x, 1);
   EXPECT_EQ(radianceUpperBound(p), radianceUpperBound(single));
 }
+
+TEST(Walks, AFarDenserCoreGivesUpThePathsCrossingTheThinRest) {
+  // One lattice point a billion times denser than the rest of a 5 m box: the majorant (1e6 per metre)
+  // makes the walks through the thin rest take millions of tentative collisions; they are given up
+  // (counted) instead of running for hours, and the result stays finite.
+  DensityGrid grid = uniformGrid({6, 6, 6}, glm::dvec3(1.0), 1e-3f);
+  grid.values[at(grid, 3, 3, 3)] = 1e6f;
+  LightingParams p;
+  p.sunRadiance = glm::vec3(1.0f);
+  p.extinctionPerDensity = 1.0;
+  p.walkPaths = 1;
+  WalkStats stats;
+  const std::vector<glm::vec3> j = multipleScatteringWalks(grid, p, &stats);
+  ASSERT_EQ(j.size(), grid.values.size());
+  EXPECT_GT(stats.truncated, 0u);
+  for (const glm::vec3& v : j) ASSERT_TRUE(std::isfinite(v.x) && v.x >= 0.0f);
+}
