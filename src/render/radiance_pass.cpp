@@ -201,7 +201,7 @@ double distanceToBox(const glm::dvec3& p, const glm::dvec3& lo, const glm::dvec3
 bool RadiancePass::record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer meshVertices, const glm::dvec3& eye) {
   // View-dependent walks: redone once the eye has moved by 0.5% of its distance to the cloud's box (about
   // 0.3 degrees as seen from its nearest point), then the pass runs again.
-  if (done_ && !walkGrid_.values.empty() &&
+  if (done_ && followEye_ && !walkGrid_.values.empty() &&
       glm::length(eye - walkedEye_) > 0.005 * distanceToBox(eye, walkBoxLo_, walkBoxHi_)) {
     walkedEye_ = eye;
     walkParams_.walkEye = eye;

@@ -41,6 +41,8 @@ class RadiancePass {
   const std::vector<std::string>& notices() const { return notices_; }
   // The accurate setting (LightingParams::walkPaths): the walks' counts and time (zero without them).
   const WalkStats& walkStats() const { return walkStats_; }
+  // View-dependent walks: whether record redoes them when the eye has moved (default on).
+  void setFollowEye(bool on) { followEye_ = on; }
 
  private:
   vk::Context& ctx_;
@@ -62,6 +64,7 @@ class RadiancePass {
   std::vector<size_t> walkIndex_;  // pass vertex -> lattice point (empty: latticePoints, the identity)
   float walkLimit_ = 0.0f;         // J_ms at most this (the table's g axis holds it)
   bool walkClampNoticed_ = false, walkTruncationNoticed_ = false;
+  bool followEye_ = true;
   DensityGrid walkGrid_;           // view-dependent walks: the grid they are redone on (else empty)
   glm::dvec3 walkedEye_{0.0}, walkBoxLo_{0.0}, walkBoxHi_{0.0};
   vk::Image density_;       // f on the lattice bbox (halved until it fits maxImageDimension3D)

@@ -306,6 +306,10 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
   makeFogSliceTargets(fogMix_ ? width : 1, fogMix_ ? height : 1);
 }
 
+void Renderer::setLightingFollowsEye(bool on) {
+  for (auto& v : volumes_) v->setLightingFollowsEye(on);
+}
+
 void Renderer::makeFogSliceTargets(int width, int height) {
   static const char* const names[NEBEL_FOG_SLICE_TARGETS] = {"fog front", "fog mid 0", "fog mid 1",
                                                              "fog mid 2", "fog mid 3", "fog mid moments"};

@@ -79,6 +79,9 @@ class Renderer {
   // The volumes as drawn: one VolumeRenderer per scene volume, or per slab of one too large for a
   // storage buffer (planSlabs); slabCount(i) says how many the scene's volume i became.
   size_t volumeCount() const { return volumes_.size(); }
+  // Whether view-dependent random walks (quality.walks with a phase) are redone when the eye has moved
+  // (the default; the viewer turns it off while the camera moves: RadiancePass::setFollowEye).
+  void setLightingFollowsEye(bool on);
   const VolumeRenderer& volume(size_t i) const { return *volumes_[i]; }
   size_t slabCount(size_t sceneVolume) const;
   // What the renderer changed to fit the device (slabs, clamped tables or images), one line each, for

@@ -84,6 +84,9 @@ class VolumeRenderer {
   std::vector<glm::vec4> readRadiance() const;
   // The accurate lighting's walks (quality.walks): counts and time; zero for other volumes.
   WalkStats walkStats() const;
+  void setLightingFollowsEye(bool on) {
+    if (radiance_) radiance_->setFollowEye(on);
+  }
   bool cloud() const { return radiance_ != nullptr; }
   const PreintParams& preintParams() const;
 

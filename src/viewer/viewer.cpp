@@ -286,6 +286,9 @@ void Viewer::renderScene(double dt) {
     playTime_ = script_.automated ? playFrame_ / 24.0 : playTime_ + dt;  // automated: nebel render's frame times
     if (playTime_ > pathDuration(path_)) playing_ = false;  // the last frame shows the last key
   }
+  const double now = glfwGetTime();
+  if (camera_.cam.position != lastEye_) lastEye_ = camera_.cam.position, eyeMovedAt_ = now;
+  renderer_->setLightingFollowsEye(script_.automated || now - eyeMovedAt_ >= kWalksRestSeconds);
   Clock::time_point t0 = Clock::now();
   try {
     renderer_->renderFrame(camera_.cam, stats_);

@@ -112,6 +112,11 @@ class Viewer {
   int playFrame_ = 0;
   FrameStats stats_;
   double frameMs_ = 0.0;  // smoothed wall time a frame
+  // View-dependent random walks (quality.walks with a phase) are redone only once the eye has rested
+  // this long (s): moving, the last rest's lighting stays.
+  static constexpr double kWalksRestSeconds = 0.3;
+  glm::dvec3 lastEye_{0.0};
+  double eyeMovedAt_ = 0.0;  // glfwGetTime() of the last frame whose eye differed
   int frame_ = 0;         // frames rendered
   bool help_ = false;
   bool shotRequested_ = false;

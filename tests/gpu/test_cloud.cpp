@@ -274,6 +274,15 @@ TEST_F(Cloud, AccurateLightingWalksMatchTheCpuTwinAndFollowTheEye) {
   // The same eye again: nothing is redone.
   r.renderFrame(moved.camera, stats);
   EXPECT_EQ(r.volume(0).walkStats().runs, 2);
+  // The viewer while the camera moves: the eye's lighting stays until it may follow again.
+  r.setLightingFollowsEye(false);
+  r.renderFrame(s.camera, stats);
+  EXPECT_EQ(r.volume(0).walkStats().runs, 2);
+  EXPECT_EQ(gOf(), g2);
+  r.setLightingFollowsEye(true);
+  r.renderFrame(s.camera, stats);
+  EXPECT_EQ(r.volume(0).walkStats().runs, 3);
+  EXPECT_EQ(gOf(), g1) << "back at the first eye: its walks again (the same random numbers)";
 }
 
 TEST_F(Cloud, RhoMaxTrickErrorAcrossOpticalThickness) {
