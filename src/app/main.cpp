@@ -6,6 +6,7 @@
 #include "viewer/viewer.h"
 #include "core/temp_files.h"
 #include "optics/reference.h"
+#include "optics/walks.h"
 #include "core/version.h"
 #include "vk/vk.h"
 
@@ -150,10 +151,11 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (*renderCmd) return nebel::runRender(render);
-    if (*viewCmd) return nebel::runView(view);
-    if (*refCmd) return nebel::runReference(ref);
-    if (*benchCmd) return nebel::runBench(bench);
+    // The accurate lighting's walks (seconds to minutes at load) report their progress unless --quiet.
+    if (*renderCmd) return nebel::setWalkProgress(!render.common.quiet), nebel::runRender(render);
+    if (*viewCmd) return nebel::setWalkProgress(!view.common.quiet), nebel::runView(view);
+    if (*refCmd) return nebel::setWalkProgress(!ref.common.quiet), nebel::runReference(ref);
+    if (*benchCmd) return nebel::setWalkProgress(!bench.common.quiet), nebel::runBench(bench);
     if (*infoCmd) return nebel::runInfo(infoFile);
     if (*importCmd) return nebel::runImport(import);
     if (*mkcloudCmd) return nebel::runMkcloud(mkcloud);

@@ -1,6 +1,7 @@
 // Random walks for the multiply scattered light (walks.h).
 #include "optics/walks.h"
 
+#include "core/progress.h"
 #include "optics/grid_sampler.h"
 
 #include <tbb/blocked_range.h>
@@ -14,6 +15,8 @@
 
 namespace nebel {
 namespace {
+
+std::atomic<bool> gWalkProgress{false};
 
 // The sun's optical depth per point is stored up to this (exp(-50) ~ 2e-22: none; the terrain's 1e30 too).
 constexpr double kMaxSunDepth = 50.0;
@@ -46,6 +49,8 @@ double hgCosine(double g, double u) {
 }
 
 }  // namespace
+
+void setWalkProgress(bool on) { gWalkProgress = on; }
 
 glm::dvec3 samplePhase(const PhaseDesc& phase, const glm::dvec3& w, double u1, double u2, double u3) {
   double c = 1.0 - 2.0 * u1;
@@ -114,6 +119,8 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
   // by a dense core makes many of them across the thin rest of the box.
   const int64_t maxSteps = int64_t(kStepsPerCollision) * maxCollisions + kMinSteps;
   std::atomic<uint64_t> collisionsTotal{0}, truncatedTotal{0};
+  Progress progress("nebel: lighting walks", "lattice point", int64_t(points.size()), gWalkProgress.load(),
+                    Progress::Lines::EachTenth);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size(), 8), [&](const tbb::blocked_range<size_t>& r) {
     uint64_t collisions = 0, truncated = 0;
     for (size_t j = r.begin(); j != r.end(); ++j) {
@@ -164,6 +171,7 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
     }
     collisionsTotal += collisions;
     truncatedTotal += truncated;
+    progress.advance(int64_t(r.size()));
   });
   if (stats) {
     stats->points = points.size();

@@ -52,6 +52,10 @@ struct WalkStats {
 std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const LightingParams& params,
                                                WalkStats* stats = nullptr);
 
+// Whether multipleScatteringWalks reports its progress on stderr (core/progress.h: lattice points, once
+// it has run for a second); off by default (tests, libraries), on for the CLI unless --quiet.
+void setWalkProgress(bool on);
+
 // A direction drawn from the phase function around the unit vector w (cos(w, result) distributed as the
 // phase: Henyey-Greenstein's inversion; a two-lobe mix picks its lobe with u3 < weight), from uniform
 // numbers u1 (the cosine), u2 (the azimuth) and u3 in [0, 1).

@@ -334,6 +334,40 @@ std::string exrClaiming(std::string exr, int32_t xmax, int32_t ymax) {
 
 }  // namespace
 
+// The accurate lighting end to end: quality.walks on the small default scene renders, reports its walks
+// in --stats (the cumulus's lattice points, the paths, one run: its phase is isotropic) and their
+// progress on stderr (NEBEL_PROGRESS_DELAY=0), which --quiet silences.
+TEST_F(Cli, AccurateLightingWalksReportTheirWorkAndProgress) {
+  fs::path stats = dir / "st.json";
+  fs::path scene = fs::path(NEBEL_SOURCE_DIR) / "scenes" / "default.json";
+  Result r = run("render " + scene.string() + " -o " + (dir / "w.png").string() + kSmallDefault +
+                     " --set quality.walks=4 --stats " + stats.string(),
+                 "NEBEL_PROGRESS_DELAY=0");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.output.find("lighting walks: lattice point"), std::string::npos) << r.output;
+  nlohmann::json st = nlohmann::json::parse(std::ifstream(stats));
+  ASSERT_TRUE(st.contains("lighting_walks"));
+  EXPECT_EQ(st["lighting_walks"]["paths"].get<int>(), 4);
+  EXPECT_GT(st["lighting_walks"]["points"].get<int>(), 100);
+  EXPECT_GT(st["lighting_walks"]["collisions"].get<int64_t>(), 0);
+  EXPECT_EQ(st["lighting_walks"]["runs"].get<int>(), 1);
+  EXPECT_EQ(st["lighting_walks"]["truncated"].get<int>(), 0);
+  Result quiet = run("render " + scene.string() + " -o " + (dir / "q.png").string() + kSmallDefault +
+                         " --set quality.walks=4 --quiet",
+                     "NEBEL_PROGRESS_DELAY=0");
+  ASSERT_EQ(quiet.exitCode, 0) << quiet.output;
+  EXPECT_EQ(quiet.output.find("lighting walks"), std::string::npos) << quiet.output;
+  // Without walks none of it.
+  Result octaves = run("render " + scene.string() + " -o " + (dir / "o.png").string() + kSmallDefault + " --stats " +
+                           stats.string(),
+                       "NEBEL_PROGRESS_DELAY=0");
+  ASSERT_EQ(octaves.exitCode, 0) << octaves.output;
+  EXPECT_FALSE(nlohmann::json::parse(std::ifstream(stats)).contains("lighting_walks"));
+  EXPECT_NE(run("render " + scene.string() + " -o " + (dir / "bad.png").string() + " --set quality.walks=-3").exitCode, 0);
+  EXPECT_FALSE(fs::exists(dir / "bad.png"));
+}
+
+
 // Step 7: NEBEL_FAIL_ALLOCATION_AT=k fails the k-th device allocation. For every k until the render
 // succeeds: exit 1, "out of device memory allocating <what> (<n> bytes)", no signal, no output file, and no
 // validation message (the layer reports every Vulkan object still alive at vkDestroyDevice).
