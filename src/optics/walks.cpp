@@ -127,15 +127,16 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
       const size_t i = points[j];
       Pcg32 rng(params.walkSeed, i);
       const glm::dvec3 start = position(i);
+      // Towards the eye: v from the eye to the point (an eye on the point itself: the mean, as without).
+      const glm::dvec3 toPoint = glm::dvec3(grid.worldFromLattice * glm::dvec4(start, 1.0)) - params.walkEye;
+      const bool towardsEye = params.walkTowardsEye && glm::length(toPoint) > 1e-9;
+      const glm::dvec3 v = towardsEye ? glm::normalize(toPoint) : glm::dvec3(0.0, 1.0, 0.0);
       glm::dvec3 acc(0.0);
       for (int path = 0; path < paths; ++path) {
         const double cz = 1.0 - 2.0 * rng.uniform(), phi = 2.0 * std::numbers::pi * rng.uniform();
         const double sz = std::sqrt(std::max(0.0, 1.0 - cz * cz));
         glm::dvec3 w(sz * std::cos(phi), cz, sz * std::sin(phi)), p = start, weight(1.0);
-        if (params.walkTowardsEye) {
-          const glm::dvec3 v = glm::normalize(glm::dvec3(grid.worldFromLattice * glm::dvec4(start, 1.0)) - params.walkEye);
-          w = samplePhase(params.phase, v, 0.5 * (1.0 - cz), phi / (2.0 * std::numbers::pi), rng.uniform());
-        }
+        if (towardsEye) w = samplePhase(params.phase, v, 0.5 * (1.0 - cz), phi / (2.0 * std::numbers::pi), rng.uniform());
         glm::dvec3 d = latticeFromWorld * w;  // lattice units per metre
         int hits = 0;
         for (int64_t steps = 0;; ++steps) {

@@ -237,6 +237,13 @@ TEST(Walks, DeterministicLocalAndOnlyWhereLit) {
   LightingParams other = p;
   other.walkSeed = 2;
   EXPECT_NE(multipleScatteringWalks(grid, other), a) << "the seed matters";
+  // Towards an eye that sits on a lattice point (a camera inside the cloud): finite everywhere.
+  LightingParams eye = p;
+  eye.phase = {PhaseType::HenyeyGreenstein, 0.85, 0.0, 1.0};
+  eye.walkTowardsEye = true;
+  eye.walkEye = glm::dvec3(grid.worldFromLattice * glm::dvec4(5.0, 5.0, 5.0, 1.0));
+  for (const glm::vec3& v : multipleScatteringWalks(grid, eye))
+    for (int c = 0; c < 3; ++c) ASSERT_TRUE(std::isfinite(v[c]) && v[c] >= 0.0f);
 }
 
 TEST(Walks, ReplaceTheOctavesInTheLighting) {
