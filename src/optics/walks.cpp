@@ -115,6 +115,7 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
   const glm::dvec3 hi(n - 1);
   const glm::dvec3 albedo(params.albedo);
   const int paths = params.walkPaths, maxCollisions = std::max(params.walkMaxCollisions, 1);
+  const int strataU = std::max(int(std::sqrt(double(paths))), 1), strataV = paths / strataU, strata = strataU * strataV;
   // The tentative collisions a path may take: null ones cost as much as real ones, and a majorant set
   // by a dense core makes many of them across the thin rest of the box.
   const int64_t maxSteps = int64_t(kStepsPerCollision) * maxCollisions + kMinSteps;
@@ -133,7 +134,10 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
       const glm::dvec3 v = towardsEye ? glm::normalize(toPoint) : glm::dvec3(0.0, 1.0, 0.0);
       glm::dvec3 acc(0.0);
       for (int path = 0; path < paths; ++path) {
-        const double cz = 1.0 - 2.0 * rng.uniform(), phi = 2.0 * std::numbers::pi * rng.uniform();
+        // The first direction stratified: the paths' (u1, u2) on a strataU x strataV grid, jittered.
+        const double u1 = path < strata ? (double(path % strataU) + rng.uniform()) / strataU : rng.uniform();
+        const double u2 = path < strata ? (double(path / strataU) + rng.uniform()) / strataV : rng.uniform();
+        const double cz = 1.0 - 2.0 * u1, phi = 2.0 * std::numbers::pi * u2;
         const double sz = std::sqrt(std::max(0.0, 1.0 - cz * cz));
         glm::dvec3 w(sz * std::cos(phi), cz, sz * std::sin(phi)), p = start, weight(1.0);
         if (towardsEye) w = samplePhase(params.phase, v, 0.5 * (1.0 - cz), phi / (2.0 * std::numbers::pi), rng.uniform());
@@ -162,8 +166,8 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
             if (rng.uniform() >= 0.1) break;
             weight *= 10.0;
           }
-          const double u1 = rng.uniform(), u2 = rng.uniform(), u3 = rng.uniform();
-          w = samplePhase(params.phase, w, u1, u2, u3);
+          const double r1 = rng.uniform(), r2 = rng.uniform(), r3 = rng.uniform();
+          w = samplePhase(params.phase, w, r1, r2, r3);
           d = latticeFromWorld * w;
         }
         collisions += uint64_t(hits);

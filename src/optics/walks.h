@@ -11,7 +11,8 @@
 // v = (x - eye) / |x - eye|, and the per-pixel phase of the single scattering stays as it is.
 // Estimator, per path (adjoint: the path follows the light backwards from x):
 //   - a direction w uniform on the sphere (J is the mean over directions), or drawn from the phase around
-//     v (towards the eye), weight 1 (per colour channel);
+//     v (towards the eye), weight 1 (per colour channel); the paths' first directions are stratified (a
+//     jittered sqrt(N) x N/sqrt(N) grid of the two numbers that draw them);
 //   - free flights by delta tracking in the trilinear field rho = k f (the lighting's field, lighting.h)
 //     with the majorant k max f: a tentative collision at y is real with probability rho(y) / majorant;
 //   - at a real collision: weight x= albedo; next-event estimation of the sun,
