@@ -401,10 +401,7 @@ std::vector<glm::vec3> computeVertexRadiance(const LatticeMesh& mesh, const Ligh
   });
   const std::vector<glm::vec3> walks = multipleScatteringWalks(grid, params, walkStats);
   if (!walks.empty())
-    for (size_t v = 0; v < out.size(); ++v) {
-      const glm::ivec3 q = mesh.vertexLattice[v];
-      out[v] += walks[size_t(q.x) + size_t(grid.dims.x) * (size_t(q.y) + size_t(grid.dims.y) * size_t(q.z))];
-    }
+    for (size_t v = 0; v < out.size(); ++v) out[v] += walks[grid.index(mesh.vertexLattice[v])];
   return out;
 }
 

@@ -160,7 +160,9 @@ struct DensityGrid {
   glm::ivec3 dims{0};
   std::vector<float> values;  // f(x, y, z) = values[x + dims.x * (y + dims.y * z)]
   glm::dmat4 worldFromLattice{1.0};
-  float at(int x, int y, int z) const { return values[size_t(x) + size_t(dims.x) * (size_t(y) + size_t(dims.y) * size_t(z))]; }
+  size_t index(int x, int y, int z) const { return size_t(x) + size_t(dims.x) * (size_t(y) + size_t(dims.y) * size_t(z)); }
+  size_t index(const glm::ivec3& p) const { return index(p.x, p.y, p.z); }
+  float at(int x, int y, int z) const { return values[index(x, y, z)]; }
   double sample(const glm::dvec3& p) const;  // trilinear, p clamped to [0, dims - 1]
 };
 

@@ -74,7 +74,6 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
   out.assign(grid.values.size(), glm::vec3(0.0f));
   const glm::ivec3 n = grid.dims;
   const size_t nx = size_t(n.x), nxy = nx * size_t(n.y);
-  auto index = [&](int x, int y, int z) { return size_t(x) + nx * size_t(y) + nxy * size_t(z); };
 
   // The points within one cell of a nonzero value (every corner of a cell with density is one).
   std::vector<size_t> points;
@@ -88,7 +87,7 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
               const int a = x + dx, b = y + dy, c = z + dz;
               near = a >= 0 && b >= 0 && c >= 0 && a < n.x && b < n.y && c < n.z && grid.at(a, b, c) > 0.0f;
             }
-        if (near) points.push_back(index(x, y, z));
+        if (near) points.push_back(grid.index(x, y, z));
       }
 
   // The transmittance to the sun at those points: the cloud's own march and what lies outside it.

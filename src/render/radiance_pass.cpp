@@ -98,11 +98,7 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
     walkedEye_ = lighting.walkEye;
     if (!latticePoints) {
       walkIndex_.resize(vertexCount_);
-      const size_t nx = size_t(grid.dims.x), nxy = nx * size_t(grid.dims.y);
-      for (uint32_t v = 0; v < vertexCount_; ++v) {
-        const glm::ivec3 q = mesh.vertexLattice[v];
-        walkIndex_[v] = size_t(q.x) + nx * size_t(q.y) + nxy * size_t(q.z);
-      }
+      for (uint32_t v = 0; v < vertexCount_; ++v) walkIndex_[v] = grid.index(mesh.vertexLattice[v]);
     }
     walkSource = walkSourceOf(grid);
     if (!walkSource.empty()) {
