@@ -233,8 +233,9 @@ nlohmann::ordered_json renderStats(const vk::Context& ctx, const Renderer& rende
   if (!renderer.skyVisibility().empty())  // the surfaces' grid: points a side and their spacing (metres)
     j["sky_visibility_grid"] = {{"size", renderer.skyVisibility().size},
                                 {"spacing", {renderer.skyVisibility().spacing.x, renderer.skyVisibility().spacing.y}}};
-  // The accurate lighting's random walks (quality.walks; CPU, before the first frame and, with a phase,
-  // again as the eye moves): paths a point, points, real collisions, time and runs, over the lit clouds.
+  // The accurate lighting's random walks (quality.walks; on quality.walk_device, before the first frame
+  // and, with a phase, again as the eye moves): paths a point, points, real collisions, time and runs,
+  // over the lit clouds.
   if (scene.quality.walks > 0) {
     WalkStats walks;
     for (size_t i = 0; i < renderer.volumeCount(); ++i) {
@@ -242,7 +243,8 @@ nlohmann::ordered_json renderStats(const vk::Context& ctx, const Renderer& rende
       walks.points += w.points, walks.collisions += w.collisions, walks.ms += w.ms, walks.runs += w.runs;
       walks.truncated += w.truncated;
     }
-    j["lighting_walks"] = {{"paths", scene.quality.walks}, {"points", walks.points}, {"collisions", walks.collisions},
+    j["lighting_walks"] = {{"paths", scene.quality.walks}, {"device", enumName(scene.quality.walkDevice)},
+                           {"points", walks.points}, {"collisions", walks.collisions},
                            {"ms", walks.ms}, {"runs", walks.runs}, {"truncated", walks.truncated}};
   }
   // What the scene made on the device: pre-integration tables, and the device memory held after the

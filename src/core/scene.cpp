@@ -488,6 +488,7 @@ void readQuality(const Reader& r, QualityDesc& q) {
   q.skyMap = int(r.integer("sky_map", q.skyMap, 0, 4096));
   if (q.skyMap == 1) r.invalid("sky_map", "must be 0 (the volumes do not occlude the sky) or at least 2 columns a side");
   q.walks = int(r.integer("walks", q.walks, 0, 65536));
+  q.walkDevice = r.choice("walk_device", q.walkDevice);
   if (r.has("preint_table")) {
     glm::dvec3 t = r.vector<3>("preint_table", glm::dvec3(q.preintTable));
     for (int i = 0; i < 3; ++i)
@@ -838,7 +839,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
   if (root.has("quality"))
     readQuality(child(root, "quality",
                       {"preint_table", "primitive", "lod_error", "preint_precision", "preint_l_axis", "sort_key", "brick_size",
-                       "brick_lod", "overlap_slices", "shadow_map", "shadow_slices", "sky_map", "walks"}),
+                       "brick_lod", "overlap_slices", "shadow_map", "shadow_slices", "sky_map", "walks", "walk_device"}),
                 scene.quality);
   return scene;
 }

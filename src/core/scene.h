@@ -271,6 +271,13 @@ enum class PreintPrecision { Float, Half };
 constexpr EnumName<PreintPrecision> kPreintPrecisionNames[] = {
     {PreintPrecision::Float, "float"}, {PreintPrecision::Half, "half"}};
 constexpr auto enumTable(PreintPrecision) { return std::span(kPreintPrecisionNames); }
+
+// Where the accurate lighting's random walks run (quality.walk_device; optics/walks.h): a compute pass
+// (glsl/walks.comp, render/walk_pass.h) or the CPU's threads in double precision, the very numbers
+// `nebel reference` computes (bit-comparable images, reproducible on any GPU).
+enum class WalkDevice { Gpu, Cpu };
+constexpr EnumName<WalkDevice> kWalkDeviceNames[] = {{WalkDevice::Gpu, "gpu"}, {WalkDevice::Cpu, "cpu"}};
+constexpr auto enumTable(WalkDevice) { return std::span(kWalkDeviceNames); }
 // The table's l axis (optics/preint.h): log1p (linear below 0.5 / rho_max, logarithmic above; Kraus et
 // al. 2004) or linear over [0, lMax].
 enum class PreintLAxis { Log1p, Linear };
@@ -312,8 +319,9 @@ struct QualityDesc {
   // 0 = the volumes do not occlude the sky (`ambient` reaches the terrain, ground and clouds unoccluded).
   int skyMap = 64;
   // Clouds' multiple scattering (docs/lighting.md): 0 = the octaves (fast); above 0 = this many random
-  // walks from every lattice point of a lit cloud, on the CPU before the first frame (optics/walks.h).
+  // walks from every lattice point of a lit cloud, before the first frame (optics/walks.h), on walkDevice.
   int walks = 0;
+  WalkDevice walkDevice = WalkDevice::Gpu;
 };
 
 struct SceneDesc {

@@ -92,6 +92,7 @@ LightingParams cloudLighting(const SceneDesc& scene, const VolumeDesc& volume) {
   p.albedo = volume.albedo;
   p.phase = volume.phase;
   p.walkPaths = scene.quality.walks;
+  p.walkDevice = scene.quality.walkDevice;
   // A forward (or any non-isotropic) phase: the multiply scattered light towards the scene's camera.
   p.walkTowardsEye = p.walkPaths > 0 && !p.phase.isotropic();
   p.walkEye = scene.camera.position;

@@ -103,6 +103,8 @@ struct LightingParams {
   int walkPaths = 0;
   int walkMaxCollisions = 1024;  // a walk ends after this many collisions (its later light is dropped)
   uint32_t walkSeed = 1;
+  // Where the renderer runs them (the reference always on the CPU: multipleScatteringWalks).
+  WalkDevice walkDevice = WalkDevice::Gpu;
   // View-dependent walks (cloudLighting: walks with a phase other than isotropic): J_ms per vertex
   // towards this eye (world) instead of its mean over directions (optics/walks.h).
   bool walkTowardsEye = false;

@@ -62,21 +62,17 @@ glm::dvec3 samplePhase(const PhaseDesc& phase, const glm::dvec3& w, double u1, d
   return glm::normalize(c * w + s * std::cos(phi) * u + s * std::sin(phi) * v);
 }
 
-std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const LightingParams& params, WalkStats* stats) {
-  const auto t0 = std::chrono::steady_clock::now();
-  std::vector<glm::vec3> out;
-  const glm::dvec3 sunTerm = 0.25 * glm::dvec3(params.sunRadiance), sky(params.ambient);  // E p = sunRadiance / 4 x 4 pi p
+WalkSetup prepareWalks(const DensityGrid& grid, const LightingParams& params) {
+  WalkSetup setup;
+  const glm::dvec3 sunTerm = 0.25 * glm::dvec3(params.sunRadiance), sky(params.ambient);
   const double k = params.extinctionPerDensity;
   float fMax = 0.0f;
   for (float f : grid.values) fMax = std::max(fMax, f);
   if (params.walkPaths <= 0 || grid.values.empty() || !(k * fMax > 0.0) || (sunTerm == glm::dvec3(0.0) && sky == glm::dvec3(0.0)))
-    return out;
-  out.assign(grid.values.size(), glm::vec3(0.0f));
+    return setup;
   const glm::ivec3 n = grid.dims;
   const size_t nx = size_t(n.x), nxy = nx * size_t(n.y);
-
   // The points within one cell of a nonzero value (every corner of a cell with density is one).
-  std::vector<size_t> points;
   for (int z = 0; z < n.z; ++z)
     for (int y = 0; y < n.y; ++y)
       for (int x = 0; x < n.x; ++x) {
@@ -87,37 +83,84 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
               const int a = x + dx, b = y + dy, c = z + dz;
               near = a >= 0 && b >= 0 && c >= 0 && a < n.x && b < n.y && c < n.z && grid.at(a, b, c) > 0.0f;
             }
-        if (near) points.push_back(grid.index(x, y, z));
+        if (near) setup.points.push_back(uint32_t(grid.index(x, y, z)));
       }
-
   // The transmittance to the sun at those points: the cloud's own march and what lies outside it.
   const glm::dmat3 latticeFromWorld = glm::inverse(glm::dmat3(grid.worldFromLattice));
   glm::dvec3 sun(params.sunDirection);
   sun = glm::length(sun) > 0.0 ? glm::normalize(sun) : glm::dvec3(0.0, 1.0, 0.0);
-  DensityGrid sunT;  // the optical depth, interpolated before the exponential (exact for a linear depth)
-  sunT.dims = n;
-  sunT.values.assign(grid.values.size(), 0.0f);
-  const bool lit = sunTerm != glm::dvec3(0.0);
-  auto position = [&](size_t i) { return glm::dvec3(double(i % nx), double((i % nxy) / nx), double(i / nxy)); };
-  if (lit)
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
+  setup.sunDepth.dims = n;  // the optical depth, interpolated before the exponential (exact for a linear depth)
+  setup.sunDepth.worldFromLattice = grid.worldFromLattice;
+  setup.sunDepth.values.assign(grid.values.size(), 0.0f);
+  setup.lit = sunTerm != glm::dvec3(0.0);
+  setup.majorant = k * double(fMax);
+  setup.maxSteps = int64_t(kStepsPerCollision) * std::max(params.walkMaxCollisions, 1) + kMinSteps;
+  if (setup.lit)
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, setup.points.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t j = r.begin(); j != r.end(); ++j) {
-        const glm::dvec3 p = position(points[j]);
+        const size_t i = setup.points[j];
+        const glm::dvec3 p(double(i % nx), double((i % nxy) / nx), double(i / nxy));
         const double tau = marchOpticalDepth(grid, latticeFromWorld, p, sun, params, 13.9) +
                            sunDepthOutside(params, glm::dvec3(grid.worldFromLattice * glm::dvec4(p, 1.0)));
-        sunT.values[points[j]] = float(std::min(tau, kMaxSunDepth));
+        setup.sunDepth.values[i] = float(std::min(tau, kMaxSunDepth));
       }
     });
+  return setup;
+}
 
-  const FastSampler density(grid), sunDepth(sunT);
-  const double majorant = k * double(fMax);
+GpuWalkUniforms packWalkUniforms(const DensityGrid& grid, const LightingParams& params, const WalkSetup& setup,
+                                 uint32_t targets) {
+  GpuWalkUniforms u{};
+  const glm::dmat3 worldFromLattice(grid.worldFromLattice), latticeFromWorld = glm::inverse(worldFromLattice);
+  u.latticeFromWorld = glm::mat4(glm::mat3(latticeFromWorld));
+  u.worldFromLattice = glm::mat4(glm::mat3(worldFromLattice));
+  glm::dvec3 sun(params.sunDirection);
+  sun = glm::length(sun) > 0.0 ? glm::normalize(sun) : glm::dvec3(0.0, 1.0, 0.0);
+  u.sun = glm::vec4(glm::vec3(sun), setup.lit ? 1.0f : 0.0f);
+  u.sunTerm = glm::vec4(0.25f * params.sunRadiance, float(setup.majorant));
+  u.sky = glm::vec4(params.ambient, float(params.extinctionPerDensity));
+  u.albedo = glm::vec4(params.albedo, 0.0f);
+  u.phase = glm::vec4(float(int(params.phase.type)), float(params.phase.gForward), float(params.phase.gBack),
+                      float(params.phase.weight));
+  const glm::dvec3 eye = glm::inverse(grid.worldFromLattice) * glm::dvec4(params.walkEye, 1.0);
+  u.eye = glm::vec4(glm::vec3(eye), params.walkTowardsEye ? 1.0f : 0.0f);
+  u.dims = glm::ivec4(grid.dims, int(targets));
+  const int paths = std::max(params.walkPaths, 1), strataU = std::max(int(std::sqrt(double(paths))), 1);
+  u.counts = glm::ivec4(paths, strataU, paths / strataU, std::max(params.walkMaxCollisions, 1));
+  u.limits = glm::ivec4(int(std::min<int64_t>(setup.maxSteps, INT32_MAX)), int(params.walkSeed), 0, 0);
+  return u;
+}
+
+bool walkProgress() { return gWalkProgress.load(); }
+
+std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const LightingParams& params, WalkStats* stats,
+                                               const WalkSetup* given) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<glm::vec3> out;
+  WalkSetup own;
+  if (!given) own = prepareWalks(grid, params);
+  const WalkSetup& setup = given ? *given : own;
+  if (setup.points.empty()) return out;
+  const glm::dvec3 sunTerm = 0.25 * glm::dvec3(params.sunRadiance), sky(params.ambient);
+  const double k = params.extinctionPerDensity;
+  out.assign(grid.values.size(), glm::vec3(0.0f));
+  const glm::ivec3 n = grid.dims;
+  const size_t nx = size_t(n.x), nxy = nx * size_t(n.y);
+  const std::vector<uint32_t>& points = setup.points;
+  const glm::dmat3 latticeFromWorld = glm::inverse(glm::dmat3(grid.worldFromLattice));
+  glm::dvec3 sun(params.sunDirection);
+  sun = glm::length(sun) > 0.0 ? glm::normalize(sun) : glm::dvec3(0.0, 1.0, 0.0);
+  const bool lit = setup.lit;
+  auto position = [&](size_t i) { return glm::dvec3(double(i % nx), double((i % nxy) / nx), double(i / nxy)); };
+  const FastSampler density(grid), sunDepth(setup.sunDepth);
+  const double majorant = setup.majorant;
   const glm::dvec3 hi(n - 1);
   const glm::dvec3 albedo(params.albedo);
   const int paths = params.walkPaths, maxCollisions = std::max(params.walkMaxCollisions, 1);
   const int strataU = std::max(int(std::sqrt(double(paths))), 1), strataV = paths / strataU, strata = strataU * strataV;
   // The tentative collisions a path may take: null ones cost as much as real ones, and a majorant set
   // by a dense core makes many of them across the thin rest of the box.
-  const int64_t maxSteps = int64_t(kStepsPerCollision) * maxCollisions + kMinSteps;
+  const int64_t maxSteps = setup.maxSteps;
   std::atomic<uint64_t> collisionsTotal{0}, truncatedTotal{0};
   Progress progress("nebel: lighting walks", "lattice point", int64_t(points.size()), gWalkProgress.load(),
                     Progress::Lines::EachTenth);

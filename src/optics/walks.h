@@ -27,7 +27,9 @@
 //     walkMaxCollisions + 65536 tentative collisions (a majorant set by a far denser core, crossing the
 //     thin rest of the box) is given up (WalkStats::truncated; RadiancePass names it in a notice).
 // Each point's random numbers depend only on its lattice index and the seed (PCG32), so the result is
-// the same with any number of threads, and the GPU renderer and the reference read the same values.
+// the same with any number of threads, and a renderer with quality.walk_device "cpu" and the reference
+// read the same values. The GPU's walks (glsl/walks.comp, render/walk_pass.h) are the same estimator in
+// float with their own random numbers (a counter-based hash per path): the same J_ms within its noise.
 #pragma once
 
 #include "optics/lighting.h"
@@ -47,11 +49,24 @@ struct WalkStats {
   int runs = 0;             // the calls summed (a view-dependent pass redoes its walks as the eye moves)
 };
 
+// What the walks start from, on the CPU or the GPU: the points walked from and the sun's optical depth.
+struct WalkSetup {
+  std::vector<uint32_t> points;  // lattice indices (x fastest) within one cell (Chebyshev) of a nonzero value
+  DensityGrid sunDepth;          // optical depth to the sun at those points (at most 50), 0 elsewhere
+  double majorant = 0.0;         // k x max f: the delta tracking's
+  bool lit = false;              // a sun lights the cloud (else only the sky: no next-event estimation)
+  int64_t maxSteps = 0;          // tentative collisions before a path is given up (WalkStats::truncated)
+};
+// Empty points when params.walkPaths <= 0 or nothing lights the cloud. Independent of the eye.
+WalkSetup prepareWalks(const DensityGrid& grid, const LightingParams& params);
+
 // J_ms (rgb) at every point of `grid` (x fastest), params.walkPaths paths from each point within one cell
 // (Chebyshev distance) of a nonzero value, 0 elsewhere (no cell containing such a point has any density).
-// Empty when params.walkPaths <= 0 or nothing lights the cloud.
+// Empty when params.walkPaths <= 0 or nothing lights the cloud. `setup`: prepareWalks(grid, params) when
+// the caller keeps it (a view-dependent pass redoing its walks), else computed here.
 std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const LightingParams& params,
-                                               WalkStats* stats = nullptr);
+                                               WalkStats* stats = nullptr, const WalkSetup* setup = nullptr);
+bool walkProgress();  // setWalkProgress's value
 
 // Whether multipleScatteringWalks reports its progress on stderr (core/progress.h: lattice points, once
 // it has run for a second); off by default (tests, libraries), on for the CLI unless --quiet.
@@ -61,5 +76,23 @@ void setWalkProgress(bool on);
 // phase: Henyey-Greenstein's inversion; a two-lobe mix picks its lobe with u3 < weight), from uniform
 // numbers u1 (the cosine), u2 (the azimuth) and u3 in [0, 1).
 glm::dvec3 samplePhase(const PhaseDesc& phase, const glm::dvec3& w, double u1, double u2, double u3);
+
+// glsl/walks.comp's uniforms (std140, 224 bytes), filled by packWalkUniforms.
+struct GpuWalkUniforms {
+  glm::mat4 latticeFromWorld;  // the linear part: world directions to lattice units per metre
+  glm::mat4 worldFromLattice;  // the linear part
+  glm::vec4 sun;               // xyz world unit towards the sun; w = 1: next-event estimation (setup.lit)
+  glm::vec4 sunTerm;           // rgb = sunRadiance / 4 (E p = this x 4 pi p); w = the majorant
+  glm::vec4 sky;               // rgb = ambient (collected on leaving upwards); w = k (rho = k f)
+  glm::vec4 albedo;            // rgb; w unused
+  glm::vec4 phase;             // x = PhaseType (0 isotropic, 1 HG, 2 two-lobe), y = g_forward, z = g_back, w = weight
+  glm::vec4 eye;               // xyz = the eye in lattice coordinates; w = 1: towards the eye
+  glm::ivec4 dims;             // xyz = the grid's; w = the targets
+  glm::ivec4 counts;           // x = paths per point, y, z = the first direction's strata (u, v), w = max collisions
+  glm::ivec4 limits;           // x = max tentative collisions a path, y = the seed; zw unused
+};
+static_assert(sizeof(GpuWalkUniforms) == 272);
+GpuWalkUniforms packWalkUniforms(const DensityGrid& grid, const LightingParams& params, const WalkSetup& setup,
+                                 uint32_t targets);
 
 }  // namespace nebel

@@ -7,6 +7,7 @@ add_library(nebel_render STATIC
   volume_raster.cpp
   preint_table.cpp
   radiance_pass.cpp
+  walk_pass.cpp
   terrain_renderer.cpp
   radix_sort.cpp
 )

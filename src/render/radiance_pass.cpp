@@ -93,6 +93,7 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
   }
   // The accurate setting: the walks' multiply scattered light per vertex (binding 5), from the full grid.
   std::vector<glm::vec4> walkSource;
+  bool walks = false;
   if (lit_ && lighting.walkPaths > 0) {
     walkParams_ = lighting;
     walkedEye_ = lighting.walkEye;
@@ -100,26 +101,54 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
       walkIndex_.resize(vertexCount_);
       for (uint32_t v = 0; v < vertexCount_; ++v) walkIndex_[v] = grid.index(mesh.vertexLattice[v]);
     }
+    walkSetup_ = prepareWalks(grid, lighting);
+    walks = !walkSetup_.points.empty();
+  }
+  float jMax = 0.0f;
+  if (walks && lighting.walkDevice == WalkDevice::Gpu) {
+    // The points this pass's vertices are (a slab's: only its own), each walked once.
+    std::vector<glm::uvec2> targets;
+    if (latticePoints) {
+      for (uint32_t i : walkSetup_.points) targets.emplace_back(i, i);
+    } else {
+      std::vector<char> near(grid.values.size(), 0);
+      for (uint32_t i : walkSetup_.points) near[i] = 1;
+      for (uint32_t v = 0; v < vertexCount_; ++v)
+        if (near[walkIndex_[v]]) targets.emplace_back(v, uint32_t(walkIndex_[v]));
+    }
+    walkPass_ = std::make_unique<WalkPass>(ctx_, grid, lighting, walkSetup_, targets, label);
+    walkSetup_ = WalkSetup{};  // on the GPU now
+    const std::vector<glm::vec4> zeros(vertexCount_, glm::vec4(0.0f));
+    walkSource_ = vk::uploadBuffer(ctx_, zeros.data(), zeros.size() * sizeof(glm::vec4),
+                                   VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                                   "walk source");
+    runGpuWalks(0.0f);
+    std::vector<glm::vec4> j(vertexCount_);
+    vk::readBuffer(ctx_, walkSource_.handle(), j.size() * sizeof(glm::vec4), j.data(), "walk source readback");
+    for (const glm::vec4& v : j) jMax = std::max({jMax, v.x, v.y, v.z});
+  } else if (walks) {
     walkSource = walkSourceOf(grid);
-    if (!walkSource.empty()) {
-      float jMax = 0.0f;
-      for (const glm::vec4& j : walkSource) jMax = std::max({jMax, j.x, j.y, j.z});
-      // View-dependent walks are redone when the eye moves: the table's g axis keeps room for twice the
-      // first view's largest J_ms (a later view's values beyond it are clamped there, with a notice).
-      walkLimit_ = lighting.walkTowardsEye ? 2.0f * jMax : jMax;
-      gMax_ += double(walkLimit_);
-      if (lighting.walkTowardsEye) {
-        walkGrid_ = grid;
-        glm::dvec3 lo, hi;
-        whole.worldBounds(lo, hi);
-        walkBoxLo_ = lo, walkBoxHi_ = hi;
-      }
+    for (const glm::vec4& j : walkSource) jMax = std::max({jMax, j.x, j.y, j.z});
+  }
+  if (walks) {
+    // View-dependent walks are redone when the eye moves: the table's g axis keeps room for twice the
+    // first view's largest J_ms (a later view's values beyond it are clamped there, with a notice).
+    walkLimit_ = lighting.walkTowardsEye ? 2.0f * jMax : jMax;
+    gMax_ += double(walkLimit_);
+    if (lighting.walkTowardsEye) {
+      walksFollowEye_ = true;
+      if (!walkPass_) walkGrid_ = grid;
+      glm::dvec3 lo, hi;
+      whole.worldBounds(lo, hi);
+      walkBoxLo_ = lo, walkBoxHi_ = hi;
     }
   }
-  const glm::vec4 noWalks(0.0f);  // a stand-in, never read (walks.x 0)
-  walkSource_ = vk::uploadBuffer(ctx_, walkSource.empty() ? &noWalks : walkSource.data(),
-                                 std::max<size_t>(walkSource.size(), 1) * sizeof(glm::vec4),
-                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, "walk source");
+  if (!walkPass_) {
+    const glm::vec4 noWalks(0.0f);  // a stand-in, never read (walks.x 0)
+    walkSource_ = vk::uploadBuffer(ctx_, walkSource.empty() ? &noWalks : walkSource.data(),
+                                   std::max<size_t>(walkSource.size(), 1) * sizeof(glm::vec4),
+                                   VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, "walk source");
+  }
   const float none = 0.0f;  // a stand-in, never read (coarse.w 0)
   outside_ = vk::uploadBuffer(ctx_, outside.empty() ? &none : outside.data(), std::max<size_t>(outside.size(), 1) * sizeof(float),
                               VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "depths outside");
@@ -141,7 +170,7 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
                                grid.values.data(), grid.values.size() * sizeof(float), "density");
   densitySampler_ = vk::Sampler(ctx_, VK_FILTER_LINEAR);
   GpuLightingUniforms lu = packLightingUniforms(mesh, lighting);  // with walks: the octaves off (N = 1)
-  lu.walks.x = walkSource.empty() ? 0.0f : 1.0f;
+  lu.walks.x = walks ? 1.0f : 0.0f;
   lu.vertexDims.w = int(vertexCount_);  // with LOD: every lattice point
   lu.coarse.w = outside.empty() ? 0.0f : 1.0f;
   lu.escapeV.w = outside.empty() ? 0.0f : float(stride - 1);
@@ -153,9 +182,7 @@ RadiancePass::RadiancePass(vk::Context& ctx, const LatticeMesh& mesh, const Latt
                                       0);
 }
 
-std::vector<glm::vec4> RadiancePass::walkSourceOf(const DensityGrid& grid) {
-  WalkStats stats;
-  const std::vector<glm::vec3> walks = multipleScatteringWalks(grid, walkParams_, &stats);
+void RadiancePass::addWalkStats(const WalkStats& stats, bool clamped) {
   walkStats_.points = stats.points;
   walkStats_.collisions += stats.collisions;
   walkStats_.truncated += stats.truncated;
@@ -167,21 +194,34 @@ std::vector<glm::vec4> RadiancePass::walkSourceOf(const DensityGrid& grid) {
   }
   walkStats_.ms += stats.ms;
   ++walkStats_.runs;
-  std::vector<glm::vec4> out;
-  if (walks.empty()) return out;
-  out.resize(vertexCount_);
-  bool clamped = false;
-  for (uint32_t v = 0; v < vertexCount_; ++v) {
-    glm::vec3 j = walks[walkIndex_.empty() ? size_t(v) : walkIndex_[v]];
-    if (walkLimit_ > 0.0f && glm::any(glm::greaterThan(j, glm::vec3(walkLimit_)))) j = glm::min(j, glm::vec3(walkLimit_)), clamped = true;
-    out[v] = glm::vec4(j, 0.0f);
-  }
   if (clamped && !walkClampNoticed_) {
     walkClampNoticed_ = true;
     notices_.push_back(fmt::format("a view's random-walk light exceeds twice the first view's; clamped to {:.4g} (the "
                                    "pre-integration axis)",
                                    walkLimit_));
   }
+}
+
+void RadiancePass::runGpuWalks(float limit) {
+  bool clamped = false;
+  const WalkStats stats = walkPass_->run(walkSource_.handle(), walkParams_.walkEye, limit, &clamped);
+  addWalkStats(stats, clamped);
+}
+
+std::vector<glm::vec4> RadiancePass::walkSourceOf(const DensityGrid& grid) {
+  WalkStats stats;
+  const std::vector<glm::vec3> walks = multipleScatteringWalks(grid, walkParams_, &stats, &walkSetup_);
+  std::vector<glm::vec4> out;
+  bool clamped = false;
+  if (!walks.empty()) {
+    out.resize(vertexCount_);
+    for (uint32_t v = 0; v < vertexCount_; ++v) {
+      glm::vec3 j = walks[walkIndex_.empty() ? size_t(v) : walkIndex_[v]];
+      if (walkLimit_ > 0.0f && glm::any(glm::greaterThan(j, glm::vec3(walkLimit_)))) j = glm::min(j, glm::vec3(walkLimit_)), clamped = true;
+      out[v] = glm::vec4(j, 0.0f);
+    }
+  }
+  addWalkStats(stats, clamped);
   return out;
 }
 
@@ -197,20 +237,30 @@ double distanceToBox(const glm::dvec3& p, const glm::dvec3& lo, const glm::dvec3
 bool RadiancePass::record(VkCommandBuffer cmd, vk::PassTimer& timer, VkBuffer meshVertices, const glm::dvec3& eye) {
   // View-dependent walks: redone once the eye has moved by 0.5% of its distance to the cloud's box (about
   // 0.3 degrees as seen from its nearest point), then the pass runs again.
-  if (done_ && followEye_ && !walkGrid_.values.empty() &&
+  if (done_ && followEye_ && walksFollowEye_ &&
       glm::length(eye - walkedEye_) > 0.005 * distanceToBox(eye, walkBoxLo_, walkBoxHi_)) {
     walkedEye_ = eye;
     walkParams_.walkEye = eye;
-    const std::vector<glm::vec4> source = walkSourceOf(walkGrid_);
-    // The last frames' reads of binding 5 and of the radiance buffer come first (write after read).
-    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
-                      0, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, 0);
-    const size_t bytes = source.size() * sizeof(glm::vec4), chunk = 65536;  // vkCmdUpdateBuffer's limit
-    for (size_t at = 0; at < bytes; at += chunk)
-      vkCmdUpdateBuffer(cmd, walkSource_.handle(), at, std::min(chunk, bytes - at),
-                        reinterpret_cast<const char*>(source.data()) + at);
-    vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                      VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+    if (walkPass_) {
+      // Its own submissions, ordered after the last frames' reads of binding 5 (WalkPass::run); its
+      // writes before this frame's pass reads them, and the last frames' reads of the radiance buffer
+      // before the pass writes it.
+      runGpuWalks(walkLimit_);
+      vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+                        VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+    } else {
+      const std::vector<glm::vec4> source = walkSourceOf(walkGrid_);
+      // The last frames' reads of binding 5 and of the radiance buffer come first (write after read).
+      vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+                        0, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, 0);
+      const size_t bytes = source.size() * sizeof(glm::vec4), chunk = 65536;  // vkCmdUpdateBuffer's limit
+      for (size_t at = 0; at < bytes; at += chunk)
+        vkCmdUpdateBuffer(cmd, walkSource_.handle(), at, std::min(chunk, bytes - at),
+                          reinterpret_cast<const char*>(source.data()) + at);
+      vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                        VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+    }
     done_ = false;
   }
   if (done_) return false;

@@ -6,7 +6,10 @@
 
 #include "optics/lighting.h"
 #include "optics/walks.h"
+#include "render/walk_pass.h"
 #include "volume/lattice_mesh.h"
+
+#include <memory>
 #include "vk/pipeline.h"
 #include "vk/resources.h"
 
@@ -58,14 +61,19 @@ class RadiancePass {
   double gMax_ = 0.0;
   std::vector<std::string> notices_;
   // The accurate setting's walks (walkParams_.walkPaths > 0): binding 5 per vertex.
-  std::vector<glm::vec4> walkSourceOf(const DensityGrid& grid);  // walks, per pass vertex, clamped to walkLimit_
+  std::vector<glm::vec4> walkSourceOf(const DensityGrid& grid);  // CPU walks, per pass vertex, clamped to walkLimit_
+  void runGpuWalks(float limit);   // GPU walks (walkPass_) into walkSource_, clamped to limit (0: none)
+  void addWalkStats(const WalkStats& stats, bool clamped);
   WalkStats walkStats_;            // summed over the runs
   LightingParams walkParams_;
+  WalkSetup walkSetup_;            // the CPU walks' points and sun depths (kept for their re-walks)
+  std::unique_ptr<WalkPass> walkPass_;  // walk_device "gpu"
   std::vector<size_t> walkIndex_;  // pass vertex -> lattice point (empty: latticePoints, the identity)
   float walkLimit_ = 0.0f;         // J_ms at most this (the table's g axis holds it)
   bool walkClampNoticed_ = false, walkTruncationNoticed_ = false;
   bool followEye_ = true;
-  DensityGrid walkGrid_;           // view-dependent walks: the grid they are redone on (else empty)
+  bool walksFollowEye_ = false;    // view-dependent walks (redone as the eye moves)
+  DensityGrid walkGrid_;           // the CPU's view-dependent walks: the grid they are redone on (else empty)
   glm::dvec3 walkedEye_{0.0}, walkBoxLo_{0.0}, walkBoxHi_{0.0};
   vk::Image density_;       // f on the lattice bbox (halved until it fits maxImageDimension3D)
   vk::Sampler densitySampler_;

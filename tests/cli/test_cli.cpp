@@ -335,8 +335,9 @@ std::string exrClaiming(std::string exr, int32_t xmax, int32_t ymax) {
 }  // namespace
 
 // The accurate lighting end to end: quality.walks on the small default scene renders, reports its walks
-// in --stats (the cumulus's lattice points, the paths, one run: its phase is isotropic) and their
-// progress on stderr (NEBEL_PROGRESS_DELAY=0), which --quiet silences.
+// in --stats (the cumulus's lattice points, the paths, the device, one run: its phase is isotropic) and
+// their progress on stderr (NEBEL_PROGRESS_DELAY=0: paths on the GPU, lattice points on the CPU), which
+// --quiet silences.
 TEST_F(Cli, AccurateLightingWalksReportTheirWorkAndProgress) {
   fs::path stats = dir / "st.json";
   fs::path scene = fs::path(NEBEL_SOURCE_DIR) / "scenes" / "default.json";
@@ -344,14 +345,24 @@ TEST_F(Cli, AccurateLightingWalksReportTheirWorkAndProgress) {
                      " --set quality.walks=4 --stats " + stats.string(),
                  "NEBEL_PROGRESS_DELAY=0");
   ASSERT_EQ(r.exitCode, 0) << r.output;
-  EXPECT_NE(r.output.find("lighting walks: lattice point"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("lighting walks: path"), std::string::npos) << r.output;
   nlohmann::json st = nlohmann::json::parse(std::ifstream(stats));
   ASSERT_TRUE(st.contains("lighting_walks"));
   EXPECT_EQ(st["lighting_walks"]["paths"].get<int>(), 4);
+  EXPECT_EQ(st["lighting_walks"]["device"].get<std::string>(), "gpu");
   EXPECT_GT(st["lighting_walks"]["points"].get<int>(), 100);
   EXPECT_GT(st["lighting_walks"]["collisions"].get<int64_t>(), 0);
   EXPECT_EQ(st["lighting_walks"]["runs"].get<int>(), 1);
   EXPECT_EQ(st["lighting_walks"]["truncated"].get<int>(), 0);
+  const int64_t gpuPoints = st["lighting_walks"]["points"].get<int64_t>();
+  Result cpu = run("render " + scene.string() + " -o " + (dir / "c.png").string() + kSmallDefault +
+                       " --set quality.walks=4 --set quality.walk_device=cpu --stats " + stats.string(),
+                   "NEBEL_PROGRESS_DELAY=0");
+  ASSERT_EQ(cpu.exitCode, 0) << cpu.output;
+  EXPECT_NE(cpu.output.find("lighting walks: lattice point"), std::string::npos) << cpu.output;
+  st = nlohmann::json::parse(std::ifstream(stats));
+  EXPECT_EQ(st["lighting_walks"]["device"].get<std::string>(), "cpu");
+  EXPECT_EQ(st["lighting_walks"]["points"].get<int64_t>(), gpuPoints) << "the cloud's one volume: the same points";
   Result quiet = run("render " + scene.string() + " -o " + (dir / "q.png").string() + kSmallDefault +
                          " --set quality.walks=4 --quiet",
                      "NEBEL_PROGRESS_DELAY=0");
@@ -364,6 +375,9 @@ TEST_F(Cli, AccurateLightingWalksReportTheirWorkAndProgress) {
   ASSERT_EQ(octaves.exitCode, 0) << octaves.output;
   EXPECT_FALSE(nlohmann::json::parse(std::ifstream(stats)).contains("lighting_walks"));
   EXPECT_NE(run("render " + scene.string() + " -o " + (dir / "bad.png").string() + " --set quality.walks=-3").exitCode, 0);
+  Result device = run("render " + scene.string() + " -o " + (dir / "bad.png").string() + " --set quality.walks=4 --set quality.walk_device=tpu");
+  EXPECT_NE(device.exitCode, 0);
+  EXPECT_NE(device.output.find("walk_device"), std::string::npos) << device.output;
   EXPECT_FALSE(fs::exists(dir / "bad.png"));
 }
 

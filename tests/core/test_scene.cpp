@@ -319,6 +319,10 @@ TEST(Scene, QualitySpeedAccuracyKeys) {
   EXPECT_EQ(parse(R"({"quality": {"walks": 256}})").quality.walks, 256);
   EXPECT_NE(errorOf(R"({"quality": {"walks": -1}})").find("quality.walks"), std::string::npos);
   EXPECT_NE(errorOf(R"({"quality": {"walks": 1.5}})").find("quality.walks"), std::string::npos);
+  // quality.walk_device: where they run, the GPU by default.
+  EXPECT_EQ(d.quality.walkDevice, WalkDevice::Gpu);
+  EXPECT_EQ(parse(R"({"quality": {"walk_device": "cpu"}})").quality.walkDevice, WalkDevice::Cpu);
+  EXPECT_NE(errorOf(R"({"quality": {"walk_device": "tpu"}})").find("quality.walk_device"), std::string::npos);
 }
 
 // Step 9: ill-conditioned transforms are rejected at load, naming the key; the accepted range is

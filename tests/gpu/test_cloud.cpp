@@ -205,8 +205,8 @@ TEST_F(Cloud, EndToEndAgainstReferenceWithItsOwnLighting) {
   EXPECT_LE(d.maxAbs, 2.0 / 255.0);
 }
 
-// The accurate lighting (quality.walks): the radiance pass adds the CPU walks' J_ms (binding 5) to its
-// single-scattering terms, so the GPU's g equals the CPU twin's with the same walks (the budget of
+// The accurate lighting (quality.walks) with walk_device "cpu": the radiance pass adds the CPU walks'
+// J_ms (binding 5) to its single-scattering terms, so the GPU's g equals the CPU twin's with the same walks (the budget of
 // RadiancePassMatchesCpuLighting), and the image the reference's with its own lighting (2/255, as end
 // to end). A forward phase makes the walks view-dependent: a second frame from another eye redoes them
 // (runs 2) and g is then the CPU twin's for that eye.
@@ -214,6 +214,7 @@ TEST_F(Cloud, AccurateLightingWalksMatchTheCpuTwinAndFollowTheEye) {
   LatticeMesh mesh = cloudMesh();
   SceneDesc s = cloudScene(VolumeMethod::Exact, VolumePrimitive::Bricks);
   s.quality.walks = 16;
+  s.quality.walkDevice = WalkDevice::Cpu;
   s.volumes[0].phase = {PhaseType::HenyeyGreenstein, 0.6, 0.0, 1.0};
   std::vector<LatticeMesh> meshes{mesh};
   Renderer r(*ctx, s, s.image.width, s.image.height, meshes);
@@ -283,6 +284,80 @@ TEST_F(Cloud, AccurateLightingWalksMatchTheCpuTwinAndFollowTheEye) {
   r.renderFrame(s.camera, stats);
   EXPECT_EQ(r.volume(0).walkStats().runs, 3);
   EXPECT_EQ(gOf(), g1) << "back at the first eye: its walks again (the same random numbers)";
+}
+
+// walk_device "gpu" (the default): glsl/walks.comp, the same estimator in float with its own random
+// numbers, so its J_ms agrees with the CPU walks' within their noise, not bit for bit. Measured per lit
+// vertex of the blob (HG 0.6 towards the eye, and isotropic), g with the GPU walks against g with the
+// CPU walks (seed 1), beside the CPU walks with seed 2 against seed 1 (the noise itself):
+//  - the ratio of the sums of g within 0.5% (a bias, such as a lost albedo factor or a wrong majorant,
+//    moves it by more: J_ms is ~40% of g here, and the sum over ~3000 vertices averages the noise out);
+//  - the mean per-vertex relative difference at most 1.3 x the seeds' (the same noise, not more);
+//  - the same numbers on every run (the random numbers depend on the point, the path and the seed).
+TEST_F(Cloud, GpuWalksAgreeWithTheCpuWalksWithinTheirNoise) {
+  LatticeMesh mesh = cloudMesh();
+  for (PhaseDesc phase : {PhaseDesc{PhaseType::HenyeyGreenstein, 0.6, 0.0, 1.0}, PhaseDesc{}}) {
+    SceneDesc s = cloudScene(VolumeMethod::Exact, VolumePrimitive::Tets);
+    s.quality.walks = 64;
+    s.volumes[0].phase = phase;
+    std::vector<LatticeMesh> meshes{mesh};
+    auto gpuG = [&] {
+      Renderer r(*ctx, s, s.image.width, s.image.height, meshes);
+      FrameStats stats;
+      r.renderFrame(s.camera, stats);
+      EXPECT_EQ(r.volume(0).walkStats().runs, 1);
+      EXPECT_GT(r.volume(0).walkStats().collisions, 0u);
+      std::vector<glm::vec4> rad = r.volume(0).readRadiance();
+      std::vector<glm::vec3> g(rad.size());
+      for (size_t v = 0; v < g.size(); ++v) g[v] = glm::vec3(rad[v]);
+      return g;
+    };
+    const std::vector<glm::vec3> gpu = gpuG();
+    ASSERT_EQ(gpu.size(), mesh.values.size());
+    LightingParams params = cloudLighting(s, s.volumes[0]);
+    const std::vector<glm::vec3> cpu1 = computeVertexRadiance(mesh, params);
+    params.walkSeed = 2;
+    const std::vector<glm::vec3> cpu2 = computeVertexRadiance(mesh, params);
+    double gMax = 0.0;
+    for (const glm::vec3& g : cpu1) gMax = std::max({gMax, double(g.x), double(g.y), double(g.z)});
+    double sumGpu = 0.0, sumCpu = 0.0, relGpu = 0.0, relSeeds = 0.0;
+    size_t n = 0;
+    for (size_t v = 0; v < gpu.size(); ++v) {
+      const double ref = cpu1[v].y;
+      if (!(ref > 1e-3 * gMax)) continue;
+      sumGpu += gpu[v].y, sumCpu += ref;
+      relGpu += std::abs(double(gpu[v].y) - ref) / ref;
+      relSeeds += std::abs(double(cpu2[v].y) - ref) / ref;
+      ++n;
+    }
+    relGpu /= double(n), relSeeds /= double(n);
+    std::printf("%s walks 64: GPU / CPU sums %.4f, per vertex GPU vs CPU %.2f%%, seed 2 vs seed 1 %.2f%% (%zu vertices)\n",
+                std::string(enumName(phase.type)).c_str(), sumGpu / sumCpu, 100.0 * relGpu, 100.0 * relSeeds, n);
+    EXPECT_GT(n, mesh.values.size() / 4);
+    EXPECT_NEAR(sumGpu / sumCpu, 1.0, 0.005);
+    EXPECT_LE(relGpu, 1.3 * relSeeds);
+    EXPECT_GT(relSeeds, 0.0);
+    EXPECT_EQ(gpuG(), gpu) << "the same numbers again";
+    if (phase.isotropic()) continue;
+    // Towards another eye and back: redone on the GPU each time (runs), back at the first the same g.
+    Renderer r(*ctx, s, s.image.width, s.image.height, meshes);
+    FrameStats stats;
+    r.renderFrame(s.camera, stats);
+    CameraDesc moved = s.camera;
+    moved.position = glm::dvec3(-2.6, 1.4, 3.9);
+    r.renderFrame(moved, stats);
+    EXPECT_EQ(r.volume(0).walkStats().runs, 2);
+    auto gOf = [&] {
+      std::vector<glm::vec4> rad = r.volume(0).readRadiance();
+      std::vector<glm::vec3> g(rad.size());
+      for (size_t v = 0; v < g.size(); ++v) g[v] = glm::vec3(rad[v]);
+      return g;
+    };
+    EXPECT_NE(gOf(), gpu);
+    r.renderFrame(s.camera, stats);
+    EXPECT_EQ(r.volume(0).walkStats().runs, 3);
+    EXPECT_EQ(gOf(), gpu) << "back at the first eye: its walks again";
+  }
 }
 
 TEST_F(Cloud, RhoMaxTrickErrorAcrossOpticalThickness) {
