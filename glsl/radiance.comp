@@ -21,7 +21,7 @@
 //              terms (and in a); then, where escapeV.w = K, the other volumes' depth along each sky
 //              direction (params.skyShadows), added to that direction's tau_i.
 //   binding 5  readonly storage buffer vec4 per vertex, read when walks.x = 1 (the accurate setting,
-//              optics/walks.h, computed on the CPU): rgb = the walks' multiply scattered J_ms, added to
+//              optics/walks.h: glsl/walks.comp or the CPU): rgb = the walks' multiply scattered J_ms, added to
 //              g (the octaves are then off: counts.x = 1).
 // Dispatch: (ceil(vertexCount / 64), 1, 1) groups; above 65535 groups use (65535, ceil(groups / 65535), 1):
 // the vertex index is x + y x (groups in x) x 64. Then a compute->vertex/fragment (or compute->compute)
