@@ -39,7 +39,7 @@ layout(std140, set = 0, binding = 0) uniform WalkUniforms {
   vec4 eye;               // xyz = the eye in lattice coordinates; w = 1: towards the eye
   ivec4 dims;             // xyz = the grid; w = the targets
   ivec4 counts;           // x = paths per point, y, z = strata (u, v), w = max collisions
-  ivec4 limits;           // x = max tentative collisions a path, y = the seed
+  ivec4 limits;           // x = max tentative collisions a path, y = the seed, z = 1: the sun's lobe too
 } u;
 
 layout(std430, set = 0, binding = 1) readonly buffer Density { float density[]; };
@@ -58,6 +58,7 @@ layout(push_constant) uniform Push {
 } pc;
 
 const float kPi = 3.14159265358979;
+const float kLobeMaxSunDepth = 8.0;  // walks.cpp: the sun lobe's sample only where the sun's depth is below
 
 uvec4 pcg4d(uvec4 v) {
   v = v * 1664525u + 1013904223u;
@@ -147,6 +148,29 @@ vec3 samplePhase(vec3 w, float u1, float u2, float u3) {
   return normalize(c * w + s * cos(phi) * a + s * sin(phi) * b);
 }
 
+// The sun lobe's strategy from q (walks.cpp sunwardSample): a direction w2 from the phase around the sun,
+// a free flight along it, and at its collision y the sun's light weight x albedo x E x Pa Pb / (Pa + Pb)
+// x T_sun(y), Pa = 4 pi p(from . w2) (1 for a uniform first direction), Pb = 4 pi p(w2 . s).
+vec3 sunwardSample(vec3 q, vec3 weight, vec3 from, bool uniformStart) {
+  const float r1 = rand(), r2 = rand(), r3 = rand();
+  const vec3 w2 = samplePhase(u.sun.xyz, r1, r2, r3);
+  const vec3 d2 = mat3(u.latticeFromWorld) * w2;
+  const vec3 hi = vec3(u.dims.xyz - 1);
+  const float majorant = u.sunTerm.w;
+  for (int steps = 0; steps < u.limits.x; ++steps) {
+    q += (-log(1.0 - rand()) / majorant) * d2;
+    if (any(lessThan(q, vec3(0.0))) || any(greaterThan(q, hi))) return vec3(0.0);
+    float f;
+    TRILINEAR(density, q, f);
+    if (rand() * majorant >= u.sky.w * f) continue;
+    const float pa = uniformStart ? 1.0 : phase4pi(dot(from, w2)), pb = phase4pi(dot(w2, u.sun.xyz));
+    float tau;
+    TRILINEAR(sunDepth, q, tau);
+    return weight * u.albedo.rgb * u.sunTerm.rgb * (pa * pb / max(pa + pb, 1e-30) * exp(-tau));
+  }
+  return vec3(0.0);
+}
+
 void finishTarget(uint t) {
   vec3 sum = vec3(0.0);
   for (uint s = 0u; s < pc.slots; ++s) sum += sums[t * pc.slots + s].rgb;
@@ -178,6 +202,7 @@ void main() {
   const bool towardsEye = u.eye.w > 0.5 && length(toPoint) > 1e-6;
   const vec3 v = towardsEye ? normalize(toPoint) : vec3(0.0, 1.0, 0.0);
   const int paths = u.counts.x, strataU = u.counts.y, strataV = u.counts.z, strata = strataU * strataV;
+  const bool sunLobe = u.limits.z != 0;
   vec3 acc = vec3(0.0);
   uint collisions = 0u, truncated = 0u;
   for (uint path = pc.firstPath + slot; path < pc.firstPath + pc.pathCount; path += pc.slots) {
@@ -193,6 +218,12 @@ void main() {
     vec3 w = vec3(sz * cos(phi), cz, sz * sin(phi));
     if (towardsEye) w = samplePhase(v, u1, u2, rand());
     vec3 p = start, weight = vec3(1.0);
+    float pa = towardsEye ? phase4pi(dot(v, w)) : 1.0;  // 4 pi x the pdf of w under the phase's strategy
+    // Whether the last scatter event drew the sun lobe's sample too (not where the sun is all but gone).
+    float tauHere;
+    TRILINEAR(sunDepth, start, tauHere);
+    bool lobe = sunLobe && tauHere < kLobeMaxSunDepth;
+    if (lobe) acc += sunwardSample(start, weight, v, !towardsEye);
     vec3 d = latticeFromWorld * w;  // lattice units per metre
     int hits = 0;
     for (int steps = 0;; ++steps) {
@@ -213,15 +244,21 @@ void main() {
       if (u.sun.w > 0.5) {
         float tau;
         TRILINEAR(sunDepth, p, tau);
-        acc += weight * u.sunTerm.rgb * (phase4pi(dot(w, sunDir)) * exp(-tau));
+        const float pb = phase4pi(dot(w, sunDir));
+        acc += weight * u.sunTerm.rgb * ((lobe ? pa * pb / max(pa + pb, 1e-30) : pb) * exp(-tau));
       }
       if (hits >= u.counts.w) break;
       if (max(weight.x, max(weight.y, weight.z)) < 1e-3) {
         if (rand() >= 0.1) break;
         weight *= 10.0;
       }
+      const vec3 from = w;
+      TRILINEAR(sunDepth, p, tauHere);
+      lobe = sunLobe && tauHere < kLobeMaxSunDepth;
+      if (lobe) acc += sunwardSample(p, weight, from, false);
       const float r1 = rand(), r2 = rand(), r3 = rand();
-      w = samplePhase(w, r1, r2, r3);
+      w = samplePhase(from, r1, r2, r3);
+      pa = phase4pi(dot(from, w));
       d = latticeFromWorld * w;
     }
     collisions += uint(hits);

@@ -103,6 +103,9 @@ struct LightingParams {
   int walkPaths = 0;
   int walkMaxCollisions = 1024;  // a walk ends after this many collisions (its later light is dropped)
   uint32_t walkSeed = 1;
+  // With a phase other than isotropic, each next direction also drawn from the phase around the sun
+  // (multiple importance sampling with the phase's own; optics/walks.h).
+  bool walkSunLobe = true;
   // Where the renderer runs them (the reference always on the CPU: multipleScatteringWalks).
   WalkDevice walkDevice = WalkDevice::Gpu;
   // View-dependent walks (cloudLighting: walks with a phase other than isotropic): J_ms per vertex

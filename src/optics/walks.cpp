@@ -21,6 +21,10 @@ std::atomic<bool> gWalkProgress{false};
 // The sun's optical depth per point is stored up to this (exp(-50) ~ 2e-22: none; the terrain's 1e30 too).
 constexpr double kMaxSunDepth = 50.0;
 
+// The sun lobe's sample is drawn only where the sun's optical depth is below this (its light there is
+// ~exp(-8) = 3e-4 of the sun's a free path further on; the path's own estimate then carries it alone).
+constexpr double kLobeMaxSunDepth = 8.0;
+
 // A path ends after kStepsPerCollision x walkMaxCollisions + kMinSteps tentative collisions (WalkStats::truncated).
 constexpr int64_t kStepsPerCollision = 64, kMinSteps = 65536;
 
@@ -127,7 +131,8 @@ GpuWalkUniforms packWalkUniforms(const DensityGrid& grid, const LightingParams& 
   u.dims = glm::ivec4(grid.dims, int(targets));
   const int paths = std::max(params.walkPaths, 1), strataU = std::max(int(std::sqrt(double(paths))), 1);
   u.counts = glm::ivec4(paths, strataU, paths / strataU, std::max(params.walkMaxCollisions, 1));
-  u.limits = glm::ivec4(int(std::min<int64_t>(setup.maxSteps, INT32_MAX)), int(params.walkSeed), 0, 0);
+  const bool sunLobe = setup.lit && params.walkSunLobe && !params.phase.isotropic();
+  u.limits = glm::ivec4(int(std::min<int64_t>(setup.maxSteps, INT32_MAX)), int(params.walkSeed), sunLobe ? 1 : 0, 0);
   return u;
 }
 
@@ -161,6 +166,9 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
   // The tentative collisions a path may take: null ones cost as much as real ones, and a majorant set
   // by a dense core makes many of them across the thin rest of the box.
   const int64_t maxSteps = setup.maxSteps;
+  // The sun's lobe as a second strategy for each next direction (walks.h: with a phase other than
+  // isotropic), combined with the phase's by the balance heuristic.
+  const bool sunLobe = lit && params.walkSunLobe && !params.phase.isotropic();
   std::atomic<uint64_t> collisionsTotal{0}, truncatedTotal{0};
   Progress progress("nebel: lighting walks", "lattice point", int64_t(points.size()), gWalkProgress.load(),
                     Progress::Lines::EachTenth);
@@ -175,6 +183,27 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
       const bool towardsEye = params.walkTowardsEye && glm::length(toPoint) > 1e-9;
       const glm::dvec3 v = towardsEye ? glm::normalize(toPoint) : glm::dvec3(0.0, 1.0, 0.0);
       glm::dvec3 acc(0.0);
+      // The sun lobe's strategy from q, after a scatter event whose phase-drawn direction has 4 pi pdf
+      // phaseOf(w): a direction w2 from the phase around the sun, a free flight along it, and at its
+      // collision y the sun's light weight x albedo x E x Pa Pb / (Pa + Pb) x T_sun(y), Pa = phaseOf(w2),
+      // Pb = 4 pi p(w2 . s) (the balance heuristic's share of h / pdf_b).
+      auto sunwardSample = [&](const glm::dvec3& q0, const glm::dvec3& weight, auto phaseOf) {
+        const double r1 = rng.uniform(), r2 = rng.uniform(), r3 = rng.uniform();
+        const glm::dvec3 w2 = samplePhase(params.phase, sun, r1, r2, r3);
+        const glm::dvec3 d2 = latticeFromWorld * w2;
+        glm::dvec3 q = q0;
+        for (int64_t steps = 0; steps < maxSteps; ++steps) {
+          q += (-std::log1p(-rng.uniform()) / majorant) * d2;
+          if (q.x < 0.0 || q.y < 0.0 || q.z < 0.0 || q.x > hi.x || q.y > hi.y || q.z > hi.z) return;
+          const double rho = k * double(density(float(q.x), float(q.y), float(q.z)));
+          if (rng.uniform() * majorant >= rho) continue;
+          const double pa = phaseOf(w2), pb = phase4pi(params.phase, glm::dot(w2, sun));
+          acc += weight * albedo * sunTerm *
+                 (pa * pb / std::max(pa + pb, 1e-300) * std::exp(-double(sunDepth(float(q.x), float(q.y), float(q.z)))));
+          return;
+        }
+      };
+      const auto startPdf = [&](const glm::dvec3& w2) { return towardsEye ? phase4pi(params.phase, glm::dot(v, w2)) : 1.0; };
       for (int path = 0; path < paths; ++path) {
         // The first direction stratified: the paths' (u1, u2) on a strataU x strataV grid, jittered.
         const double u1 = path < strata ? (double(path % strataU) + rng.uniform()) / strataU : rng.uniform();
@@ -183,6 +212,10 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
         const double sz = std::sqrt(std::max(0.0, 1.0 - cz * cz));
         glm::dvec3 w(sz * std::cos(phi), cz, sz * std::sin(phi)), p = start, weight(1.0);
         if (towardsEye) w = samplePhase(params.phase, v, 0.5 * (1.0 - cz), phi / (2.0 * std::numbers::pi), rng.uniform());
+        double pa = startPdf(w);  // 4 pi x the pdf of w under the phase's strategy
+        // Whether the last scatter event drew the sun lobe's sample too (not where the sun is all but gone).
+        bool lobe = sunLobe && double(sunDepth(float(start.x), float(start.y), float(start.z))) < kLobeMaxSunDepth;
+        if (lobe) sunwardSample(start, weight, startPdf);
         glm::dvec3 d = latticeFromWorld * w;  // lattice units per metre
         int hits = 0;
         for (int64_t steps = 0;; ++steps) {
@@ -199,17 +232,24 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
           if (rng.uniform() * majorant >= rho) continue;  // a null collision
           ++hits;
           weight *= albedo;
-          if (lit)
+          if (lit) {
+            const double pb = phase4pi(params.phase, glm::dot(w, sun));
             acc += weight * sunTerm *
-                   (phase4pi(params.phase, glm::dot(w, sun)) * std::exp(-double(sunDepth(float(p.x), float(p.y), float(p.z)))));
+                   ((lobe ? pa * pb / std::max(pa + pb, 1e-300) : pb) *
+                    std::exp(-double(sunDepth(float(p.x), float(p.y), float(p.z)))));
+          }
           if (hits >= maxCollisions) break;
           const double wMax = std::max({weight.x, weight.y, weight.z});
           if (wMax < 1e-3) {
             if (rng.uniform() >= 0.1) break;
             weight *= 10.0;
           }
+          const glm::dvec3 from = w;
+          lobe = sunLobe && double(sunDepth(float(p.x), float(p.y), float(p.z))) < kLobeMaxSunDepth;
+          if (lobe) sunwardSample(p, weight, [&](const glm::dvec3& w2) { return phase4pi(params.phase, glm::dot(from, w2)); });
           const double r1 = rng.uniform(), r2 = rng.uniform(), r3 = rng.uniform();
-          w = samplePhase(params.phase, w, r1, r2, r3);
+          w = samplePhase(params.phase, from, r1, r2, r3);
+          pa = phase4pi(params.phase, glm::dot(from, w));
           d = latticeFromWorld * w;
         }
         collisions += uint64_t(hits);

@@ -295,3 +295,67 @@ TEST(Walks, AFarDenserCoreGivesUpThePathsCrossingTheThinRest) {
   EXPECT_GT(stats.truncated, 0u);
   for (const glm::vec3& v : j) ASSERT_TRUE(std::isfinite(v.x) && v.x >= 0.0f);
 }
+
+TEST(Walks, TheSunLobeLowersTheNoiseNotTheMean) {
+  // The sun lobe's strategy (LightingParams::walkSunLobe) is the same integral sampled another way: in a
+  // uniform box (optical depth 4 across; then 12, where the lower points lie beyond the sun depth of 8
+  // below which alone the lobe is sampled) lit from straight above and seen from above (front-lit, the
+  // light turned back by ~160 degrees), HG g = 0.85, the lattice's total J with it and without agree
+  // within 4.5 sigma of the difference of their means over 8 seeds each (sigma from the seeds' spread),
+  // and the per-point noise (the mean relative difference between two seeds) is lower with it.
+  const DensityGrid grid = uniformGrid({9, 9, 9}, glm::dvec3(1.0), 1.0f);
+  LightingParams p;
+  p.sunDirection = glm::vec3(0.0f, 1.0f, 0.0f);
+  p.sunRadiance = glm::vec3(1.0f);
+  p.ambient = glm::vec3(0.0f);
+  p.albedo = glm::vec3(0.99f);
+  p.extinctionPerDensity = 0.5;
+  p.phase = {PhaseType::HenyeyGreenstein, 0.85, 0.0, 1.0};
+  p.walkPaths = 512;
+  p.walkTowardsEye = true;
+  p.walkEye = glm::dvec3(4.0, 40.0, 16.0);
+  constexpr int kSeeds = 8;
+  struct Runs {
+    std::vector<std::vector<glm::vec3>> j;
+    double mean = 0.0, variance = 0.0;  // of the totals
+  };
+  auto runs = [&](bool lobe) {
+    Runs r;
+    std::vector<double> totals;
+    for (int seed = 1; seed <= kSeeds; ++seed) {
+      LightingParams q = p;
+      q.walkSunLobe = lobe;
+      q.walkSeed = uint32_t(seed);
+      r.j.push_back(multipleScatteringWalks(grid, q));
+      double t = 0.0;
+      for (const glm::vec3& v : r.j.back()) t += v.x;
+      totals.push_back(t);
+      r.mean += t / kSeeds;
+    }
+    for (double t : totals) r.variance += (t - r.mean) * (t - r.mean) / (kSeeds - 1);
+    return r;
+  };
+  auto noise = [](const Runs& r) {  // mean over points and seed pairs (1, 2), (3, 4), ...
+    double s = 0.0;
+    size_t n = 0;
+    for (int k = 0; k + 1 < kSeeds; k += 2)
+      for (size_t i = 0; i < r.j[k].size(); ++i, ++n) {
+        const double a = r.j[k][i].x, b = r.j[k + 1][i].x;
+        s += std::abs(a - b) / (0.5 * (a + b) + 1e-30);
+      }
+    return s / double(n);
+  };
+  for (double k : {0.5, 1.5}) {
+  p.extinctionPerDensity = k;
+  const Runs lobe = runs(true), phase = runs(false);
+  const double sigma = std::sqrt((lobe.variance + phase.variance) / kSeeds), diff = lobe.mean - phase.mean;
+  const double nLobe = noise(lobe), nPhase = noise(phase);
+  std::printf("k %.1f, sun lobe: total %.4f (sd %.4f), phase only %.4f (sd %.4f): difference %.2f sigma; per-point noise "
+              "%.1f%% vs %.1f%%\n",
+              k, lobe.mean, std::sqrt(lobe.variance), phase.mean, std::sqrt(phase.variance), diff / sigma, 100.0 * nLobe,
+              100.0 * nPhase);
+  EXPECT_GT(lobe.mean, 0.0);
+  EXPECT_LE(std::abs(diff), 4.5 * sigma);
+  EXPECT_LT(nLobe, 0.9 * nPhase);
+  }
+}
