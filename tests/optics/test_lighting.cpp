@@ -379,6 +379,7 @@ TEST(Lighting, ExternalCloud) {
   if (kv.count("walks")) p.walkPaths = int(kv["walks"][0]);
   if (kv.count("walk_sun_lobe")) p.walkSunLobe = kv["walk_sun_lobe"][0] != 0.0;
   if (kv.count("walk_seed")) p.walkSeed = uint32_t(kv["walk_seed"][0]);
+  if (kv.count("walk_max_collisions")) p.walkMaxCollisions = int(kv["walk_max_collisions"][0]);
   if (kv.count("walk_eye")) p.walkTowardsEye = true, p.walkEye = glm::dvec3(kv["walk_eye"][0], kv["walk_eye"][1], kv["walk_eye"][2]);
   computeVertexRadiance(m, p);  // warm-up (TBB threads)
   const int reps = 3;
