@@ -68,6 +68,8 @@ glm::dvec3 samplePhase(const PhaseDesc& phase, const glm::dvec3& w, double u1, d
 
 WalkSetup prepareWalks(const DensityGrid& grid, const LightingParams& params) {
   WalkSetup setup;
+  const glm::dvec3 towardsSun(params.sunDirection);
+  if (glm::length(towardsSun) > 0.0) setup.sun = glm::normalize(towardsSun);
   const glm::dvec3 sunTerm = 0.25 * glm::dvec3(params.sunRadiance), sky(params.ambient);
   const double k = params.extinctionPerDensity;
   float fMax = 0.0f;
@@ -91,8 +93,6 @@ WalkSetup prepareWalks(const DensityGrid& grid, const LightingParams& params) {
       }
   // The transmittance to the sun at those points: the cloud's own march and what lies outside it.
   const glm::dmat3 latticeFromWorld = glm::inverse(glm::dmat3(grid.worldFromLattice));
-  glm::dvec3 sun(params.sunDirection);
-  sun = glm::length(sun) > 0.0 ? glm::normalize(sun) : glm::dvec3(0.0, 1.0, 0.0);
   setup.sunDepth.dims = n;  // the optical depth, interpolated before the exponential (exact for a linear depth)
   setup.sunDepth.worldFromLattice = grid.worldFromLattice;
   setup.sunDepth.values.assign(grid.values.size(), 0.0f);
@@ -104,7 +104,7 @@ WalkSetup prepareWalks(const DensityGrid& grid, const LightingParams& params) {
       for (size_t j = r.begin(); j != r.end(); ++j) {
         const size_t i = setup.points[j];
         const glm::dvec3 p(double(i % nx), double((i % nxy) / nx), double(i / nxy));
-        const double tau = marchOpticalDepth(grid, latticeFromWorld, p, sun, params, 13.9) +
+        const double tau = marchOpticalDepth(grid, latticeFromWorld, p, setup.sun, params, 13.9) +
                            sunDepthOutside(params, glm::dvec3(grid.worldFromLattice * glm::dvec4(p, 1.0)));
         setup.sunDepth.values[i] = float(std::min(tau, kMaxSunDepth));
       }
@@ -118,9 +118,7 @@ GpuWalkUniforms packWalkUniforms(const DensityGrid& grid, const LightingParams& 
   const glm::dmat3 worldFromLattice(grid.worldFromLattice), latticeFromWorld = glm::inverse(worldFromLattice);
   u.latticeFromWorld = glm::mat4(glm::mat3(latticeFromWorld));
   u.worldFromLattice = glm::mat4(glm::mat3(worldFromLattice));
-  glm::dvec3 sun(params.sunDirection);
-  sun = glm::length(sun) > 0.0 ? glm::normalize(sun) : glm::dvec3(0.0, 1.0, 0.0);
-  u.sun = glm::vec4(glm::vec3(sun), setup.lit ? 1.0f : 0.0f);
+  u.sun = glm::vec4(glm::vec3(setup.sun), setup.lit ? 1.0f : 0.0f);
   u.sunTerm = glm::vec4(0.25f * params.sunRadiance, float(setup.majorant));
   u.sky = glm::vec4(params.ambient, float(params.extinctionPerDensity));
   u.albedo = glm::vec4(params.albedo, 0.0f);
@@ -153,8 +151,7 @@ std::vector<glm::vec3> multipleScatteringWalks(const DensityGrid& grid, const Li
   const size_t nx = size_t(n.x), nxy = nx * size_t(n.y);
   const std::vector<uint32_t>& points = setup.points;
   const glm::dmat3 latticeFromWorld = glm::inverse(glm::dmat3(grid.worldFromLattice));
-  glm::dvec3 sun(params.sunDirection);
-  sun = glm::length(sun) > 0.0 ? glm::normalize(sun) : glm::dvec3(0.0, 1.0, 0.0);
+  const glm::dvec3& sun = setup.sun;
   const bool lit = setup.lit;
   auto position = [&](size_t i) { return glm::dvec3(double(i % nx), double((i % nxy) / nx), double(i / nxy)); };
   const FastSampler density(grid), sunDepth(setup.sunDepth);

@@ -64,6 +64,7 @@ struct WalkStats {
 struct WalkSetup {
   std::vector<uint32_t> points;  // lattice indices (x fastest) within one cell (Chebyshev) of a nonzero value
   DensityGrid sunDepth;          // optical depth to the sun at those points (at most 50), 0 elsewhere
+  glm::dvec3 sun{0.0, 1.0, 0.0};  // unit, towards the sun (params.sunDirection normalised; up if zero)
   double majorant = 0.0;         // k x max f: the delta tracking's
   bool lit = false;              // a sun lights the cloud (else only the sky: no next-event estimation)
   int64_t maxSteps = 0;          // tentative collisions before a path is given up (WalkStats::truncated)

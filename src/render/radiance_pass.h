@@ -8,10 +8,10 @@
 #include "optics/walks.h"
 #include "render/walk_pass.h"
 #include "volume/lattice_mesh.h"
-
-#include <memory>
 #include "vk/pipeline.h"
 #include "vk/resources.h"
+
+#include <memory>
 
 #include <string>
 #include <vector>

@@ -44,6 +44,7 @@ WalkPass::WalkPass(vk::Context& ctx, const DensityGrid& grid, const LightingPara
     : ctx_(ctx), params_(params), targetCount_(targets.size()) {
   frame_.dims = grid.dims;
   frame_.worldFromLattice = grid.worldFromLattice;
+  setupCounts_.sun = setup.sun;
   setupCounts_.majorant = setup.majorant;
   setupCounts_.lit = setup.lit;
   setupCounts_.maxSteps = setup.maxSteps;

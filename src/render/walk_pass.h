@@ -35,7 +35,7 @@ class WalkPass {
   vk::Context& ctx_;
   DensityGrid frame_;  // the grid's dims and worldFromLattice (no values): packWalkUniforms' frame
   LightingParams params_;
-  WalkSetup setupCounts_;  // majorant, lit and maxSteps (no points, no depths)
+  WalkSetup setupCounts_;  // sun, majorant, lit and maxSteps (no points, no depths)
   size_t targetCount_ = 0;
   uint32_t slots_ = 1;  // invocations per target in a walk dispatch (glsl/walks.comp)
   vk::Buffer density_, sunDepth_, targets_, sums_, counters_, uniforms_;
