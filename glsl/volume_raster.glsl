@@ -53,6 +53,9 @@ layout(constant_id = 1) const bool kCloud = false;
 // Specialization constant 2: the scene has haze or PCP fog for the volume to mix with (mixedPiece);
 // off, none of it is compiled in (on lavapipe even the untaken branches in the walk's loop cost).
 layout(constant_id = 2) const bool kMixing = false;
+// Specialization constant 3 (primitive bricks): quality.brick_step, the spacing of a sampled march in
+// cells of the brick's level; 0: the exact walk (every Kuhn piece of every cell).
+layout(constant_id = 3) const float kMarchStep = 0.0;
 
 #if NEBEL_PRIMITIVE == 2
 layout(location = 0) flat in uvec4 inBrick;  // its cells [lo, hi) at its level, the level, its z in the grid
@@ -581,6 +584,56 @@ void walkBrick(ivec3 c, CellCorners k, vec4 v, float t, float b, vec3 o, vec3 d,
   }
 }
 
+// The field at p in the level's lattice coordinates (kuhnValue in the cell of [lo, hi) that holds it):
+// four fetches, the corners of the Kuhn tet on p's path 0 -> e_a0 -> 7 - e_a2 -> 7.
+vec4 fieldAt(vec3 p, ivec3 lo, ivec3 hi, int z0, int shift) {
+  ivec3 c = clamp(ivec3(floor(p)), lo, hi - 1);
+  vec3 u = clamp(p - vec3(c), 0.0, 1.0);
+  bool xy = u.x >= u.y, xz = u.x >= u.z, yz = u.y >= u.z;
+  int a0 = xy ? (xz ? 0 : 2) : (yz ? 1 : 2);
+  int a2 = xy ? (yz ? 2 : 1) : (xz ? 2 : 0);
+  float u0 = max(max(u.x, u.y), u.z), u2 = min(min(u.x, u.y), u.z);
+  float u1 = u.x + u.y + u.z - u0 - u2;
+  ivec3 e0 = ivec3(equal(ivec3(a0), ivec3(0, 1, 2))), e2 = ivec3(equal(ivec3(a2), ivec3(0, 1, 2)));
+  vec4 v0 = brickCorner(c, z0, shift), v1 = brickCorner(c + e0, z0, shift);
+  vec4 v2 = brickCorner(c + ivec3(1) - e2, z0, shift), v3 = brickCorner(c + ivec3(1), z0, shift);
+  return v0 + (v1 - v0) * u0 + (v2 - v1) * u1 + (v3 - v2) * u2;
+}
+
+// quality.brick_step: the ray from a to b sampled every kMarchStep cells of the level (at multiples of
+// the step's planar depth from the eye, so neighbouring bricks sample one sequence), the field taken as
+// linear between samples, each piece integrated by the method as the exact walk integrates a Kuhn
+// piece (pre-integrated ray casting, Engel et al. 2001, on the Kuhn field's point values). Exact where
+// the field is linear along the ray; elsewhere the kinks at the cell faces and Kuhn planes between two
+// samples are missed (second order in the step). A piece with both ends 0 adds nothing (as the walk's
+// empty cells). `mixing`: a literal, as in walkBrick.
+void marchBrick(float a, float b, vec3 o, vec3 d, ivec3 lo, ivec3 hi, int z0, int shift, float metresPerDepth,
+                bool mixing, InFront inFront, vec3 dir, inout vec3 light, inout float tau) {
+  const float dt = kMarchStep / length(d);
+  ivec3 extent = hi - lo;
+  int maxPieces = int(ceil(length(vec3(extent)) / kMarchStep)) + 2;
+  vec4 v0 = fieldAt(o + a * d, lo, hi, z0, shift);
+  float ta = a, next = (floor(a / dt) + 1.0) * dt;
+  for (int n = 0; n < maxPieces; ++n) {
+    float tb = min(next, b);
+    vec4 v1 = fieldAt(o + tb * d, lo, hi, z0, shift);
+    if (tb > ta && (v0.x != 0.0 || v1.x != 0.0)) {
+      vec4 piece = kCloud ? integrateCloud(v0.x, v1.x, v0.yzw, v1.yzw, (tb - ta) * metresPerDepth)
+                          : integratePiece(v0.x, v1.x, (tb - ta) * metresPerDepth);
+      if (int(frame.layer.x) == NEBEL_LAYER_MEDIA_DEPTH) piece.rgb = mediaDepthWeight(ta, tb, metresPerDepth, piece.a);
+      if (mixing)
+        piece.rgb = mixedPiece(inFront, piece.rgb, piece.a, ta, tb, dir,
+                               inFront.fog ? pieceExtinction(v0.x, v1.x) : vec2(1.0));
+      light += exp(-tau) * piece.rgb;
+      tau += piece.a;
+    }
+    if (tb >= b || tau > kStopDepth) break;
+    v0 = v1;
+    ta = tb;
+    next += dt;
+  }
+}
+
 void main() {
   vec3 dir = pixelRay();  // planar depth t: point = t dir
   float metresPerDepth = length(dir);
@@ -611,6 +664,18 @@ void main() {
   float a = max(max(max(max(lo3.x, lo3.y), lo3.z), frame.depthRange.x), rasterPush.depthClip.x);
   float b = min(min(min(min(hi3.x, hi3.y), hi3.z), tFar), rasterPush.depthClip.y);
   if (!(b > a)) discard;
+
+  if (kMarchStep > 0.0) {
+    vec3 light = vec3(0.0);
+    float tau = 0.0;
+    InFront inFront = inFrontOf(dir);
+    if (mixes(inFront))
+      marchBrick(a, b, o, d, lo, hi, z0, int(inBrick.z), metresPerDepth, true, inFront, dir, light, tau);
+    else
+      marchBrick(a, b, o, d, lo, hi, z0, int(inBrick.z), metresPerDepth, false, inFront, dir, light, tau);
+    outColor = fragmentColor(light, tau);
+    return;
+  }
 
   // Walk the cells front to back (Amanatides & Woo 1987), each crossing computed from its plane.
   ivec3 c = clamp(ivec3(floor(o + a * d)), lo, hi - 1);

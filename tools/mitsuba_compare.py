@@ -83,6 +83,19 @@ def trilinear(vol, q):
     return out
 
 
+def refine(f, r):
+    """The same trilinear field on a lattice r times finer (r (n - 1) + 1 points an axis, voxel / r): a trilinear
+    function restricted to a sub-cell is trilinear, so Mitsuba's field is unchanged; nebel's lattice (its walks,
+    its g and its tets) resolves it r times finer."""
+    if r == 1:
+        return f
+    n = f.shape[0]
+    m = r * (n - 1) + 1
+    z, y, x = np.meshgrid(np.arange(m), np.arange(m), np.arange(m), indexing="ij")
+    q = np.stack([x, y, z], -1).astype(np.float64) / r
+    return trilinear(f, q).astype(np.float32)
+
+
 def camera_rays(eye, target, fov_deg, size):
     fwd = target - eye
     fwd /= np.linalg.norm(fwd)
@@ -132,7 +145,7 @@ def mitsuba_phase(phase):
     return {"type": "blendphase", "weight": 1 - p[2], "phase1": {"type": "hg", "g": p[0]}, "phase2": {"type": "hg", "g": p[1]}}
 
 
-def sun_transmittance(f, sun_dir, extinction, step_vox=0.5):
+def sun_transmittance(f, sun_dir, extinction, step_vox=0.5, voxel=VOXEL):
     """exp(-tau) from every vertex towards the sun, tau through the trilinear f (midpoint rule, clipped to the box)."""
     n = f.shape[0]
     z, y, x = np.meshgrid(np.arange(n), np.arange(n), np.arange(n), indexing="ij")
@@ -148,25 +161,26 @@ def sun_transmittance(f, sun_dir, extinction, step_vox=0.5):
         if not (seg > 0).any():
             break
         q = p + (0.5 * (ta + tb))[..., None] * d
-        tau += extinction * VOXEL * trilinear(f, q) * seg
+        tau += extinction * voxel * trilinear(f, q) * seg
     return np.exp(-tau)
 
 
-def render_nebel(f, g, eye, dirs, extinction, step_vox=0.25, phase=("isotropic", ()), sun_dir=None, sun_t=None):
+def render_nebel(f, g, eye, dirs, extinction, step_vox=0.25, phase=("isotropic", ()), sun_dir=None, sun_t=None,
+                 voxel=VOXEL):
     """L = integral albedo g rho T dt, rho = extinction f; returns (rgb, alpha). A phase adds
     (4 pi p(mu) - 1) E/(4 pi) T_sun per vertex along each ray (mu per ray)."""
     gain = None
     if phase[0] != "isotropic" and sun_dir is not None:
         gain = (phase4pi(phase, dirs @ np.asarray(sun_dir)) - 1) * 0.25 * SUN_RADIANCE
     n = f.shape[0]
-    lo, hi = np.zeros(3), np.full(3, (n - 1) * VOXEL)
+    lo, hi = np.zeros(3), np.full(3, (n - 1) * voxel)
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = 1.0 / dirs
         t0 = np.nanmax(np.minimum((lo - eye) * inv, (hi - eye) * inv), -1)
         t1 = np.nanmin(np.maximum((lo - eye) * inv, (hi - eye) * inv), -1)
     t0 = np.maximum(t0, 0)
     hit = t1 > t0
-    dt = step_vox * VOXEL
+    dt = step_vox * voxel
     L = np.zeros(dirs.shape[:-1] + (3,))
     tau = np.zeros(dirs.shape[:-1])
     steps = int(np.ceil(np.max(np.where(hit, t1 - t0, 0)) / dt))
@@ -177,7 +191,7 @@ def render_nebel(f, g, eye, dirs, extinction, step_vox=0.25, phase=("isotropic",
         if not live.any():
             break
         tm = 0.5 * (ta + tb)
-        q = (eye + tm[..., None] * dirs) / VOXEL
+        q = (eye + tm[..., None] * dirs) / voxel
         rho = extinction * trilinear(f, q)
         gg = trilinear(g, q)
         if gain is not None:
@@ -239,12 +253,13 @@ def sky_bitmap(h=64):
     return img
 
 
-def nebel_g(binary, out, f, sun_dir, extinction, params, light="sun"):
+def nebel_g(binary, out, f, sun_dir, extinction, params, light="sun", voxel=VOXEL):
     """g at every vertex from the test binary's Lighting.ExternalCloud hook; params: extra LightingParams keys."""
     os.makedirs(out, exist_ok=True)
     f.tofile(os.path.join(out, "density.f32"))
     with open(os.path.join(out, "params.txt"), "w") as p:
-        p.write(f"dims {N} {N} {N}\nvoxel {VOXEL}\nextinction {extinction}\n")
+        n = f.shape[0]
+        p.write(f"dims {n} {n} {n}\nvoxel {voxel}\nextinction {extinction}\n")
         p.write("sun_direction {} {} {}\n".format(*sun_dir))
         if light == "sun":
             p.write(f"sun_radiance {SUN_RADIANCE} {SUN_RADIANCE} {SUN_RADIANCE}\nambient 0 0 0\nsky 0\n")
@@ -255,7 +270,7 @@ def nebel_g(binary, out, f, sun_dir, extinction, params, light="sun"):
             p.write(f"{k} {v}\n")
     env = dict(os.environ, NEBEL_LIGHTING_INPUT=out)
     subprocess.run([binary, "--gtest_filter=Lighting.ExternalCloud"], env=env, check=True, stdout=subprocess.DEVNULL)
-    g = np.fromfile(os.path.join(out, "g.f32"), dtype=np.float32).reshape(N, N, N, 3)
+    g = np.fromfile(os.path.join(out, "g.f32"), dtype=np.float32).reshape(f.shape + (3,))
     secs = float(open(os.path.join(out, "timing.txt")).read())
     return g, secs
 
@@ -340,6 +355,10 @@ def main():
     ap.add_argument("--fit", action="store_true", help="grid-search the --fit-grid keys, scored on the fit setups only")
     ap.add_argument("--fit-grid", default="", help="key=v1:v2:...;key2=... (cartesian product)")
     ap.add_argument("--mitsuba-only", action="store_true", help="render (and cache) the references, nothing else")
+    ap.add_argument("--ray-step", type=float, default=0.0, help="nebel's numpy march step along camera rays in voxels "
+                    "(default: 0.25 / max(1, extinction factor), at most ~0.25 optical depth a step at f = 1)")
+    ap.add_argument("--refine", type=int, default=1, help="nebel's lattice R times finer than the cloud's (the same "
+                    "trilinear field; Mitsuba's side unchanged): how much of the error is the lattice's resolution")
     ap.add_argument("--phase", default="isotropic", help="isotropic, hg:G or two_lobe:GF:GB:W (both renderers)")
     args = ap.parse_args()
     names = args.setups.split(",")
@@ -368,7 +387,7 @@ def main():
         refs[name] = (img, secs)
     if args.mitsuba_only:
         return
-    dirs_cache = {}
+    dirs_cache, fine_clouds = {}, {}
 
     def evaluate(name, params):
         sun, eye, fov, kx, cloud = SETUPS[name][:5]
@@ -379,14 +398,16 @@ def main():
                                               phase[1][2] * phase[1][0] + (1 - phase[1][2]) * phase[1][1]))
         if params.get("walk_eye") == "camera":  # view-dependent walks towards this setup's camera
             params = dict(params, walk_eye="{} {} {}".format(*eye))
-        g, gsecs = nebel_g(args.test_binary, args.out, clouds[cloud], sun, kx * EXTINCTION, params, light_of(name))
+        fine, voxel = fine_clouds.setdefault(cloud, refine(clouds[cloud], args.refine)), VOXEL / args.refine
+        g, gsecs = nebel_g(args.test_binary, args.out, fine, sun, kx * EXTINCTION, params, light_of(name), voxel)
         if name not in dirs_cache:
             dirs_cache[name] = camera_rays(eye, centre, fov, args.size)
         t = time.perf_counter()
         lit = phase[0] != "isotropic" and light_of(name) == "sun"
-        sun_t = sun_transmittance(clouds[cloud], sun, kx * EXTINCTION) if lit else None
-        L, alpha = render_nebel(clouds[cloud], g, eye, dirs_cache[name], kx * EXTINCTION, phase=phase,
-                                sun_dir=sun if lit else None, sun_t=sun_t)
+        sun_t = sun_transmittance(fine, sun, kx * EXTINCTION, 0.5, voxel) if lit else None
+        step = args.ray_step if args.ray_step > 0 else 0.25 / max(1.0, kx)
+        L, alpha = render_nebel(fine, g, eye, dirs_cache[name], kx * EXTINCTION, step_vox=step, phase=phase,
+                                sun_dir=sun if lit else None, sun_t=sun_t, voxel=voxel)
         rsecs = time.perf_counter() - t
         return L, alpha, gsecs, rsecs
 

@@ -723,6 +723,9 @@ std::vector<BenchSetting> benchSettings(const SceneDesc& scene) {
     for (double px : {0.1, 0.5, 2.0})
       if (px != scene.quality.brickLodPixels)
         out.push_back({fmt::format("brick_lod={}", px), {bricks, fmt::format("quality.brick_lod={}", px)}});
+    for (double step : {0.25, 0.5, 1.0, 2.0})
+      if (step != scene.quality.brickStep)
+        out.push_back({fmt::format("brick_step={}", step), {bricks, fmt::format("quality.brick_step={}", step)}});
     // The depth slices of overlapping volumes (a row only where there are two to overlap).
     if (scene.volumes.size() > 1)
       for (int n : {1, 4, 8, 16, 32, 64})

@@ -481,6 +481,9 @@ void readQuality(const Reader& r, QualityDesc& q) {
   q.primitive = r.choice("primitive", q.primitive);
   q.brickSize = int(r.integer("brick_size", q.brickSize, 2, 64));
   q.brickLodPixels = r.numberIn("brick_lod", q.brickLodPixels, 0.0, 1e6, false, false);
+  q.brickStep = r.numberIn("brick_step", q.brickStep, 0.0, 64.0, false, false);
+  if (q.brickStep > 0.0 && q.brickStep < 0.125)
+    r.invalid("brick_step", fmt::format("must be 0 (the exact walk) or at least 0.125 cells, got {}", q.brickStep));
   q.overlapSlices = int(r.integer("overlap_slices", q.overlapSlices, 1, 256));
   q.shadowMap = int(r.integer("shadow_map", q.shadowMap, 0, 4096));
   if (q.shadowMap == 1) r.invalid("shadow_map", "must be 0 (no volume shadows) or at least 2 columns a side");
@@ -839,7 +842,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
   if (root.has("quality"))
     readQuality(child(root, "quality",
                       {"preint_table", "primitive", "lod_error", "preint_precision", "preint_l_axis", "sort_key", "brick_size",
-                       "brick_lod", "overlap_slices", "shadow_map", "shadow_slices", "sky_map", "walks", "walk_device"}),
+                       "brick_lod", "brick_step", "overlap_slices", "shadow_map", "shadow_slices", "sky_map", "walks", "walk_device"}),
                 scene.quality);
   return scene;
 }

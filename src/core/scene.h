@@ -306,6 +306,10 @@ struct QualityDesc {
   // everywhere; src/render/brick_source.h).
   int brickSize = 32;
   double brickLodPixels = 0.0;
+  // Primitive bricks: 0 walks every Kuhn piece of every cell (exact); above 0 the ray is sampled every
+  // this many cells of the brick's level, the field linear between samples (glsl/volume_raster.glsl
+  // marchBrick): fewer pieces, exact where the field is linear along the ray.
+  double brickStep = 0.0;
   // Volumes (and preintegrated fog layers) whose boxes intersect where a ray meets both are drawn
   // interleaved, once per depth slice of their overlap, in alternating order (src/render/renderer.cpp
   // overlappingMedia): the slices across it.

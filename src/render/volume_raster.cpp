@@ -5,6 +5,7 @@
 #include "render/frame.h"
 
 #include <algorithm>
+#include <bit>
 #include <cstddef>
 #include <iterator>
 
@@ -108,7 +109,8 @@ VolumeRaster::VolumeRaster(vk::Context& ctx, const VolumeRasterDesc& desc) : ctx
   g.depthTest = desc.opaqueDepth;
   g.depthWrite = false;
   g.blend = method.blend;
-  g.fragmentConstants = {desc.tableFallback ? 1u : 0u, desc.cloud ? 1u : 0u, desc.mixing ? 1u : 0u};
+  g.fragmentConstants = {desc.tableFallback ? 1u : 0u, desc.cloud ? 1u : 0u, desc.mixing ? 1u : 0u,
+                         std::bit_cast<uint32_t>(desc.primitive == VolumePrimitive::Bricks ? desc.marchStep : 0.0f)};
   raster_ = &ctx.pipelines().graphics(g);
 }
 

@@ -48,6 +48,7 @@ struct VolumeRasterDesc {
   bool tableFallback = false;  // the exact fallback where the table cannot resolve a segment
   bool cloud = false;       // optics cloud: emission from the radiance buffer
   bool mixing = false;      // haze or PCP fog to mix with (specialization constant 2)
+  float marchStep = 0.0f;   // primitive bricks: quality.brick_step (specialization constant 3)
   std::string label;        // for messages
 };
 

@@ -96,9 +96,11 @@ VolumeRenderer::VolumeRenderer(vk::Context& ctx, const VolumeDesc& desc, const L
   if (valueMax > 0x1p64f) fanUnit_ = std::ldexp(1.0f, std::ilogb(valueMax) - 63);
   // The longest segment: a cell's diagonal, or with LOD a root cube's (the coarsest tets).
   double sMax = radiance_ ? radiance_->gMax() : std::max<double>(valueMax, 1e-30);
-  // Bricks of a coarser level: cells 2^level lattice cells across.
+  // Bricks of a coarser level: cells 2^level lattice cells across; a march's pieces up to brick_step of them
+  // (a cell's diagonal is at least its longest edge).
   double lMax = mesh.maxTetEdgeMetres() *
-                (lod_ ? double(lod_->rootSize()) : (bricks_ ? std::ldexp(1.0, bricks_->imageLevels() - 1) : 1.0));
+                (lod_ ? double(lod_->rootSize())
+                      : (bricks_ ? std::ldexp(1.0, bricks_->imageLevels() - 1) * std::max(1.0, quality.brickStep) : 1.0));
   setUpStages(emission, absorption, sMax, lMax, quality, opaqueDepth, primitive_, tables);
 }
 
@@ -172,6 +174,7 @@ void VolumeRenderer::setUpStages(const TransferRGB& emission, const TransferScal
   r.opaqueDepth = opaqueDepth;
   r.cloud = radiance_ != nullptr;
   r.mixing = mixing_;
+  r.marchStep = float(quality.brickStep);
   // The table's exact fallback only where a segment (at most the longest tet edge) can need it.
   r.tableFallback = table_ && (radiance_ ? radiance_->rhoMax() * table_->params.lMax > NEBEL_CLOUD_MAX_DEPTH_CHANGE
                                          : table_->params.lMax * table_->rhoSlopePerTexel > NEBEL_TABLE_MAX_TEXEL_DEPTH);

@@ -6,14 +6,17 @@
 namespace nebel {
 namespace {
 
-// The presets (L): draft = coarser terrain LOD and table, fine = finer; "scene" = the file's values.
+// The presets (L): draft = coarser terrain LOD and table and the bricks' march at a sample a cell
+// (quality.brick_step 1: 3-6x the frame rate on smooth clouds, docs/benchmarks.md), fine = finer and the
+// exact walk; "scene" = the file's values.
 struct QualityPreset {
   double lodFactor;
   glm::ivec3 table;
+  double brickStep;
 };
 QualityPreset preset(Quality q) {
-  if (q == Quality::Draft) return {0.25, {32, 32, 16}};
-  return {4.0, {192, 192, 96}};  // 57 MB of RGBA32F table (the default 128 x 128 x 64 is 16 MB)
+  if (q == Quality::Draft) return {0.25, {32, 32, 16}, 1.0};
+  return {4.0, {192, 192, 96}, 0.0};  // 57 MB of RGBA32F table (the default 128 x 128 x 64 is 16 MB)
 }
 
 std::string jsonText(const nlohmann::json& j) { return j.dump(); }  // shortest round-trip doubles
@@ -49,6 +52,7 @@ SceneDesc effectiveScene(const SceneDesc& base, const ViewSettings& s, int width
     QualityPreset p = preset(s.quality);
     e.terrain.lodRes = base.terrain.lodRes * p.lodFactor;
     e.quality.preintTable = p.table;
+    e.quality.brickStep = p.brickStep;
   }
   return e;
 }
@@ -64,6 +68,7 @@ std::vector<std::string> settingAssignments(const SceneDesc& base, const ViewSet
     QualityPreset p = preset(s.quality);
     if (base.terrain.enabled) out.push_back("terrain.lod.res=" + jsonText(base.terrain.lodRes * p.lodFactor));
     out.push_back("quality.preint_table=" + jsonText({p.table.x, p.table.y, p.table.z}));
+    out.push_back("quality.brick_step=" + jsonText(p.brickStep));
   }
   if ((!s.terrain && base.terrain.enabled) || (!s.fog && base.fog.enabled)) complete = false;  // no key removes them
   return out;

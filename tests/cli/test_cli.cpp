@@ -649,7 +649,8 @@ TEST_F(Cli, BenchSweepsTheKnobsAndErrorsBehave) {
       "table=64x64x32",  "table=256x256x128", "precision=half",  "l_axis=linear",    "lod_error=0.5",
       "lod_error=1",     "lod_error=2",       "lod_error=4",     "lod_error=8",      "sort_key=centroid+tets",
       "primitive=tets",  "primitive=cells",   "brick_size=4",    "brick_size=8",     "brick_size=16",
-      "brick_size=64",   "brick_lod=0.1",     "brick_lod=0.5",   "brick_lod=2"};
+      "brick_size=64",   "brick_lod=0.1",     "brick_lod=0.5",   "brick_lod=2",      "brick_step=0.25",
+      "brick_step=0.5",  "brick_step=1",      "brick_step=2"};
   EXPECT_EQ(csv.rows.size(), expected.size());
   for (const std::string& name : expected) EXPECT_TRUE(bySetting.count(name)) << "no row for " << name;
   size_t progressLines = 0;
@@ -664,6 +665,7 @@ TEST_F(Cli, BenchSweepsTheKnobsAndErrorsBehave) {
     return bySetting.count(setting) ? std::stod(bySetting[setting].at(column)) : -1.0;
   };
   EXPECT_GT(err("table=16x16x8", "rmse"), err("table=256x256x128", "rmse"));
+  EXPECT_GT(err("brick_step=2", "rmse"), err("brick_step=0.25", "rmse"));  // the march's trade
   EXPECT_GT(err("table=16x16x8", "max_err"), err("table=256x256x128", "max_err"));
   EXPECT_LT(err("method=exact", "max_err"), err("method=pcp", "max_err"));
   EXPECT_LT(err("method=exact", "rmse"), err("method=pcp", "rmse"));

@@ -323,6 +323,12 @@ TEST(Scene, QualitySpeedAccuracyKeys) {
   EXPECT_EQ(d.quality.walkDevice, WalkDevice::Gpu);
   EXPECT_EQ(parse(R"({"quality": {"walk_device": "cpu"}})").quality.walkDevice, WalkDevice::Cpu);
   EXPECT_NE(errorOf(R"({"quality": {"walk_device": "tpu"}})").find("quality.walk_device"), std::string::npos);
+  // quality.brick_step: 0 (the exact walk) by default, cells between samples otherwise, not below 1/8.
+  EXPECT_EQ(d.quality.brickStep, 0.0);
+  EXPECT_EQ(parse(R"({"quality": {"brick_step": 1.5}})").quality.brickStep, 1.5);
+  EXPECT_NE(errorOf(R"({"quality": {"brick_step": 0.05}})").find("quality.brick_step: must be 0 (the exact walk) or at least 0.125"),
+            std::string::npos);
+  EXPECT_NE(errorOf(R"({"quality": {"brick_step": 65}})").find("quality.brick_step"), std::string::npos);
 }
 
 // Step 9: ill-conditioned transforms are rejected at load, naming the key; the accepted range is

@@ -192,6 +192,35 @@ INSTANTIATE_TEST_SUITE_P(Methods, CloudPixels, ::testing::ValuesIn(cloudVariants
                            return std::string(name(i.param.method)) + "_" + std::string(enumName(i.param.primitive));
                          });
 
+// quality.brick_step on a lit cloud (f and g sampled along the ray, each piece by the method): against
+// the reference given the GPU's g, within the default quality's 2/255 at a quarter cell (measured
+// 4.4e-4), and visibly off at 2 cells (so the check can fail), with an HG phase so the per-ray phase
+// gain goes through the samples too.
+TEST_F(Cloud, BrickMarchAgainstReference) {
+  LatticeMesh mesh = cloudMesh();
+  std::vector<LatticeMesh> meshes{mesh};
+  for (double step : {2.0, 0.25}) {
+    SceneDesc s = cloudScene(VolumeMethod::Exact, VolumePrimitive::Bricks);
+    s.volumes[0].phase.type = PhaseType::HenyeyGreenstein;
+    s.volumes[0].phase.gForward = 0.6;
+    s.quality.brickStep = step;
+    FrameStats stats;
+    std::vector<glm::vec3> g;
+    ImageRGBA gpu = renderCloud(*ctx, s, mesh, g, stats);
+    ReferenceRenderer ref(s, meshes);
+    ref.setRadiance(0, g);
+    ImageRGBA expected = ref.render();
+    test::ImageDiff d = test::compareImages(gpu, expected, 2.0 / 255.0, /*withAlpha=*/true, /*relative=*/true);
+    std::printf("cloud, brick_step %.2f: max %.2e rms %.2e\n", step, d.maxAbs, d.rms);
+    EXPECT_EQ(d.nonFinite, 0u);
+    if (step == 2.0) EXPECT_GT(d.maxAbs, 2.0 / 255.0);
+    if (step == 0.25) {
+      EXPECT_LE(d.maxAbs, 2.0 / 255.0);
+      EXPECT_LE(d.rms, 1.0 / 255.0);
+    }
+  }
+}
+
 TEST_F(Cloud, EndToEndAgainstReferenceWithItsOwnLighting) {
   LatticeMesh mesh = cloudMesh();
   SceneDesc s = cloudScene(VolumeMethod::Exact, VolumePrimitive::Cells);

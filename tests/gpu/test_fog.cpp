@@ -717,6 +717,14 @@ TEST_F(Haze, HazeFogAndAVolumeAgainstTheReference) {
       std::printf("%-34s %-7s max %.2e (%zu pixels over %.0e), rms %.2e\n", c.name, std::string(enumName(p)).c_str(),
                   e.maxAbs, e.pixelsOver, budget.maxAbs, e.rms);
     }
+    // The bricks' sampled march (quality.brick_step) mixes each piece alike (mixedPiece): a quarter cell
+    // within the default quality's budget (its misses are the box's outer cells, ramping to 0).
+    SceneDesc sm = s;
+    sm.quality.brickStep = 0.25;
+    const ImageDiff e = compareImages(test::renderGpu(*ctx, sm, nullptr, meshes), ref, 2.0 / 255.0);
+    std::printf("%-34s march   max %.2e (%zu pixels over 2/255), rms %.2e\n", c.name, e.maxAbs, e.pixelsOver, e.rms);
+    EXPECT_LE(e.maxAbs, 2.0 / 255.0) << c.name << ", brick_step 0.25";
+    EXPECT_LE(e.rms, 1e-3) << c.name << ", brick_step 0.25";
   }
 }
 

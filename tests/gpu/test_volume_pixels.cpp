@@ -152,3 +152,56 @@ TEST_P(VolumePixels, OrderHoldsFromEverySide) {
 
 INSTANTIATE_TEST_SUITE_P(Methods, VolumePixels, ::testing::ValuesIn(test::allVariants()),
                          [](const ::testing::TestParamInfo<Variant>& i) { return test::variantName(i.param); });
+
+// quality.brick_step: the bricks' sampled march (glsl/volume_raster.glsl marchBrick): the field linear
+// between samples every brick_step cells along the ray, each piece integrated by the method.
+class BrickMarch : public test::GpuTest {
+ protected:
+  test::ReferenceComparison render(SceneDesc s, const LatticeMesh& mesh, double step, double threshold) {
+    s.quality.primitive = VolumePrimitive::Bricks;
+    s.quality.brickStep = step;
+    return test::renderAgainstReference(*ctx, s, {mesh}, threshold);
+  }
+};
+
+// The error falls with the step, roughly as its square: on a ramp in x (linear inside, its outer cells
+// ramping to 0: buildLatticeMesh's zero border, a kink the samples miss) with the exact and the
+// preintegrated method, and on the ragged noise blob (its field bends at every cell face and Kuhn
+// plane). Several bricks a ray (brick size 4): their ends are pieces' ends. A coarse march is visibly
+// off (so the test can fail); at 1/8 cell (8 samples a cell) each is within the default quality's pixel
+// budget (max 2/255, RMS 1/255).
+TEST_F(BrickMarch, ErrorFallsWithTheStep) {
+  struct Case {
+    const char* name;
+    LatticeMesh mesh;
+    SceneDesc scene;
+  };
+  NoiseBlobCase blob;
+  LatticeMesh ramp = boxMesh({10, 6, 6}, 0.2, [](int x, int, int) { return float(x) / 9.0f; });
+  auto rampScene = [](VolumeMethod m) {
+    return test::volumeScene({-1.0, 2.0, 4.0}, {0.9, 0.5, 0.5}, test::rampEmission({1.0f, 0.5f, 0.2f}),
+                             test::rampAbsorption(3.0f), m);
+  };
+  const Case cases[] = {{"ramp, exact", ramp, rampScene(VolumeMethod::Exact)},
+                        {"ramp, preintegrated", ramp, rampScene(VolumeMethod::Preintegrated)},
+                        {"noise blob, exact", blob.mesh, blob.scene({2.0, 1.5, 2.2}, {0.55, 0.55, 0.55}, VolumeMethod::Exact)}};
+  for (const Case& c : cases) {
+    double previous = 1e30;
+    for (double step : {4.0, 2.0, 1.0, 0.5, 0.25, 0.125}) {
+      SceneDesc s = c.scene;
+      s.quality.brickSize = 4;
+      const test::ReferenceComparison r = render(s, c.mesh, step, 2.0 / 255.0);
+      std::printf("%-20s brick_step %5.3f: max %.2e rms %.2e (%zu pixels over 2/255)\n", c.name, step, r.diff.maxAbs,
+                  r.diff.rms, r.diff.pixelsOver);
+      EXPECT_EQ(r.diff.nonFinite, 0u) << c.name;
+      EXPECT_LT(r.diff.rms, previous) << c.name << " step " << step;
+      previous = r.diff.rms;
+      if (step == 4.0) EXPECT_GT(r.diff.rms, 1e-3) << c.name;
+      if (step == 0.125) {
+        EXPECT_LE(r.diff.maxAbs, 2.0 / 255.0) << c.name;
+        EXPECT_LE(r.diff.rms, 1.0 / 255.0) << c.name;
+        if (HasFailure()) test::writeDiff(std::string("march-") + c.name, r.gpu, r.ref);
+      }
+    }
+  }
+}

@@ -63,6 +63,11 @@ TEST(ViewSettings, MethodAndQualityAreReproducibleKeys) {
   EXPECT_TRUE(contains(set, "volumes.1.method=exact"));
   EXPECT_TRUE(contains(set, "terrain.lod.res=8000.0"));
   EXPECT_TRUE(contains(set, "quality.preint_table=[192,192,96]"));
+  EXPECT_TRUE(contains(set, "quality.brick_step=0.0"));  // fine: the exact walk
+  EXPECT_EQ(e.quality.brickStep, 0.0);
+  s.quality = Quality::Draft;  // draft: a sample a cell
+  EXPECT_EQ(effectiveScene(scene(), s, 64, 48).quality.brickStep, 1.0);
+  EXPECT_TRUE(contains(settingAssignments(scene(), s, complete), "quality.brick_step=1.0"));
 }
 
 TEST(ViewSettings, TogglesRemoveWhatTheyName) {
