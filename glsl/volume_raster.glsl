@@ -379,18 +379,31 @@ struct CellCorners {
 // coordinate, a0 >= a1 >= a2): linear along the tet's path 0 -> e_a0 -> e_a0 + e_a1 -> 7 (Freudenthal).
 // On a Kuhn plane both tets give the same value (the field is continuous), so a point needs no piece
 // to say which tet it belongs to. Written with selects, not array indexing: llvmpipe emulates a
-// dynamically indexed local array lane by lane.
-vec4 kuhnValue(CellCorners k, vec3 u) {
-  u = clamp(u, 0.0, 1.0);
+// dynamically indexed local array lane by lane. kuhnTet picks the tet, kuhnInterpolate evaluates it
+// (fieldAt shares both with the march).
+struct KuhnTet {
+  int a0, a2;          // the largest coordinate's axis and the smallest's (ties alike everywhere: >=)
+  float u0, u1, u2;    // the coordinates sorted, u0 >= u1 >= u2
+};
+KuhnTet kuhnTet(vec3 u) {
   bool xy = u.x >= u.y, xz = u.x >= u.z, yz = u.y >= u.z;
-  // The largest coordinate's axis a0 and the smallest's a2 (ties alike everywhere: >=).
-  int a0 = xy ? (xz ? 0 : 2) : (yz ? 1 : 2);
-  int a2 = xy ? (yz ? 2 : 1) : (xz ? 2 : 0);
-  float u0 = max(max(u.x, u.y), u.z), u2 = min(min(u.x, u.y), u.z);
-  float u1 = u.x + u.y + u.z - u0 - u2;
-  vec4 sc1 = a0 == 0 ? k.c1 : (a0 == 1 ? k.c2 : k.c4);  // corner e_a0
-  vec4 sc2 = a2 == 0 ? k.c6 : (a2 == 1 ? k.c5 : k.c3);  // corner 7 - e_a2
-  return k.c0 + (sc1 - k.c0) * u0 + (sc2 - sc1) * u1 + (k.c7 - sc2) * u2;
+  KuhnTet t;
+  t.a0 = xy ? (xz ? 0 : 2) : (yz ? 1 : 2);
+  t.a2 = xy ? (yz ? 2 : 1) : (xz ? 2 : 0);
+  t.u0 = max(max(u.x, u.y), u.z);
+  t.u2 = min(min(u.x, u.y), u.z);
+  t.u1 = u.x + u.y + u.z - t.u0 - t.u2;
+  return t;
+}
+// The field from the tet's path corners 0, e_a0, 7 - e_a2 and 7.
+vec4 kuhnInterpolate(KuhnTet t, vec4 c0, vec4 cA0, vec4 cNotA2, vec4 c7) {
+  return c0 + (cA0 - c0) * t.u0 + (cNotA2 - cA0) * t.u1 + (c7 - cNotA2) * t.u2;
+}
+vec4 kuhnValue(CellCorners k, vec3 u) {
+  KuhnTet t = kuhnTet(clamp(u, 0.0, 1.0));
+  vec4 sc1 = t.a0 == 0 ? k.c1 : (t.a0 == 1 ? k.c2 : k.c4);  // corner e_a0
+  vec4 sc2 = t.a2 == 0 ? k.c6 : (t.a2 == 1 ? k.c5 : k.c3);  // corner 7 - e_a2
+  return kuhnInterpolate(t, k.c0, sc1, sc2, k.c7);
 }
 
 // The ray o + t d in one cell's local lattice coordinates (affine: t is the planar depth) from t = a to
@@ -588,16 +601,10 @@ void walkBrick(ivec3 c, CellCorners k, vec4 v, float t, float b, vec3 o, vec3 d,
 // four fetches, the corners of the Kuhn tet on p's path 0 -> e_a0 -> 7 - e_a2 -> 7.
 vec4 fieldAt(vec3 p, ivec3 lo, ivec3 hi, int z0, int shift) {
   ivec3 c = clamp(ivec3(floor(p)), lo, hi - 1);
-  vec3 u = clamp(p - vec3(c), 0.0, 1.0);
-  bool xy = u.x >= u.y, xz = u.x >= u.z, yz = u.y >= u.z;
-  int a0 = xy ? (xz ? 0 : 2) : (yz ? 1 : 2);
-  int a2 = xy ? (yz ? 2 : 1) : (xz ? 2 : 0);
-  float u0 = max(max(u.x, u.y), u.z), u2 = min(min(u.x, u.y), u.z);
-  float u1 = u.x + u.y + u.z - u0 - u2;
-  ivec3 e0 = ivec3(equal(ivec3(a0), ivec3(0, 1, 2))), e2 = ivec3(equal(ivec3(a2), ivec3(0, 1, 2)));
-  vec4 v0 = brickCorner(c, z0, shift), v1 = brickCorner(c + e0, z0, shift);
-  vec4 v2 = brickCorner(c + ivec3(1) - e2, z0, shift), v3 = brickCorner(c + ivec3(1), z0, shift);
-  return v0 + (v1 - v0) * u0 + (v2 - v1) * u1 + (v3 - v2) * u2;
+  KuhnTet t = kuhnTet(clamp(p - vec3(c), 0.0, 1.0));
+  ivec3 e0 = ivec3(equal(ivec3(t.a0), ivec3(0, 1, 2))), e2 = ivec3(equal(ivec3(t.a2), ivec3(0, 1, 2)));
+  return kuhnInterpolate(t, brickCorner(c, z0, shift), brickCorner(c + e0, z0, shift),
+                         brickCorner(c + ivec3(1) - e2, z0, shift), brickCorner(c + ivec3(1), z0, shift));
 }
 
 // quality.brick_step: the ray from a to b sampled every kMarchStep cells of the level (at multiples of
