@@ -169,6 +169,9 @@ struct DensityGrid {
   size_t index(const glm::ivec3& p) const { return index(p.x, p.y, p.z); }
   float at(int x, int y, int z) const { return values[index(x, y, z)]; }
   double sample(const glm::dvec3& p) const;  // trilinear, p clamped to [0, dims - 1]
+  // The mesh's own field (lattice_mesh.h: linear in each cell's Kuhn tets, the renderer's and the
+  // reference's), p clamped alike.
+  double sampleKuhn(const glm::dvec3& p) const;
 };
 
 // The mesh's vertex values on its lattice bbox (vertexDims), 0 where the mesh has no vertex.

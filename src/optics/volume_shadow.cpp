@@ -145,7 +145,7 @@ VolumeShadowMap buildVolumeShadowMap(const DensityGrid& grid, const std::functio
       for (int k = 1; k < m.slices; ++k) {
         const double a = tIn + (k - 1) * sliceLength;
         double sum = 0.0;
-        for (int q = 0; q < sub; ++q) sum += rho(float(grid.sample(start + (a + (q + 0.5) * h) * d)));
+        for (int q = 0; q < sub; ++q) sum += rho(float(grid.sampleKuhn(start + (a + (q + 0.5) * h) * d)));
         tau += sum * h;
         m.tau[c + plane * size_t(k)] = float(tau);
       }

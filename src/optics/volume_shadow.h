@@ -16,8 +16,10 @@
 // `slices` depths t_k = t_in + k (t_out - t_in)/(slices - 1), the optical depth from the sun's side:
 //   tau[i, j, k] = integral_{0}^{t_k} rho(x(i, j, t)) dt
 // with rho the volume's extinction (an `optics: cloud`'s k x f, an emissive volume's absorption(s)) of
-// the trilinear field of its vertex values (the lighting march's field; the mesh's tets are Kuhn-linear:
-// both interpolate the same vertex values). Each slice interval is integrated with the midpoint rule in
+// the mesh's own field, linear in each cell's Kuhn tets (DensityGrid::sampleKuhn: what the renderer
+// draws and the reference's shadow rays integrate; the trilinear field of the same vertex values, which
+// the maps took before session 15, differs at a dense cloud's edge: a shadow's edge on the ground was
+// up to 0.27 darker than the reference's). Each slice interval is integrated with the midpoint rule in
 // steps of at most half a voxel along the column's dominant lattice axis: exact where the field is
 // linear along the column between knots (a uniform deck: exact at every sun direction).
 // The optical depth from a point p towards the sun: its column coordinates (a, b) and depth t; the

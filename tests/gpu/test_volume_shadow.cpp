@@ -14,6 +14,7 @@
 #include "optics/volume_shadow.h"
 #include "render/renderer.h"
 #include "render/volume_renderer.h"
+#include "volume/procedural_volume.h"
 
 #include <cmath>
 #include <functional>
@@ -292,4 +293,29 @@ TEST_F(VolumeShadowPixels, ACloudUnderTheDeckSeesTheSkyThroughIt) {
   for (size_t k = 0; k < c.got.size(); ++k) EXPECT_LT(c.want[k].x, c.free[k].x * 0.5) << "the deck's occlusion of the sky";
   EXPECT_LT(c.worst, 1e-3) << "GPU g against the CPU twin";
   std::printf("cloud under the deck, sky only: GPU g within %.2e of the CPU twin\n", c.worst);
+}
+
+// A dense cumulus's shadow on the ground plane (scenes/accuracy/cumulus.json at its 256 x 192: the
+// shadow's edge ~5 km from the eye, seen at ~23 degrees) against the reference, whose shadow rays
+// integrate the mesh's Kuhn-linear field: the maps integrate that field too (volume_shadow.h), so what
+// is left is their column spacing. Before session 15 they took the trilinear field of the same vertex
+// values, which differs at the cloud's edge, and 48 edge pixels were up to 0.27 too dark (the same at
+// shadow_map 2048). Measured now: max 0.037 at the default 256 columns, 0.0079 at 1024 (one pixel just
+// over 2/255; rms 1.2e-4).
+TEST_F(VolumeShadowPixels, ACumulusShadowsTheGroundAsTheReferenceDoes) {
+  const fs::path file = fs::path(NEBEL_SOURCE_DIR) / "scenes" / "accuracy" / "cumulus.json";
+  for (int columns : {256, 1024}) {
+    SceneDesc s = loadScene(file, {"quality.shadow_map=" + std::to_string(columns)});
+    std::vector<LatticeMesh> meshes;
+    for (const VolumeDesc& v : s.volumes) meshes.push_back(loadSceneVolume(v, meshes.size()));
+    const ImageRGBA got = test::renderGpu(*ctx, s, nullptr, meshes);
+    const ImageRGBA want = renderReference(s, meshes);
+    const test::ImageDiff d = test::compareImages(got, want, 2.0 / 255.0);
+    std::printf("cumulus's shadow, %d columns: max %.2e (%zu pixels over 2/255), rms %.2e\n", columns, d.maxAbs,
+                d.pixelsOver, d.rms);
+    EXPECT_EQ(d.nonFinite, 0u);
+    EXPECT_LE(d.maxAbs, columns == 256 ? 0.06 : 0.012) << columns;
+    EXPECT_LE(d.rms, 1e-3) << columns;
+    if (HasFailure()) test::writeDiff("cumulus-shadow-" + std::to_string(columns), got, want);
+  }
 }
