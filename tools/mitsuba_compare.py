@@ -398,7 +398,9 @@ def main():
                                               phase[1][2] * phase[1][0] + (1 - phase[1][2]) * phase[1][1]))
         if params.get("walk_eye") == "camera":  # view-dependent walks towards this setup's camera
             params = dict(params, walk_eye="{} {} {}".format(*eye))
-        fine, voxel = fine_clouds.setdefault(cloud, refine(clouds[cloud], args.refine)), VOXEL / args.refine
+        if cloud not in fine_clouds:
+            fine_clouds[cloud] = refine(clouds[cloud], args.refine)
+        fine, voxel = fine_clouds[cloud], VOXEL / args.refine
         g, gsecs = nebel_g(args.test_binary, args.out, fine, sun, kx * EXTINCTION, params, light_of(name), voxel)
         if name not in dirs_cache:
             dirs_cache[name] = camera_rays(eye, centre, fov, args.size)
