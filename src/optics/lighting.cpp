@@ -5,6 +5,7 @@
 #include "optics/volume_shadow.h"
 #include "optics/walks.h"
 #include "terrain/sun_horizon.h"
+#include "volume/kuhn.h"
 
 #include "core/error.h"
 
@@ -164,28 +165,7 @@ double DensityGrid::sample(const glm::dvec3& p) const {
 }
 
 double DensityGrid::sampleKuhn(const glm::dvec3& p) const {
-  int c[3];
-  double u[3];
-  for (int a = 0; a < 3; ++a) {
-    const double x = std::clamp(p[a], 0.0, double(dims[a] - 1));
-    c[a] = std::min(int(std::floor(x)), std::max(dims[a] - 2, 0));
-    u[a] = std::clamp(x - double(c[a]), 0.0, 1.0);
-  }
-  // Axes by decreasing coordinate (ties in index order, as glsl kuhnTet): the path 0 -> e_a0 ->
-  // e_a0 + e_a1 -> 1 through the tet that holds u (Freudenthal).
-  int order[3] = {0, 1, 2};
-  std::stable_sort(order, order + 3, [&](int a, int b) { return u[a] > u[b]; });
-  int q[3] = {c[0], c[1], c[2]};
-  double value = double(at(q[0], q[1], q[2])), previous = value;
-  double result = value;
-  for (int k = 0; k < 3; ++k) {
-    const int a = order[k];
-    q[a] = std::min(q[a] + 1, dims[a] - 1);
-    const double next = double(at(q[0], q[1], q[2]));
-    result += (next - previous) * u[a];
-    previous = next;
-  }
-  return result;
+  return kuhnFieldAt(dims, p, [&](glm::ivec3 q) { return at(q.x, q.y, q.z); });
 }
 
 DensityGrid denseGridOf(const LatticeMesh& mesh) {

@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "optics/lighting.h"
+#include "volume/kuhn.h"
 
 #include <algorithm>
 #include <cmath>
@@ -161,21 +162,6 @@ BrickSource::BrickSource(vk::Context& ctx, const LatticeMesh& mesh, int brickSiz
   lastPerLevel_.assign(size_t(imageLevels_), 0u);
 }
 
-// The Kuhn-linear field of a lattice `v` (dims n, zero outside) at lattice point q (real coordinates).
-static double kuhnField(const std::vector<float>& v, glm::ivec3 n, glm::dvec3 q) {
-  glm::ivec3 c = glm::clamp(glm::ivec3(glm::floor(q)), glm::ivec3(0), glm::max(n - 2, glm::ivec3(0)));
-  glm::dvec3 u = glm::clamp(q - glm::dvec3(c), 0.0, 1.0);
-  auto at = [&](int k) {
-    glm::ivec3 p = glm::min(c + glm::ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1), n - 1);
-    return double(v[indexOf(p, n)]);
-  };
-  // Axes by decreasing coordinate: the path 0 -> e_a0 -> e_a0 + e_a1 -> 7 (kuhn.h).
-  int a[3] = {0, 1, 2};
-  std::sort(a, a + 3, [&](int i, int j) { return u[i] > u[j] || (u[i] == u[j] && i < j); });
-  const int k1 = 1 << a[0], k2 = k1 | (1 << a[1]);
-  return at(0) + (at(k1) - at(0)) * u[a[0]] + (at(k2) - at(k1)) * u[a[1]] + (at(7) - at(k2)) * u[a[2]];
-}
-
 void BrickSource::measureLevelError(int level, const std::vector<float>& finer, glm::ivec3 finerDims,
                                     const std::vector<float>& coarse, glm::ivec3 coarseDims, double valueScale) {
   // Each level-L brick's error: the largest difference, relative to the largest value, between its
@@ -189,7 +175,8 @@ void BrickSource::measureLevelError(int level, const std::vector<float>& finer, 
       for (int x = 0; x < finerDims.x; ++x) {
         const glm::dvec3 q = 0.5 * glm::dvec3(x, y, z);
         const glm::ivec3 b = glm::min(glm::ivec3(glm::floor(q)) / brickSize_, lv.bricks - 1);
-        const double diff = std::abs(kuhnField(coarse, coarseDims, q) - double(finer[indexOf({x, y, z}, finerDims)]));
+        const double field = kuhnFieldAt(coarseDims, q, [&](glm::ivec3 p) { return coarse[indexOf(p, coarseDims)]; });
+        const double diff = std::abs(field - double(finer[indexOf({x, y, z}, finerDims)]));
         float& e = own[indexOf(b, lv.bricks)];
         e = std::max(e, float(diff * valueScale));
       }

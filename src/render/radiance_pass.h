@@ -12,7 +12,6 @@
 #include "vk/resources.h"
 
 #include <memory>
-
 #include <string>
 #include <vector>
 

@@ -13,6 +13,9 @@
 // along a ray. Clamping E to [-1, vertexDims - 1] per axis shifts all keys of a mesh equally.
 #pragma once
 
+#include <glm/glm.hpp>
+
+#include <algorithm>
 #include <cstdint>
 
 namespace nebel {
@@ -31,6 +34,22 @@ inline int kuhnInversions(int p, const double u[3]) {
   const int* a = kKuhnAxes[p];
   // The tet region has u[a0] >= u[a1] >= u[a2]; count pairs where the eye has u[a_i] < u[a_j] (i < j).
   return int(u[a[0]] < u[a[1]]) + int(u[a[0]] < u[a[2]]) + int(u[a[1]] < u[a[2]]);
+}
+
+// The Kuhn-linear field (the lattice mesh's) at lattice point q (real coordinates; outside the lattice
+// the nearest point of it) of a lattice of n points an axis whose value at point p is at(p): in the
+// cell holding q, along the path 0 -> e_a0 -> e_a0 + e_a1 -> 7 of the tet holding it (axes by
+// decreasing coordinate, ties in index order, as glsl/volume_raster.glsl kuhnTet).
+template <class At>
+double kuhnFieldAt(glm::ivec3 n, glm::dvec3 q, const At& at) {
+  const glm::ivec3 c = glm::clamp(glm::ivec3(glm::floor(q)), glm::ivec3(0), glm::max(n - 2, glm::ivec3(0)));
+  const glm::dvec3 u = glm::clamp(q - glm::dvec3(c), 0.0, 1.0);
+  auto corner = [&](int k) { return double(at(glm::min(c + glm::ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1), n - 1))); };
+  int a[3] = {0, 1, 2};
+  std::sort(a, a + 3, [&](int i, int j) { return u[i] > u[j] || (u[i] == u[j] && i < j); });
+  const int k1 = 1 << a[0], k2 = k1 | (1 << a[1]);
+  return corner(0) + (corner(k1) - corner(0)) * u[a[0]] + (corner(k2) - corner(k1)) * u[a[1]] +
+         (corner(7) - corner(k2)) * u[a[2]];
 }
 
 }  // namespace nebel
