@@ -349,6 +349,9 @@ def main():
     ap.add_argument("--size", type=int, default=128)
     ap.add_argument("--variant", default="scalar_rgb")
     ap.add_argument("--seed", type=int, default=0, help="Mitsuba sampler seed (a second seed measures its noise)")
+    ap.add_argument("--seeds", default="", help="several Mitsuba seeds, e.g. 1,2: each rendered (and cached) at --spp, "
+                    "the reference their mean (--spp x their number), and the per-pixel difference between the first two "
+                    "printed (the reference's own noise)")
     ap.add_argument("--setups", default=",".join(SETUPS))
     ap.add_argument("--params", default="", help="LightingParams overrides, e.g. 'octaves=1', or 'walks=128' (the random "
                     "walks; with a phase add 'walk_eye=camera': towards the setup's camera) (default: the defaults)")
@@ -373,18 +376,26 @@ def main():
         sun, eye, fov, kx, cloud = SETUPS[name][:5]
         sun = sun / np.linalg.norm(sun)
         centre = np.full(3, (N - 1) * VOXEL / 2)
-        suffix = f"_s{args.seed}" if args.seed else ""
-        cache = os.path.join(args.out, f"mitsuba_{name}_{args.size}_{args.spp}{suffix}{phase_tag}.npy")
-        if os.path.exists(cache):
-            img, secs = np.load(cache), float(open(cache + ".time").read())
-        else:
-            print(f"rendering {name} with Mitsuba ({args.spp} spp)...", flush=True)
-            img, secs = render_mitsuba(clouds[cloud], eye, centre, fov, args.size, args.spp, sun, args.variant,
-                                       kx * EXTINCTION, args.seed, light_of(name), phase)
-            os.makedirs(args.out, exist_ok=True)
-            np.save(cache, img)
-            open(cache + ".time", "w").write(str(secs))
-        refs[name] = (img, secs)
+        images = []
+        for seed in ([int(x) for x in args.seeds.split(",")] if args.seeds else [args.seed]):
+            suffix = f"_s{seed}" if seed else ""
+            cache = os.path.join(args.out, f"mitsuba_{name}_{args.size}_{args.spp}{suffix}{phase_tag}.npy")
+            if os.path.exists(cache):
+                img, secs = np.load(cache), float(open(cache + ".time").read())
+            else:
+                print(f"rendering {name} with Mitsuba ({args.spp} spp, seed {seed})...", flush=True)
+                img, secs = render_mitsuba(clouds[cloud], eye, centre, fov, args.size, args.spp, sun, args.variant,
+                                           kx * EXTINCTION, seed, light_of(name), phase)
+                os.makedirs(args.out, exist_ok=True)
+                np.save(cache, img)
+                open(cache + ".time", "w").write(str(secs))
+            images.append((img, secs))
+        if len(images) > 1:  # the seeds' own difference per 2x2 block, as the metrics count it
+            a, b = images[0][0], images[1][0]
+            noise = metrics(lum(a), lum(b), np.ones(a.shape[:2]))  # every block above 2% of the peak
+            print(f"{name}: {len(images)} seeds of {args.spp} spp; the first two differ by "
+                  f"{noise['mean_abs_pixel_rel_error']:.3f} per pixel (mean {noise['mean_luminance_error']:+.3f})", flush=True)
+        refs[name] = (sum(i for i, _ in images) / len(images), sum(t for _, t in images))
     if args.mitsuba_only:
         return
     dirs_cache, fine_clouds = {}, {}

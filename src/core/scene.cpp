@@ -455,6 +455,7 @@ void readVolume(const Reader& r, const std::filesystem::path& baseDir, VolumeDes
   vol.worldFromFile = r.has("transform") ? readTransform(r, "transform") * fileToMetres : fileToMetres;
   if (r.has("units") && r.has("transform")) checkWellConditioned(r, "units", vol.worldFromFile);
   vol.densityScale = r.numberIn("density_scale", 1.0, 0.0, 1e12, false, false);
+  vol.refine = int(r.integer("refine", 1, 1, 8));
 }
 
 // The keys a fog layer shares with the ground fog. `extra`: an entry of "fog.layers" (its base may be
@@ -739,7 +740,7 @@ SceneDesc parseScene(const std::string& text, const std::string& name, const std
       std::string idx = std::to_string(i);
       Reader r(doc, vols[i], "/volumes/" + idx, "volumes." + idx,
                {"file", "procedural", "array", "grid", "optics", "emission", "extinction", "absorption", "albedo", "phase", "method",
-                "series", "transform", "up_axis", "units", "density_scale"});
+                "series", "transform", "up_axis", "units", "density_scale", "refine"});
       VolumeDesc v;
       readVolume(r, baseDir, v, arrays);
       scene.volumes.push_back(std::move(v));

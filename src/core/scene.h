@@ -180,6 +180,7 @@ struct VolumeDesc {
   // unit; "up_axis": "z" turns a Z-up file (Blender, Houdini, Unreal) into nebel's Y-up world).
   glm::dmat4 worldFromFile{1.0};
   double densityScale = 1.0;      // s = densityScale x voxel value
+  int refine = 1;                 // "refine": the lattice this many times finer (refineLatticeMesh)
 };
 
 // The terrain's extents in metres: terrain.size, and its maps' vertical extents (|value x height_scale|,

@@ -13,6 +13,7 @@
 #include "volume/vdb_mesh.h"
 #include "volume/vdb_volume.h"
 
+#include <glm/gtc/matrix_transform.hpp>
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tree/LeafManager.h>
@@ -432,6 +433,42 @@ LatticeMesh buildLatticeMesh(const glm::ivec3& dims, const std::vector<float>& v
   for (FloatLeaf* leaf : leaves)
     if (leaf) tree.addLeaf(leaf);  // the tree takes ownership
   return detail::meshFromDensityTree(tree, worldFromIndex);
+}
+
+LatticeMesh refineLatticeMesh(const LatticeMesh& mesh, int factor, const std::string& what) {
+  NEBEL_CHECK(factor >= 1, "refine factor {}", factor);
+  if (factor == 1 || mesh.vertexLattice.empty()) return mesh;
+  const glm::ivec3 n = mesh.vertexDims;
+  const glm::ivec3 fine = factor * (glm::max(n, glm::ivec3(1)) - 1) + 1;
+  checkGridBudget(fine, fmt::format("{} refined {} times", what, factor));
+  // The coarse lattice's values, 0 where it has no vertex (a point with no non-zero voxel around it).
+  std::vector<float> coarse(size_t(n.x) * size_t(n.y) * size_t(n.z), 0.0f);
+  auto at = [&](int x, int y, int z) { return size_t(x) + size_t(n.x) * (size_t(y) + size_t(n.y) * size_t(z)); };
+  for (size_t v = 0; v < mesh.vertexLattice.size(); ++v) {
+    const glm::ivec3 c = mesh.vertexLattice[v];
+    coarse[at(c.x, c.y, c.z)] = mesh.values[v];
+  }
+  // Fine point p sits at coarse lattice coordinate p / factor: the coarse cell's trilinear interpolant
+  // there (exact at the coarse points, whose weights are 0 and 1).
+  std::vector<float> values(size_t(fine.x) * size_t(fine.y) * size_t(fine.z));
+  tbb::parallel_for(0, fine.z, [&](int z) {
+    for (int y = 0; y < fine.y; ++y)
+      for (int x = 0; x < fine.x; ++x) {
+        const glm::ivec3 p(x, y, z);
+        const glm::ivec3 lo = glm::min(p / factor, glm::max(n - 2, glm::ivec3(0)));
+        const glm::dvec3 t = glm::dvec3(p - factor * lo) / double(factor);
+        double s = 0.0;
+        for (int k = 0; k < 8; ++k) {
+          const glm::ivec3 o(k & 1, (k >> 1) & 1, (k >> 2) & 1);
+          const glm::ivec3 q = glm::min(lo + o, n - 1);
+          const double w = (o.x ? t.x : 1.0 - t.x) * (o.y ? t.y : 1.0 - t.y) * (o.z ? t.z : 1.0 - t.z);
+          if (w != 0.0) s += w * double(coarse[at(q.x, q.y, q.z)]);
+        }
+        values[size_t(x) + size_t(fine.x) * (size_t(y) + size_t(fine.y) * size_t(z))] = float(s);
+      }
+  });
+  const glm::dmat4 worldFromFine = mesh.worldFromLattice * glm::scale(glm::dmat4(1.0), glm::dvec3(1.0 / factor));
+  return buildLatticeMesh(fine, values, worldFromFine);
 }
 
 }  // namespace nebel

@@ -82,6 +82,7 @@ LatticeMesh loadSceneVolume(const VolumeDesc& desc, size_t index) {
                             : desc.array             ? fmt::format("array '{}'", desc.arrayName)
                                                      : desc.file.string();
   checkGridBudget(mesh.vertexDims, what);
+  if (desc.refine > 1) mesh = refineLatticeMesh(mesh, desc.refine, fmt::format("volumes.{} ({})", index, what));
   // A cloud's extinction k f is the renderers' product, not a number of the scene: bounded as an
   // emissive volume's absorption is (density_scale 1e12 gave 7e10 per metre; the reference's image
   // broke into speckles, and float's squares of it overflow beyond 1e19).

@@ -63,4 +63,12 @@ void checkVoxelMap(const glm::dmat4& fileFromIndex, const glm::dmat4& worldFromF
 LatticeMesh buildLatticeMesh(const glm::ivec3& dims, const std::vector<float>& valuesXFastest,
                              const glm::dmat4& worldFromIndex);
 
+// The same field on a lattice `factor` times finer along each axis (a volume's "refine"): point p of the
+// new lattice sits at lattice coordinate p / factor of the old one and takes the old cell's trilinear
+// interpolant there (the old points keep their values). A trilinear function restricted to a sub-cell
+// is trilinear, so the lighting's field (trilinear between lattice points) is unchanged, while the
+// renderers' (linear in each Kuhn tet) and the per-vertex lighting (g, T_sun) resolve it `factor` times
+// finer, at factor^3 the points. UserError naming `what` when the finer lattice is beyond the grid budget.
+LatticeMesh refineLatticeMesh(const LatticeMesh& mesh, int factor, const std::string& what);
+
 }  // namespace nebel

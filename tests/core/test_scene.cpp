@@ -127,6 +127,15 @@ TEST(Scene, VolumePathsResolveAgainstTheSceneFolder) {
   EXPECT_NE(errorOf(R"({"volumes": [{"file": "a.vdb", "method": "fast"}]})").find("volumes.0.method"), std::string::npos);
 }
 
+// volumes[].refine: an integer 1..8, default 1.
+TEST(Scene, VolumeRefine) {
+  EXPECT_EQ(parse(R"({"volumes": [{"file": "c.vdb"}]})").volumes[0].refine, 1);
+  EXPECT_EQ(parse(R"({"volumes": [{"file": "c.vdb", "refine": 2}]})").volumes[0].refine, 2);
+  for (const char* bad : {"0", "9", "1.5", "\"2\""})
+    EXPECT_NE(errorOf(std::string(R"({"volumes": [{"file": "c.vdb", "refine": )") + bad + "}]}").find("volumes.0.refine"),
+              std::string::npos) << bad;
+}
+
 // volumes[].phase (docs/scene-format.md): a name or an object per type, each type's own keys, |g| <= 0.99.
 TEST(Scene, CloudPhaseKeys) {
   const std::string pre = R"({"volumes": [{"file": "c.vdb", "optics": "cloud", "phase": )", post = "}]}";

@@ -2,6 +2,7 @@
 #include "core/error.h"
 #include "volume/kuhn.h"
 #include "volume/lattice_mesh.h"
+#include "volume/procedural_volume.h"
 #include "volume/vdb_mesh.h"
 #include "volume/vdb_volume.h"
 #include "volume/visibility.h"
@@ -367,6 +368,82 @@ TEST(LatticeMesh, MaxTetEdgeAndBounds) {
   for (uint32_t v = 0; v < mesh.vertexLattice.size(); ++v) blo = glm::min(blo, mesh.vertexWorld(v)), bhi = glm::max(bhi, mesh.vertexWorld(v));
   EXPECT_EQ(lo, blo);
   EXPECT_EQ(hi, bhi);
+}
+
+// The mesh's field trilinear between its lattice points (0 where there is no vertex) at world point w.
+double trilinearAt(const LatticeMesh& mesh, const glm::dvec3& w) {
+  const glm::dvec3 p = glm::dvec3(glm::inverse(mesh.worldFromLattice) * glm::dvec4(w, 1.0));
+  std::map<Key3, float> value;
+  for (size_t v = 0; v < mesh.vertexLattice.size(); ++v) value[zyx(mesh.vertexLattice[v])] = mesh.values[v];
+  const glm::dvec3 fl = glm::floor(p), t = p - fl;
+  double s = 0.0;
+  for (int k = 0; k < 8; ++k) {
+    const glm::ivec3 o(k & 1, (k >> 1) & 1, (k >> 2) & 1), q = glm::ivec3(fl) + o;
+    auto it = value.find(zyx(q));
+    if (it == value.end()) continue;
+    s += (o.x ? t.x : 1.0 - t.x) * (o.y ? t.y : 1.0 - t.y) * (o.z ? t.z : 1.0 - t.z) * it->second;
+  }
+  return s;
+}
+
+// A volume's "refine": the same trilinear field on a finer lattice (docs/scene-format.md), in the same
+// place, the old points' values kept; refine 1 is the mesh itself; a finer lattice beyond the budget is
+// refused before it is allocated.
+TEST(LatticeMesh, RefineKeepsTheTrilinearField) {
+  const glm::ivec3 n(6, 5, 4);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<float> v(size_t(n.x) * n.y * n.z);
+  for (float& x : v) x = u(rng) < 0.3 ? 0.0f : float(u(rng));
+  const LatticeMesh coarse = buildLatticeMesh(n, v, shearedRotated());
+  EXPECT_TRUE(sameMesh(refineLatticeMesh(coarse, 1, "c"), coarse));
+  for (int r : {2, 3}) {
+    const LatticeMesh fine = refineLatticeMesh(coarse, r, "c");
+    checkStructure(fine);
+    EXPECT_LE(fine.vertexDims.x, r * (coarse.vertexDims.x - 1) + 1);
+    EXPECT_GT(fine.vertexLattice.size(), size_t(r * r) * coarse.vertexLattice.size()) << r;
+    glm::dvec3 clo, chi, flo, fhi;
+    coarse.worldBounds(clo, chi);
+    fine.worldBounds(flo, fhi);
+    // The fine mesh's points lie inside the coarse one's box (its zero ring is a fine voxel wide).
+    for (int a = 0; a < 3; ++a) EXPECT_TRUE(flo[a] >= clo[a] - 1e-9 && fhi[a] <= chi[a] + 1e-9) << a;
+    // The field at every coarse point and at random points anywhere in the box.
+    double worst = 0.0;
+    for (uint32_t i = 0; i < coarse.vertexLattice.size(); ++i) {
+      const glm::dvec3 w = coarse.vertexWorld(i);
+      worst = std::max(worst, std::abs(trilinearAt(fine, w) - coarse.values[i]));
+    }
+    for (int i = 0; i < 300; ++i) {
+      const glm::dvec3 p(u(rng) * (coarse.vertexDims.x - 1), u(rng) * (coarse.vertexDims.y - 1), u(rng) * (coarse.vertexDims.z - 1));
+      const glm::dvec3 w = glm::dvec3(coarse.worldFromLattice * glm::dvec4(p, 1.0));
+      worst = std::max(worst, std::abs(trilinearAt(fine, w) - trilinearAt(coarse, w)));
+    }
+    EXPECT_LT(worst, 1e-6) << "refine " << r << " (float values: ~6e-8 of values up to 1)";
+  }
+  // 302 points along x, 8 times finer: 2409 > 2048.
+  std::vector<float> line(302 * 3 * 3, 0.0f);
+  line[1 + 302 * (1 + 3 * 1)] = line[300 + 302 * (1 + 3 * 1)] = 1.0f;
+  const LatticeMesh wide = buildLatticeMesh({302, 3, 3}, line, glm::dmat4(1.0));
+  try {
+    (void)refineLatticeMesh(wide, 8, "volumes.0 (w.vdb)");
+    ADD_FAILURE() << "no error";
+  } catch (const UserError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("volumes.0 (w.vdb) refined 8 times"), std::string::npos) << m;
+    EXPECT_NE(m.find("grid budget"), std::string::npos) << m;
+  }
+}
+
+// Every source goes through loadSceneVolume, which applies "refine" after the budget and the checks.
+TEST(LatticeMesh, ASceneVolumeIsRefinedOnLoad) {
+  VolumeDesc d;
+  d.procedural.enabled = true;
+  d.procedural.size = 12;
+  const LatticeMesh coarse = loadSceneVolume(d, 0);
+  d.refine = 2;
+  const LatticeMesh fine = loadSceneVolume(d, 0);
+  EXPECT_EQ(fine.maxValue(), coarse.maxValue());
+  EXPECT_TRUE(sameMesh(fine, refineLatticeMesh(coarse, 2, "procedural cumulus")));
 }
 
 }  // namespace
