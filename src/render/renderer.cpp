@@ -15,6 +15,10 @@
 namespace nebel {
 namespace {
 
+// A lit cloud's voxels deeper than this many free paths (extinction x density x the longest voxel edge)
+// get a notice with `quality.walks` (the accurate lighting): "refine" them.
+constexpr double kThickVoxelFreePaths = 3.0;
+
 gpu::FrameUniforms frameUniforms(const SceneDesc& scene, const Camera& cam) {
   gpu::FrameUniforms f{};
   glm::dmat4 clipFromView = cam.clipFromView();
@@ -251,6 +255,20 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     // every lattice point (16 B a point in one storage buffer); a volume beyond either is drawn as cells.
     QualityDesc quality = scene_.quality;
     const std::string name = v.file.empty() ? "volumes." + std::to_string(i) : v.file.string();
+    // The accurate lighting is per lattice point, linear between them: across voxels many free paths
+    // deep it is coarse (docs/lighting.md "Random walks": 5.6 a voxel, front-lit at g = 0.85, 5% too
+    // dark; 2.8, 1.6%). Said where a user who asked for accuracy can act on it.
+    if (lit && scene_.quality.walks > 0) {
+      const glm::dmat3 axes(mesh.worldFromLattice);
+      const double voxel = std::max({glm::length(axes[0]), glm::length(axes[1]), glm::length(axes[2])});
+      const double paths = v.cloudExtinction * double(mesh.maxValue()) * voxel;
+      if (paths > kThickVoxelFreePaths)
+        notices_.push_back(fmt::format("{}: its densest voxels are {:.3g} free paths across (extinction {:g} x density {:g} x "
+                                       "{:.3g} m), over which the lighting is linear between lattice points: "
+                                       "\"refine\": {} brings them to {:.3g} (docs/lighting.md)",
+                                       name, paths, v.cloudExtinction, mesh.maxValue(), voxel,
+                                       int(std::ceil(paths / kThickVoxelFreePaths)), paths / std::ceil(paths / kThickVoxelFreePaths)));
+    }
     if (quality.primitive == VolumePrimitive::Bricks && !(quality.lodErrorPixels > 0.0)) {
       const uint32_t side = ctx.properties.limits.maxImageDimension3D;
       const glm::ivec3 n = mesh.vertexDims;

@@ -168,3 +168,28 @@ TEST_F(Stats, TheValleySceneHasEveryMediumAndOverlappingClouds) {
   EXPECT_TRUE(hasPass(st, "fog slices"));
   EXPECT_EQ(st["interleaved_volumes"], 2);
 }
+
+// volumes[].refine: the lattice twice as fine holds 8 times the tets. With the accurate lighting a
+// cloud whose densest voxels are more than 3 free paths across gets a notice that names the refine that
+// brings them within 3 (the lighting is linear between lattice points); refined, or with the octaves
+// (whose own error is larger), none.
+TEST_F(Stats, AThickCloudIsToldToRefineAndARefinedOneHasFinerCells) {
+  auto scene = [](const std::string& extra) {
+    return R"("sun": {"direction": [0.4, 0.7, 0.3]}, "quality": {"walks": WALKS, "walk_device": "cpu"},
+      "volumes": [{"procedural": {"type": "cumulus", "seed": 5, "size": 16}, "transform": {"scale": 0.04},
+      "optics": "cloud", "extinction": 1.25)" + extra + "}]";
+  };
+  auto walks = [](std::string s, const char* n) { return s.replace(s.find("WALKS"), 5, n); };
+  const nlohmann::json thick = statsOf("thick", walks(scene(""), "1"));
+  ASSERT_EQ(thick["notices"].size(), 1u) << thick.dump();
+  const std::string notice = thick["notices"][0];
+  // density 0.853 x 1.25 per metre x 3.75 m voxels = 4.0 free paths
+  EXPECT_NE(notice.find("volumes.0: its densest voxels are 4 free paths across"), std::string::npos) << notice;
+  EXPECT_NE(notice.find("\"refine\": 2 brings them to 2"), std::string::npos) << notice;
+  const nlohmann::json refined = statsOf("refined", walks(scene(R"(, "refine": 2)"), "1"));
+  EXPECT_TRUE(refined["notices"].empty()) << refined.dump();
+  // Exactly 8: each of the 8 halves of a cell with a non-zero corner has the cell's centre for a corner,
+  // where the trilinear interpolant is above 0, and a cell with no non-zero corner is 0 throughout.
+  EXPECT_EQ(refined["mesh_tets"].get<int64_t>(), 8 * thick["mesh_tets"].get<int64_t>());
+  EXPECT_TRUE(statsOf("octaves", walks(scene(""), "0"))["notices"].empty());
+}
