@@ -256,8 +256,9 @@ Renderer::Renderer(vk::Context& ctx, const SceneDesc& scene, int width, int heig
     QualityDesc quality = scene_.quality;
     const std::string name = v.file.empty() ? "volumes." + std::to_string(i) : v.file.string();
     // The accurate lighting is per lattice point, linear between them: across voxels many free paths
-    // deep it is coarse (docs/lighting.md "Random walks": 5.6 a voxel, front-lit at g = 0.85, 5% too
-    // dark; 2.8, 1.6%). Said where a user who asked for accuracy can act on it.
+    // deep it is coarse (docs/lighting.md "Random walks": at 5.6 a voxel the front-lit view at g = 0.85
+    // is 4.8% too dark, 6.1% per pixel; refined to 2.8, 1.4% and 3.8%). Said where a user who asked for
+    // accuracy can act on it.
     if (lit && scene_.quality.walks > 0) {
       const glm::dmat3 axes(mesh.worldFromLattice);
       const double voxel = std::max({glm::length(axes[0]), glm::length(axes[1]), glm::length(axes[2])});
