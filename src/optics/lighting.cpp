@@ -145,23 +145,7 @@ double radianceUpperBound(const LightingParams& params) {
 }
 
 double DensityGrid::sample(const glm::dvec3& p) const {
-  double w[3];
-  int i0[3], i1[3];
-  for (int a = 0; a < 3; ++a) {
-    const double x = std::clamp(p[a], 0.0, double(dims[a] - 1));
-    int i = int(std::floor(x));
-    if (i > dims[a] - 2) i = std::max(dims[a] - 2, 0);
-    i0[a] = i;
-    i1[a] = std::min(i + 1, dims[a] - 1);
-    w[a] = std::clamp(x - double(i), 0.0, 1.0);
-  }
-  auto v = [&](int x, int y, int z) { return double(at(x, y, z)); };
-  const double c00 = v(i0[0], i0[1], i0[2]) + w[0] * (v(i1[0], i0[1], i0[2]) - v(i0[0], i0[1], i0[2]));
-  const double c10 = v(i0[0], i1[1], i0[2]) + w[0] * (v(i1[0], i1[1], i0[2]) - v(i0[0], i1[1], i0[2]));
-  const double c01 = v(i0[0], i0[1], i1[2]) + w[0] * (v(i1[0], i0[1], i1[2]) - v(i0[0], i0[1], i1[2]));
-  const double c11 = v(i0[0], i1[1], i1[2]) + w[0] * (v(i1[0], i1[1], i1[2]) - v(i0[0], i1[1], i1[2]));
-  const double c0 = c00 + w[1] * (c10 - c00), c1 = c01 + w[1] * (c11 - c01);
-  return c0 + w[2] * (c1 - c0);
+  return trilinearFieldAt(dims, p, [&](glm::ivec3 q) { return at(q.x, q.y, q.z); });
 }
 
 double DensityGrid::sampleKuhn(const glm::dvec3& p) const {

@@ -16,6 +16,7 @@
 #include <glm/glm.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 namespace nebel {
@@ -34,6 +35,29 @@ inline int kuhnInversions(int p, const double u[3]) {
   const int* a = kKuhnAxes[p];
   // The tet region has u[a0] >= u[a1] >= u[a2]; count pairs where the eye has u[a_i] < u[a_j] (i < j).
   return int(u[a[0]] < u[a[1]]) + int(u[a[0]] < u[a[2]]) + int(u[a[1]] < u[a[2]]);
+}
+
+// The trilinear field of the same lattice (the lighting's: src/optics/lighting.h DensityGrid::sample) at
+// lattice point q, q clamped to [0, n - 1]: lerps along x, then y, then z, in double.
+template <class At>
+double trilinearFieldAt(glm::ivec3 n, glm::dvec3 q, const At& at) {
+  double w[3];
+  int i0[3], i1[3];
+  for (int a = 0; a < 3; ++a) {
+    const double x = std::clamp(q[a], 0.0, double(n[a] - 1));
+    int i = int(std::floor(x));
+    if (i > n[a] - 2) i = std::max(n[a] - 2, 0);
+    i0[a] = i;
+    i1[a] = std::min(i + 1, n[a] - 1);
+    w[a] = std::clamp(x - double(i), 0.0, 1.0);
+  }
+  auto v = [&](int x, int y, int z) { return double(at(glm::ivec3(x, y, z))); };
+  const double c00 = v(i0[0], i0[1], i0[2]) + w[0] * (v(i1[0], i0[1], i0[2]) - v(i0[0], i0[1], i0[2]));
+  const double c10 = v(i0[0], i1[1], i0[2]) + w[0] * (v(i1[0], i1[1], i0[2]) - v(i0[0], i1[1], i0[2]));
+  const double c01 = v(i0[0], i0[1], i1[2]) + w[0] * (v(i1[0], i0[1], i1[2]) - v(i0[0], i0[1], i1[2]));
+  const double c11 = v(i0[0], i1[1], i1[2]) + w[0] * (v(i1[0], i1[1], i1[2]) - v(i0[0], i1[1], i1[2]));
+  const double c0 = c00 + w[1] * (c10 - c00), c1 = c01 + w[1] * (c11 - c01);
+  return c0 + w[2] * (c1 - c0);
 }
 
 // The Kuhn-linear field (the lattice mesh's) at lattice point q (real coordinates; outside the lattice

@@ -10,6 +10,7 @@
 // and cells; a corner's vertex index is its row offset + popcount of the row bits below it. The result
 // does not depend on thread count or scheduling.
 #include "core/error.h"
+#include "volume/kuhn.h"
 #include "volume/vdb_mesh.h"
 #include "volume/vdb_volume.h"
 
@@ -448,24 +449,14 @@ LatticeMesh refineLatticeMesh(const LatticeMesh& mesh, int factor, const std::st
     const glm::ivec3 c = mesh.vertexLattice[v];
     coarse[at(c.x, c.y, c.z)] = mesh.values[v];
   }
-  // Fine point p sits at coarse lattice coordinate p / factor: the coarse cell's trilinear interpolant
-  // there (exact at the coarse points, whose weights are 0 and 1).
+  // Fine point p sits at coarse lattice coordinate p / factor: the coarse trilinear field there (exact at
+  // the coarse points, whose weights are 0 and 1).
   std::vector<float> values(size_t(fine.x) * size_t(fine.y) * size_t(fine.z));
   tbb::parallel_for(0, fine.z, [&](int z) {
     for (int y = 0; y < fine.y; ++y)
-      for (int x = 0; x < fine.x; ++x) {
-        const glm::ivec3 p(x, y, z);
-        const glm::ivec3 lo = glm::min(p / factor, glm::max(n - 2, glm::ivec3(0)));
-        const glm::dvec3 t = glm::dvec3(p - factor * lo) / double(factor);
-        double s = 0.0;
-        for (int k = 0; k < 8; ++k) {
-          const glm::ivec3 o(k & 1, (k >> 1) & 1, (k >> 2) & 1);
-          const glm::ivec3 q = glm::min(lo + o, n - 1);
-          const double w = (o.x ? t.x : 1.0 - t.x) * (o.y ? t.y : 1.0 - t.y) * (o.z ? t.z : 1.0 - t.z);
-          if (w != 0.0) s += w * double(coarse[at(q.x, q.y, q.z)]);
-        }
-        values[size_t(x) + size_t(fine.x) * (size_t(y) + size_t(fine.y) * size_t(z))] = float(s);
-      }
+      for (int x = 0; x < fine.x; ++x)
+        values[size_t(x) + size_t(fine.x) * (size_t(y) + size_t(fine.y) * size_t(z))] = float(trilinearFieldAt(
+            n, glm::dvec3(x, y, z) / double(factor), [&](glm::ivec3 q) { return coarse[at(q.x, q.y, q.z)]; }));
   });
   const glm::dmat4 worldFromFine = mesh.worldFromLattice * glm::scale(glm::dmat4(1.0), glm::dvec3(1.0 / factor));
   return buildLatticeMesh(fine, values, worldFromFine);
